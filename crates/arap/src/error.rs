@@ -1,0 +1,184 @@
+//! The crate's error type.
+
+use std::fmt;
+
+use crate::sparse::CholeskyError;
+
+/// Everything that can go wrong when building a mesh, setting handles,
+/// solving, or reading files.
+///
+/// Every variant names what is wrong and where (a vertex, triangle, handle
+/// or line number), so that its [`Display`](fmt::Display) text can be shown
+/// to a person as it is.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// The mesh has no triangles.
+    NoTriangles,
+    /// More vertices, triangles or handles than this library accepts.
+    TooLarge {
+        /// What there is too much of ("vertices", "triangles", "handles").
+        what: &'static str,
+        /// How many were given.
+        count: usize,
+        /// The largest accepted count.
+        limit: usize,
+    },
+    /// A vertex coordinate is NaN or infinite, or so large that squaring it overflows.
+    NonFiniteVertex {
+        /// 0-based vertex index.
+        vertex: usize,
+    },
+    /// A triangle refers to a vertex that does not exist.
+    IndexOutOfRange {
+        /// 0-based triangle index.
+        triangle: usize,
+        /// The offending vertex index.
+        index: u64,
+        /// Number of vertices in the mesh.
+        vertex_count: usize,
+    },
+    /// A triangle uses the same vertex twice.
+    RepeatedVertex {
+        /// 0-based triangle index.
+        triangle: usize,
+    },
+    /// A triangle has (numerically) zero area.
+    DegenerateTriangle {
+        /// 0-based triangle index.
+        triangle: usize,
+    },
+    /// Two triangles have the same three vertices.
+    DuplicateTriangle {
+        /// 0-based index of the later triangle.
+        triangle: usize,
+        /// 0-based index of the earlier one.
+        first: usize,
+    },
+    /// An edge is shared by more than two triangles.
+    NonManifoldEdge {
+        /// The edge's two vertices.
+        vertices: [u32; 2],
+        /// How many triangles share it.
+        triangles: usize,
+    },
+    /// A handle names a vertex that does not exist.
+    HandleVertexOutOfRange {
+        /// 0-based position of the handle in the list.
+        handle: usize,
+        /// The vertex it names.
+        vertex: u64,
+        /// Number of vertices in the mesh.
+        vertex_count: usize,
+    },
+    /// A handle names a triangle that does not exist.
+    HandleTriangleOutOfRange {
+        /// 0-based position of the handle in the list.
+        handle: usize,
+        /// The triangle it names.
+        triangle: u64,
+        /// Number of triangles in the mesh.
+        triangle_count: usize,
+    },
+    /// A handle's barycentric weights are not finite, negative, or do not sum to 1.
+    BadBarycentric {
+        /// 0-based position of the handle in the list.
+        handle: usize,
+        /// The weights as given.
+        bary: [f64; 3],
+    },
+    /// `solve` was given a different number of targets than there are handles.
+    TargetCount {
+        /// Number of handles set.
+        expected: usize,
+        /// Number of targets given.
+        got: usize,
+    },
+    /// A handle target is NaN or infinite.
+    NonFiniteTarget {
+        /// 0-based position of the handle in the list.
+        handle: usize,
+    },
+    /// The sparse factorisation failed. With a valid mesh this indicates a bug;
+    /// it is reported rather than panicking.
+    Factorization(CholeskyError),
+    /// A file could not be parsed.
+    Parse {
+        /// What kind of file ("OBJ", "handles JSON", ...).
+        format: &'static str,
+        /// 1-based line number, when known.
+        line: Option<usize>,
+        /// What is wrong, in words.
+        message: String,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoTriangles => write!(f, "the mesh has no triangles"),
+            Self::TooLarge { what, count, limit } => {
+                write!(f, "too many {what}: {count} (the limit is {limit})")
+            }
+            Self::NonFiniteVertex { vertex } => {
+                write!(f, "vertex {vertex} has a NaN, infinite or too large coordinate")
+            }
+            Self::IndexOutOfRange { triangle, index, vertex_count } => write!(
+                f,
+                "triangle {triangle} refers to vertex {index}, but the mesh has only {vertex_count} vertices"
+            ),
+            Self::RepeatedVertex { triangle } => {
+                write!(f, "triangle {triangle} uses the same vertex twice")
+            }
+            Self::DegenerateTriangle { triangle } => {
+                write!(f, "triangle {triangle} has zero area (its corners are on one line)")
+            }
+            Self::DuplicateTriangle { triangle, first } => {
+                write!(f, "triangle {triangle} repeats triangle {first} (same three vertices)")
+            }
+            Self::NonManifoldEdge { vertices: [a, b], triangles } => write!(
+                f,
+                "the edge between vertices {a} and {b} is shared by {triangles} triangles (at most 2 allowed)"
+            ),
+            Self::HandleVertexOutOfRange { handle, vertex, vertex_count } => write!(
+                f,
+                "handle {handle} is on vertex {vertex}, but the mesh has only {vertex_count} vertices"
+            ),
+            Self::HandleTriangleOutOfRange { handle, triangle, triangle_count } => write!(
+                f,
+                "handle {handle} is in triangle {triangle}, but the mesh has only {triangle_count} triangles"
+            ),
+            Self::BadBarycentric { handle, bary } => write!(
+                f,
+                "handle {handle} has barycentric weights {bary:?}; they must be finite, non-negative and sum to 1"
+            ),
+            Self::TargetCount { expected, got } => write!(
+                f,
+                "got {got} handle targets, but {expected} handles are set (one target per handle)"
+            ),
+            Self::NonFiniteTarget { handle } => {
+                write!(f, "the target of handle {handle} is NaN or infinite")
+            }
+            Self::Factorization(e) => write!(f, "the solver failed: {e}"),
+            Self::Parse { format, line: Some(line), message } => {
+                write!(f, "{format} line {line}: {message}")
+            }
+            Self::Parse { format, line: None, message } => write!(f, "{format}: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Factorization(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<CholeskyError> for Error {
+    fn from(e: CholeskyError) -> Self {
+        Self::Factorization(e)
+    }
+}

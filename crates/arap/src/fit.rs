@@ -1,0 +1,158 @@
+//! The per-edge similarity fit of Igarashi & Igarashi (JGT 2009).
+//!
+//! For an edge `k = (i, j)` with neighbourhood `N_k` (3 or 4 vertices), the
+//! best similarity transform `[[c, s], [-s, c]]` plus translation taking the
+//! rest neighbourhood to a deformed one solves the least-squares problem
+//! `G_k (c, s, t_x, t_y)ᵀ ≈ v'_{N_k}`, where `G_k` has two rows per neighbour
+//! `v`:
+//!
+//! ```text
+//! [ v_x   v_y   1  0 ]
+//! [ v_y  -v_x   0  1 ]
+//! ```
+//!
+//! So `(c, s)` is a fixed linear function of the deformed neighbourhood: the
+//! first two rows `P_k` of `(G_kᵀ G_k)⁻¹ G_kᵀ`, precomputed once per mesh.
+//! The translation columns make `(c, s)` independent of where the mesh is;
+//! building `G_k` from coordinates relative to `v_i` gives the same `P_k`
+//! (a translation of the rest neighbourhood only mixes the translation
+//! unknowns) with far better conditioning.
+
+use glam::DVec2;
+use nalgebra::{Matrix4, Vector4};
+
+use crate::topology::Edge;
+
+/// The precomputed fit of one edge.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct EdgeFit {
+    /// `N_k = [i, j, l, r]`; only the first `len` entries are used.
+    pub neighbours: [u32; 4],
+    /// 3 on the boundary, 4 inside.
+    pub len: usize,
+    /// `P_k`: row 0 gives `c`, row 1 gives `s`, from the interleaved
+    /// coordinates `(x_0, y_0, x_1, y_1, ...)` of the deformed neighbourhood.
+    pub p: [[f64; 8]; 2],
+    /// The rest edge `e_k = v_j - v_i`.
+    pub rest_edge: DVec2,
+}
+
+impl EdgeFit {
+    /// Precomputes the fit from rest positions.
+    ///
+    /// `Gᵀ G` has the closed form below (with `x, y` relative to `v_i`),
+    /// and is invertible because a valid triangle has three distinct,
+    /// non-collinear corners.
+    pub fn new(edge: &Edge, rest: &[DVec2]) -> Self {
+        let neighbourhood = edge.neighbourhood();
+        let len = neighbourhood.len();
+        let origin = rest[neighbourhood[0] as usize];
+        let local: Vec<DVec2> = neighbourhood.iter().map(|&v| rest[v as usize] - origin).collect();
+
+        let (mut sum_sq, mut sum_x, mut sum_y) = (0.0, 0.0, 0.0);
+        for q in &local {
+            sum_sq += q.length_squared();
+            sum_x += q.x;
+            sum_y += q.y;
+        }
+        let m = len as f64;
+        #[rustfmt::skip]
+        let gtg = Matrix4::new(
+            sum_sq, 0.0,    sum_x, sum_y,
+            0.0,    sum_sq, sum_y, -sum_x,
+            sum_x,  sum_y,  m,     0.0,
+            sum_y,  -sum_x, 0.0,   m,
+        );
+        // A valid mesh never gives a singular matrix; the identity fallback
+        // only keeps this function total.
+        let inverse = gtg.try_inverse().unwrap_or_else(Matrix4::identity);
+
+        let mut p = [[0.0; 8]; 2];
+        for (n, q) in local.iter().enumerate() {
+            // Columns of Gᵀ for this neighbour's x and y rows.
+            let column_x = Vector4::new(q.x, q.y, 1.0, 0.0);
+            let column_y = Vector4::new(q.y, -q.x, 0.0, 1.0);
+            let px = inverse * column_x;
+            let py = inverse * column_y;
+            p[0][2 * n] = px[0];
+            p[1][2 * n] = px[1];
+            p[0][2 * n + 1] = py[0];
+            p[1][2 * n + 1] = py[1];
+        }
+        let [i, j] = edge.ends();
+        let mut neighbours = [0; 4];
+        neighbours[..len].copy_from_slice(neighbourhood);
+        Self { neighbours, len, p, rest_edge: rest[j as usize] - rest[i as usize] }
+    }
+
+    /// `(c, s)` of the similarity that best fits the deformed neighbourhood;
+    /// `deformed(n)` is the deformed position of neighbour `n` (`0..len`).
+    pub fn similarity(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
+        let (mut c, mut s) = (0.0, 0.0);
+        for n in 0..self.len {
+            let v = deformed(n);
+            c += self.p[0][2 * n] * v.x + self.p[0][2 * n + 1] * v.y;
+            s += self.p[1][2 * n] * v.x + self.p[1][2 * n + 1] * v.y;
+        }
+        (c, s)
+    }
+
+    /// `E_k P_k` as a 2 x 2len matrix: the fitted transform applied to the
+    /// rest edge, `T_k e_k = E_k (c, s)ᵀ` with `E_k = [[e_x, e_y], [e_y, -e_x]]`.
+    pub fn edge_map(&self) -> [[f64; 8]; 2] {
+        let e = self.rest_edge;
+        let mut out = [[0.0; 8]; 2];
+        for col in 0..2 * self.len {
+            out[0][col] = e.x * self.p[0][col] + e.y * self.p[1][col];
+            out[1][col] = e.y * self.p[0][col] - e.x * self.p[1][col];
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn edge_fit(rest: &[DVec2]) -> EdgeFit {
+        EdgeFit::new(&Edge { neighbours: [0, 1, 2, 3] }, rest)
+    }
+
+    #[test]
+    fn fit_recovers_a_similarity_exactly_wherever_the_mesh_is() {
+        let rest = [DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.1), DVec2::new(0.4, 0.8), DVec2::new(0.6, -0.7)];
+        let fit = edge_fit(&rest);
+        let (c, s) = (0.8, -0.35);
+        for offset in [DVec2::ZERO, DVec2::new(1e6, -1e6)] {
+            let deformed: Vec<DVec2> = rest
+                .iter()
+                .map(|v| DVec2::new(c * v.x + s * v.y, -s * v.x + c * v.y) + DVec2::new(3.0, -2.0) + offset)
+                .collect();
+            let (fc, fs) = fit.similarity(|n| deformed[fit.neighbours[n] as usize]);
+            assert!((fc - c).abs() < 1e-9 && (fs - s).abs() < 1e-9, "{fc} {fs}");
+        }
+        // Same result when the rest neighbourhood is far from the origin.
+        let far: Vec<DVec2> = rest.iter().map(|v| *v + DVec2::new(1e6, -1e6)).collect();
+        let fit_far = edge_fit(&far);
+        for row in 0..2 {
+            for col in 0..8 {
+                assert!((fit.p[row][col] - fit_far.p[row][col]).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn edge_map_rotates_the_rest_edge() {
+        let rest = [DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(0.5, 1.0)];
+        let fit = EdgeFit::new(&Edge { neighbours: [0, 1, 2, crate::topology::NO_VERTEX] }, &rest);
+        let angle: f64 = 0.3;
+        let rotated: Vec<DVec2> = rest.iter().map(|v| DVec2::from_angle(angle).rotate(*v)).collect();
+        let map = fit.edge_map();
+        let flat: Vec<f64> = rotated.iter().flat_map(|v| [v.x, v.y]).collect();
+        let te = DVec2::new(
+            (0..6).map(|c| map[0][c] * flat[c]).sum(),
+            (0..6).map(|c| map[1][c] * flat[c]).sum(),
+        );
+        assert!(te.distance(rotated[1] - rotated[0]) < 1e-12);
+    }
+}
