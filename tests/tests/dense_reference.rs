@@ -1,0 +1,177 @@
+//! The deformer against an independent dense least-squares solution of the
+//! two energies of `shared/METHOD.md`, built here from the formulas (own edge
+//! enumeration, `G_k` from absolute rest coordinates, dense normal equations),
+//! sharing nothing with the solver's assembly.
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use arap::{DVec2, Handle, Mesh, shapes};
+use common::*;
+use nalgebra::{DMatrix, DVector};
+
+const W: f64 = 1000.0;
+
+/// `[i, j, opposite...]` for every undirected edge, from the triangles.
+fn neighbourhoods(mesh: &Mesh) -> Vec<Vec<usize>> {
+    let mut map: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for t in mesh.triangles() {
+        let t = t.map(|v| v as usize);
+        for k in 0..3 {
+            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            map.entry((a.min(b), a.max(b))).or_default().push(c);
+        }
+    }
+    map.into_iter().map(|((i, j), opposite)| [vec![i, j], opposite].concat()).collect()
+}
+
+/// Handle weights as (vertex, β) pairs.
+fn weights(mesh: &Mesh, handle: &Handle) -> Vec<(usize, f64)> {
+    match *handle {
+        Handle::Vertex(v) => vec![(v as usize, 1.0)],
+        Handle::Point { triangle, bary } => {
+            let t = mesh.triangles()[triangle as usize];
+            (0..3).map(|c| (t[c] as usize, bary[c])).collect()
+        }
+    }
+}
+
+/// `P_k`: the first two rows of `(GᵀG)⁻¹Gᵀ`, as a 2 x 2n matrix over all unknowns.
+fn fit_rows(rest: &[DVec2], hood: &[usize], n: usize) -> DMatrix<f64> {
+    let m = hood.len();
+    let mut g = DMatrix::zeros(2 * m, 4);
+    for (r, &v) in hood.iter().enumerate() {
+        let p = rest[v];
+        g.set_row(2 * r, &nalgebra::RowVector4::new(p.x, p.y, 1.0, 0.0));
+        g.set_row(2 * r + 1, &nalgebra::RowVector4::new(p.y, -p.x, 0.0, 1.0));
+    }
+    let gt = g.transpose();
+    let pinv = (&gt * &g).try_inverse().unwrap() * gt;
+    let mut p = DMatrix::zeros(2, 2 * n);
+    for (r, &v) in hood.iter().enumerate() {
+        for row in 0..2 {
+            p[(row, 2 * v)] = pinv[(row, 2 * r)];
+            p[(row, 2 * v + 1)] = pinv[(row, 2 * r + 1)];
+        }
+    }
+    p
+}
+
+/// Both steps, densely. Returns (step 1, step 2) positions.
+fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2>, Vec<DVec2>) {
+    let rest = mesh.positions();
+    let n = rest.len();
+    let hoods = neighbourhoods(mesh);
+
+    // Step 1 over interleaved unknowns (x0, y0, x1, y1, ...).
+    let mut a1 = DMatrix::zeros(2 * n, 2 * n);
+    let mut b1 = DVector::zeros(2 * n);
+    let mut fits = Vec::new();
+    for hood in &hoods {
+        let (i, j) = (hood[0], hood[1]);
+        let e = rest[j] - rest[i];
+        let p = fit_rows(rest, hood, n);
+        let e_mat = DMatrix::from_row_slice(2, 2, &[e.x, e.y, e.y, -e.x]);
+        let mut d = DMatrix::zeros(2, 2 * n);
+        d[(0, 2 * j)] = 1.0;
+        d[(0, 2 * i)] = -1.0;
+        d[(1, 2 * j + 1)] = 1.0;
+        d[(1, 2 * i + 1)] = -1.0;
+        let h = d - &e_mat * &p;
+        a1 += h.transpose() * h;
+        fits.push(p);
+    }
+    for (handle, target) in handles.iter().zip(targets) {
+        for axis in 0..2 {
+            let mut row = DVector::zeros(2 * n);
+            for (v, beta) in weights(mesh, handle) {
+                row[2 * v + axis] += beta;
+            }
+            a1 += W * W * &row * row.transpose();
+            b1 += W * W * target[axis] * row;
+        }
+    }
+    let v1 = a1.lu().solve(&b1).unwrap();
+    let step1: Vec<DVec2> = (0..n).map(|v| DVec2::new(v1[2 * v], v1[2 * v + 1])).collect();
+
+    // Step 2, x and y separately with the same matrix.
+    let mut a2 = DMatrix::zeros(n, n);
+    let mut b2 = [DVector::zeros(n), DVector::zeros(n)];
+    for (hood, p) in hoods.iter().zip(&fits) {
+        let (i, j) = (hood[0], hood[1]);
+        let cs = p * &v1;
+        let norm = (cs[0] * cs[0] + cs[1] * cs[1]).sqrt();
+        let (c, s) = (cs[0] / norm, cs[1] / norm);
+        let e = rest[j] - rest[i];
+        let te = [c * e.x + s * e.y, -s * e.x + c * e.y];
+        let mut row = DVector::zeros(n);
+        row[j] = 1.0;
+        row[i] = -1.0;
+        a2 += &row * row.transpose();
+        for axis in 0..2 {
+            b2[axis] += te[axis] * &row;
+        }
+    }
+    for (handle, target) in handles.iter().zip(targets) {
+        let mut row = DVector::zeros(n);
+        for (v, beta) in weights(mesh, handle) {
+            row[v] += beta;
+        }
+        a2 += W * W * &row * row.transpose();
+        for axis in 0..2 {
+            b2[axis] += W * W * target[axis] * &row;
+        }
+    }
+    let lu = a2.lu();
+    let x = lu.solve(&b2[0]).unwrap();
+    let y = lu.solve(&b2[1]).unwrap();
+    (step1, (0..n).map(|v| DVec2::new(x[v], y[v])).collect())
+}
+
+fn check(mesh: Mesh, handles: Vec<Handle>, targets: Vec<DVec2>) {
+    let (dense1, dense2) = dense_solve(&mesh, &handles, &targets);
+    let mut deformer = arap::Deformer::new(mesh.clone(), arap::DeformOptions::default()).unwrap();
+    deformer.set_handles(&handles).unwrap();
+    let mut step1 = Vec::new();
+    deformer.solve_similarity_into(&targets, &mut step1).unwrap();
+    let step2 = deformer.solve(&targets).unwrap();
+    let tolerance = 1e-8 * mesh.diagonal();
+    let (e1, e2) = (max_distance(&step1, &dense1), max_distance(&step2, &dense2));
+    assert!(e1 < tolerance && e2 < tolerance, "step 1 error {e1}, step 2 error {e2}");
+    // The comparison is not vacuous: the solution is far from the rest pose.
+    assert!(max_distance(&step2, mesh.positions()) > 0.1 * mesh.diagonal());
+}
+
+#[test]
+fn bar_with_vertex_handles() {
+    let mesh = shapes::bar(3.0, 1.0, 6, 2).unwrap();
+    let p = mesh.positions();
+    check(mesh.clone(), vec![Handle::Vertex(0), Handle::Vertex(6), Handle::Vertex(20)], vec![
+        p[0],
+        p[6] + DVec2::new(0.5, 1.5),
+        p[20] + DVec2::new(-0.3, 0.2),
+    ]);
+}
+
+#[test]
+fn annulus_with_barycentric_handles() {
+    let mesh = shapes::annulus(0.5, 1.0, 2, 12).unwrap();
+    let handles = vec![
+        Handle::Point { triangle: 0, bary: [0.2, 0.3, 0.5] },
+        Handle::Point { triangle: 13, bary: [0.6, 0.1, 0.3] },
+        Handle::Vertex(30),
+    ];
+    let rest = handle_points(&mesh, &handles);
+    let targets = vec![rest[0] + DVec2::new(0.4, 0.0), rest[1] + DVec2::new(-0.2, 0.7), rest[2]];
+    check(mesh, handles, targets);
+}
+
+#[test]
+fn disk_far_from_the_origin() {
+    let mesh = map_mesh(&shapes::disk(1.0, 3).unwrap(), |p| p * 2.0 + DVec2::new(30.0, -20.0));
+    let handles = vec![Handle::Vertex(0), Handle::Vertex(20), Handle::Vertex(25)];
+    let rest = handle_points(&mesh, &handles);
+    let targets = vec![rest[0], rest[1] + DVec2::new(1.0, 1.0), rest[2] + DVec2::new(0.0, -1.5)];
+    check(mesh, handles, targets);
+}
