@@ -1,0 +1,122 @@
+//! The error type shared by the symbolic analysis, the numeric factorisation
+//! and the refactorisation.
+
+use std::fmt;
+
+/// Why a sparse Cholesky analysis or factorisation failed.
+///
+/// All indices are in the *original* numbering of the matrix the caller
+/// passed in, never in the internal fill-reducing permuted numbering, so they
+/// can be mapped straight back to mesh vertices or unknowns.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CholeskyError {
+    /// The matrix is not square, so it cannot be symmetric positive definite.
+    NotSquare {
+        /// Number of rows of the matrix.
+        rows: usize,
+        /// Number of columns of the matrix.
+        cols: usize,
+    },
+    /// The matrix handed to a numeric factorisation does not have the
+    /// dimension the [`SymbolicCholesky`](super::SymbolicCholesky) was
+    /// computed for.
+    DimensionMismatch {
+        /// Dimension of the analysed pattern.
+        expected: usize,
+        /// Dimension of the matrix that was passed.
+        found: usize,
+    },
+    /// A pivot was zero, negative or not finite: the matrix is not
+    /// (numerically) positive definite. `index` is the row/column of the
+    /// original matrix whose pivot failed.
+    NonPositivePivot {
+        /// Original row/column index of the failed pivot.
+        index: usize,
+    },
+    /// An entry of the lower triangle is NaN or infinite.
+    NonFinite {
+        /// Original row of the entry.
+        row: usize,
+        /// Original column of the entry.
+        col: usize,
+    },
+    /// A refactorisation was given an entry (in the lower triangle) that is
+    /// not part of the pattern the symbolic analysis was computed for.
+    PatternMismatch {
+        /// Original row of the offending entry.
+        row: usize,
+        /// Original column of the offending entry.
+        col: usize,
+    },
+}
+
+impl fmt::Display for CholeskyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NotSquare { rows, cols } => write!(
+                f,
+                "Cholesky factorisation needs a square matrix, but this one is {rows} x {cols}"
+            ),
+            Self::DimensionMismatch { expected, found } => write!(
+                f,
+                "the matrix is {found} x {found}, but the symbolic analysis was done for \
+                 {expected} x {expected}"
+            ),
+            Self::NonPositivePivot { index } => write!(
+                f,
+                "the matrix is not positive definite: the pivot of row/column {index} is \
+                 zero, negative or not finite"
+            ),
+            Self::NonFinite { row, col } => {
+                write!(f, "the matrix entry at row {row}, column {col} is NaN or infinite")
+            }
+            Self::PatternMismatch { row, col } => write!(
+                f,
+                "the matrix has an entry at row {row}, column {col} that is not in the \
+                 sparsity pattern the factorisation was analysed for"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for CholeskyError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_messages_name_the_indices() {
+        let cases = [
+            (CholeskyError::NotSquare { rows: 3, cols: 4 }, "3 x 4"),
+            (
+                CholeskyError::DimensionMismatch {
+                    expected: 5,
+                    found: 6,
+                },
+                "analysis was done for 5 x 5",
+            ),
+            (
+                CholeskyError::NonPositivePivot { index: 7 },
+                "row/column 7",
+            ),
+            (
+                CholeskyError::NonFinite { row: 2, col: 1 },
+                "row 2, column 1 is NaN",
+            ),
+            (
+                CholeskyError::PatternMismatch { row: 9, col: 8 },
+                "row 9, column 8 that is not in the sparsity pattern",
+            ),
+        ];
+        for (err, needle) in cases {
+            let msg = err.to_string();
+            assert!(msg.contains(needle), "{msg:?} should contain {needle:?}");
+        }
+        let boxed: Box<dyn std::error::Error> = Box::new(CholeskyError::NotSquare {
+            rows: 1,
+            cols: 2,
+        });
+        assert!(boxed.source().is_none());
+    }
+}

@@ -1,0 +1,658 @@
+//! Fill-reducing orderings.
+//!
+//! Factoring `A = L Lᵀ` creates *fill*: entries of `L` that are zero in `A`.
+//! How much depends entirely on the order in which the unknowns are
+//! eliminated. Eliminating vertex `v` of the graph of `A` connects all its
+//! not-yet-eliminated neighbours into a clique, so a good heuristic is to
+//! always eliminate the vertex with the fewest neighbours next (*minimum
+//! degree*). On a 2D mesh Laplacian the natural (row-by-row) order costs
+//! `O(n^1.5)` entries in `L`, minimum degree orders get close to the
+//! `O(n log n)` of nested dissection.
+//!
+//! [`Ordering::Amd`] is an implementation of the *approximate minimum degree*
+//! algorithm of Amestoy, Davis and Duff (SIAM J. Matrix Anal. Appl. 17(4),
+//! 1996). The pieces, in the terms of that paper:
+//!
+//! * **Quotient graph.** Eliminated vertices are never expanded into their
+//!   cliques. Instead an eliminated pivot `p` becomes an *element* `e` that
+//!   stores the list `Lₑ` of variables in its clique. A variable `i` keeps a
+//!   list `Aᵢ` of adjacent variables (original edges not yet covered by an
+//!   element) and a list `Eᵢ` of adjacent elements; its true neighbourhood is
+//!   `Aᵢ ∪ ⋃_{e ∈ Eᵢ} Lₑ`. This keeps the storage `O(nnz(A))`.
+//! * **Element absorption.** When `p` is eliminated, every element adjacent to
+//!   `p` is contained in the new clique `Lₚ`, so it is absorbed (deleted).
+//!   *Aggressive absorption* also deletes any other element `e` with
+//!   `Lₑ ⊆ Lₚ`, detected for free while computing degrees.
+//! * **Approximate external degree.** Exact degrees need the size of a union
+//!   of sets. AMD bounds it instead, for every `i ∈ Lₚ`, by
+//!   `d̄ᵢ = min(n - k, d̄ᵢ_old + |Lₚ \ i|, |Aᵢ \ i| + |Lₚ \ i| + Σ_{e ∈ Eᵢ \ p} |Lₑ \ Lₚ|)`,
+//!   where the set differences `|Lₑ \ Lₚ|` for all elements touching `Lₚ`
+//!   are computed in one sweep over the lists of `Lₚ`. That makes a pivot
+//!   step cost time proportional to the size of the lists it touches.
+//! * **Supervariables and mass elimination.** Variables with identical
+//!   adjacency (`Aᵢ = Aⱼ`, `Eᵢ = Eⱼ`) are *indistinguishable*: they will be
+//!   eliminated consecutively with identical structure, so they are merged
+//!   into one weighted *supervariable* (found by hashing the lists and
+//!   comparing within a hash bucket). A variable adjacent to nothing but the
+//!   new element `p` is eliminated together with `p` (*mass elimination*).
+//! * **Dense rows.** Variables with more than `max(16, 10 √n)` neighbours
+//!   would make every list long; they are removed before the ordering and
+//!   placed last.
+//!
+//! The resulting order is post-ordered along the elimination tree by
+//! [`SymbolicCholesky`](super::SymbolicCholesky), which changes neither the
+//! fill nor the flop count but makes the columns of each subtree contiguous.
+
+use nalgebra_sparse::CscMatrix;
+
+/// Marker for "no node" in the linked lists.
+const NONE: usize = usize::MAX;
+
+/// Which fill-reducing ordering a [`SymbolicCholesky`](super::SymbolicCholesky)
+/// uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Ordering {
+    /// Keep the order of the input matrix (`permutation()[i] == i`).
+    /// Useful when the caller already ordered the unknowns, and for testing.
+    Natural,
+    /// Approximate minimum degree (Amestoy, Davis, Duff), followed by an
+    /// elimination-tree post-order. The right choice for mesh matrices.
+    #[default]
+    Amd,
+}
+
+impl Ordering {
+    /// Compute the permutation `perm[new] = old` for the pattern of the
+    /// square matrix `a` (only the lower triangle is read). The caller has
+    /// checked that `a` is square.
+    pub(crate) fn compute(self, a: &CscMatrix<f64>) -> Vec<usize> {
+        match self {
+            Self::Natural => (0..a.ncols()).collect(),
+            Self::Amd => amd(lower_adjacency(a)),
+        }
+    }
+}
+
+/// The adjacency lists of the undirected graph of the symmetric matrix whose
+/// lower triangle is stored in `a` (diagonal entries are not edges).
+pub(crate) fn lower_adjacency(a: &CscMatrix<f64>) -> Vec<Vec<usize>> {
+    let n = a.ncols();
+    let offsets = a.col_offsets();
+    let rows = a.row_indices();
+    let mut count = vec![0usize; n];
+    for j in 0..n {
+        for &i in &rows[offsets[j]..offsets[j + 1]] {
+            if i > j {
+                count[i] += 1;
+                count[j] += 1;
+            }
+        }
+    }
+    let mut adj: Vec<Vec<usize>> = count.iter().map(|&c| Vec::with_capacity(c)).collect();
+    for j in 0..n {
+        for &i in &rows[offsets[j]..offsets[j + 1]] {
+            if i > j {
+                adj[i].push(j);
+                adj[j].push(i);
+            }
+        }
+    }
+    adj
+}
+
+/// Role of a node of the quotient graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum State {
+    /// A principal (super)variable that has not been eliminated.
+    Variable,
+    /// An eliminated pivot whose clique is still alive.
+    Element,
+    /// An element that was absorbed into a later element.
+    Absorbed,
+    /// A variable that was merged into another supervariable, or mass
+    /// eliminated together with a pivot; see `Amd::representative`.
+    Merged,
+    /// A dense variable, removed from the graph and ordered last.
+    Dense,
+}
+
+/// Working state of the approximate minimum degree algorithm.
+#[derive(Debug)]
+struct Amd {
+    /// Number of variables taking part (dense ones excluded).
+    n_active: usize,
+    state: Vec<State>,
+    /// Weight of a supervariable (number of original variables in it); for
+    /// an element, the number of variables eliminated by its pivot step.
+    nv: Vec<usize>,
+    /// `Aᵢ` for a variable, `Lₑ` for an element (may contain stale entries,
+    /// pruned lazily).
+    adj: Vec<Vec<usize>>,
+    /// `Eᵢ` for a variable.
+    elems: Vec<Vec<usize>>,
+    /// Approximate external degree for a variable, weighted `|Lₑ|` for an
+    /// element.
+    degree: Vec<usize>,
+    /// `w[e] - wflg` is `|Lₑ \ Lₚ|` during a pivot step when `w[e] >= wflg`.
+    w: Vec<usize>,
+    wflg: usize,
+    /// Generic stamp array (membership in `Lₚ`, supervariable comparison).
+    mark: Vec<usize>,
+    stamp: usize,
+    /// Per-variable hash of its lists, for supervariable detection.
+    hash: Vec<usize>,
+    /// Degree lists: `head[d]` is the first variable of approximate degree
+    /// `d`, `next`/`prev` link the list.
+    head: Vec<usize>,
+    next: Vec<usize>,
+    prev: Vec<usize>,
+    mindeg: usize,
+    /// For a `Merged` variable, the supervariable or pivot it went into.
+    representative: Vec<usize>,
+    /// Pivots in elimination order.
+    pivots: Vec<usize>,
+    /// Number of original variables eliminated so far.
+    nel: usize,
+}
+
+/// Approximate minimum degree ordering of the graph given by symmetric
+/// adjacency lists (no self loops, no duplicates). Returns `perm[new] = old`.
+pub(crate) fn amd(mut adj: Vec<Vec<usize>>) -> Vec<usize> {
+    let n = adj.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    // Dense rows: SuiteSparse's rule of thumb, 10 √n but at least 16.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let dense = ((10.0 * (n as f64).sqrt()) as usize).max(16);
+    let mut state = vec![State::Variable; n];
+    let mut n_dense = 0;
+    for i in 0..n {
+        if adj[i].len() > dense {
+            state[i] = State::Dense;
+            n_dense += 1;
+        }
+    }
+    if n_dense > 0 {
+        for list in &mut adj {
+            list.retain(|&j| state[j] != State::Dense);
+        }
+        for i in 0..n {
+            if state[i] == State::Dense {
+                adj[i] = Vec::new();
+            }
+        }
+    }
+    let degree: Vec<usize> = adj.iter().map(Vec::len).collect();
+    let mut amd = Amd {
+        n_active: n - n_dense,
+        state,
+        nv: vec![1; n],
+        adj,
+        elems: vec![Vec::new(); n],
+        degree,
+        w: vec![0; n],
+        wflg: 1,
+        mark: vec![0; n],
+        stamp: 0,
+        hash: vec![0; n],
+        head: vec![NONE; n + 1],
+        next: vec![NONE; n],
+        prev: vec![NONE; n],
+        mindeg: 0,
+        representative: vec![NONE; n],
+        pivots: Vec::with_capacity(n),
+        nel: 0,
+    };
+    // Insert in decreasing index order so that, among equal degrees, low
+    // indices come out first (the lists are LIFO).
+    for i in (0..n).rev() {
+        if amd.state[i] == State::Variable {
+            amd.insert(i);
+        }
+    }
+    amd.mindeg = 0;
+    let mut lp = Vec::new();
+    let mut keys = Vec::new();
+    while amd.nel < amd.n_active {
+        let p = amd.select_pivot();
+        amd.eliminate(p, &mut lp, &mut keys);
+    }
+    amd.into_permutation()
+}
+
+impl Amd {
+    fn insert(&mut self, i: usize) {
+        let d = self.degree[i];
+        let h = self.head[d];
+        self.next[i] = h;
+        self.prev[i] = NONE;
+        if h != NONE {
+            self.prev[h] = i;
+        }
+        self.head[d] = i;
+        self.mindeg = self.mindeg.min(d);
+    }
+
+    fn remove(&mut self, i: usize) {
+        let (p, nx) = (self.prev[i], self.next[i]);
+        if nx != NONE {
+            self.prev[nx] = p;
+        }
+        if p == NONE {
+            self.head[self.degree[i]] = nx;
+        } else {
+            self.next[p] = nx;
+        }
+    }
+
+    fn select_pivot(&mut self) -> usize {
+        while self.head[self.mindeg] == NONE {
+            self.mindeg += 1;
+        }
+        let p = self.head[self.mindeg];
+        self.remove(p);
+        p
+    }
+
+    fn new_stamp(&mut self) -> usize {
+        if self.stamp == usize::MAX {
+            self.mark.fill(0);
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+        self.stamp
+    }
+
+    /// Eliminate the supervariable `p`; `lp` and `keys` are reusable buffers.
+    fn eliminate(&mut self, p: usize, lp: &mut Vec<usize>, keys: &mut Vec<(usize, usize)>) {
+        let n = self.state.len();
+        let mut nvpiv = self.nv[p];
+        self.nel += nvpiv;
+
+        // --- 1. Form the new element Lₚ = (Aₚ ∪ ⋃_{e∈Eₚ} Lₑ) \ p and absorb
+        // the elements of Eₚ into it.
+        let stamp = self.new_stamp();
+        self.mark[p] = stamp;
+        lp.clear();
+        let mut a_p = std::mem::take(&mut self.adj[p]);
+        for &j in &a_p {
+            if self.state[j] == State::Variable && self.mark[j] != stamp {
+                self.mark[j] = stamp;
+                lp.push(j);
+            }
+        }
+        let e_p = std::mem::take(&mut self.elems[p]);
+        for &e in &e_p {
+            if self.state[e] != State::Element {
+                continue;
+            }
+            for &j in &self.adj[e] {
+                if self.state[j] == State::Variable && self.mark[j] != stamp {
+                    self.mark[j] = stamp;
+                    lp.push(j);
+                }
+            }
+            self.absorb(e);
+        }
+        drop(e_p);
+        self.state[p] = State::Element;
+        let mut degme = 0;
+        for &i in lp.iter() {
+            degme += self.nv[i];
+            self.remove(i);
+        }
+
+        // --- 2. |Lₑ \ Lₚ| for every element e ≠ p adjacent to Lₚ:
+        // start from |Lₑ| and subtract the weight of each i ∈ Lₑ ∩ Lₚ.
+        if self.wflg > usize::MAX - 2 * (n + 1) {
+            for (w, s) in self.w.iter_mut().zip(&self.state) {
+                if *s == State::Element {
+                    *w = 0;
+                }
+            }
+            self.wflg = 1;
+        }
+        let wflg = self.wflg;
+        for &i in lp.iter() {
+            let nvi = self.nv[i];
+            for &e in &self.elems[i] {
+                if self.state[e] == State::Element {
+                    if self.w[e] < wflg {
+                        self.w[e] = self.degree[e] + wflg;
+                    }
+                    debug_assert!(self.w[e] >= wflg + nvi);
+                    self.w[e] -= nvi;
+                }
+            }
+        }
+
+        // --- 3. Prune the lists of every i ∈ Lₚ, bound its degree, detect
+        // aggressive absorption and mass elimination.
+        for slot in lp.iter_mut() {
+            let i = *slot;
+            let mut deg = 0;
+            let mut hash = 0usize;
+            let mut ei = std::mem::take(&mut self.elems[i]);
+            let mut keep = 0;
+            for t in 0..ei.len() {
+                let e = ei[t];
+                if self.state[e] != State::Element {
+                    continue;
+                }
+                let outside = self.w[e] - wflg;
+                if outside == 0 {
+                    // Lₑ ⊆ Lₚ: e is redundant.
+                    self.absorb(e);
+                } else {
+                    deg += outside;
+                    hash = hash.wrapping_add(e);
+                    ei[keep] = e;
+                    keep += 1;
+                }
+            }
+            ei.truncate(keep);
+            let mut ai = std::mem::take(&mut self.adj[i]);
+            ai.retain(|&j| {
+                // Variables in Lₚ are now reached through the element p.
+                let live = self.state[j] == State::Variable && self.mark[j] != stamp;
+                if live {
+                    deg += self.nv[j];
+                    hash = hash.wrapping_add(j);
+                }
+                live
+            });
+            if ei.is_empty() && ai.is_empty() {
+                // Only adjacent to p: eliminate i together with p.
+                self.state[i] = State::Merged;
+                self.representative[i] = p;
+                nvpiv += self.nv[i];
+                degme -= self.nv[i];
+                self.nel += self.nv[i];
+                self.nv[i] = 0;
+                *slot = NONE;
+            } else {
+                ei.push(p);
+                self.elems[i] = ei;
+                self.adj[i] = ai;
+                self.degree[i] = self.degree[i].min(deg);
+                self.hash[i] = hash.wrapping_add(p);
+            }
+        }
+        lp.retain(|&i| i != NONE);
+
+        // --- 4. Supervariable detection: variables of Lₚ with equal hash
+        // are compared list by list; identical ones are merged.
+        keys.clear();
+        keys.extend(lp.iter().map(|&i| (self.hash[i], i)));
+        keys.sort_unstable();
+        let mut start = 0;
+        while start < keys.len() {
+            let mut end = start + 1;
+            while end < keys.len() && keys[end].0 == keys[start].0 {
+                end += 1;
+            }
+            for s in start..end.saturating_sub(1) {
+                let i = keys[s].1;
+                if self.state[i] != State::Variable {
+                    continue;
+                }
+                let mut marked = None;
+                for &(_, j) in &keys[s + 1..end] {
+                    if self.state[j] != State::Variable
+                        || self.adj[i].len() != self.adj[j].len()
+                        || self.elems[i].len() != self.elems[j].len()
+                    {
+                        continue;
+                    }
+                    let m = match marked {
+                        Some(m) => m,
+                        None => {
+                            let m = self.new_stamp();
+                            for &x in self.adj[i].iter().chain(&self.elems[i]) {
+                                self.mark[x] = m;
+                            }
+                            marked = Some(m);
+                            m
+                        }
+                    };
+                    let same = self.adj[j]
+                        .iter()
+                        .chain(&self.elems[j])
+                        .all(|&x| self.mark[x] == m);
+                    if same {
+                        self.nv[i] += self.nv[j];
+                        self.nv[j] = 0;
+                        self.state[j] = State::Merged;
+                        self.representative[j] = i;
+                        self.adj[j] = Vec::new();
+                        self.elems[j] = Vec::new();
+                    }
+                }
+            }
+            start = end;
+        }
+        lp.retain(|&i| self.state[i] == State::Variable);
+
+        // --- 5. Final approximate degrees; put the variables back into the
+        // degree lists and store the element.
+        let remaining = self.n_active - self.nel;
+        for &i in lp.iter() {
+            let nvi = self.nv[i];
+            let d = (self.degree[i] + degme - nvi).min(remaining - nvi);
+            self.degree[i] = d;
+            self.insert(i);
+        }
+        a_p.clear();
+        a_p.extend_from_slice(lp);
+        self.adj[p] = a_p;
+        self.degree[p] = degme;
+        self.nv[p] = nvpiv;
+        self.wflg += n + 1;
+        self.pivots.push(p);
+    }
+
+    fn absorb(&mut self, e: usize) {
+        self.state[e] = State::Absorbed;
+        self.adj[e] = Vec::new();
+    }
+
+    /// The pivot that finally eliminated the merged variable `j`.
+    fn root(&mut self, j: usize) -> usize {
+        let mut r = j;
+        while self.state[r] == State::Merged {
+            r = self.representative[r];
+        }
+        // Path compression.
+        let mut k = j;
+        while self.state[k] == State::Merged && self.representative[k] != r {
+            let up = self.representative[k];
+            self.representative[k] = r;
+            k = up;
+        }
+        r
+    }
+
+    fn into_permutation(mut self) -> Vec<usize> {
+        let n = self.state.len();
+        // Group merged variables under their pivot (counting sort).
+        let mut owner = vec![NONE; n];
+        let mut count = vec![0usize; n + 1];
+        for j in 0..n {
+            if self.state[j] == State::Merged {
+                let r = self.root(j);
+                owner[j] = r;
+                count[r + 1] += 1;
+            }
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut members = vec![0; count[n]];
+        let mut fill = count.clone();
+        for j in 0..n {
+            if owner[j] != NONE {
+                members[fill[owner[j]]] = j;
+                fill[owner[j]] += 1;
+            }
+        }
+        let mut perm = Vec::with_capacity(n);
+        for &p in &self.pivots {
+            perm.push(p);
+            perm.extend_from_slice(&members[count[p]..count[p + 1]]);
+        }
+        perm.extend((0..n).filter(|&i| self.state[i] == State::Dense));
+        debug_assert_eq!(perm.len(), n);
+        perm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::SymbolicCholesky;
+    use crate::sparse::test_util::{SplitMix, grid_laplacian, symmetric};
+    use proptest::prelude::*;
+
+    fn is_permutation(perm: &[usize], n: usize) -> bool {
+        let mut seen = vec![false; n];
+        perm.len() == n
+            && perm
+                .iter()
+                .all(|&p| p < n && !std::mem::replace(&mut seen[p], true))
+    }
+
+    fn nnz_l(a: &CscMatrix<f64>, ordering: Ordering) -> usize {
+        SymbolicCholesky::new(a, ordering)
+            .expect("square matrix")
+            .nnz_l()
+    }
+
+    #[test]
+    fn amd_beats_natural_order_on_grid_laplacians() {
+        for (k, min_ratio) in [(100, 5.0), (300, 8.0)] {
+            let a = grid_laplacian(k, k, 0.0);
+            let natural = nnz_l(&a, Ordering::Natural);
+            let amd = nnz_l(&a, Ordering::Amd);
+            eprintln!("{k}x{k} grid: nnz(L) natural = {natural}, AMD = {amd}");
+            #[allow(clippy::cast_precision_loss)]
+            let ratio = natural as f64 / amd as f64;
+            assert!(
+                ratio >= min_ratio,
+                "{k}x{k}: AMD gives {amd}, natural {natural} (ratio {ratio:.2} < {min_ratio})"
+            );
+        }
+    }
+
+    #[test]
+    fn amd_is_no_worse_than_a_reference_bound_on_a_100_grid() {
+        // SuiteSparse AMD gives nnz(L) = 206 332 (diagonal included) on
+        // this matrix (measured with SuiteSparse's `amd_order`, default
+        // parameters). A broken degree update, absorption or supervariable
+        // detection easily costs 20 % or more.
+        let a = grid_laplacian(100, 100, 0.0);
+        let amd = nnz_l(&a, Ordering::Amd);
+        assert!(amd < 216_000, "nnz(L) = {amd}");
+    }
+
+    #[test]
+    fn tree_and_path_graphs_get_no_fill() {
+        // A path ordered badly (middle first would fill) and a star: minimum
+        // degree eliminates leaves first, so nnz(L) = n + edges exactly.
+        let n = 50;
+        let path: Vec<_> = (0..n)
+            .map(|i| (i, i, 2.0))
+            .chain((1..n).map(|i| (i, i - 1, -1.0)))
+            .collect();
+        let a = symmetric(n, &path, false);
+        assert_eq!(nnz_l(&a, Ordering::Amd), 2 * n - 1);
+        let star: Vec<_> = (0..n)
+            .map(|i| (i, i, 2.0))
+            .chain((1..n).map(|i| (i, 0, -1.0)))
+            .collect();
+        let a = symmetric(n, &star, false);
+        assert_eq!(nnz_l(&a, Ordering::Amd), 2 * n - 1);
+        // Natural order on the star eliminates the hub first: a dense factor.
+        assert_eq!(nnz_l(&a, Ordering::Natural), n * (n + 1) / 2);
+    }
+
+    #[test]
+    fn dense_rows_are_ordered_last() {
+        // Arrow matrix with a hub of degree n - 1 > max(16, 10 sqrt n), and a
+        // sparse path among the other vertices.
+        let n = 400;
+        let mut t: Vec<_> = (0..n).map(|i| (i, i, 4.0)).collect();
+        t.extend((2..n).map(|i| (i, i - 1, -1.0)));
+        t.extend((1..n).map(|i| (i, 0, -1.0)));
+        let a = symmetric(n, &t, true);
+        let perm = Ordering::Amd.compute(&a);
+        assert!(is_permutation(&perm, n));
+        assert_eq!(perm[n - 1], 0, "the dense hub goes last");
+        // Path plus hub last: every column gets the hub and its successor.
+        let s = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
+        assert_eq!(s.nnz_l(), n + (n - 2) + (n - 1));
+    }
+
+    #[test]
+    fn empty_and_edgeless_graphs() {
+        assert!(amd(Vec::new()).is_empty());
+        let perm = amd(vec![Vec::new(); 7]);
+        assert!(is_permutation(&perm, 7));
+    }
+
+    fn random_pattern(n: usize, density: f64, seed: u64) -> CscMatrix<f64> {
+        let mut rng = SplitMix(seed);
+        let mut t: Vec<_> = (0..n).map(|i| (i, i, 1.0)).collect();
+        for j in 0..n {
+            for i in j + 1..n {
+                if rng.unit() < density {
+                    t.push((i, j, 1.0));
+                }
+            }
+        }
+        // A few dense-ish hubs now and then.
+        if n > 20 && seed % 3 == 0 {
+            for i in 1..n {
+                if rng.unit() < 0.9 {
+                    t.push((i, 0, 1.0));
+                }
+            }
+        }
+        symmetric(n, &t, seed % 2 == 0)
+    }
+
+    proptest! {
+        #[test]
+        fn amd_returns_a_valid_permutation(
+            n in 0usize..120,
+            density in 0.0f64..0.4,
+            seed in any::<u64>(),
+        ) {
+            let a = random_pattern(n, density, seed);
+            let perm = Ordering::Amd.compute(&a);
+            prop_assert!(is_permutation(&perm, n), "{perm:?}");
+            let natural = Ordering::Natural.compute(&a);
+            prop_assert_eq!(natural, (0..n).collect::<Vec<_>>());
+            // With the post-order of the symbolic analysis as well.
+            let s = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
+            prop_assert!(is_permutation(s.permutation(), n));
+            for (new, &old) in s.permutation().iter().enumerate() {
+                prop_assert_eq!(s.inverse_permutation()[old], new);
+            }
+        }
+
+        #[test]
+        fn amd_fill_is_not_worse_than_a_dense_factor(
+            n in 1usize..80,
+            density in 0.0f64..0.3,
+            seed in any::<u64>(),
+        ) {
+            let a = random_pattern(n, density, seed);
+            let amd = nnz_l(&a, Ordering::Amd);
+            // L contains the pattern of A and fits in a dense triangle.
+            let lower_off = a.triplet_iter().filter(|&(i, j, _)| i > j).count();
+            prop_assert!(amd <= n * (n + 1) / 2);
+            prop_assert!(amd >= n + lower_off);
+        }
+    }
+}
