@@ -26,9 +26,7 @@ use crate::topology::Edge;
 /// The precomputed fit of one edge.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct EdgeFit {
-    /// `N_k = [i, j, l, r]`; only the first `len` entries are used.
-    pub neighbours: [u32; 4],
-    /// 3 on the boundary, 4 inside.
+    /// Size of `N_k`: 3 on the boundary, 4 inside.
     pub len: usize,
     /// `P_k`: row 0 gives `c`, row 1 gives `s`, from the interleaved
     /// coordinates `(x_0, y_0, x_1, y_1, ...)` of the deformed neighbourhood.
@@ -80,9 +78,7 @@ impl EdgeFit {
             p[1][2 * n + 1] = py[1];
         }
         let [i, j] = edge.ends();
-        let mut neighbours = [0; 4];
-        neighbours[..len].copy_from_slice(neighbourhood);
-        Self { neighbours, len, p, rest_edge: rest[j as usize] - rest[i as usize] }
+        Self { len, p, rest_edge: rest[j as usize] - rest[i as usize] }
     }
 
     /// `(c, s)` of the similarity that best fits the deformed neighbourhood;
@@ -128,7 +124,7 @@ mod tests {
                 .iter()
                 .map(|v| DVec2::new(c * v.x + s * v.y, -s * v.x + c * v.y) + DVec2::new(3.0, -2.0) + offset)
                 .collect();
-            let (fc, fs) = fit.similarity(|n| deformed[fit.neighbours[n] as usize]);
+            let (fc, fs) = fit.similarity(|n| deformed[n]);
             assert!((fc - c).abs() < 1e-9 && (fs - s).abs() < 1e-9, "{fc} {fs}");
         }
         // Same result when the rest neighbourhood is far from the origin.
