@@ -1,0 +1,90 @@
+//! Runs the `arap` binary on good and bad files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn arap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().expect("run arap")
+}
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("arap-cli-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn read_vertices(text: &str) -> Vec<[f64; 2]> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let mut w = l.split_whitespace().map(|x| x.parse::<f64>().unwrap());
+            [w.next().unwrap(), w.next().unwrap()]
+        })
+        .collect()
+}
+
+#[test]
+fn deforms_every_bundled_asset_and_keeps_the_faces() {
+    let dir = temp_dir("assets");
+    for name in ["figure", "annulus", "bar"] {
+        let mesh = assets().join(format!("{name}.obj"));
+        let handles = assets().join(format!("{name}.handles.json"));
+        let out = dir.join(format!("{name}.obj"));
+        let result = arap(&["deform", mesh.to_str().unwrap(), "--handles", handles.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        assert!(result.status.success(), "{name}: {}", String::from_utf8_lossy(&result.stderr));
+        let input = std::fs::read_to_string(&mesh).unwrap();
+        let output = std::fs::read_to_string(&out).unwrap();
+        let faces = |t: &str| t.lines().filter(|l| l.starts_with("f ")).map(str::to_owned).collect::<Vec<_>>();
+        assert_eq!(faces(&input), faces(&output), "{name}: faces changed");
+        let (before, after) = (read_vertices(&input), read_vertices(&output));
+        assert_eq!(before.len(), after.len());
+        let moved = before.iter().zip(&after).filter(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-3).count();
+        assert!(moved > before.len() / 4, "{name}: only {moved} vertices moved");
+    }
+}
+
+/// Each case: file name, mesh text, handles text, and a word the message must contain.
+const BAD_CASES: &[(&str, &str, &str, &str)] = &[
+    ("empty.obj", "", r#"{"handles": []}"#, "no triangles"),
+    ("garbage.obj", "\u{0}\u{1}\u{2}garbage", r#"{"handles": []}"#, "not a text file"),
+    ("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", r#"{"handles": []}"#, "line 2"),
+    ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", r#"{"handles": []}"#, "only 3"),
+    ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", r#"{"handles": []}"#, "no triangles"),
+    ("ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", r#"{"handles": [{"vertex": 7, "position": [0, 0]}]}"#, "vertex 7"),
+    ("ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "{not json", "handles JSON"),
+];
+
+#[test]
+fn bad_input_exits_non_zero_with_one_line_naming_the_file() {
+    let dir = temp_dir("bad");
+    for (i, (name, mesh, handles, expected)) in BAD_CASES.iter().enumerate() {
+        let mesh_path = dir.join(format!("{i}-{name}"));
+        let handles_path = dir.join(format!("{i}-handles.json"));
+        std::fs::write(&mesh_path, mesh).unwrap();
+        std::fs::write(&handles_path, handles).unwrap();
+        let out = dir.join("out.obj");
+        let result = arap(&[
+            "deform",
+            mesh_path.to_str().unwrap(),
+            "--handles",
+            handles_path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{name}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+        let named = if expected.contains("JSON") || expected.contains("vertex 7") { &handles_path } else { &mesh_path };
+        assert!(stderr.contains(named.file_name().unwrap().to_str().unwrap()), "{name}: {stderr}");
+    }
+    let missing = arap(&["deform", "/nonexistent/mesh.obj", "--handles", "x.json", "-o", "y.obj"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/mesh.obj"));
+    assert_eq!(arap(&["deform"]).status.code(), Some(2), "usage errors exit 2");
+}
