@@ -2,6 +2,7 @@
 //! two energies of `shared/METHOD.md`, built here from the formulas (own edge
 //! enumeration, `G_k` from absolute rest coordinates, dense normal equations),
 //! sharing nothing with the solver's assembly.
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 mod common;
 
@@ -147,11 +148,11 @@ fn check(mesh: Mesh, handles: Vec<Handle>, targets: Vec<DVec2>) {
 fn bar_with_vertex_handles() {
     let mesh = shapes::bar(3.0, 1.0, 6, 2).unwrap();
     let p = mesh.positions();
-    check(mesh.clone(), vec![Handle::Vertex(0), Handle::Vertex(6), Handle::Vertex(20)], vec![
-        p[0],
-        p[6] + DVec2::new(0.5, 1.5),
-        p[20] + DVec2::new(-0.3, 0.2),
-    ]);
+    check(
+        mesh.clone(),
+        vec![Handle::Vertex(0), Handle::Vertex(6), Handle::Vertex(20)],
+        vec![p[0], p[6] + DVec2::new(0.5, 1.5), p[20] + DVec2::new(-0.3, 0.2)],
+    );
 }
 
 #[test]

@@ -1,4 +1,5 @@
 //! Runs the `arap` binary on good and bad files.
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -34,7 +35,14 @@ fn deforms_every_bundled_asset_and_keeps_the_faces() {
         let mesh = assets().join(format!("{name}.obj"));
         let handles = assets().join(format!("{name}.handles.json"));
         let out = dir.join(format!("{name}.obj"));
-        let result = arap(&["deform", mesh.to_str().unwrap(), "--handles", handles.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        let result = arap(&[
+            "deform",
+            mesh.to_str().unwrap(),
+            "--handles",
+            handles.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
         assert!(result.status.success(), "{name}: {}", String::from_utf8_lossy(&result.stderr));
         let input = std::fs::read_to_string(&mesh).unwrap();
         let output = std::fs::read_to_string(&out).unwrap();
@@ -54,7 +62,12 @@ const BAD_CASES: &[(&str, &str, &str, &str)] = &[
     ("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", r#"{"handles": []}"#, "line 2"),
     ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", r#"{"handles": []}"#, "only 3"),
     ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", r#"{"handles": []}"#, "no triangles"),
-    ("ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", r#"{"handles": [{"vertex": 7, "position": [0, 0]}]}"#, "vertex 7"),
+    (
+        "ok.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        r#"{"handles": [{"vertex": 7, "position": [0, 0]}]}"#,
+        "vertex 7",
+    ),
     ("ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "{not json", "handles JSON"),
 ];
 

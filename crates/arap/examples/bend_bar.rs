@@ -9,12 +9,8 @@ fn main() -> Result<(), arap::Error> {
     let mesh = shapes::bar(4.0, 1.0, 16, 4)?;
     let columns = 17;
     // Pin both corners of the left end; drag both corners of the right end.
-    let handles = [
-        Handle::Vertex(0),
-        Handle::Vertex(4 * columns),
-        Handle::Vertex(16),
-        Handle::Vertex(4 * columns + 16),
-    ];
+    let handles =
+        [Handle::Vertex(0), Handle::Vertex(4 * columns), Handle::Vertex(16), Handle::Vertex(4 * columns + 16)];
     let mut deformer = Deformer::new(mesh, DeformOptions::default())?;
     deformer.set_handles(&handles)?;
 

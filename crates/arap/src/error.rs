@@ -123,10 +123,9 @@ impl fmt::Display for Error {
             Self::NonFiniteVertex { vertex } => {
                 write!(f, "vertex {vertex} has a NaN, infinite or too large coordinate")
             }
-            Self::IndexOutOfRange { triangle, index, vertex_count } => write!(
-                f,
-                "triangle {triangle} refers to vertex {index}, but the mesh has only {vertex_count} vertices"
-            ),
+            Self::IndexOutOfRange { triangle, index, vertex_count } => {
+                write!(f, "triangle {triangle} refers to vertex {index}, but the mesh has only {vertex_count} vertices")
+            }
             Self::RepeatedVertex { triangle } => {
                 write!(f, "triangle {triangle} uses the same vertex twice")
             }
@@ -140,22 +139,19 @@ impl fmt::Display for Error {
                 f,
                 "the edge between vertices {a} and {b} is shared by {triangles} triangles (at most 2 allowed)"
             ),
-            Self::HandleVertexOutOfRange { handle, vertex, vertex_count } => write!(
-                f,
-                "handle {handle} is on vertex {vertex}, but the mesh has only {vertex_count} vertices"
-            ),
-            Self::HandleTriangleOutOfRange { handle, triangle, triangle_count } => write!(
-                f,
-                "handle {handle} is in triangle {triangle}, but the mesh has only {triangle_count} triangles"
-            ),
+            Self::HandleVertexOutOfRange { handle, vertex, vertex_count } => {
+                write!(f, "handle {handle} is on vertex {vertex}, but the mesh has only {vertex_count} vertices")
+            }
+            Self::HandleTriangleOutOfRange { handle, triangle, triangle_count } => {
+                write!(f, "handle {handle} is in triangle {triangle}, but the mesh has only {triangle_count} triangles")
+            }
             Self::BadBarycentric { handle, bary } => write!(
                 f,
                 "handle {handle} has barycentric weights {bary:?}; they must be finite, non-negative and sum to 1"
             ),
-            Self::TargetCount { expected, got } => write!(
-                f,
-                "got {got} handle targets, but {expected} handles are set (one target per handle)"
-            ),
+            Self::TargetCount { expected, got } => {
+                write!(f, "got {got} handle targets, but {expected} handles are set (one target per handle)")
+            }
             Self::NonFiniteTarget { handle } => {
                 write!(f, "the target of handle {handle} is NaN or infinite")
             }

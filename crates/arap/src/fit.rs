@@ -145,10 +145,7 @@ mod tests {
         let rotated: Vec<DVec2> = rest.iter().map(|v| DVec2::from_angle(angle).rotate(*v)).collect();
         let map = fit.edge_map();
         let flat: Vec<f64> = rotated.iter().flat_map(|v| [v.x, v.y]).collect();
-        let te = DVec2::new(
-            (0..6).map(|c| map[0][c] * flat[c]).sum(),
-            (0..6).map(|c| map[1][c] * flat[c]).sum(),
-        );
+        let te = DVec2::new((0..6).map(|c| map[0][c] * flat[c]).sum(), (0..6).map(|c| map[1][c] * flat[c]).sum());
         assert!(te.distance(rotated[1] - rotated[0]) < 1e-12);
     }
 }

@@ -88,8 +88,8 @@ impl Handle {
                     });
                 };
                 let sum: f64 = bary.iter().sum();
-                let valid = bary.iter().all(|b| b.is_finite() && *b >= -BARY_TOLERANCE)
-                    && (sum - 1.0).abs() <= BARY_TOLERANCE;
+                let valid =
+                    bary.iter().all(|b| b.is_finite() && *b >= -BARY_TOLERANCE) && (sum - 1.0).abs() <= BARY_TOLERANCE;
                 if !valid {
                     return Err(Error::BadBarycentric { handle: index, bary });
                 }

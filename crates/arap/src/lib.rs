@@ -64,8 +64,8 @@ mod handle;
 #[cfg(any(feature = "obj", feature = "json"))]
 pub mod io;
 mod mesh;
-pub mod sparse;
 pub mod shapes;
+pub mod sparse;
 pub mod topology;
 
 pub use deformer::{DeformOptions, Deformer, MAX_HANDLES};

@@ -52,11 +52,7 @@ impl Mesh {
             return Err(Error::TooLarge { what: "vertices", count: positions.len(), limit: MAX_VERTICES });
         }
         if triangles.len() > MAX_TRIANGLES {
-            return Err(Error::TooLarge {
-                what: "triangles",
-                count: triangles.len(),
-                limit: MAX_TRIANGLES,
-            });
+            return Err(Error::TooLarge { what: "triangles", count: triangles.len(), limit: MAX_TRIANGLES });
         }
         if triangles.is_empty() {
             return Err(Error::NoTriangles);
@@ -80,9 +76,9 @@ impl Mesh {
             }
             let (pa, pb, pc) = (positions[a as usize], positions[b as usize], positions[c as usize]);
             let twice_area = (pb - pa).perp_dot(pc - pa);
-            let longest =
-                (pb - pa).length_squared().max((pc - pb).length_squared()).max((pa - pc).length_squared());
-            if !(twice_area.abs() > DEGENERATE_RATIO * longest) {
+            let longest = (pb - pa).length_squared().max((pc - pb).length_squared()).max((pa - pc).length_squared());
+            // Written so that a NaN area (impossible after the checks above) is refused too.
+            if twice_area.abs().partial_cmp(&(DEGENERATE_RATIO * longest)) != Some(std::cmp::Ordering::Greater) {
                 return Err(Error::DegenerateTriangle { triangle: t });
             }
             if twice_area < 0.0 {
@@ -255,10 +251,7 @@ mod tests {
         assert_eq!(Mesh::new(p.clone(), vec![[0, 1, 1]]).unwrap_err(), Error::RepeatedVertex { triangle: 0 });
         let mut line = p.clone();
         line[2] = DVec2::new(2.0, 0.0);
-        assert_eq!(
-            Mesh::new(line, vec![[0, 2, 3], [0, 1, 2]]).unwrap_err(),
-            Error::DegenerateTriangle { triangle: 1 }
-        );
+        assert_eq!(Mesh::new(line, vec![[0, 2, 3], [0, 1, 2]]).unwrap_err(), Error::DegenerateTriangle { triangle: 1 });
         assert_eq!(
             Mesh::new(p.clone(), vec![[0, 1, 2], [0, 2, 3], [2, 0, 1]]).unwrap_err(),
             Error::DuplicateTriangle { triangle: 2, first: 0 }

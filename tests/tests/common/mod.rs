@@ -1,5 +1,5 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh, shapes};
 
@@ -21,9 +21,8 @@ pub fn map_mesh(mesh: &Mesh, f: impl Fn(DVec2) -> DVec2) -> Mesh {
 /// Three or more vertex handles spread over the mesh (extreme vertices).
 pub fn spread_handles(mesh: &Mesh) -> Vec<Handle> {
     let p = mesh.positions();
-    let pick = |key: &dyn Fn(DVec2) -> f64| {
-        (0..p.len()).max_by(|&a, &b| key(p[a]).total_cmp(&key(p[b]))).unwrap() as u32
-    };
+    let pick =
+        |key: &dyn Fn(DVec2) -> f64| (0..p.len()).max_by(|&a, &b| key(p[a]).total_cmp(&key(p[b]))).unwrap() as u32;
     let mut handles = vec![
         Handle::Vertex(pick(&|q| -q.x)),
         Handle::Vertex(pick(&|q| q.x)),

@@ -64,10 +64,9 @@ pub fn parse_handles(json: &str) -> Result<Vec<HandleTarget>, Error> {
 
 /// Checks one parsed handle object.
 fn entry_to_target(index: usize, entry: Entry) -> Result<HandleTarget, Error> {
-    let bad = |message: String| Error::Parse { format: FORMAT, line: None, message: format!("handle {index}: {message}") };
-    let to_u32 = |value: u64, what: &str| {
-        u32::try_from(value).map_err(|_| bad(format!("{what} {value} is too large")))
-    };
+    let bad =
+        |message: String| Error::Parse { format: FORMAT, line: None, message: format!("handle {index}: {message}") };
+    let to_u32 = |value: u64, what: &str| u32::try_from(value).map_err(|_| bad(format!("{what} {value} is too large")));
     let handle = match (entry.vertex, entry.triangle, entry.bary) {
         (Some(v), None, None) => Handle::Vertex(to_u32(v, "vertex")?),
         (None, Some(t), Some(bary)) => Handle::Point { triangle: to_u32(t, "triangle")?, bary },

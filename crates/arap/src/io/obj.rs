@@ -45,23 +45,24 @@ impl ObjMesh {
     /// # Errors
     /// [`Error::Parse`] when `texcoords` is given but not one per vertex.
     pub fn from_mesh(mesh: Mesh, texcoords: Option<Vec<DVec2>>) -> Result<Self, Error> {
-        if let Some(uv) = &texcoords {
-            if uv.len() != mesh.vertex_count() {
-                return Err(Error::Parse {
-                    format: FORMAT,
-                    line: None,
-                    message: format!("{} texture coordinates for {} vertices", uv.len(), mesh.vertex_count()),
-                });
-            }
+        if let Some(uv) = texcoords.as_ref().filter(|uv| uv.len() != mesh.vertex_count()) {
+            return Err(Error::Parse {
+                format: FORMAT,
+                line: None,
+                message: format!("{} texture coordinates for {} vertices", uv.len(), mesh.vertex_count()),
+            });
         }
         let with_uv = texcoords.is_some();
-        let faces = mesh
-            .triangles()
-            .iter()
-            .map(|tri| tri.iter().map(|&v| (v, with_uv.then_some(v))).collect())
-            .collect();
+        let faces =
+            mesh.triangles().iter().map(|tri| tri.iter().map(|&v| (v, with_uv.then_some(v))).collect()).collect();
         let texcoord_triangles = with_uv.then(|| mesh.triangles().to_vec());
-        Ok(Self { mesh, texcoords: texcoords.unwrap_or_default(), texcoord_triangles, material_libs: Vec::new(), faces })
+        Ok(Self {
+            mesh,
+            texcoords: texcoords.unwrap_or_default(),
+            texcoord_triangles,
+            material_libs: Vec::new(),
+            faces,
+        })
     }
 }
 
@@ -73,9 +74,8 @@ impl ObjMesh {
 /// [`MAX_VERTICES`] or [`MAX_TRIANGLES`] (checked before the bulk of the
 /// allocation); any [`Mesh::new`] error for the geometry.
 pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        parse_error(None, format!("not a text file (invalid UTF-8 at byte {})", e.valid_up_to()))
-    })?;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| parse_error(None, format!("not a text file (invalid UTF-8 at byte {})", e.valid_up_to())))?;
     if let Some(at) = text.find('\0') {
         return Err(parse_error(None, format!("not a text file (binary data at byte {at})")));
     }
@@ -115,7 +115,10 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
                 if values.len() < 2 || values.len() > 7 {
                     return Err(parse_error(
                         Some(number),
-                        format!("a vertex needs 2 or 3 coordinates (optionally w or r g b), found {} numbers", values.len()),
+                        format!(
+                            "a vertex needs 2 or 3 coordinates (optionally w or r g b), found {} numbers",
+                            values.len()
+                        ),
                     ));
                 }
                 positions.push(DVec2::new(values[0], values[1]));
@@ -146,9 +149,8 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
     check_flat(&positions, &zs)?;
 
     let options = tobj::LoadOptions { triangulate: false, single_index: false, ..Default::default() };
-    let loaded = tobj::load_obj_buf(&mut Cursor::new(rewritten.as_bytes()), &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    });
+    let loaded =
+        tobj::load_obj_buf(&mut Cursor::new(rewritten.as_bytes()), &options, |_| Err(tobj::LoadError::OpenFileFailed));
     let models = match loaded {
         Ok((models, _materials)) => models,
         Err(e) => return Err(describe_tobj_error(text, e, positions.len(), texcoords.len())),
@@ -309,7 +311,10 @@ fn find_bad_face(text: &str, vertex_count: usize, texcoord_count: usize) -> Opti
             Some("f") => {
                 for corner in words {
                     let mut parts = corner.split('/');
-                    let checks = [(parts.next(), v_seen, vertex_count, "vertex"), (parts.next(), vt_seen, texcoord_count, "texture coordinate")];
+                    let checks = [
+                        (parts.next(), v_seen, vertex_count, "vertex"),
+                        (parts.next(), vt_seen, texcoord_count, "texture coordinate"),
+                    ];
                     for (part, seen, total, what) in checks {
                         let Some(part) = part.filter(|p| !p.is_empty()) else { continue };
                         let bad = match part.parse::<i64>() {
@@ -318,9 +323,9 @@ fn find_bad_face(text: &str, vertex_count: usize, texcoord_count: usize) -> Opti
                             Ok(i) if i > 0 && i as u64 > total as u64 => {
                                 Some(format!("face refers to {what} {i}, but the file has only {total}"))
                             }
-                            Ok(i) if i < 0 && i.unsigned_abs() > seen as u64 => Some(format!(
-                                "face refers to {what} {i}, before the first one ({seen} defined so far)"
-                            )),
+                            Ok(i) if i < 0 && i.unsigned_abs() > seen as u64 => {
+                                Some(format!("face refers to {what} {i}, before the first one ({seen} defined so far)"))
+                            }
                             Ok(_) => None,
                         };
                         if let Some(message) = bad {
