@@ -53,10 +53,9 @@ pub enum CholeskyError {
 impl fmt::Display for CholeskyError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            Self::NotSquare { rows, cols } => write!(
-                f,
-                "Cholesky factorisation needs a square matrix, but this one is {rows} x {cols}"
-            ),
+            Self::NotSquare { rows, cols } => {
+                write!(f, "Cholesky factorisation needs a square matrix, but this one is {rows} x {cols}")
+            }
             Self::DimensionMismatch { expected, found } => write!(
                 f,
                 "the matrix is {found} x {found}, but the symbolic analysis was done for \
@@ -89,34 +88,16 @@ mod tests {
     fn display_messages_name_the_indices() {
         let cases = [
             (CholeskyError::NotSquare { rows: 3, cols: 4 }, "3 x 4"),
-            (
-                CholeskyError::DimensionMismatch {
-                    expected: 5,
-                    found: 6,
-                },
-                "analysis was done for 5 x 5",
-            ),
-            (
-                CholeskyError::NonPositivePivot { index: 7 },
-                "row/column 7",
-            ),
-            (
-                CholeskyError::NonFinite { row: 2, col: 1 },
-                "row 2, column 1 is NaN",
-            ),
-            (
-                CholeskyError::PatternMismatch { row: 9, col: 8 },
-                "row 9, column 8 that is not in the sparsity pattern",
-            ),
+            (CholeskyError::DimensionMismatch { expected: 5, found: 6 }, "analysis was done for 5 x 5"),
+            (CholeskyError::NonPositivePivot { index: 7 }, "row/column 7"),
+            (CholeskyError::NonFinite { row: 2, col: 1 }, "row 2, column 1 is NaN"),
+            (CholeskyError::PatternMismatch { row: 9, col: 8 }, "row 9, column 8 that is not in the sparsity pattern"),
         ];
         for (err, needle) in cases {
             let msg = err.to_string();
             assert!(msg.contains(needle), "{msg:?} should contain {needle:?}");
         }
-        let boxed: Box<dyn std::error::Error> = Box::new(CholeskyError::NotSquare {
-            rows: 1,
-            cols: 2,
-        });
+        let boxed: Box<dyn std::error::Error> = Box::new(CholeskyError::NotSquare { rows: 1, cols: 2 });
         assert!(boxed.source().is_none());
     }
 }

@@ -84,10 +84,7 @@ impl CholeskyFactor {
     /// * [`CholeskyError::PatternMismatch`] for a lower entry outside the
     ///   analysed pattern,
     /// * [`CholeskyError::NonPositivePivot`] if `a` is not positive definite.
-    pub fn new(
-        symbolic: impl Into<Arc<SymbolicCholesky>>,
-        a: &CscMatrix<f64>,
-    ) -> Result<Self, CholeskyError> {
+    pub fn new(symbolic: impl Into<Arc<SymbolicCholesky>>, a: &CscMatrix<f64>) -> Result<Self, CholeskyError> {
         let symbolic = symbolic.into();
         let n = symbolic.n();
         let mut factor = Self {
@@ -159,16 +156,10 @@ impl CholeskyFactor {
         let s = &*self.symbolic;
         let n = s.n;
         if a.nrows() != a.ncols() {
-            return Err(CholeskyError::NotSquare {
-                rows: a.nrows(),
-                cols: a.ncols(),
-            });
+            return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: a.ncols() });
         }
         if a.ncols() != n {
-            return Err(CholeskyError::DimensionMismatch {
-                expected: n,
-                found: a.ncols(),
-            });
+            return Err(CholeskyError::DimensionMismatch { expected: n, found: a.ncols() });
         }
         let offsets = a.col_offsets();
         let rows = a.row_indices();
@@ -184,10 +175,7 @@ impl CholeskyFactor {
                     }
                     let v = vals[idx];
                     if !v.is_finite() {
-                        return Err(CholeskyError::NonFinite {
-                            row: rows[idx],
-                            col: j,
-                        });
+                        return Err(CholeskyError::NonFinite { row: rows[idx], col: j });
                     }
                     cx[slot] += v;
                 }
@@ -225,14 +213,7 @@ impl CholeskyFactor {
         let (cp, ci) = (&s.c_colptr, &s.c_rowidx);
         let parent = &s.parent;
         let lx = &mut self.values;
-        let Workspace {
-            c_values: cx,
-            x,
-            next,
-            mark,
-            stack,
-            path,
-        } = &mut self.work;
+        let Workspace { c_values: cx, x, next, mark, stack, path } = &mut self.work;
         // A previous failed factorisation may have left garbage behind.
         x.fill(0.0);
         mark.fill(NONE);
@@ -267,8 +248,9 @@ impl CholeskyFactor {
                 let lkj = x[j] / ljj;
                 x[j] = 0.0;
                 let end = next[j];
-                for q in lp[j] + 1..end {
-                    x[li[q]] -= lx[q] * lkj;
+                let start = lp[j] + 1;
+                for (&i, &lij) in li[start..end].iter().zip(&lx[start..end]) {
+                    x[i] -= lij * lkj;
                 }
                 d -= lkj * lkj;
                 debug_assert_eq!(li[end], k);
@@ -288,9 +270,7 @@ impl CholeskyFactor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{
-        SplitMix, dense_from_lower, from_triplets, grid_laplacian, spd_lower, symmetric,
-    };
+    use crate::sparse::test_util::{SplitMix, dense_from_lower, from_triplets, grid_laplacian, spd_lower, symmetric};
     use nalgebra::DMatrix;
     use proptest::prelude::*;
 
@@ -321,24 +301,22 @@ mod tests {
         let dense = dense_from_lower(a);
         let b = random_rhs(n, nrhs, seed);
         let x = factor.solve(&b, nrhs);
-        let reference = dense
-            .clone()
-            .cholesky()
-            .expect("test matrix is SPD")
-            .solve(&DMatrix::from_column_slice(n, nrhs, &b));
+        let reference =
+            dense.clone().cholesky().expect("test matrix is SPD").solve(&DMatrix::from_column_slice(n, nrhs, &b));
         let tol = 1e-13 * condition(&dense).max(1.0) * (n as f64).max(10.0);
         for r in 0..nrhs {
             let xr = &x[r * n..(r + 1) * n];
             let refr = reference.column(r);
             let scale = refr.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-            let err = xr
-                .iter()
-                .zip(refr.iter())
-                .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            let err = xr.iter().zip(refr.iter()).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
             prop_assert!(
                 err <= tol * scale,
                 "n = {}, rhs {}: error {:e} > {:e} (cond {:e})",
-                n, r, err / scale, tol, condition(&dense)
+                n,
+                r,
+                err / scale,
+                tol,
+                condition(&dense)
             );
         }
         Ok(())
@@ -445,9 +423,7 @@ mod tests {
     fn negative_diagonal_entry_is_reported_with_its_original_index() {
         let n = 9;
         for bad in [0, 4, 8] {
-            let t: Vec<_> = (0..n)
-                .map(|i| (i, i, if i == bad { -1.0 } else { 1.0 + i as f64 }))
-                .collect();
+            let t: Vec<_> = (0..n).map(|i| (i, i, if i == bad { -1.0 } else { 1.0 + i as f64 })).collect();
             let a = symmetric(n, &t, false);
             for ordering in ORDERINGS {
                 let err = CholeskyFactor::factor(&a, ordering).expect_err("indefinite");
@@ -473,21 +449,14 @@ mod tests {
         // Unknown 3 is free now; move 40 -> 43 so both block unknowns are
         // isolated from the grid.
         let remap = |k: usize| if k == 40 { 43 } else { k };
-        t = t
-            .into_iter()
-            .map(|(i, j, v)| (remap(i).max(remap(j)), remap(i).min(remap(j)), v))
-            .collect();
+        t = t.into_iter().map(|(i, j, v)| (remap(i).max(remap(j)), remap(i).min(remap(j)), v)).collect();
         t.push((3, 3, 1.0));
         t.push((40, 40, 1.0));
         t.push((40, 3, 2.0));
         let a = symmetric(44, &t, true);
         for ordering in ORDERINGS {
             let symbolic = SymbolicCholesky::new(&a, ordering).expect("square");
-            let later = if symbolic.inverse_permutation()[3] > symbolic.inverse_permutation()[40] {
-                3
-            } else {
-                40
-            };
+            let later = if symbolic.inverse_permutation()[3] > symbolic.inverse_permutation()[40] { 3 } else { 40 };
             let err = CholeskyFactor::new(symbolic, &a).expect_err("indefinite");
             assert_eq!(err, CholeskyError::NonPositivePivot { index: later });
         }
@@ -509,20 +478,11 @@ mod tests {
             CholeskyFactor::factor(&a, Ordering::Amd).expect_err("not square"),
             CholeskyError::NotSquare { rows: 2, cols: 3 }
         );
-        let mut factor =
-            CholeskyFactor::factor(&grid_laplacian(3, 3, 1.0), Ordering::Amd).expect("SPD");
+        let mut factor = CholeskyFactor::factor(&grid_laplacian(3, 3, 1.0), Ordering::Amd).expect("SPD");
+        assert_eq!(factor.refactor(&a).expect_err("not square"), CholeskyError::NotSquare { rows: 2, cols: 3 });
         assert_eq!(
-            factor.refactor(&a).expect_err("not square"),
-            CholeskyError::NotSquare { rows: 2, cols: 3 }
-        );
-        assert_eq!(
-            factor
-                .refactor(&grid_laplacian(3, 4, 1.0))
-                .expect_err("12 x 12"),
-            CholeskyError::DimensionMismatch {
-                expected: 9,
-                found: 12
-            }
+            factor.refactor(&grid_laplacian(3, 4, 1.0)).expect_err("12 x 12"),
+            CholeskyError::DimensionMismatch { expected: 9, found: 12 }
         );
     }
 
@@ -545,15 +505,9 @@ mod tests {
         let a = grid_laplacian(4, 4, 1.0);
         let mut factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
         let mut b = a.clone();
-        let pos = b
-            .triplet_iter()
-            .position(|(i, j, _)| (i, j) == (5, 5))
-            .expect("diagonal entry");
+        let pos = b.triplet_iter().position(|(i, j, _)| (i, j) == (5, 5)).expect("diagonal entry");
         b.values_mut()[pos] = f64::NAN;
-        assert_eq!(
-            factor.refactor(&b).expect_err("NaN"),
-            CholeskyError::NonFinite { row: 5, col: 5 }
-        );
+        assert_eq!(factor.refactor(&b).expect_err("NaN"), CholeskyError::NonFinite { row: 5, col: 5 });
     }
 
     #[test]
@@ -564,15 +518,11 @@ mod tests {
             let mut factor = CholeskyFactor::factor(&a, ordering).expect("SPD");
             let mut more = lower.to_vec();
             more.push((3, 2, 1.0));
-            let err = factor
-                .refactor(&symmetric(4, &more, true))
-                .expect_err("(3, 2) was not analysed");
+            let err = factor.refactor(&symmetric(4, &more, true)).expect_err("(3, 2) was not analysed");
             assert_eq!(err, CholeskyError::PatternMismatch { row: 3, col: 2 });
             // Only given in the upper triangle: ignored, so it is fine.
-            let upper_only = from_triplets(
-                4,
-                &[(0, 0, 4.0), (1, 1, 4.0), (2, 2, 4.0), (3, 3, 4.0), (1, 0, 1.0), (2, 3, 9.0)],
-            );
+            let upper_only =
+                from_triplets(4, &[(0, 0, 4.0), (1, 1, 4.0), (2, 2, 4.0), (3, 3, 4.0), (1, 0, 1.0), (2, 3, 9.0)]);
             factor.refactor(&upper_only).expect("upper entries are ignored");
             // And the factor works again after the failure.
             let x = factor.solve(&[5.0, 5.0, 4.0, 4.0], 1);
@@ -636,10 +586,7 @@ mod tests {
             let b = random_rhs(n, 3, 7);
             let x = factor.solve(&b, 3);
             let dense = dense_from_lower(&a);
-            let reference = dense
-                .cholesky()
-                .expect("SPD")
-                .solve(&DMatrix::from_column_slice(n, 3, &b));
+            let reference = dense.cholesky().expect("SPD").solve(&DMatrix::from_column_slice(n, 3, &b));
             for (u, v) in x.iter().zip(reference.iter()) {
                 assert!((u - v).abs() < 1e-13, "{u} vs {v}");
             }

@@ -416,10 +416,7 @@ impl Amd {
                             m
                         }
                     };
-                    let same = self.adj[j]
-                        .iter()
-                        .chain(&self.elems[j])
-                        .all(|&x| self.mark[x] == m);
+                    let same = self.adj[j].iter().chain(&self.elems[j]).all(|&x| self.mark[x] == m);
                     if same {
                         self.nv[i] += self.nv[j];
                         self.nv[j] = 0;
@@ -516,16 +513,11 @@ mod tests {
 
     fn is_permutation(perm: &[usize], n: usize) -> bool {
         let mut seen = vec![false; n];
-        perm.len() == n
-            && perm
-                .iter()
-                .all(|&p| p < n && !std::mem::replace(&mut seen[p], true))
+        perm.len() == n && perm.iter().all(|&p| p < n && !std::mem::replace(&mut seen[p], true))
     }
 
     fn nnz_l(a: &CscMatrix<f64>, ordering: Ordering) -> usize {
-        SymbolicCholesky::new(a, ordering)
-            .expect("square matrix")
-            .nnz_l()
+        SymbolicCholesky::new(a, ordering).expect("square matrix").nnz_l()
     }
 
     #[test]
@@ -537,10 +529,7 @@ mod tests {
             eprintln!("{k}x{k} grid: nnz(L) natural = {natural}, AMD = {amd}");
             #[allow(clippy::cast_precision_loss)]
             let ratio = natural as f64 / amd as f64;
-            assert!(
-                ratio >= min_ratio,
-                "{k}x{k}: AMD gives {amd}, natural {natural} (ratio {ratio:.2} < {min_ratio})"
-            );
+            assert!(ratio >= min_ratio, "{k}x{k}: AMD gives {amd}, natural {natural} (ratio {ratio:.2} < {min_ratio})");
         }
     }
 
@@ -560,16 +549,10 @@ mod tests {
         // A path ordered badly (middle first would fill) and a star: minimum
         // degree eliminates leaves first, so nnz(L) = n + edges exactly.
         let n = 50;
-        let path: Vec<_> = (0..n)
-            .map(|i| (i, i, 2.0))
-            .chain((1..n).map(|i| (i, i - 1, -1.0)))
-            .collect();
+        let path: Vec<_> = (0..n).map(|i| (i, i, 2.0)).chain((1..n).map(|i| (i, i - 1, -1.0))).collect();
         let a = symmetric(n, &path, false);
         assert_eq!(nnz_l(&a, Ordering::Amd), 2 * n - 1);
-        let star: Vec<_> = (0..n)
-            .map(|i| (i, i, 2.0))
-            .chain((1..n).map(|i| (i, 0, -1.0)))
-            .collect();
+        let star: Vec<_> = (0..n).map(|i| (i, i, 2.0)).chain((1..n).map(|i| (i, 0, -1.0))).collect();
         let a = symmetric(n, &star, false);
         assert_eq!(nnz_l(&a, Ordering::Amd), 2 * n - 1);
         // Natural order on the star eliminates the hub first: a dense factor.

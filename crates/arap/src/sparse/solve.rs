@@ -36,10 +36,7 @@ impl CholeskyFactor {
             "right-hand side has length {} but the factor is {n} x {n} with {nrhs} right-hand side(s)",
             rhs.len()
         );
-        assert!(
-            self.valid,
-            "solve with a Cholesky factor whose last factorisation failed"
-        );
+        assert!(self.valid, "solve with a Cholesky factor whose last factorisation failed");
         if n == 0 || nrhs == 0 {
             return;
         }
@@ -53,11 +50,7 @@ impl CholeskyFactor {
                 y[i * nrhs + r] = rhs[r * n + old];
             }
         }
-        let l = Lower {
-            colptr: &s.l_colptr,
-            rowidx: &s.l_rowidx,
-            values: &self.values,
-        };
+        let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
         match nrhs {
             1 => l.solve_fixed::<1>(y),
             2 => l.solve_fixed::<2>(y),
@@ -110,10 +103,7 @@ impl Lower<'_> {
                 *v = y[j * R + r] / d;
                 y[j * R + r] = *v;
             }
-            for (&i, &lij) in self.rowidx[start + 1..end]
-                .iter()
-                .zip(&self.values[start + 1..end])
-            {
+            for (&i, &lij) in self.rowidx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
                 let yi = &mut y[i * R..i * R + R];
                 for r in 0..R {
                     yi[r] -= lij * yj[r];
@@ -125,10 +115,7 @@ impl Lower<'_> {
             let (start, end) = (self.colptr[j], self.colptr[j + 1]);
             let mut acc = [0.0; R];
             acc.copy_from_slice(&y[j * R..j * R + R]);
-            for (&i, &lij) in self.rowidx[start + 1..end]
-                .iter()
-                .zip(&self.values[start + 1..end])
-            {
+            for (&i, &lij) in self.rowidx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
                 let yi = &y[i * R..i * R + R];
                 for r in 0..R {
                     acc[r] -= lij * yi[r];
@@ -151,10 +138,7 @@ impl Lower<'_> {
                 *v /= d;
                 *t = *v;
             }
-            for (&i, &lij) in self.rowidx[start + 1..end]
-                .iter()
-                .zip(&self.values[start + 1..end])
-            {
+            for (&i, &lij) in self.rowidx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
                 for (v, &t) in y[i * nrhs..(i + 1) * nrhs].iter_mut().zip(tmp.iter()) {
                     *v -= lij * t;
                 }
@@ -163,10 +147,7 @@ impl Lower<'_> {
         for j in (0..n).rev() {
             let (start, end) = (self.colptr[j], self.colptr[j + 1]);
             tmp.copy_from_slice(&y[j * nrhs..(j + 1) * nrhs]);
-            for (&i, &lij) in self.rowidx[start + 1..end]
-                .iter()
-                .zip(&self.values[start + 1..end])
-            {
+            for (&i, &lij) in self.rowidx[start + 1..end].iter().zip(&self.values[start + 1..end]) {
                 for (t, &v) in tmp.iter_mut().zip(&y[i * nrhs..(i + 1) * nrhs]) {
                     *t -= lij * v;
                 }
@@ -175,6 +156,158 @@ impl Lower<'_> {
             for (v, &t) in y[j * nrhs..(j + 1) * nrhs].iter_mut().zip(tmp.iter()) {
                 *v = t / d;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::sparse::test_util::{
+        SplitMix, grid_laplacian, mesh_2x2_blocks, relative_residual, spd_lower, symmetric,
+    };
+    use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
+    use proptest::prelude::*;
+
+    fn random_rhs(n: usize, nrhs: usize, seed: u64) -> Vec<f64> {
+        let mut rng = SplitMix(seed);
+        (0..n * nrhs).map(|_| 2.0 * rng.unit() - 1.0).collect()
+    }
+
+    #[test]
+    fn residual_on_a_grid_laplacian_plus_diagonal() {
+        let a = grid_laplacian(60, 45, 1e-2);
+        let n = a.ncols();
+        for ordering in [Ordering::Natural, Ordering::Amd] {
+            let factor = CholeskyFactor::factor(&a, ordering).expect("SPD");
+            // 1..=4 use the fixed-width kernels, 5 and 6 the generic one.
+            for nrhs in 1..=6 {
+                let b = random_rhs(n, nrhs, nrhs as u64);
+                let x = factor.solve(&b, nrhs);
+                for r in 0..nrhs {
+                    let res = relative_residual(&a, &x[r * n..(r + 1) * n], &b[r * n..(r + 1) * n]);
+                    assert!(res < 1e-14, "{ordering:?}, nrhs {nrhs}, rhs {r}: {res:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn residual_on_a_mesh_with_2x2_blocks() {
+        let a = mesh_2x2_blocks(30, 22, 1e-3);
+        let n = a.ncols();
+        let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
+        let b = random_rhs(n, 2, 11);
+        let x = factor.solve(&b, 2);
+        for r in 0..2 {
+            let res = relative_residual(&a, &x[r * n..(r + 1) * n], &b[r * n..(r + 1) * n]);
+            assert!(res < 1e-14, "rhs {r}: {res:e}");
+        }
+        // The ordering keeps the factor sparse: far below the dense count.
+        let natural = SymbolicCholesky::new(&a, Ordering::Natural).expect("square");
+        assert!(factor.nnz_l() * 2 < natural.nnz_l());
+    }
+
+    proptest! {
+        #[test]
+        fn many_right_hand_sides_equal_one_at_a_time(
+            (n, lower) in spd_lower(40),
+            nrhs in 1usize..8,
+            seed in any::<u64>(),
+        ) {
+            let a = symmetric(n, &lower, true);
+            let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
+            let b = random_rhs(n, nrhs, seed);
+            let together = factor.solve(&b, nrhs);
+            for r in 0..nrhs {
+                // Same operations in the same order: bit-identical.
+                let alone = factor.solve(&b[r * n..(r + 1) * n], 1);
+                prop_assert_eq!(&together[r * n..(r + 1) * n], alone.as_slice());
+            }
+        }
+    }
+
+    #[test]
+    fn scratch_is_reused() {
+        let a = grid_laplacian(20, 20, 0.5);
+        let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
+        let mut scratch = Vec::new();
+        let mut rhs = random_rhs(400, 2, 3);
+        let b = rhs.clone();
+        factor.solve_in_place(&mut rhs, 2, &mut scratch);
+        let (ptr, cap) = (scratch.as_ptr(), scratch.capacity());
+        assert_eq!(rhs, factor.solve(&b, 2));
+        for _ in 0..3 {
+            rhs.copy_from_slice(&b);
+            factor.solve_in_place(&mut rhs, 2, &mut scratch);
+            factor.solve_in_place(&mut rhs[..400], 1, &mut scratch);
+        }
+        assert_eq!((scratch.as_ptr(), scratch.capacity()), (ptr, cap));
+    }
+
+    #[test]
+    fn zero_right_hand_sides() {
+        let a = grid_laplacian(3, 3, 1.0);
+        let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
+        assert!(factor.solve(&[], 0).is_empty());
+    }
+
+    #[test]
+    #[should_panic(expected = "right-hand side has length 8")]
+    fn wrong_rhs_length_panics() {
+        let a = grid_laplacian(3, 3, 1.0);
+        let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
+        let _ = factor.solve(&[0.0; 8], 1);
+    }
+
+    /// Timings on a ~100k-unknown grid; run with
+    /// `cargo test -p arap --release sparse::solve::tests::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing report, not a test"]
+    fn timing_100k_grid() {
+        use std::time::Instant;
+        for (k, label) in [(316, "316x316 grid Laplacian"), (224, "224x224 mesh, 2x2 blocks")] {
+            let a = if k == 316 { grid_laplacian(k, k, 1e-3) } else { mesh_2x2_blocks(k, k, 1e-3) };
+            let n = a.ncols();
+            let t = Instant::now();
+            let perm = Ordering::Amd.compute(&a);
+            let t_amd = t.elapsed();
+            assert_eq!(perm.len(), n);
+            let t = Instant::now();
+            let symbolic = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
+            let t_sym = t.elapsed();
+            let nnz_l = symbolic.nnz_l();
+            // Multiply-adds of the factorisation: sum over columns of c².
+            #[allow(clippy::cast_precision_loss)]
+            let flops = (0..n)
+                .map(|j| symbolic.column_count(j).pow(2))
+                .sum::<usize>() as f64;
+            let t = Instant::now();
+            let mut factor = CholeskyFactor::new(symbolic, &a).expect("SPD");
+            let t_num = t.elapsed();
+            let t = Instant::now();
+            factor.refactor(&a).expect("SPD");
+            let t_re = t.elapsed();
+            let mut rhs = random_rhs(n, 2, 1);
+            let b = rhs.clone();
+            let mut scratch = Vec::new();
+            factor.solve_in_place(&mut rhs, 2, &mut scratch);
+            rhs.copy_from_slice(&b);
+            let t = Instant::now();
+            let reps = 10;
+            for _ in 0..reps {
+                rhs.copy_from_slice(&b);
+                factor.solve_in_place(&mut rhs, 2, &mut scratch);
+            }
+            let t_solve = t.elapsed() / reps;
+            let res = relative_residual(&a, &rhs[..n], &b[..n]);
+            eprintln!(
+                "{label}: n = {n}, nnz(A) = {}, nnz(L) = {nnz_l}, \
+                 flops ~ {:.2e}\n  AMD alone {t_amd:?}, \
+                 AMD + symbolic {t_sym:?}, numeric {t_num:?}, refactor {t_re:?}, \
+                 2-rhs solve {t_solve:?}, residual {res:e}",
+                a.nnz(),
+                flops
+            );
         }
     }
 }

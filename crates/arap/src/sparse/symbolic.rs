@@ -84,10 +84,7 @@ impl SymbolicCholesky {
     pub fn new(a: &CscMatrix<f64>, ordering: Ordering) -> Result<Self, CholeskyError> {
         let n = a.ncols();
         if a.nrows() != n {
-            return Err(CholeskyError::NotSquare {
-                rows: a.nrows(),
-                cols: n,
-            });
+            return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: n });
         }
         let mut perm = ordering.compute(a);
         if ordering == Ordering::Amd {
@@ -329,11 +326,7 @@ pub(super) fn postorder(parent: &[usize]) -> Vec<usize> {
 /// of `L` is the set of nodes on the tree paths from each `i < k` with
 /// `C(i, k) ≠ 0` up to `k`. One pass counts, a second one fills; the rows of
 /// each column come out in increasing order after the diagonal.
-fn factor_pattern(
-    c_colptr: &[usize],
-    c_rowidx: &[usize],
-    parent: &[usize],
-) -> (Vec<usize>, Vec<usize>) {
+fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[usize]) -> (Vec<usize>, Vec<usize>) {
     let n = parent.len();
     let mut mark = vec![NONE; n];
     let mut count = vec![1usize; n];
@@ -425,9 +418,7 @@ mod tests {
         let reference = dense_pattern_of_l(a, s.permutation());
         let mut total = 0;
         for j in 0..n {
-            let expected: Vec<usize> = std::iter::once(j)
-                .chain((j + 1..n).filter(|&i| reference[i][j]))
-                .collect();
+            let expected: Vec<usize> = std::iter::once(j).chain((j + 1..n).filter(|&i| reference[i][j])).collect();
             prop_assert_eq!(s.column_pattern(j), expected.as_slice(), "column {}", j);
             prop_assert_eq!(s.column_count(j), expected.len());
             // The parent is the first off-diagonal row of the column.

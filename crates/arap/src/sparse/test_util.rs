@@ -150,57 +150,55 @@ pub(crate) fn relative_residual(a: &CscMatrix<f64>, x: &[f64], b: &[f64]) -> f64
 /// half are `Bᵀ B + δ I` with a sparse `B` (not diagonally dominant, and
 /// with fill patterns of their own).
 pub(crate) fn spd_lower(max_n: usize) -> impl Strategy<Value = (usize, Vec<(usize, usize, f64)>)> {
-    (1..=max_n, 0.0f64..0.3, any::<bool>(), any::<u64>()).prop_map(
-        |(n, density, dominant, seed)| {
-            let mut rng = SplitMix(seed);
-            if dominant {
-                let mut dense = DMatrix::<f64>::zeros(n, n);
-                for j in 0..n {
-                    for i in j + 1..n {
-                        if rng.unit() < density {
-                            let v = 2.0 * rng.unit() - 1.0;
-                            dense[(i, j)] = v;
-                            dense[(j, i)] = v;
-                        }
+    (1..=max_n, 0.0f64..0.3, any::<bool>(), any::<u64>()).prop_map(|(n, density, dominant, seed)| {
+        let mut rng = SplitMix(seed);
+        if dominant {
+            let mut dense = DMatrix::<f64>::zeros(n, n);
+            for j in 0..n {
+                for i in j + 1..n {
+                    if rng.unit() < density {
+                        let v = 2.0 * rng.unit() - 1.0;
+                        dense[(i, j)] = v;
+                        dense[(j, i)] = v;
                     }
                 }
-                let mut t = Vec::new();
-                for j in 0..n {
-                    let row_sum: f64 = dense.column(j).iter().map(|v| v.abs()).sum();
-                    t.push((j, j, row_sum + 0.1 + rng.unit()));
-                    for i in j + 1..n {
-                        if dense[(i, j)] != 0.0 {
-                            t.push((i, j, dense[(i, j)]));
-                        }
-                    }
-                }
-                (n, t)
-            } else {
-                let m = n + 2;
-                let mut b = DMatrix::<f64>::zeros(m, n);
-                for r in 0..m {
-                    for c in 0..n {
-                        if rng.unit() < density.max(0.02) {
-                            b[(r, c)] = 2.0 * rng.unit() - 1.0;
-                        }
-                    }
-                }
-                let mut g = b.transpose() * b;
-                for k in 0..n {
-                    g[(k, k)] += 0.05 + rng.unit();
-                }
-                let mut t = Vec::new();
-                for j in 0..n {
-                    for i in j..n {
-                        if i == j || g[(i, j)] != 0.0 {
-                            t.push((i, j, g[(i, j)]));
-                        }
-                    }
-                }
-                (n, t)
             }
-        },
-    )
+            let mut t = Vec::new();
+            for j in 0..n {
+                let row_sum: f64 = dense.column(j).iter().map(|v| v.abs()).sum();
+                t.push((j, j, row_sum + 0.1 + rng.unit()));
+                for i in j + 1..n {
+                    if dense[(i, j)] != 0.0 {
+                        t.push((i, j, dense[(i, j)]));
+                    }
+                }
+            }
+            (n, t)
+        } else {
+            let m = n + 2;
+            let mut b = DMatrix::<f64>::zeros(m, n);
+            for r in 0..m {
+                for c in 0..n {
+                    if rng.unit() < density.max(0.02) {
+                        b[(r, c)] = 2.0 * rng.unit() - 1.0;
+                    }
+                }
+            }
+            let mut g = b.transpose() * b;
+            for k in 0..n {
+                g[(k, k)] += 0.05 + rng.unit();
+            }
+            let mut t = Vec::new();
+            for j in 0..n {
+                for i in j..n {
+                    if i == j || g[(i, j)] != 0.0 {
+                        t.push((i, j, g[(i, j)]));
+                    }
+                }
+            }
+            (n, t)
+        }
+    })
 }
 
 /// Tiny deterministic generator so the strategies shrink on the seed.
