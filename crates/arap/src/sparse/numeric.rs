@@ -32,6 +32,7 @@ use super::{CholeskyError, Ordering, SymbolicCholesky};
 ///
 /// The factor keeps its work buffers, so [`refactor`](Self::refactor) (new
 /// values, same pattern) and the solves do not allocate once warmed up.
+#[derive(Clone)]
 pub struct CholeskyFactor {
     pub(super) symbolic: Arc<SymbolicCholesky>,
     /// Values of `L` in the column layout of the symbolic analysis.
@@ -42,7 +43,7 @@ pub struct CholeskyFactor {
 }
 
 /// Reusable buffers of the numeric factorisation.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 struct Workspace {
     /// Values of the upper triangle of `C = P A Pᵀ`.
     c_values: Vec<f64>,

@@ -594,14 +594,14 @@ mod tests {
             }
         }
         // A few dense-ish hubs now and then.
-        if n > 20 && seed % 3 == 0 {
+        if n > 20 && seed.is_multiple_of(3) {
             for i in 1..n {
                 if rng.unit() < 0.9 {
                     t.push((i, 0, 1.0));
                 }
             }
         }
-        symmetric(n, &t, seed % 2 == 0)
+        symmetric(n, &t, seed.is_multiple_of(2))
     }
 
     proptest! {

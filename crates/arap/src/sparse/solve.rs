@@ -278,9 +278,7 @@ mod tests {
             let nnz_l = symbolic.nnz_l();
             // Multiply-adds of the factorisation: sum over columns of c².
             #[allow(clippy::cast_precision_loss)]
-            let flops = (0..n)
-                .map(|j| symbolic.column_count(j).pow(2))
-                .sum::<usize>() as f64;
+            let flops = (0..n).map(|j| symbolic.column_count(j).pow(2)).sum::<usize>() as f64;
             let t = Instant::now();
             let mut factor = CholeskyFactor::new(symbolic, &a).expect("SPD");
             let t_num = t.elapsed();

@@ -36,6 +36,7 @@ pub(super) const NONE: usize = usize::MAX;
 /// [`Arc`](std::sync::Arc)) by any number of
 /// [`CholeskyFactor`](super::CholeskyFactor)s of matrices with the same
 /// pattern, or a subset of it.
+#[derive(Clone)]
 pub struct SymbolicCholesky {
     pub(super) n: usize,
     /// `perm[new] = old`.
@@ -409,7 +410,7 @@ mod tests {
                 }
             }
         }
-        symmetric(n, &t, seed % 2 == 0)
+        symmetric(n, &t, seed.is_multiple_of(2))
     }
 
     fn check_against_dense(a: &CscMatrix<f64>, ordering: Ordering) -> Result<(), TestCaseError> {
