@@ -64,6 +64,7 @@ mod handle;
 #[cfg(any(feature = "obj", feature = "json"))]
 pub mod io;
 mod mesh;
+pub mod repair;
 pub mod shapes;
 pub mod sparse;
 pub mod topology;
