@@ -48,6 +48,15 @@ pub enum CholeskyError {
         /// Original column of the offending entry.
         col: usize,
     },
+    /// A permutation passed to
+    /// [`SymbolicCholesky::with_permutation`](super::SymbolicCholesky::with_permutation)
+    /// is not a permutation of `0..n`.
+    InvalidPermutation {
+        /// Length of the slice that was passed.
+        len: usize,
+        /// Dimension of the matrix.
+        n: usize,
+    },
 }
 
 impl fmt::Display for CholeskyError {
@@ -74,6 +83,9 @@ impl fmt::Display for CholeskyError {
                 "the matrix has an entry at row {row}, column {col} that is not in the \
                  sparsity pattern the factorisation was analysed for"
             ),
+            Self::InvalidPermutation { len, n } => {
+                write!(f, "the ordering of length {len} is not a permutation of the {n} rows/columns of the matrix")
+            }
         }
     }
 }
@@ -92,6 +104,7 @@ mod tests {
             (CholeskyError::NonPositivePivot { index: 7 }, "row/column 7"),
             (CholeskyError::NonFinite { row: 2, col: 1 }, "row 2, column 1 is NaN"),
             (CholeskyError::PatternMismatch { row: 9, col: 8 }, "row 9, column 8 that is not in the sparsity pattern"),
+            (CholeskyError::InvalidPermutation { len: 3, n: 4 }, "length 3 is not a permutation of the 4"),
         ];
         for (err, needle) in cases {
             let msg = err.to_string();

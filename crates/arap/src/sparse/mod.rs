@@ -54,6 +54,7 @@
 //! # Ok::<(), arap::sparse::CholeskyError>(())
 //! ```
 
+mod dissection;
 mod error;
 mod numeric;
 mod ordering;
@@ -63,6 +64,7 @@ mod symbolic;
 #[cfg(test)]
 mod test_util;
 
+pub use dissection::nested_dissection;
 pub use error::CholeskyError;
 pub use numeric::CholeskyFactor;
 pub use ordering::Ordering;

@@ -87,22 +87,52 @@ impl SymbolicCholesky {
         if a.nrows() != n {
             return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: n });
         }
-        let mut perm = ordering.compute(a);
-        if ordering == Ordering::Amd {
-            // Post-order the elimination tree: same fill, but every subtree
-            // becomes a contiguous range of columns, which keeps the factor
-            // and solves cache friendly (and is what supernodes need).
-            let iperm = invert(&perm);
-            let (c_colptr, c_rowidx, _) = permuted_upper(a, &iperm);
-            let parent = etree(&c_colptr, &c_rowidx);
-            let post = postorder(&parent);
-            perm = post.iter().map(|&k| perm[k]).collect();
+        let perm = ordering.compute(a);
+        if ordering == Ordering::Natural {
+            Ok(Self::analyse(a, perm))
+        } else {
+            Ok(Self::analyse(a, postordered(a, perm)))
         }
+    }
+
+    /// Analyse the pattern of the square matrix `a` with a fill-reducing
+    /// permutation computed elsewhere (`perm[new] = old`), for example by
+    /// [`nested_dissection`](super::nested_dissection) or one shared between
+    /// several matrices.
+    ///
+    /// The permutation is refined by a post-order of its elimination tree,
+    /// which changes neither the pattern of `L` up to renumbering nor its
+    /// number of entries, but makes every subtree a contiguous range of
+    /// columns (what supernodes need). [`permutation`](Self::permutation)
+    /// returns the refined one. As with [`SymbolicCholesky::new`], only the
+    /// entries with `row >= col` are looked at.
+    ///
+    /// # Errors
+    ///
+    /// [`CholeskyError::NotSquare`] if `a` is not square,
+    /// [`CholeskyError::InvalidPermutation`] if `perm` is not a permutation
+    /// of `0..n`.
+    pub fn with_permutation(a: &CscMatrix<f64>, perm: &[usize]) -> Result<Self, CholeskyError> {
+        let n = a.ncols();
+        if a.nrows() != n {
+            return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: n });
+        }
+        let mut seen = vec![false; n];
+        let valid = perm.len() == n && perm.iter().all(|&p| p < n && !std::mem::replace(&mut seen[p], true));
+        if !valid {
+            return Err(CholeskyError::InvalidPermutation { len: perm.len(), n });
+        }
+        Ok(Self::analyse(a, postordered(a, perm.to_vec())))
+    }
+
+    /// The analysis for the final permutation `perm`.
+    fn analyse(a: &CscMatrix<f64>, perm: Vec<usize>) -> Self {
+        let n = a.ncols();
         let iperm = invert(&perm);
         let (c_colptr, c_rowidx, a_to_c) = permuted_upper(a, &iperm);
         let parent = etree(&c_colptr, &c_rowidx);
         let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent);
-        Ok(Self {
+        Self {
             n,
             perm,
             iperm,
@@ -114,7 +144,7 @@ impl SymbolicCholesky {
             a_colptr: a.col_offsets().to_vec(),
             a_rowidx: a.row_indices().to_vec(),
             a_to_c,
-        })
+        }
     }
 
     /// Dimension of the analysed matrix.
@@ -181,6 +211,17 @@ impl SymbolicCholesky {
     pub(super) fn same_pattern(&self, a: &CscMatrix<f64>) -> bool {
         a.col_offsets() == self.a_colptr.as_slice() && a.row_indices() == self.a_rowidx.as_slice()
     }
+}
+
+/// `perm` refined by a post-order of the elimination tree of `P A Pᵀ`:
+/// same fill, but every subtree becomes a contiguous range of columns, which
+/// keeps the factor and solves cache friendly (and is what supernodes need).
+fn postordered(a: &CscMatrix<f64>, perm: Vec<usize>) -> Vec<usize> {
+    let iperm = invert(&perm);
+    let (c_colptr, c_rowidx, _) = permuted_upper(a, &iperm);
+    let parent = etree(&c_colptr, &c_rowidx);
+    let post = postorder(&parent);
+    post.iter().map(|&k| perm[k]).collect()
 }
 
 /// Inverse of a permutation.

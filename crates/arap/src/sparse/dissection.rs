@@ -1,0 +1,440 @@
+//! Geometric nested dissection: a fill-reducing ordering from vertex
+//! coordinates.
+//!
+//! A mesh matrix's graph is (close to) the mesh itself, and a straight cut
+//! through a planar mesh of `n` vertices crosses `O(√n)` edges. Nested
+//! dissection (George, 1973) orders the vertices of such a cut, the
+//! *separator*, last: eliminating either side never fills across it, so the
+//! two halves are independent sub-problems, ordered the same way
+//! recursively. That gives `O(n log n)` entries in `L` on planar meshes.
+//!
+//! Here a sub-problem is split at the median of the vertices' projections on
+//! one of four directions (x, y and the two diagonals); the direction whose
+//! cut needs the smallest separator wins. The separator is the smaller of
+//! the two one-sided boundaries of the cut (every cut edge has an end in
+//! it). Sub-problems of at most [`LEAF`] vertices are ordered by approximate
+//! minimum degree on their induced subgraph.
+
+use nalgebra_sparse::CscMatrix;
+
+use super::ordering::{amd, block_adjacency, expand_blocks};
+
+/// Sub-problems this small are ordered by minimum degree.
+const LEAF: usize = 64;
+
+/// Nested-dissection ordering of the symmetric matrix whose lower triangle is
+/// stored in `a`, from the coordinates of its graph's vertices.
+///
+/// With `block = 1`, `coords[i]` is the position of unknown `i`. With
+/// `block = b > 1` the unknowns come in groups of `b` that belong to one
+/// vertex (unknowns `b v .. b v + b`, as the interleaved `x, y` unknowns of
+/// the step-1 ARAP matrix with `b = 2`), `coords[v]` is the position of
+/// vertex `v`, the graph of the vertices is ordered, and every vertex is
+/// expanded to its unknowns. Returns `perm[new] = old` for
+/// [`SymbolicCholesky::with_permutation`](super::SymbolicCholesky::with_permutation).
+///
+/// Any coordinates give a valid ordering; only the fill depends on them.
+/// Non-finite coordinates are treated as 0.
+///
+/// # Panics
+///
+/// If `a` is not square, or `coords.len()` is not `ceil(n / max(block, 1))`.
+#[must_use]
+pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) -> Vec<usize> {
+    let n = a.ncols();
+    assert_eq!(a.nrows(), n, "nested_dissection needs a square matrix");
+    let block = block.max(1);
+    let nb = n.div_ceil(block);
+    assert_eq!(coords.len(), nb, "nested_dissection needs one coordinate pair per {block} unknown(s)");
+    let adj = block_adjacency(a, block);
+    let coords: Vec<[f64; 2]> = coords.iter().map(|c| c.map(|x| if x.is_finite() { x } else { 0.0 })).collect();
+    let mut nd =
+        Dissection { leaf_size: LEAF, adj: &adj, coords: &coords, side: vec![OUT; nb], order: Vec::with_capacity(nb) };
+    nd.dissect((0..nb).collect());
+    debug_assert_eq!(nd.order.len(), nb);
+    expand_blocks(&nd.order, block, n)
+}
+
+/// `side` value of a vertex outside the current sub-problem.
+const OUT: u8 = 0;
+const LEFT: u8 = 1;
+const RIGHT: u8 = 2;
+
+struct Dissection<'a> {
+    leaf_size: usize,
+    adj: &'a [Vec<usize>],
+    coords: &'a [[f64; 2]],
+    /// Which half of the current cut a vertex is in; `OUT` between uses.
+    side: Vec<u8>,
+    /// Vertices in elimination order.
+    order: Vec<usize>,
+}
+
+impl Dissection<'_> {
+    /// Append an elimination order of `vertices` (which are consumed).
+    fn dissect(&mut self, mut vertices: Vec<usize>) {
+        if vertices.len() <= self.leaf_size {
+            self.leaf(&vertices);
+            return;
+        }
+        let m = vertices.len();
+        let mid = m / 2;
+        let directions: [[f64; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]];
+        // (separator, split, direction) of the best cut so far.
+        let mut best: Option<(Vec<usize>, Vec<usize>, [f64; 2])> = None;
+        for dir in directions {
+            let proj = |v: usize| self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1];
+            vertices.select_nth_unstable_by(mid, |&u, &v| proj(u).total_cmp(&proj(v)).then(u.cmp(&v)));
+            let separator = self.separator(&vertices, mid);
+            if best.as_ref().is_none_or(|b| separator.len() < b.0.len()) {
+                best = Some((separator, vertices.clone(), dir));
+            }
+        }
+        let Some((separator, vertices, dir)) = best else { return };
+        if separator.len() * 2 >= m {
+            // Not a useful cut (a dense or oddly shaped graph).
+            self.leaf(&vertices);
+            return;
+        }
+        // Mark the separator so that it is in neither half.
+        for &v in &separator {
+            self.side[v] = RIGHT + 1;
+        }
+        let (mut left, mut right) = (Vec::with_capacity(mid), Vec::with_capacity(m - mid));
+        for (k, &v) in vertices.iter().enumerate() {
+            if self.side[v] == RIGHT + 1 {
+                continue;
+            }
+            if k < mid { left.push(v) } else { right.push(v) }
+        }
+        for &v in &separator {
+            self.side[v] = OUT;
+        }
+        drop(vertices);
+        self.dissect(left);
+        self.dissect(right);
+        // The separator last, along the cut.
+        let mut separator = separator;
+        let along = [-dir[1], dir[0]];
+        separator.sort_unstable_by(|&u, &v| self.along(u, along).total_cmp(&self.along(v, along)).then(u.cmp(&v)));
+        self.order.extend_from_slice(&separator);
+    }
+
+    fn along(&self, v: usize, dir: [f64; 2]) -> f64 {
+        self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1]
+    }
+
+    /// A small vertex separator for the cut `vertices[..mid]` /
+    /// `vertices[mid..]`: a minimum vertex cover of the cut edges (König's
+    /// theorem on a maximum matching of the bipartite cut graph). `side` is
+    /// `OUT` again on return.
+    fn separator(&mut self, vertices: &[usize], mid: usize) -> Vec<usize> {
+        for (k, &v) in vertices.iter().enumerate() {
+            self.side[v] = if k < mid { LEFT } else { RIGHT };
+        }
+        // Boundary vertices of each side, numbered locally; cut edges from
+        // the left boundary to local right indices.
+        let mut left = Vec::new();
+        let mut right = Vec::new();
+        for &v in vertices {
+            let s = self.side[v];
+            let other = if s == LEFT { RIGHT } else { LEFT };
+            if self.adj[v].iter().any(|&u| self.side[u] == other) {
+                if s == LEFT { left.push(v) } else { right.push(v) }
+            }
+        }
+        right.sort_unstable();
+        let cut: Vec<Vec<usize>> = left
+            .iter()
+            .map(|&v| {
+                self.adj[v]
+                    .iter()
+                    .filter(|&&u| self.side[u] == RIGHT)
+                    .filter_map(|u| right.binary_search(u).ok())
+                    .collect()
+            })
+            .collect();
+        for &v in vertices {
+            self.side[v] = OUT;
+        }
+        let cover = min_vertex_cover(&cut, right.len());
+        let mut separator: Vec<usize> = cover.0.iter().map(|&l| left[l]).collect();
+        separator.extend(cover.1.iter().map(|&r| right[r]));
+        separator
+    }
+
+    /// Minimum degree order of the subgraph induced by `vertices`.
+    fn leaf(&mut self, vertices: &[usize]) {
+        // Local numbering through `side` would need more than a byte: use a
+        // sorted copy and binary search (leaves are small).
+        let mut sorted = vertices.to_vec();
+        sorted.sort_unstable();
+        let local: Vec<Vec<usize>> =
+            sorted.iter().map(|&v| self.adj[v].iter().filter_map(|u| sorted.binary_search(u).ok()).collect()).collect();
+        self.order.extend(amd(local).into_iter().map(|k| sorted[k]));
+    }
+}
+
+/// A minimum vertex cover `(left, right)` of the bipartite graph with left
+/// nodes `0..cut.len()`, right nodes `0..n_right` and edges `cut[l]`
+/// (König: from a maximum matching, the left nodes not reachable by
+/// alternating paths from unmatched left nodes, plus the right nodes that
+/// are).
+fn min_vertex_cover(cut: &[Vec<usize>], n_right: usize) -> (Vec<usize>, Vec<usize>) {
+    let n_left = cut.len();
+    let mut match_left = vec![usize::MAX; n_left];
+    let mut match_right = vec![usize::MAX; n_right];
+    let mut seen = vec![usize::MAX; n_right];
+    // Kuhn's augmenting paths, iteratively (stack of (left node, next edge)).
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in 0..n_left {
+        // Greedy first.
+        if let Some(&r) = cut[root].iter().find(|&&r| match_right[r] == usize::MAX) {
+            match_left[root] = r;
+            match_right[r] = root;
+            continue;
+        }
+        stack.clear();
+        stack.push((root, 0));
+        while let Some(&mut (l, ref mut e)) = stack.last_mut() {
+            if *e >= cut[l].len() {
+                stack.pop();
+                continue;
+            }
+            let r = cut[l][*e];
+            *e += 1;
+            if seen[r] == root {
+                continue;
+            }
+            seen[r] = root;
+            let owner = match_right[r];
+            if owner == usize::MAX {
+                // Augment along the stack: each left node takes the right
+                // node its last explored edge leads to.
+                for &(l2, e2) in &stack {
+                    let r2 = cut[l2][e2 - 1];
+                    match_left[l2] = r2;
+                    match_right[r2] = l2;
+                }
+                break;
+            }
+            stack.push((owner, 0));
+        }
+    }
+    // Alternating reachability from the unmatched left nodes.
+    let mut reach_left = vec![false; n_left];
+    let mut reach_right = vec![false; n_right];
+    let mut queue: Vec<usize> = (0..n_left).filter(|&l| match_left[l] == usize::MAX).collect();
+    for &l in &queue {
+        reach_left[l] = true;
+    }
+    while let Some(l) = queue.pop() {
+        for &r in &cut[l] {
+            if !reach_right[r] {
+                reach_right[r] = true;
+                let next = match_right[r];
+                if next != usize::MAX && !reach_left[next] {
+                    reach_left[next] = true;
+                    queue.push(next);
+                }
+            }
+        }
+    }
+    let left = (0..n_left).filter(|&l| !reach_left[l]).collect();
+    let right = (0..n_right).filter(|&r| reach_right[r]).collect();
+    (left, right)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::test_util::{SplitMix, grid_laplacian, mesh_2x2_blocks, symmetric};
+    use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
+
+    fn is_permutation(perm: &[usize], n: usize) -> bool {
+        let mut seen = vec![false; n];
+        perm.len() == n && perm.iter().all(|&p| p < n && !std::mem::replace(&mut seen[p], true))
+    }
+
+    fn grid_coords(nx: usize, ny: usize) -> Vec<[f64; 2]> {
+        (0..nx * ny).map(|i| [(i % nx) as f64, (i / nx) as f64]).collect()
+    }
+
+    #[test]
+    fn nested_dissection_is_a_permutation_and_close_to_amd_on_a_grid() {
+        let k = 200;
+        let a = grid_laplacian(k, k, 1e-2);
+        let perm = nested_dissection(&a, &grid_coords(k, k), 1);
+        assert!(is_permutation(&perm, k * k));
+        let nd = SymbolicCholesky::with_permutation(&a, &perm).expect("valid").nnz_l();
+        let amd = SymbolicCholesky::new(&a, Ordering::Amd).expect("square").nnz_l();
+        eprintln!("{k}x{k} grid: nnz(L) AMD = {amd}, ND = {nd}");
+        // On a regular grid AMD is hard to beat; ND stays close.
+        assert!(nd < amd * 6 / 5, "ND {nd} vs AMD {amd}");
+        // And the factor through it solves.
+        let f = CholeskyFactor::new(SymbolicCholesky::with_permutation(&a, &perm).expect("valid"), &a).expect("SPD");
+        let b = vec![1.0; k * k];
+        let x = f.solve(&b, 1);
+        let res = crate::sparse::test_util::relative_residual(&a, &x, &b);
+        assert!(res < 1e-13, "{res:e}");
+    }
+
+    #[test]
+    fn block_orderings_keep_the_blocks_together() {
+        let (nx, ny) = (40, 30);
+        let a = mesh_2x2_blocks(nx, ny, 1e-3);
+        let n = a.ncols();
+        for perm in [nested_dissection(&a, &grid_coords(nx, ny), 2), Ordering::BlockAmd { block: 2 }.compute(&a)] {
+            assert!(is_permutation(&perm, n));
+            for pair in perm.chunks(2) {
+                assert_eq!(pair[0] % 2, 0);
+                assert_eq!(pair[1], pair[0] + 1);
+            }
+        }
+        let amd = SymbolicCholesky::new(&a, Ordering::Amd).expect("square").nnz_l();
+        let bamd = SymbolicCholesky::new(&a, Ordering::BlockAmd { block: 2 }).expect("square").nnz_l();
+        let nd = SymbolicCholesky::with_permutation(&a, &nested_dissection(&a, &grid_coords(nx, ny), 2))
+            .expect("valid")
+            .nnz_l();
+        eprintln!("{nx}x{ny} mesh, 2x2 blocks: nnz(L) AMD = {amd}, block AMD = {bamd}, ND = {nd}");
+        assert!(bamd <= amd * 11 / 10 && nd <= amd * 11 / 10);
+    }
+
+    #[test]
+    fn nested_dissection_beats_amd_on_the_step_1_pattern_of_a_disk() {
+        let mesh = crate::shapes::disk(1.0, 30).expect("disk");
+        let (a1, _) = crate::sparse::test_util::arap_like_matrices(&mesh, 1e-3, 3);
+        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+        let perm = nested_dissection(&a1, &coords, 2);
+        let s = SymbolicCholesky::with_permutation(&a1, &perm).expect("valid");
+        let amd = SymbolicCholesky::new(&a1, Ordering::BlockAmd { block: 2 }).expect("square").nnz_l();
+        assert!(s.nnz_l() < amd, "ND {} vs block AMD {amd}", s.nnz_l());
+        let f = CholeskyFactor::new(s, &a1).expect("SPD");
+        let b: Vec<f64> = (0..a1.ncols()).map(|i| (i % 7) as f64 - 3.0).collect();
+        let x = f.solve(&b, 1);
+        let res = crate::sparse::test_util::relative_residual(&a1, &x, &b);
+        assert!(res < 1e-12, "{res:e}");
+    }
+
+    #[test]
+    fn odd_sizes_degenerate_coordinates_and_small_graphs() {
+        // Dimension not a multiple of the block, all coordinates equal, an
+        // empty and a one-node graph: always a valid permutation.
+        let mut rng = SplitMix(5);
+        for n in [0usize, 1, 2, 7, 300, 1001] {
+            let mut t: Vec<_> = (0..n).map(|i| (i, i, 4.0)).collect();
+            for j in 0..n {
+                for _ in 0..3 {
+                    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                    let i = (rng.unit() * n as f64) as usize;
+                    if i > j {
+                        t.push((i, j, -0.5));
+                    }
+                }
+            }
+            let a = symmetric(n, &t, false);
+            for block in [1, 2, 3] {
+                let nb = n.div_ceil(block);
+                let same = vec![[1.0, 1.0]; nb];
+                let random: Vec<[f64; 2]> = (0..nb).map(|_| [rng.unit(), f64::NAN]).collect();
+                for coords in [same, random] {
+                    let perm = nested_dissection(&a, &coords, block);
+                    assert!(is_permutation(&perm, n), "n = {n}, block = {block}");
+                }
+                assert!(is_permutation(&Ordering::BlockAmd { block }.compute(&a), n));
+            }
+        }
+    }
+
+    #[test]
+    fn vertex_cover_covers_every_edge_and_is_minimum() {
+        let mut rng = SplitMix(11);
+        for _ in 0..200 {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let (nl, nr) = ((rng.unit() * 7.0) as usize, (rng.unit() * 7.0) as usize);
+            let cut: Vec<Vec<usize>> = (0..nl).map(|_| (0..nr).filter(|_| rng.unit() < 0.35).collect()).collect();
+            let (l, r) = min_vertex_cover(&cut, nr);
+            for (a, edges) in cut.iter().enumerate() {
+                for b in edges {
+                    assert!(l.contains(&a) || r.contains(b), "{cut:?}: edge ({a}, {b}) uncovered by {l:?} {r:?}");
+                }
+            }
+            // Brute force minimum over all subsets.
+            let mut best = usize::MAX;
+            for mask in 0u32..1 << (nl + nr) {
+                let ok = cut
+                    .iter()
+                    .enumerate()
+                    .all(|(a, e)| e.iter().all(|&b| mask & (1 << a) != 0 || mask & (1 << (nl + b)) != 0));
+                if ok {
+                    best = best.min(mask.count_ones() as usize);
+                }
+            }
+            assert_eq!(l.len() + r.len(), best, "{cut:?}");
+        }
+    }
+
+    #[test]
+    fn invalid_permutations_are_rejected() {
+        let a = grid_laplacian(3, 3, 1.0);
+        for perm in [vec![0, 1, 2], vec![0, 1, 2, 3, 4, 5, 6, 7, 7], vec![0, 1, 2, 3, 4, 5, 6, 7, 9]] {
+            let err = SymbolicCholesky::with_permutation(&a, &perm).expect_err("invalid");
+            assert_eq!(err, crate::sparse::CholeskyError::InvalidPermutation { len: perm.len(), n: 9 });
+        }
+        let s = SymbolicCholesky::with_permutation(&a, &(0..9).rev().collect::<Vec<_>>()).expect("valid");
+        assert_eq!(s.n(), 9);
+    }
+}
+
+#[cfg(test)]
+mod fill_report {
+    use super::*;
+    use crate::sparse::test_util::arap_like_matrices;
+    use crate::sparse::{Ordering, SymbolicCholesky};
+
+    fn faer_amd_nnz(a: &CscMatrix<f64>) -> usize {
+        use faer::sparse::linalg::SupernodalThreshold;
+        use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky};
+        let lower = a.lower_triangle();
+        let colptr: Vec<u32> = lower.col_offsets().iter().map(|&x| x as u32).collect();
+        let rowidx: Vec<u32> = lower.row_indices().iter().map(|&x| x as u32).collect();
+        let n = a.ncols();
+        let pattern = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &colptr, None, &rowidx);
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        };
+        factorize_symbolic_cholesky(pattern, faer::Side::Lower, SymmetricOrdering::Amd, params).expect("faer").len_val()
+    }
+
+    /// nnz(L) of the orderings on disk meshes; run with
+    /// `cargo test -p arap --release fill_report -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "fill report, not a test"]
+    fn fill_on_disks() {
+        for rings in [18u32, 57, 182] {
+            let mesh = crate::shapes::disk(1.0, rings).expect("disk");
+            let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
+            let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+            let t = std::time::Instant::now();
+            let nd2 = nested_dissection(&a2, &coords, 1);
+            let t_nd2 = t.elapsed();
+            let nd2 = SymbolicCholesky::with_permutation(&a2, &nd2).expect("valid").nnz_l();
+            let t = std::time::Instant::now();
+            let amd2 = SymbolicCholesky::new(&a2, Ordering::Amd).expect("square").nnz_l();
+            let t_amd2 = t.elapsed();
+            let amd1 = SymbolicCholesky::new(&a1, Ordering::Amd).expect("square").nnz_l();
+            let bamd1 = SymbolicCholesky::new(&a1, Ordering::BlockAmd { block: 2 }).expect("square").nnz_l();
+            let nd1 = nested_dissection(&a1, &coords, 2);
+            let nd1 = SymbolicCholesky::with_permutation(&a1, &nd1).expect("valid").nnz_l();
+            let faer2 = faer_amd_nnz(&a2);
+            let faer1 = faer_amd_nnz(&a1);
+            eprintln!("  faer AMD: step 2 {faer2}, step 1 {faer1}");
+            eprintln!(
+                "disk {rings} rings, n = {}: step 2 AMD {amd2} ({t_amd2:?} with symbolic), ND {nd2} (ordering {t_nd2:?}); \
+                 step 1 AMD {amd1}, block AMD {bamd1}, ND {nd1}",
+                mesh.vertex_count()
+            );
+        }
+    }
+}
