@@ -1,0 +1,178 @@
+//! Pin changes without refactoring: the capacitance-matrix (Woodbury) form.
+//!
+//! The matrices of both steps are `A = E + Σ_terms u uᵀ`: the edge energy `E`
+//! plus one rank-one term per pinned point. `E` alone is singular (it does not
+//! see rigid motions), so the deformer factors, once per mesh, a *base*
+//! `B = E + Σ_anchors a aᵀ` with two unit-weight anchor points per component.
+//! A handle set then differs from the base by a few terms:
+//!
+//! ```text
+//! A = B + U S Uᵀ,   U = [handles (w β) | removed anchors],   S = diag(+1 | -1)
+//! ```
+//!
+//! and the Sherman-Morrison-Woodbury identity gives, with `Y = B⁻¹ U` and the
+//! small capacitance matrix `C = S + Uᵀ Y`,
+//!
+//! ```text
+//! A⁻¹ b     = B⁻¹ b - Y C⁻¹ Uᵀ B⁻¹ b
+//! A⁻¹ U g   = Y C⁻¹ S g          (since Uᵀ Y = C - S)
+//! ```
+//!
+//! The columns of `Y` are one base solve per term and are cached per handle,
+//! so adding a pin costs one solve with each base factor, and removing one
+//! costs nothing but rebuilding `C`. Step 1's right-hand side is exactly of
+//! the form `U g`, so step 1 is the dense product `Y C⁻¹ S g` per frame.
+//!
+//! Anchors are weighted 1 (like an edge), not `w`, so that removing one does
+//! not subtract two nearly equal large numbers in `C`.
+
+use nalgebra::{DMatrix, DVector, Dyn, LU};
+
+/// One step's low-rank correction.
+#[derive(Debug)]
+pub(crate) struct LowRank {
+    /// `Y = B⁻¹ U`, column-major, `rows x columns`.
+    y: Vec<f64>,
+    rows: usize,
+    /// The non-zeros `(row, value)` of each column of `U`.
+    u: Vec<Vec<(usize, f64)>>,
+    signs: Vec<f64>,
+    capacitance: LU<f64, Dyn, Dyn>,
+    /// Reused per-frame buffers.
+    small: DMatrix<f64>,
+}
+
+impl LowRank {
+    /// Builds the correction from `Y`'s columns (each `rows` long), `U`'s
+    /// columns and the signs. `None` when the capacitance matrix is singular,
+    /// which means the corrected matrix is.
+    pub fn new(y: Vec<f64>, rows: usize, u: Vec<Vec<(usize, f64)>>, signs: Vec<f64>) -> Option<Self> {
+        let m = u.len();
+        debug_assert_eq!(y.len(), rows * m);
+        let mut c = DMatrix::from_diagonal(&DVector::from_vec(signs.clone()));
+        for (i, column) in u.iter().enumerate() {
+            for j in 0..m {
+                let y_j = &y[j * rows..(j + 1) * rows];
+                c[(i, j)] += column.iter().map(|&(row, value)| value * y_j[row]).sum::<f64>();
+            }
+        }
+        // Symmetrise away rounding: C is symmetric in exact arithmetic.
+        let c = (&c + c.transpose()) * 0.5;
+        let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let capacitance = c.lu();
+        let pivot_floor = 1e-13 * scale.max(1.0);
+        let u_diag = capacitance.u().diagonal();
+        if m > 0 && u_diag.iter().any(|p| !(p.abs() > pivot_floor)) {
+            return None;
+        }
+        Some(Self { y, rows, u, signs, capacitance, small: DMatrix::zeros(m, 2) })
+    }
+
+    /// Number of low-rank columns.
+    pub fn columns(&self) -> usize {
+        self.u.len()
+    }
+
+    /// `out = A⁻¹ U g = Y C⁻¹ S g` (`g` has one entry per column).
+    pub fn solve_columns(&mut self, g: &[f64], out: &mut [f64]) {
+        let m = self.columns();
+        let mut q = self.small.column_mut(0);
+        for j in 0..m {
+            q[j] = self.signs[j] * g[j];
+        }
+        let mut q = self.small.columns_mut(0, 1);
+        // A singular C was refused in `new`, so this cannot fail.
+        let _ = self.capacitance.solve_mut(&mut q);
+        out.fill(0.0);
+        for j in 0..m {
+            let coefficient = self.small[(j, 0)];
+            if coefficient != 0.0 {
+                let y_j = &self.y[j * self.rows..(j + 1) * self.rows];
+                for (o, y) in out.iter_mut().zip(y_j) {
+                    *o += coefficient * y;
+                }
+            }
+        }
+    }
+
+    /// Solves `A x = b + U g` for two right-hand sides (column-major
+    /// `rows x 2`; `g` is column-major `columns x 2`), given `z = B⁻¹ b`,
+    /// in place:
+    ///
+    /// ```text
+    /// x = z - Y C⁻¹ Uᵀ z + Y C⁻¹ S g = z - Y C⁻¹ (Uᵀ z - S g)
+    /// ```
+    ///
+    /// Keeping the handle part `U g` out of `b` matters: `B⁻¹ (U g)` is of
+    /// the order of `w²` and would cancel against the correction.
+    pub fn solve_two(&mut self, z: &mut [f64], g: &[f64]) {
+        let (m, rows) = (self.columns(), self.rows);
+        for (j, column) in self.u.iter().enumerate() {
+            for rhs in 0..2 {
+                let z_r = &z[rhs * rows..(rhs + 1) * rows];
+                let utz: f64 = column.iter().map(|&(row, value)| value * z_r[row]).sum();
+                self.small[(j, rhs)] = utz - self.signs[j] * g[rhs * m + j];
+            }
+        }
+        let _ = self.capacitance.solve_mut(&mut self.small);
+        for j in 0..m {
+            let (s0, s1) = (self.small[(j, 0)], self.small[(j, 1)]);
+            let y_j = &self.y[j * rows..(j + 1) * rows];
+            let (z0, z1) = z.split_at_mut(rows);
+            for ((a, b), y) in z0.iter_mut().zip(z1.iter_mut()).zip(y_j) {
+                *a -= s0 * y;
+                *b -= s1 * y;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn woodbury_matches_a_dense_inverse() {
+        // B: a random SPD 6x6; U: two terms, one added, one removed.
+        let n = 6;
+        let r = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        let b = &r * r.transpose() + DMatrix::identity(n, n) * 3.0;
+        let u = vec![vec![(0, 2.0), (3, 1.0)], vec![(5, 0.5)]];
+        let signs = vec![1.0, -1.0];
+        let mut u_dense = DMatrix::zeros(n, 2);
+        for (j, col) in u.iter().enumerate() {
+            for &(row, v) in col {
+                u_dense[(row, j)] = v;
+            }
+        }
+        let s = DMatrix::from_diagonal(&DVector::from_vec(signs.clone()));
+        let a = &b + &u_dense * &s * u_dense.transpose();
+        let b_inv = b.clone().try_inverse().unwrap();
+        let y = &b_inv * &u_dense;
+        let mut low = LowRank::new(y.as_slice().to_vec(), n, u, signs).unwrap();
+
+        let rhs = DMatrix::from_fn(n, 2, |i, j| (i as f64 + 1.0) * if j == 0 { 1.0 } else { -0.5 });
+        let g2 = DMatrix::from_row_slice(2, 2, &[0.3, -1.0, 0.0, 0.0]);
+        let expected = a.clone().lu().solve(&(&rhs + &u_dense * &g2)).unwrap();
+        let mut z = (&b_inv * &rhs).as_slice().to_vec();
+        low.solve_two(&mut z, g2.as_slice());
+        for (got, want) in z.iter().zip(expected.as_slice()) {
+            assert!((got - want).abs() < 1e-10, "{got} {want}");
+        }
+
+        let g = [0.7, 0.0];
+        let expected = a.lu().solve(&(&u_dense * DVector::from_row_slice(&g))).unwrap();
+        let mut out = vec![0.0; n];
+        low.solve_columns(&g, &mut out);
+        for (got, want) in out.iter().zip(expected.iter()) {
+            assert!((got - want).abs() < 1e-10, "{got} {want}");
+        }
+    }
+
+    #[test]
+    fn a_singular_correction_is_refused() {
+        // B = I (2x2), removing the whole of e_0 e_0ᵀ makes A singular.
+        let y = vec![1.0, 0.0];
+        assert!(LowRank::new(y, 2, vec![vec![(0, 1.0)]], vec![-1.0]).is_none());
+    }
+}

@@ -1,0 +1,684 @@
+//! The two-step deformer: precompute once per mesh, factor once per handle
+//! set, then solve every frame with new handle targets.
+//!
+//! Step 1 (similarity) minimises, over deformed positions `v'`,
+//!
+//! ```text
+//! Σ_k |(v'_j - v'_i) - E_k P_k v'_{N_k}|²  +  w² Σ_h |Σ β_h v' - C_h|²
+//! ```
+//!
+//! where `E_k P_k v'_{N_k}` is the rest edge under the similarity that best
+//! fits the edge's neighbourhood (see the `fit` module). This energy is zero
+//! for any similarity transform of the rest mesh, so it lets parts rotate and
+//! scale. Step 2 (scale adjustment) takes each edge's fitted `(c, s)` from
+//! step 1, normalises it to a rotation by `1 / sqrt(c² + s²)`, and minimises
+//!
+//! ```text
+//! Σ_k |(v''_j - v''_i) - T'_k e_k|²  +  w² Σ_h |Σ β_h v'' - C_h|²
+//! ```
+//!
+//! for x and y separately. Both matrices depend only on the mesh and the set
+//! of handles. [`Deformer::new`] factors a base version of each once per
+//! mesh; [`Deformer::set_handles`] expresses the handle set as a low-rank
+//! change of the bases (see `low_rank.rs`), so adding or removing a pin costs a
+//! few substitutions, not a factorisation; [`Deformer::solve`] runs step 1 as a
+//! dense product and step 2 as one substitution plus the low-rank correction.
+//! Beyond [`DeformOptions::max_low_rank_handles`] handles, the matrices for
+//! the handle set are factored directly instead.
+//!
+//! The problem is solved in coordinates centred on the mesh's bounding box,
+//! so that a mesh far from the origin loses no digits.
+
+use std::collections::HashMap;
+
+use glam::DVec2;
+use nalgebra_sparse::CscMatrix;
+
+use crate::fit::EdgeFit;
+use crate::handle::Weights;
+use crate::sparse::{CholeskyFactor, Ordering};
+use crate::{Error, Handle, Mesh};
+
+mod assembly;
+mod low_rank;
+
+use assembly::{PointTerm, scale_matrix, similarity_matrix};
+use low_rank::LowRank;
+
+/// The most handles [`Deformer::set_handles`] accepts.
+pub const MAX_HANDLES: usize = 100_000;
+
+/// Handles whose rest points are closer than this fraction of the mesh's
+/// bounding-box diagonal are the same point: the last of them wins.
+const SAME_POINT: f64 = 1e-9;
+
+/// Weight of the base factorisation's anchor points (like one edge).
+const ANCHOR_WEIGHT: f64 = 1.0;
+
+/// Marks a vertex used by no triangle (it has no unknowns).
+const NOT_SOLVABLE: u32 = u32::MAX;
+
+/// Options of a [`Deformer`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeformOptions {
+    /// The weight `w` of the soft handle constraints. Default: 1000, the
+    /// reference of Igarashi & Igarashi. Larger values pin handles more
+    /// exactly (the error shrinks like `1/w²`) at some cost in conditioning.
+    pub handle_weight: f64,
+    /// Fill-reducing ordering of the sparse factorisations. Default:
+    /// [`Ordering::Amd`]; [`Ordering::Natural`] is only for testing.
+    pub ordering: Ordering,
+    /// Up to this many (distinct) handles, pin changes are low-rank updates
+    /// of the per-mesh factorisations: one substitution per new handle, and
+    /// per-frame work that grows with the handle count. Above it, each handle
+    /// set is factored directly. Default: 48. `0` always factors directly.
+    pub max_low_rank_handles: usize,
+}
+
+impl Default for DeformOptions {
+    fn default() -> Self {
+        Self { handle_weight: 1000.0, ordering: Ordering::Amd, max_low_rank_handles: 48 }
+    }
+}
+
+/// What happens to a vertex for the current handle set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum VertexRole {
+    /// Its component has no handle: it stays at rest.
+    Rest,
+    /// Its component has one distinct handle point: it translates with
+    /// handle number `.0` (in the user's list).
+    Translate(u32),
+    /// Solved by the two steps.
+    Solved,
+}
+
+/// Base solves for one point term: `B₁⁻¹ [u_x u_y]` and `B₂⁻¹ u`.
+#[derive(Debug, Clone)]
+struct TermColumns {
+    /// Two columns of length `2n`.
+    y1: Vec<f64>,
+    /// One column of length `n`.
+    y2: Vec<f64>,
+}
+
+/// A handle's identity for the column cache.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum TermKey {
+    Vertex(u32),
+    Point(u32, [u64; 3]),
+}
+
+impl From<Handle> for TermKey {
+    fn from(handle: Handle) -> Self {
+        match handle {
+            Handle::Vertex(v) => Self::Vertex(v),
+            Handle::Point { triangle, bary } => Self::Point(triangle, bary.map(f64::to_bits)),
+        }
+    }
+}
+
+/// Two far-apart unit-weight points per component that make the base
+/// matrices positive definite.
+#[derive(Debug)]
+struct Anchor {
+    component: u32,
+    term: PointTerm,
+    columns: TermColumns,
+}
+
+/// How the current handle set is solved.
+#[derive(Debug)]
+enum Method {
+    /// No component has two handles: nothing to solve.
+    Nothing,
+    /// Low-rank corrections of the base factorisations.
+    LowRank { step1: LowRank, step2: LowRank },
+    /// Factorisations of the handle set's own matrices.
+    Direct { step1: CholeskyFactor, step2: CholeskyFactor },
+}
+
+/// Everything that depends on the handle set.
+#[derive(Debug)]
+struct HandleSystem {
+    roles: Vec<VertexRole>,
+    /// Rest positions (centred) of the handles, in the user's order.
+    rest_points: Vec<DVec2>,
+    /// The handles of solved components after merging: (user index, term with `w`).
+    solved: Vec<(usize, PointTerm)>,
+    method: Method,
+}
+
+/// Reusable per-frame buffers, so that a frame allocates nothing.
+#[derive(Debug, Default)]
+struct Workspace {
+    g: Vec<f64>,
+    step1: Vec<f64>,
+    rhs2: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+/// An as-rigid-as-possible deformer for one mesh.
+///
+/// Use it like libigl's `arap_precomputation` / `arap_solve`:
+/// [`Deformer::new`] precomputes what depends on the mesh (the edge fits and
+/// the base factorisations), [`Deformer::set_handles`] prepares a handle set
+/// (cheap: no factorisation up to [`DeformOptions::max_low_rank_handles`]
+/// handles), and [`Deformer::solve`] (or [`Deformer::solve_into`]) runs per
+/// frame with the handles' target positions.
+///
+/// Defined behaviour for any handle set, per connected component:
+/// no handle — the component keeps its rest pose; one distinct handle point —
+/// it translates rigidly with it; two or more — the two-step solve.
+/// Handles on the same point (the same vertex, or barycentric points within
+/// `1e-9` of the mesh diagonal) are merged: the last one in the list wins.
+#[derive(Debug)]
+pub struct Deformer {
+    mesh: Mesh,
+    options: DeformOptions,
+    /// Centre of the bounding box; everything inside is relative to it.
+    origin: DVec2,
+    rest: Vec<DVec2>,
+    fits: Vec<EdgeFit>,
+    /// Per vertex: its index among the unknowns, or [`NOT_SOLVABLE`].
+    solvable_index: Vec<u32>,
+    solvable_vertices: Vec<u32>,
+    /// Per edge: its neighbours' unknown indices.
+    local_edges: Vec<[u32; 4]>,
+    anchors: Vec<Anchor>,
+    base1: CholeskyFactor,
+    base2: CholeskyFactor,
+    cache: HashMap<TermKey, TermColumns>,
+    handles: Vec<Handle>,
+    system: HandleSystem,
+    work: Workspace,
+}
+
+impl Deformer {
+    /// Precomputes everything that depends on the mesh only: the per-edge
+    /// similarity fits and the factorisations of the two base matrices. This
+    /// is the expensive call (about a second per 100k vertices); no handles
+    /// are set, so until [`Deformer::set_handles`] solving returns the rest pose.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] for a non-positive or non-finite
+    /// [`DeformOptions::handle_weight`]; [`Error::Factorization`] if a
+    /// factorisation fails (a bug, reported instead of panicking).
+    pub fn new(mesh: Mesh, options: DeformOptions) -> Result<Self, Error> {
+        if !(options.handle_weight.is_finite() && options.handle_weight > 0.0) {
+            return Err(Error::Parse {
+                format: "deform options",
+                line: None,
+                message: format!("handle_weight must be positive and finite, not {}", options.handle_weight),
+            });
+        }
+        let (min, max) = mesh.bounds();
+        let origin = (min + max) * 0.5;
+        let rest: Vec<DVec2> = mesh.positions().iter().map(|p| *p - origin).collect();
+        let topology = mesh.topology();
+        let fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
+
+        let mut solvable_index = vec![NOT_SOLVABLE; mesh.vertex_count()];
+        for &v in mesh.triangles().iter().flatten() {
+            solvable_index[v as usize] = 0;
+        }
+        let mut solvable_vertices = Vec::new();
+        for (v, index) in solvable_index.iter_mut().enumerate() {
+            if *index == 0 {
+                *index = solvable_vertices.len() as u32;
+                solvable_vertices.push(v as u32);
+            }
+        }
+        let local_edges: Vec<[u32; 4]> = topology
+            .edges()
+            .iter()
+            .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
+            .collect();
+
+        let anchor_terms = choose_anchors(&mesh, &rest, &solvable_index);
+        let n = solvable_vertices.len();
+        let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
+        let edges = || fits.iter().zip(local_edges.iter());
+        let base1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), options.ordering)?;
+        let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
+        let mut scratch = Vec::new();
+        let anchors = anchor_terms
+            .into_iter()
+            .map(|(component, term)| Anchor {
+                component,
+                term,
+                columns: base_columns(&base1, &base2, &term, n, &mut scratch),
+            })
+            .collect();
+
+        let system = HandleSystem {
+            roles: vec![VertexRole::Rest; mesh.vertex_count()],
+            rest_points: Vec::new(),
+            solved: Vec::new(),
+            method: Method::Nothing,
+        };
+        Ok(Self {
+            mesh,
+            options,
+            origin,
+            rest,
+            fits,
+            solvable_index,
+            solvable_vertices,
+            local_edges,
+            anchors,
+            base1,
+            base2,
+            cache: HashMap::new(),
+            handles: Vec::new(),
+            system,
+            work: Workspace::default(),
+        })
+    }
+
+    /// The rest mesh.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> &DeformOptions {
+        &self.options
+    }
+
+    /// The handles set by the last successful [`Deformer::set_handles`].
+    pub fn handles(&self) -> &[Handle] {
+        &self.handles
+    }
+
+    /// The two base matrices (step 1, step 2; lower triangles) that
+    /// [`Deformer::new`] factors, for benchmarks and tests.
+    #[doc(hidden)]
+    pub fn debug_matrices(&self) -> (CscMatrix<f64>, CscMatrix<f64>) {
+        let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
+        let n = self.solvable_vertices.len();
+        let edges = || self.fits.iter().zip(self.local_edges.iter());
+        (similarity_matrix(n, edges(), &terms), scale_matrix(n, edges(), &terms))
+    }
+
+    /// True when the current handle set is solved by low-rank updates of the
+    /// per-mesh factorisations rather than by its own factorisation.
+    pub fn uses_low_rank_updates(&self) -> bool {
+        matches!(self.system.method, Method::LowRank { .. })
+    }
+
+    /// Sets the handles (pins). Call it when pins are added or removed, not
+    /// when they move. Up to [`DeformOptions::max_low_rank_handles`] handles,
+    /// each handle not in the previous set costs one substitution with each
+    /// base factor; above, the handle set's matrices are factored.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] for more than [`MAX_HANDLES`] handles;
+    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
+    /// or [`Error::BadBarycentric`] for a handle that does not fit the mesh;
+    /// [`Error::Factorization`] if a factorisation fails (a bug, reported
+    /// instead of panicking). On error the previous handle set stays in force.
+    pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), Error> {
+        if handles.len() > MAX_HANDLES {
+            return Err(Error::TooLarge { what: "handles", count: handles.len(), limit: MAX_HANDLES });
+        }
+        let weights: Vec<Weights> =
+            handles.iter().enumerate().map(|(i, h)| h.weights(i, &self.mesh)).collect::<Result<_, _>>()?;
+        let system = self.build_system(handles, &weights)?;
+        self.system = system;
+        self.handles = handles.to_vec();
+        Ok(())
+    }
+
+    fn build_system(&mut self, handles: &[Handle], weights: &[Weights]) -> Result<HandleSystem, Error> {
+        let topology = self.mesh.topology();
+        let component_of = topology.component_of_vertex();
+        let rest_points: Vec<DVec2> = weights.iter().map(|w| w.apply(&self.rest)).collect();
+
+        // Merge handles on the same rest point; the last one wins.
+        let winners = merge_coincident(&rest_points, SAME_POINT * self.mesh.diagonal().max(f64::MIN_POSITIVE));
+
+        // Count the distinct handle points of each component.
+        let mut per_component: Vec<(u32, u32)> = vec![(0, 0); topology.component_count()];
+        for &h in &winners {
+            let c = component_of[weights[h].vertices[0] as usize] as usize;
+            per_component[c].0 += 1;
+            per_component[c].1 = h as u32;
+        }
+        let solved_component = |c: u32| per_component[c as usize].0 >= 2;
+        let roles: Vec<VertexRole> = (0..self.mesh.vertex_count())
+            .map(|v| {
+                let (count, last) = per_component[component_of[v] as usize];
+                match count {
+                    0 => VertexRole::Rest,
+                    1 => VertexRole::Translate(last),
+                    _ => VertexRole::Solved,
+                }
+            })
+            .collect();
+        let w = self.options.handle_weight;
+        let solved: Vec<(usize, PointTerm)> = winners
+            .iter()
+            .filter(|&&h| solved_component(component_of[weights[h].vertices[0] as usize]))
+            .map(|&h| {
+                let wt = weights[h];
+                let term = PointTerm {
+                    vertices: wt.vertices.map(|v| self.solvable_index[v as usize]),
+                    bary: wt.bary,
+                    len: wt.len,
+                    coefficient: w,
+                };
+                (h, term)
+            })
+            .collect();
+
+        let method = if solved.is_empty() {
+            Method::Nothing
+        } else {
+            let low_rank = if solved.len() <= self.options.max_low_rank_handles {
+                self.low_rank_method(handles, &solved, &solved_component)
+            } else {
+                None
+            };
+            match low_rank {
+                Some(method) => method,
+                None => self.direct_method(&solved, &solved_component)?,
+            }
+        };
+        Ok(HandleSystem { roles, rest_points, solved, method })
+    }
+
+    /// The Woodbury form: handle terms added to, and the anchors of solved
+    /// components removed from, the base factorisations.
+    fn low_rank_method(
+        &mut self,
+        handles: &[Handle],
+        solved: &[(usize, PointTerm)],
+        solved_component: &impl Fn(u32) -> bool,
+    ) -> Option<Method> {
+        let n = self.solvable_vertices.len();
+        let keys: Vec<TermKey> = solved.iter().map(|(h, _)| TermKey::from(handles[*h])).collect();
+        self.cache.retain(|key, _| keys.contains(key));
+        let mut scratch = std::mem::take(&mut self.work.scratch);
+        for ((_, term), key) in solved.iter().zip(&keys) {
+            if !self.cache.contains_key(key) {
+                let columns = base_columns(&self.base1, &self.base2, term, n, &mut scratch);
+                self.cache.insert(*key, columns);
+            }
+        }
+        self.work.scratch = scratch;
+
+        let removed: Vec<&Anchor> = self.anchors.iter().filter(|a| solved_component(a.component)).collect();
+        let terms = solved
+            .iter()
+            .zip(&keys)
+            .map(|((_, term), key)| (term, 1.0, &self.cache[key]))
+            .chain(removed.iter().map(|a| (&a.term, -1.0, &a.columns)));
+
+        let m = solved.len() + removed.len();
+        let (mut y1, mut u1, mut s1) = (Vec::with_capacity(4 * n * m), Vec::new(), Vec::new());
+        let (mut y2, mut u2, mut s2) = (Vec::with_capacity(n * m), Vec::new(), Vec::new());
+        for (term, sign, columns) in terms {
+            y1.extend_from_slice(&columns.y1);
+            for axis in 0..2 {
+                u1.push(term.entries().map(|(v, value)| (2 * v + axis, value)).collect());
+                s1.push(sign);
+            }
+            y2.extend_from_slice(&columns.y2);
+            u2.push(term.entries().collect());
+            s2.push(sign);
+        }
+        let step1 = LowRank::new(y1, 2 * n, u1, s1)?;
+        let step2 = LowRank::new(y2, n, u2, s2)?;
+        Some(Method::LowRank { step1, step2 })
+    }
+
+    /// Factors the handle set's own matrices: the edge energy, the handles,
+    /// and the anchors of components that are not solved (which keeps the
+    /// matrices definite; those components' results are not used).
+    fn direct_method(
+        &self,
+        solved: &[(usize, PointTerm)],
+        solved_component: &impl Fn(u32) -> bool,
+    ) -> Result<Method, Error> {
+        let n = self.solvable_vertices.len();
+        let terms: Vec<PointTerm> = solved
+            .iter()
+            .map(|(_, t)| *t)
+            .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
+            .collect();
+        let edges = || self.fits.iter().zip(self.local_edges.iter());
+        let step1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), self.options.ordering)?;
+        let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
+        Ok(Method::Direct { step1, step2 })
+    }
+
+    /// Solves for the deformed vertex positions given one target per handle
+    /// (in the order of [`Deformer::set_handles`]).
+    ///
+    /// # Errors
+    /// [`Error::TargetCount`] or [`Error::NonFiniteTarget`].
+    pub fn solve(&mut self, targets: &[DVec2]) -> Result<Vec<DVec2>, Error> {
+        let mut out = Vec::new();
+        self.solve_into(targets, &mut out)?;
+        Ok(out)
+    }
+
+    /// Like [`Deformer::solve`], writing into `out` (resized to the vertex
+    /// count) so that a per-frame call reuses its memory.
+    ///
+    /// # Errors
+    /// As [`Deformer::solve`]; `out` is unspecified on error.
+    pub fn solve_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
+        self.solve_steps(targets, out, true)
+    }
+
+    /// Step 1 alone: the similarity solution, which lets parts scale as well
+    /// as rotate. Useful to see what the scale adjustment removes.
+    ///
+    /// # Errors
+    /// As [`Deformer::solve`].
+    pub fn solve_similarity_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
+        self.solve_steps(targets, out, false)
+    }
+
+    fn solve_steps(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, adjust_scale: bool) -> Result<(), Error> {
+        if targets.len() != self.handles.len() {
+            return Err(Error::TargetCount { expected: self.handles.len(), got: targets.len() });
+        }
+        if let Some(handle) = targets.iter().position(|t| !t.is_finite()) {
+            return Err(Error::NonFiniteTarget { handle });
+        }
+        let origin = self.origin;
+        let system = &mut self.system;
+        let work = &mut self.work;
+        let positions = self.mesh.positions();
+
+        out.clear();
+        out.extend(system.roles.iter().zip(positions).map(|(role, &p)| match *role {
+            VertexRole::Rest | VertexRole::Solved => p,
+            VertexRole::Translate(h) => p + (targets[h as usize] - origin) - system.rest_points[h as usize],
+        }));
+        if matches!(system.method, Method::Nothing) {
+            return Ok(());
+        }
+        let n = self.solvable_vertices.len();
+        let w = self.options.handle_weight;
+
+        // Step 1: the right-hand side is w² Σ β C, i.e. U g with g = w C.
+        work.step1.clear();
+        work.step1.resize(2 * n, 0.0);
+        match &mut system.method {
+            Method::Nothing => {}
+            Method::LowRank { step1, .. } => {
+                work.g.clear();
+                work.g.resize(step1.columns(), 0.0);
+                for (j, (h, _)) in system.solved.iter().enumerate() {
+                    let target = targets[*h] - origin;
+                    work.g[2 * j] = w * target.x;
+                    work.g[2 * j + 1] = w * target.y;
+                }
+                step1.solve_columns(&work.g, &mut work.step1);
+            }
+            Method::Direct { step1, .. } => {
+                for (h, term) in &system.solved {
+                    let target = targets[*h] - origin;
+                    for (a, u) in term.entries() {
+                        work.step1[2 * a] += w * u * target.x;
+                        work.step1[2 * a + 1] += w * u * target.y;
+                    }
+                }
+                step1.solve_in_place(&mut work.step1, 1, &mut work.scratch);
+            }
+        }
+        let step1_result = &work.step1;
+
+        if !adjust_scale {
+            for (a, &v) in self.solvable_vertices.iter().enumerate() {
+                if system.roles[v as usize] == VertexRole::Solved {
+                    out[v as usize] = DVec2::new(step1_result[2 * a], step1_result[2 * a + 1]) + origin;
+                }
+            }
+            return Ok(());
+        }
+
+        // Step 2: rotate each rest edge by its normalised step-1 fit.
+        work.rhs2.clear();
+        work.rhs2.resize(2 * n, 0.0);
+        let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
+        for (fit, local) in self.fits.iter().zip(&self.local_edges) {
+            let (c, s) = fit.similarity(|k| {
+                let a = local[k] as usize;
+                DVec2::new(step1_result[2 * a], step1_result[2 * a + 1])
+            });
+            let norm = (c * c + s * s).sqrt();
+            // A collapsed neighbourhood has no rotation; keep the rest edge.
+            let (c, s) = if norm > 0.0 { (c / norm, s / norm) } else { (1.0, 0.0) };
+            let e = fit.rest_edge;
+            let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
+            let (i, j) = (local[0] as usize, local[1] as usize);
+            rhs_x[j] += rotated.x;
+            rhs_y[j] += rotated.y;
+            rhs_x[i] -= rotated.x;
+            rhs_y[i] -= rotated.y;
+        }
+        match &mut system.method {
+            Method::Nothing => {}
+            Method::LowRank { step2, .. } => {
+                // The handle terms enter as U g, g = w C (x and y columns).
+                let m = step2.columns();
+                work.g.clear();
+                work.g.resize(2 * m, 0.0);
+                for (j, (h, _)) in system.solved.iter().enumerate() {
+                    let target = targets[*h] - origin;
+                    work.g[j] = w * target.x;
+                    work.g[m + j] = w * target.y;
+                }
+                self.base2.solve_in_place(&mut work.rhs2, 2, &mut work.scratch);
+                step2.solve_two(&mut work.rhs2, &work.g);
+            }
+            Method::Direct { step2, .. } => {
+                for (h, term) in &system.solved {
+                    let target = targets[*h] - origin;
+                    for (a, u) in term.entries() {
+                        rhs_x[a] += w * u * target.x;
+                        rhs_y[a] += w * u * target.y;
+                    }
+                }
+                step2.solve_in_place(&mut work.rhs2, 2, &mut work.scratch);
+            }
+        }
+        for (a, &v) in self.solvable_vertices.iter().enumerate() {
+            if system.roles[v as usize] == VertexRole::Solved {
+                out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + origin;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One base solve per step for a point term.
+fn base_columns(
+    base1: &CholeskyFactor,
+    base2: &CholeskyFactor,
+    term: &PointTerm,
+    n: usize,
+    scratch: &mut Vec<f64>,
+) -> TermColumns {
+    let mut y1 = vec![0.0; 4 * n];
+    let mut y2 = vec![0.0; n];
+    for (v, u) in term.entries() {
+        y1[2 * v] += u;
+        y1[2 * n + 2 * v + 1] += u;
+        y2[v] += u;
+    }
+    base1.solve_in_place(&mut y1, 2, scratch);
+    base2.solve_in_place(&mut y2, 1, scratch);
+    TermColumns { y1, y2 }
+}
+
+/// Two anchors per component with triangles: a vertex at one end of the
+/// component and the vertex farthest from it, so that they are far apart
+/// and pin rotation and scale as well as translation.
+fn choose_anchors(mesh: &Mesh, rest: &[DVec2], solvable_index: &[u32]) -> Vec<(u32, PointTerm)> {
+    let component_of = mesh.topology().component_of_vertex();
+    let count = mesh.topology().component_count();
+    let mut first: Vec<Option<u32>> = vec![None; count];
+    for (v, &c) in component_of.iter().enumerate() {
+        if solvable_index[v] == NOT_SOLVABLE {
+            continue;
+        }
+        let slot = &mut first[c as usize];
+        let better = slot.is_none_or(|f| {
+            let (p, q) = (rest[v], rest[f as usize]);
+            (p.x, p.y) < (q.x, q.y)
+        });
+        if better {
+            *slot = Some(v as u32);
+        }
+    }
+    let mut far: Vec<Option<(u32, f64)>> = vec![None; count];
+    for (v, &c) in component_of.iter().enumerate() {
+        let Some(f) = first[c as usize] else { continue };
+        if solvable_index[v] == NOT_SOLVABLE || v as u32 == f {
+            continue;
+        }
+        let d = rest[v].distance_squared(rest[f as usize]);
+        if far[c as usize].is_none_or(|(_, best)| d > best) {
+            far[c as usize] = Some((v as u32, d));
+        }
+    }
+    let term = |v: u32| PointTerm {
+        vertices: [solvable_index[v as usize], 0, 0],
+        bary: [1.0, 0.0, 0.0],
+        len: 1,
+        coefficient: ANCHOR_WEIGHT,
+    };
+    let mut anchors = Vec::new();
+    for c in 0..count {
+        if let (Some(a), Some((b, _))) = (first[c], far[c]) {
+            anchors.push((c as u32, term(a)));
+            anchors.push((c as u32, term(b)));
+        }
+    }
+    anchors
+}
+
+/// Indices of the handles that survive merging: of each group of points
+/// closer than `tolerance`, the last. Returned in increasing order.
+fn merge_coincident(points: &[DVec2], tolerance: f64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+    let mut superseded = vec![false; points.len()];
+    for (rank, &a) in order.iter().enumerate() {
+        for &b in &order[rank + 1..] {
+            if points[b].x - points[a].x > tolerance {
+                break;
+            }
+            if points[a].distance(points[b]) <= tolerance {
+                superseded[a.min(b)] = true;
+            }
+        }
+    }
+    (0..points.len()).filter(|&h| !superseded[h]).collect()
+}

@@ -1,0 +1,101 @@
+//! Pin changes by low-rank updates of the per-mesh factorisations must give
+//! what a fresh factorisation of the handle set's own matrices gives.
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+mod common;
+
+use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh, shapes};
+use common::*;
+
+fn direct() -> DeformOptions {
+    DeformOptions { max_low_rank_handles: 0, ..DeformOptions::default() }
+}
+
+/// Two meshes side by side, so that components with 0, 1 and 2+ handles occur.
+fn two_pieces() -> Mesh {
+    let a = shapes::disk(1.0, 6).unwrap();
+    let b = shapes::annulus(0.4, 1.0, 3, 24).unwrap();
+    let mut positions: Vec<DVec2> = a.positions().to_vec();
+    positions.extend(b.positions().iter().map(|p| *p + DVec2::new(3.0, 0.0)));
+    let offset = a.vertex_count() as u32;
+    let mut triangles = a.triangles().to_vec();
+    triangles.extend(b.triangles().iter().map(|t| t.map(|v| v + offset)));
+    Mesh::new(positions, triangles).unwrap()
+}
+
+#[test]
+fn a_sequence_of_pin_edits_matches_fresh_factorisations() {
+    let mesh = two_pieces();
+    let offset = shapes::disk(1.0, 6).unwrap().vertex_count() as u32;
+    let mut incremental = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
+    let sets: Vec<Vec<Handle>> = vec![
+        vec![Handle::Vertex(3)],
+        vec![Handle::Vertex(3), Handle::Vertex(100)],
+        vec![Handle::Vertex(3), Handle::Vertex(100), Handle::Vertex(offset + 5)],
+        vec![
+            Handle::Vertex(3),
+            Handle::Vertex(100),
+            Handle::Vertex(offset + 5),
+            Handle::Point { triangle: 300, bary: [0.1, 0.6, 0.3] },
+        ],
+        vec![Handle::Vertex(100), Handle::Vertex(offset + 5), Handle::Point { triangle: 300, bary: [0.1, 0.6, 0.3] }],
+        vec![Handle::Vertex(offset + 5), Handle::Vertex(offset + 40), Handle::Vertex(7), Handle::Vertex(90)],
+        vec![],
+    ];
+    let mut compared = 0;
+    for handles in sets {
+        incremental.set_handles(&handles).unwrap();
+        assert!(incremental.uses_low_rank_updates() || handles.len() < 2);
+        let mut fresh = Deformer::new(mesh.clone(), direct()).unwrap();
+        fresh.set_handles(&handles).unwrap();
+        let rest = handle_points(&mesh, &handles);
+        for frame in 0..3 {
+            let targets: Vec<DVec2> = rest
+                .iter()
+                .enumerate()
+                .map(|(i, p)| *p + DVec2::new(0.3 * (i + frame) as f64, -0.2 * (frame * i) as f64))
+                .collect();
+            let a = incremental.solve(&targets).unwrap();
+            let b = fresh.solve(&targets).unwrap();
+            let error = max_distance(&a, &b);
+            assert!(error < 1e-9 * mesh.diagonal(), "{} handles, frame {frame}: {error}", handles.len());
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 21);
+}
+
+#[test]
+fn many_handles_switch_to_direct_factorisation_with_the_same_result() {
+    let mesh = shapes::bar(4.0, 1.0, 24, 6).unwrap();
+    let handles: Vec<Handle> = (0..60).map(|k| Handle::Vertex(k * 2)).collect();
+    let rest = handle_points(&mesh, &handles);
+    let targets: Vec<DVec2> = rest.iter().map(|p| *p + DVec2::new(0.0, 0.2 * (p.x * 2.0).sin())).collect();
+    let mut small_limit = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
+    small_limit.set_handles(&handles).unwrap();
+    assert!(!small_limit.uses_low_rank_updates());
+    let mut large_limit =
+        Deformer::new(mesh.clone(), DeformOptions { max_low_rank_handles: 100, ..DeformOptions::default() }).unwrap();
+    large_limit.set_handles(&handles).unwrap();
+    assert!(large_limit.uses_low_rank_updates());
+    let error = max_distance(&small_limit.solve(&targets).unwrap(), &large_limit.solve(&targets).unwrap());
+    assert!(error < 1e-9 * mesh.diagonal(), "{error}");
+}
+
+#[test]
+fn far_from_the_origin_the_low_rank_path_stays_exact() {
+    let mesh = map_mesh(&shapes::figure(20).unwrap(), |p| p * 1e-3 + DVec2::new(1e6, -1e6));
+    let handles = spread_handles(&mesh);
+    let d = mesh.diagonal();
+    let targets: Vec<DVec2> = handle_points(&mesh, &handles)
+        .iter()
+        .enumerate()
+        .map(|(i, p)| *p + DVec2::new(0.2 * d * i as f64, 0.1 * d))
+        .collect();
+    let mut a = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
+    a.set_handles(&handles).unwrap();
+    let mut b = Deformer::new(mesh.clone(), direct()).unwrap();
+    b.set_handles(&handles).unwrap();
+    let error = max_distance(&a.solve(&targets).unwrap(), &b.solve(&targets).unwrap());
+    assert!(error < 1e-7 * d, "{error} vs diagonal {d}");
+}
