@@ -59,6 +59,7 @@ mod error;
 mod numeric;
 mod ordering;
 mod solve;
+mod supernodal;
 mod symbolic;
 
 #[cfg(test)]
@@ -66,6 +67,6 @@ mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;
-pub use numeric::CholeskyFactor;
+pub use numeric::{CholeskyFactor, FactorKind};
 pub use ordering::Ordering;
 pub use symbolic::SymbolicCholesky;

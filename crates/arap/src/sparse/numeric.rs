@@ -24,8 +24,29 @@ use std::sync::Arc;
 
 use nalgebra_sparse::CscMatrix;
 
+use super::supernodal::{self, SuperWork};
 use super::symbolic::NONE;
 use super::{CholeskyError, Ordering, SymbolicCholesky};
+
+/// How a [`CholeskyFactor`] computes and stores `L`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum FactorKind {
+    /// Supernodal when the supernodes are wide enough to pay off (on
+    /// average at least [`AUTO_SUPERNODE_WIDTH`] columns), simplicial
+    /// otherwise.
+    #[default]
+    Auto,
+    /// One sparse column at a time, up-looking (the reference path).
+    Simplicial,
+    /// Dense panels of supernodes, left-looking (see the `supernodal`
+    /// module). Much faster on mesh matrices, for both the factorisation
+    /// and the solves.
+    Supernodal,
+}
+
+/// The average number of columns per supernode from which
+/// [`FactorKind::Auto`] picks the supernodal layout.
+pub const AUTO_SUPERNODE_WIDTH: f64 = 3.0;
 
 /// A numeric sparse Cholesky factor `A = Pᵀ L Lᵀ P` of a symmetric positive
 /// definite matrix.
@@ -35,8 +56,11 @@ use super::{CholeskyError, Ordering, SymbolicCholesky};
 #[derive(Clone)]
 pub struct CholeskyFactor {
     pub(super) symbolic: Arc<SymbolicCholesky>,
-    /// Values of `L` in the column layout of the symbolic analysis.
+    /// Values of `L`: in the column layout of the symbolic analysis
+    /// (simplicial), or the supernodal panels.
     pub(super) values: Vec<f64>,
+    /// `Simplicial` or `Supernodal`, never `Auto`.
+    pub(super) kind: FactorKind,
     /// `false` after a failed (re)factorisation: the values are garbage.
     pub(super) valid: bool,
     work: Workspace,
@@ -57,6 +81,8 @@ struct Workspace {
     stack: Vec<usize>,
     /// One tree path being discovered.
     path: Vec<usize>,
+    /// Buffers of the supernodal factorisation.
+    sup: SuperWork,
 }
 
 impl std::fmt::Debug for CholeskyFactor {
@@ -64,6 +90,7 @@ impl std::fmt::Debug for CholeskyFactor {
         f.debug_struct("CholeskyFactor")
             .field("n", &self.n())
             .field("nnz_l", &self.nnz_l())
+            .field("kind", &self.kind)
             .field("valid", &self.valid)
             .finish_non_exhaustive()
     }
@@ -86,21 +113,53 @@ impl CholeskyFactor {
     ///   analysed pattern,
     /// * [`CholeskyError::NonPositivePivot`] if `a` is not positive definite.
     pub fn new(symbolic: impl Into<Arc<SymbolicCholesky>>, a: &CscMatrix<f64>) -> Result<Self, CholeskyError> {
+        Self::with_kind(symbolic, a, FactorKind::Auto)
+    }
+
+    /// As [`CholeskyFactor::new`], with the choice of the simplicial or the
+    /// supernodal factorisation. Both give the same factor up to rounding.
+    ///
+    /// # Errors
+    ///
+    /// As [`CholeskyFactor::new`].
+    pub fn with_kind(
+        symbolic: impl Into<Arc<SymbolicCholesky>>,
+        a: &CscMatrix<f64>,
+        kind: FactorKind,
+    ) -> Result<Self, CholeskyError> {
         let symbolic = symbolic.into();
         let n = symbolic.n();
-        let mut factor = Self {
-            values: vec![0.0; symbolic.nnz_l()],
-            valid: false,
-            work: Workspace {
-                c_values: vec![0.0; symbolic.c_rowidx.len()],
-                x: vec![0.0; n],
-                next: vec![0; n],
-                mark: vec![NONE; n],
-                stack: vec![0; n],
-                path: vec![0; n],
-            },
-            symbolic,
+        let ns = symbolic.supernodes.len();
+        let kind = match kind {
+            #[allow(clippy::cast_precision_loss)]
+            FactorKind::Auto if ns > 0 && n as f64 >= AUTO_SUPERNODE_WIDTH * ns as f64 => FactorKind::Supernodal,
+            FactorKind::Auto => FactorKind::Simplicial,
+            other => other,
         };
+        let (values, work) = if kind == FactorKind::Supernodal {
+            (
+                vec![0.0; symbolic.supernodes.values_len()],
+                Workspace {
+                    c_values: vec![0.0; symbolic.c_rowidx.len()],
+                    sup: SuperWork::new(n, ns),
+                    ..Workspace::default()
+                },
+            )
+        } else {
+            (
+                vec![0.0; symbolic.nnz_l()],
+                Workspace {
+                    c_values: vec![0.0; symbolic.c_rowidx.len()],
+                    x: vec![0.0; n],
+                    next: vec![0; n],
+                    mark: vec![NONE; n],
+                    stack: vec![0; n],
+                    path: vec![0; n],
+                    sup: SuperWork::default(),
+                },
+            )
+        };
+        let mut factor = Self { values, kind, valid: false, work, symbolic };
         factor.refactor(a)?;
         Ok(factor)
     }
@@ -127,7 +186,17 @@ impl CholeskyFactor {
     pub fn refactor(&mut self, a: &CscMatrix<f64>) -> Result<(), CholeskyError> {
         self.valid = false;
         self.assemble(a)?;
-        self.factorize()?;
+        if self.kind == FactorKind::Supernodal {
+            let s = &*self.symbolic;
+            let sn = &s.supernodes;
+            self.values.fill(0.0);
+            for (&pos, &v) in sn.c_to_panel.iter().zip(&self.work.c_values) {
+                self.values[pos] += v;
+            }
+            supernodal::factorize(sn, &mut self.values, &mut self.work.sup, &s.perm)?;
+        } else {
+            self.factorize()?;
+        }
         self.valid = true;
         Ok(())
     }
@@ -142,6 +211,13 @@ impl CholeskyFactor {
     #[must_use]
     pub fn nnz_l(&self) -> usize {
         self.symbolic.nnz_l()
+    }
+
+    /// Whether this factor is [`FactorKind::Simplicial`] or
+    /// [`FactorKind::Supernodal`] (never `Auto`).
+    #[must_use]
+    pub fn kind(&self) -> FactorKind {
+        self.kind
     }
 
     /// The symbolic analysis this factor uses (shareable with other
@@ -214,7 +290,7 @@ impl CholeskyFactor {
         let (cp, ci) = (&s.c_colptr, &s.c_rowidx);
         let parent = &s.parent;
         let lx = &mut self.values;
-        let Workspace { c_values: cx, x, next, mark, stack, path } = &mut self.work;
+        let Workspace { c_values: cx, x, next, mark, stack, path, .. } = &mut self.work;
         // A previous failed factorisation may have left garbage behind.
         x.fill(0.0);
         mark.fill(NONE);
@@ -607,6 +683,115 @@ mod tests {
             g.refactor(&full).expect("same lower pattern");
             assert_eq!(f.values, g.values);
         }
+    }
+
+    /// Relative max-norm distance of two solution vectors.
+    fn distance(x: &[f64], y: &[f64]) -> f64 {
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        x.iter().zip(y).fold(0.0f64, |m, (u, v)| m.max((u - v).abs())) / scale
+    }
+
+    proptest! {
+        #[test]
+        fn supernodal_matches_dense_and_simplicial(
+            (n, lower) in spd_lower(70),
+            full in any::<bool>(),
+            seed in any::<u64>(),
+        ) {
+            let a = symmetric(n, &lower, full);
+            let a2 = symmetric(n, &perturbed(&lower, n, seed), full);
+            for ordering in ORDERINGS {
+                let symbolic = Arc::new(SymbolicCholesky::new(&a, ordering).expect("square"));
+                let mut sup = CholeskyFactor::with_kind(Arc::clone(&symbolic), &a, FactorKind::Supernodal).expect("SPD");
+                let simp = CholeskyFactor::with_kind(Arc::clone(&symbolic), &a, FactorKind::Simplicial).expect("SPD");
+                prop_assert_eq!(sup.kind(), FactorKind::Supernodal);
+                prop_assert_eq!(simp.kind(), FactorKind::Simplicial);
+                for nrhs in [1, 2, 5] {
+                    check_solution(&a, &sup, nrhs, seed ^ nrhs as u64)?;
+                    let b = random_rhs(n, nrhs, seed);
+                    let d = distance(&sup.solve(&b, nrhs), &simp.solve(&b, nrhs));
+                    let tol = 1e-13 * condition(&dense_from_lower(&a)).max(1.0) * (n as f64).max(10.0);
+                    prop_assert!(d <= tol, "supernodal vs simplicial: {:e} > {:e}", d, tol);
+                }
+                // Refactor with new values equals a fresh supernodal factor.
+                sup.refactor(&a2).expect("still SPD");
+                let fresh = CholeskyFactor::with_kind(symbolic, &a2, FactorKind::Supernodal).expect("SPD");
+                prop_assert_eq!(&sup.values, &fresh.values);
+                check_solution(&a2, &sup, 2, seed)?;
+            }
+        }
+    }
+
+    #[test]
+    fn supernodal_on_mesh_matrices_with_wide_supernodes() {
+        // Nested dissection and the 2x2-block mesh give supernodes of tens
+        // of columns: the 4 x 4 update tiles and the panel kernels all run.
+        let grid = grid_laplacian(40, 35, 1e-2);
+        let coords: Vec<[f64; 2]> = (0..40 * 35).map(|i| [(i % 40) as f64, (i / 40) as f64]).collect();
+        let mesh = crate::sparse::test_util::mesh_2x2_blocks(30, 25, 1e-3);
+        let mesh_coords: Vec<[f64; 2]> = (0..30 * 25).map(|i| [(i % 30) as f64, (i / 30) as f64]).collect();
+        let cases = [
+            (grid.clone(), crate::sparse::nested_dissection(&grid, &coords, 1)),
+            (mesh.clone(), crate::sparse::nested_dissection(&mesh, &mesh_coords, 2)),
+            (mesh.clone(), Ordering::BlockAmd { block: 2 }.compute(&mesh)),
+        ];
+        for (a, perm) in cases {
+            let n = a.ncols();
+            let symbolic = Arc::new(SymbolicCholesky::with_permutation(&a, &perm).expect("valid"));
+            let widest = (0..symbolic.supernodes.len())
+                .map(|s| symbolic.supernodes.start[s + 1] - symbolic.supernodes.start[s])
+                .max()
+                .unwrap_or(0);
+            assert!(widest >= 20, "widest supernode has {widest} columns");
+            let sup = CholeskyFactor::with_kind(Arc::clone(&symbolic), &a, FactorKind::Supernodal).expect("SPD");
+            let simp = CholeskyFactor::with_kind(Arc::clone(&symbolic), &a, FactorKind::Simplicial).expect("SPD");
+            for nrhs in [1, 2, 3, 4, 6] {
+                let b = random_rhs(n, nrhs, 9);
+                let x = sup.solve(&b, nrhs);
+                assert!(distance(&x, &simp.solve(&b, nrhs)) < 1e-11);
+                for r in 0..nrhs {
+                    let res =
+                        crate::sparse::test_util::relative_residual(&a, &x[r * n..(r + 1) * n], &b[r * n..(r + 1) * n]);
+                    assert!(res < 1e-14, "nrhs {nrhs}, rhs {r}: {res:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn supernodal_reports_failing_pivots_in_the_original_numbering() {
+        let n = 9;
+        for bad in [0, 4, 8] {
+            let t: Vec<_> = (0..n).map(|i| (i, i, if i == bad { -1.0 } else { 1.0 + i as f64 })).collect();
+            let a = symmetric(n, &t, false);
+            let symbolic = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
+            let err = CholeskyFactor::with_kind(symbolic, &a, FactorKind::Supernodal).expect_err("indefinite");
+            assert_eq!(err, CholeskyError::NonPositivePivot { index: bad });
+        }
+        // A grid made indefinite at one vertex: the supernodal and the
+        // simplicial factorisation fail at the same pivot.
+        let mut lower = crate::sparse::test_util::grid_laplacian_lower(12, 11, 0.1);
+        for (i, j, v) in &mut lower {
+            if *i == 57 && *j == 57 {
+                *v = -3.0;
+            }
+        }
+        let a = symmetric(132, &lower, true);
+        for ordering in ORDERINGS {
+            let symbolic = Arc::new(SymbolicCholesky::new(&a, ordering).expect("square"));
+            let e1 =
+                CholeskyFactor::with_kind(Arc::clone(&symbolic), &a, FactorKind::Supernodal).expect_err("indefinite");
+            let e2 = CholeskyFactor::with_kind(symbolic, &a, FactorKind::Simplicial).expect_err("indefinite");
+            assert_eq!(e1, e2);
+        }
+        // After a failure the supernodal factor recovers on refactor.
+        let good = grid_laplacian(12, 11, 0.1);
+        let symbolic = SymbolicCholesky::new(&good, Ordering::Amd).expect("square");
+        let mut f = CholeskyFactor::with_kind(symbolic, &good, FactorKind::Supernodal).expect("SPD");
+        assert!(f.refactor(&a).is_err());
+        f.refactor(&good).expect("SPD again");
+        let x = f.solve(&vec![1.0; 132], 1);
+        assert!(crate::sparse::test_util::relative_residual(&good, &x, &vec![1.0; 132]) < 1e-14);
     }
 
     #[test]

@@ -15,7 +15,7 @@
 //! to all of them. For the common counts 1 to 4 the inner loops are
 //! specialised on a compile-time width.
 
-use super::CholeskyFactor;
+use super::{CholeskyFactor, FactorKind, supernodal};
 
 impl CholeskyFactor {
     /// Solve `A X = B` in place for `nrhs` right-hand sides.
@@ -50,13 +50,24 @@ impl CholeskyFactor {
                 y[i * nrhs + r] = rhs[r * n + old];
             }
         }
-        let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
-        match nrhs {
-            1 => l.solve_fixed::<1>(y),
-            2 => l.solve_fixed::<2>(y),
-            3 => l.solve_fixed::<3>(y),
-            4 => l.solve_fixed::<4>(y),
-            _ => l.solve_any(y, nrhs, tmp),
+        if self.kind == FactorKind::Supernodal {
+            let sn = &s.supernodes;
+            match nrhs {
+                1 => supernodal::solve_fixed::<1>(sn, &self.values, y),
+                2 => supernodal::solve_fixed::<2>(sn, &self.values, y),
+                3 => supernodal::solve_fixed::<3>(sn, &self.values, y),
+                4 => supernodal::solve_fixed::<4>(sn, &self.values, y),
+                _ => supernodal::solve_any(sn, &self.values, y, nrhs, tmp),
+            }
+        } else {
+            let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
+            match nrhs {
+                1 => l.solve_fixed::<1>(y),
+                2 => l.solve_fixed::<2>(y),
+                3 => l.solve_fixed::<3>(y),
+                4 => l.solve_fixed::<4>(y),
+                _ => l.solve_any(y, nrhs, tmp),
+            }
         }
         for (i, &old) in perm.iter().enumerate() {
             for r in 0..nrhs {
@@ -279,9 +290,27 @@ mod tests {
             // Multiply-adds of the factorisation: sum over columns of c².
             #[allow(clippy::cast_precision_loss)]
             let flops = (0..n).map(|j| symbolic.column_count(j).pow(2)).sum::<usize>() as f64;
+            let symbolic = std::sync::Arc::new(symbolic);
             let t = Instant::now();
-            let mut factor = CholeskyFactor::new(symbolic, &a).expect("SPD");
+            let simplicial =
+                CholeskyFactor::with_kind(symbolic.clone(), &a, crate::sparse::FactorKind::Simplicial).expect("SPD");
+            let t_simplicial = t.elapsed();
+            let t = Instant::now();
+            let mut factor =
+                CholeskyFactor::with_kind(symbolic.clone(), &a, crate::sparse::FactorKind::Supernodal).expect("SPD");
             let t_num = t.elapsed();
+            eprintln!(
+                "  simplicial numeric {t_simplicial:?}; {} supernodes, {} panel values",
+                symbolic.supernode_count(),
+                symbolic.supernodal_values()
+            );
+            let mut rhs = random_rhs(n, 2, 1);
+            let mut scratch = Vec::new();
+            let t = Instant::now();
+            for _ in 0..10 {
+                simplicial.solve_in_place(&mut rhs, 2, &mut scratch);
+            }
+            eprintln!("  simplicial 2-rhs solve {:?}", t.elapsed() / 10);
             let t = Instant::now();
             factor.refactor(&a).expect("SPD");
             let t_re = t.elapsed();
@@ -301,7 +330,7 @@ mod tests {
             eprintln!(
                 "{label}: n = {n}, nnz(A) = {}, nnz(L) = {nnz_l}, \
                  flops ~ {:.2e}\n  AMD alone {t_amd:?}, \
-                 AMD + symbolic {t_sym:?}, numeric {t_num:?}, refactor {t_re:?}, \
+                 AMD + symbolic {t_sym:?}, supernodal numeric {t_num:?}, refactor {t_re:?}, \
                  2-rhs solve {t_solve:?}, residual {res:e}",
                 a.nnz(),
                 flops

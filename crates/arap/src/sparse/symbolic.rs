@@ -23,6 +23,7 @@
 
 use nalgebra_sparse::CscMatrix;
 
+use super::supernodal::Supernodes;
 use super::{CholeskyError, Ordering};
 
 /// Marker for "no node": roots of the elimination tree, ignored entries.
@@ -59,6 +60,8 @@ pub struct SymbolicCholesky {
     /// For every stored entry of `A`, its slot in `C` (`NONE` for the
     /// ignored upper-triangle entries).
     pub(super) a_to_c: Vec<usize>,
+    /// The supernodal layout of `L` (relaxed supernodes).
+    pub(super) supernodes: Supernodes,
 }
 
 impl std::fmt::Debug for SymbolicCholesky {
@@ -67,6 +70,7 @@ impl std::fmt::Debug for SymbolicCholesky {
             .field("n", &self.n)
             .field("nnz_a_lower", &self.c_rowidx.len())
             .field("nnz_l", &self.nnz_l())
+            .field("supernodes", &self.supernodes.len())
             .finish_non_exhaustive()
     }
 }
@@ -132,6 +136,7 @@ impl SymbolicCholesky {
         let (c_colptr, c_rowidx, a_to_c) = permuted_upper(a, &iperm);
         let parent = etree(&c_colptr, &c_rowidx);
         let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent);
+        let supernodes = Supernodes::new(&parent, &l_colptr, &l_rowidx, &c_colptr, &c_rowidx);
         Self {
             n,
             perm,
@@ -144,6 +149,7 @@ impl SymbolicCholesky {
             a_colptr: a.col_offsets().to_vec(),
             a_rowidx: a.row_indices().to_vec(),
             a_to_c,
+            supernodes,
         }
     }
 
@@ -204,6 +210,20 @@ impl SymbolicCholesky {
     #[must_use]
     pub fn column_pattern(&self, j: usize) -> &[usize] {
         &self.l_rowidx[self.l_colptr[j]..self.l_colptr[j + 1]]
+    }
+
+    /// Number of (relaxed) supernodes of the supernodal layout.
+    #[must_use]
+    pub fn supernode_count(&self) -> usize {
+        self.supernodes.len()
+    }
+
+    /// Number of values the supernodal layout stores: the dense panels,
+    /// including the explicit zeros of relaxed amalgamation and the unused
+    /// upper parts of the diagonal blocks.
+    #[must_use]
+    pub fn supernodal_values(&self) -> usize {
+        self.supernodes.values_len()
     }
 
     /// Whether `a` has exactly the pattern this analysis was computed from

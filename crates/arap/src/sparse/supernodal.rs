@@ -1,0 +1,480 @@
+//! Supernodal layout, factorisation and solves.
+//!
+//! Consecutive columns of `L` whose patterns nest (`parent(j) = j + 1` and
+//! `pattern(j) = {j} ∪ pattern(j + 1)`) form a *fundamental supernode*: a
+//! dense trapezoid that can be stored as one column-major `m x k` panel with
+//! a single list of `m` row indices (the `k` columns themselves first). On
+//! mesh matrices the supernodes near the root of the elimination tree (the
+//! separators) are tens to hundreds of columns wide.
+//!
+//! *Relaxed amalgamation* (the rules of CHOLMOD) then merges a supernode
+//! into its parent when the explicit zeros this adds are few, since wider
+//! panels make the dense kernels faster.
+//!
+//! The numeric factorisation is *left-looking*: for each supernode `s`, the
+//! columns of `P A Pᵀ` are scattered into its panel, every earlier supernode
+//! `d` with rows in the columns of `s` subtracts its contribution
+//! `L_d[rows ≥ first(s)] · L_d[rows in s]ᵀ` (a small dense product, computed
+//! in 4 x 4 register tiles and scattered through a relative row map), and
+//! the panel is factored densely: Cholesky of the `k x k` diagonal block, a
+//! triangular solve for the rows below. The descendants that update `s` are
+//! found through linked lists, one per supernode, of the descendants whose
+//! next unprocessed row falls in it (as in CHOLMOD and Ng & Peyton, 1993).
+//!
+//! The solves read each panel once per substitution: 8 bytes per entry plus
+//! one `u32` row index per panel row (not per entry), which is what makes
+//! them fast: a solve is bound by the memory bandwidth of streaming `L`.
+
+use super::CholeskyError;
+use super::symbolic::NONE;
+
+/// Supernodes of `L`: the column ranges, the shared row patterns and the
+/// positions of the dense panels.
+#[derive(Debug, Clone)]
+pub(super) struct Supernodes {
+    /// First column of each supernode, plus `n` at the end.
+    pub(super) start: Vec<usize>,
+    /// Row pattern of supernode `s`: `rows[rowptr[s]..rowptr[s + 1]]`, the
+    /// supernode's own columns first, then the rows below, increasing.
+    pub(super) rowptr: Vec<usize>,
+    pub(super) rows: Vec<u32>,
+    /// The `m x k` column-major panel of supernode `s` starts at
+    /// `valptr[s]` in the values (the upper part of its diagonal block is
+    /// stored but unused).
+    pub(super) valptr: Vec<usize>,
+    /// Supernode of each column.
+    pub(super) of_col: Vec<u32>,
+    /// For every slot of the upper triangle of `C` (see the symbolic
+    /// analysis), its position in the panel values.
+    pub(super) c_to_panel: Vec<usize>,
+}
+
+impl Supernodes {
+    /// Number of supernodes.
+    pub(super) fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Number of stored values (panels, zeros included).
+    pub(super) fn values_len(&self) -> usize {
+        self.valptr[self.len()]
+    }
+
+    /// Find the supernodes of the factor with column pointers `l_colptr`,
+    /// row indices `l_rowidx` and elimination tree `parent`, merge them by
+    /// relaxed amalgamation, and map the slots of the upper triangle of `C`
+    /// (`c_colptr`, `c_rowidx`) to panel positions.
+    pub(super) fn new(
+        parent: &[usize],
+        l_colptr: &[usize],
+        l_rowidx: &[usize],
+        c_colptr: &[usize],
+        c_rowidx: &[usize],
+    ) -> Self {
+        let n = parent.len();
+        assert!(u32::try_from(n).is_ok(), "the supernodal factor supports at most 2^32 - 1 unknowns");
+        let count = |j: usize| l_colptr[j + 1] - l_colptr[j];
+        // Fundamental supernodes (without the single-child condition, which
+        // only matters for the tree shape, not for nesting patterns).
+        let mut fstart = vec![0usize];
+        for j in 1..n {
+            if !(parent[j - 1] == j && count(j - 1) == count(j) + 1) {
+                fstart.push(j);
+            }
+        }
+        if n > 0 {
+            fstart.push(n);
+        }
+        let nf = fstart.len().saturating_sub(1);
+        let mut fof = vec![0usize; n];
+        for s in 0..nf {
+            fof[fstart[s]..fstart[s + 1]].fill(s);
+        }
+        // Relaxed amalgamation, from the root down: merge supernode s into
+        // the group starting at s + 1 when s + 1 is its parent and the
+        // merged panel has few explicit zeros.
+        // Per group (indexed by its first supernode): columns, rows below,
+        // real entries.
+        let mut cols = vec![0usize; nf];
+        let mut below = vec![0usize; nf];
+        let mut real = vec![0usize; nf];
+        for s in 0..nf {
+            let (f, l) = (fstart[s], fstart[s + 1]);
+            cols[s] = l - f;
+            below[s] = count(l - 1) - 1;
+            real[s] = (f..l).map(count).sum();
+        }
+        let mut merged_into_next = vec![false; nf];
+        for s in (0..nf.saturating_sub(1)).rev() {
+            let last = fstart[s + 1] - 1;
+            let sparent = if parent[last] == NONE { NONE } else { fof[parent[last]] };
+            if sparent != s + 1 {
+                continue;
+            }
+            let g = s + 1; // a group always starts at its lowest supernode
+            let k = cols[s] + cols[g];
+            let m = k + below[g];
+            let stored = k * m - k * (k - 1) / 2;
+            let nz = real[s] + real[g];
+            #[allow(clippy::cast_precision_loss)]
+            let z = (stored - nz) as f64 / stored as f64;
+            let merge = k <= 4 || (k <= 16 && z < 0.8) || (k <= 48 && z < 0.1) || z < 0.05;
+            if merge {
+                merged_into_next[s] = true;
+                cols[s] = k;
+                below[s] = below[g];
+                real[s] = nz;
+            }
+        }
+        let mut start = Vec::with_capacity(nf + 1);
+        for s in 0..nf {
+            if s == 0 || !merged_into_next[s - 1] {
+                start.push(fstart[s]);
+            }
+        }
+        start.push(n);
+        if n == 0 {
+            start = vec![0];
+        }
+        let ns = start.len() - 1;
+        let mut of_col = vec![0u32; n];
+        let mut rowptr = vec![0usize; ns + 1];
+        let mut valptr = vec![0usize; ns + 1];
+        for s in 0..ns {
+            let (f, l) = (start[s], start[s + 1]);
+            #[allow(clippy::cast_possible_truncation)]
+            of_col[f..l].fill(s as u32);
+            let m = (l - f) + count(l - 1) - 1;
+            rowptr[s + 1] = rowptr[s] + m;
+            valptr[s + 1] = valptr[s] + m * (l - f);
+        }
+        let mut rows = Vec::with_capacity(rowptr[ns]);
+        for s in 0..ns {
+            let (f, l) = (start[s], start[s + 1]);
+            #[allow(clippy::cast_possible_truncation)]
+            rows.extend((f..l).map(|r| r as u32));
+            #[allow(clippy::cast_possible_truncation)]
+            rows.extend(l_rowidx[l_colptr[l - 1] + 1..l_colptr[l]].iter().map(|&r| r as u32));
+        }
+        // Upper slot (row i <= col k) of C is the lower entry (k, i): column
+        // i of supernode of_col[i], at the position of row k in its pattern.
+        let mut c_to_panel = vec![0usize; c_rowidx.len()];
+        for k in 0..n {
+            for slot in c_colptr[k]..c_colptr[k + 1] {
+                let i = c_rowidx[slot];
+                let s = of_col[i] as usize;
+                let (f, l) = (start[s], start[s + 1]);
+                let m = rowptr[s + 1] - rowptr[s];
+                let pos = if k < l {
+                    k - f
+                } else {
+                    let below = &rows[rowptr[s] + (l - f)..rowptr[s + 1]];
+                    #[allow(clippy::cast_possible_truncation)]
+                    let at = below.binary_search(&(k as u32)).expect("C's pattern lies inside L's");
+                    (l - f) + at
+                };
+                c_to_panel[slot] = valptr[s] + (i - f) * m + pos;
+            }
+        }
+        Self { start, rowptr, rows, valptr, of_col, c_to_panel }
+    }
+}
+
+/// Reusable buffers of the supernodal factorisation.
+#[derive(Debug, Clone, Default)]
+pub(super) struct SuperWork {
+    /// Relative position of a row in the current supernode's pattern.
+    map: Vec<usize>,
+    /// Linked lists of the descendants that update a supernode next.
+    head: Vec<usize>,
+    link: Vec<usize>,
+    /// Next unprocessed position in each supernode's row pattern.
+    pos: Vec<usize>,
+}
+
+impl SuperWork {
+    pub(super) fn new(n: usize, ns: usize) -> Self {
+        Self { map: vec![0; n], head: vec![NONE; ns], link: vec![NONE; ns], pos: vec![0; ns] }
+    }
+}
+
+/// Left-looking supernodal factorisation. `values` holds the assembled
+/// lower triangle of `P A Pᵀ` in the panel layout on entry, `L` on success.
+/// `perm` maps a failing pivot back to the original numbering.
+pub(super) fn factorize(
+    sn: &Supernodes,
+    values: &mut [f64],
+    work: &mut SuperWork,
+    perm: &[usize],
+) -> Result<(), CholeskyError> {
+    let ns = sn.len();
+    let SuperWork { map, head, link, pos } = work;
+    head.fill(NONE);
+    for s in 0..ns {
+        let (f, l) = (sn.start[s], sn.start[s + 1]);
+        let k = l - f;
+        let srows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let m = srows.len();
+        for (idx, &r) in srows.iter().enumerate() {
+            map[r as usize] = idx;
+        }
+        // Updates from the descendants whose next rows fall in s.
+        let (done, rest) = values.split_at_mut(sn.valptr[s]);
+        let panel = &mut rest[..m * k];
+        let mut d = head[s];
+        head[s] = NONE;
+        while d != NONE {
+            let next_d = link[d];
+            let drows = &sn.rows[sn.rowptr[d]..sn.rowptr[d + 1]];
+            let md = drows.len();
+            let kd = sn.start[d + 1] - sn.start[d];
+            let p0 = pos[d];
+            #[allow(clippy::cast_possible_truncation)]
+            let p1 = p0 + drows[p0..].partition_point(|&r| (r as usize) < l);
+            let dpanel = &done[sn.valptr[d]..sn.valptr[d] + md * kd];
+            update(dpanel, md, kd, p0, p1, drows, map, f, m, panel);
+            pos[d] = p1;
+            if p1 < md {
+                let t = sn.of_col[drows[p1] as usize] as usize;
+                link[d] = head[t];
+                head[t] = d;
+            }
+            d = next_d;
+        }
+        // Dense factorisation of the panel.
+        dense_panel(panel, m, k).map_err(|j| CholeskyError::NonPositivePivot { index: perm[f + j] })?;
+        pos[s] = k;
+        if k < m {
+            let t = sn.of_col[srows[k] as usize] as usize;
+            link[s] = head[t];
+            head[t] = s;
+        }
+    }
+    Ok(())
+}
+
+/// Subtract `L_d[p0.., :] · L_d[p0..p1, :]ᵀ` (lower part) from the target
+/// panel: row `drows[p0 + i]`, column `drows[p0 + j] - f` of the target is at
+/// `map[row] + col * m`.
+#[allow(clippy::too_many_arguments)]
+fn update(
+    dpanel: &[f64],
+    md: usize,
+    kd: usize,
+    p0: usize,
+    p1: usize,
+    drows: &[u32],
+    map: &[usize],
+    f: usize,
+    m: usize,
+    target: &mut [f64],
+) {
+    let r = md - p0; // rows of the product
+    let c = p1 - p0; // columns of the product
+    // Target offsets of the product's rows and columns.
+    let row_at = |i: usize| map[drows[p0 + i] as usize];
+    let col_at = |j: usize| (drows[p0 + j] as usize - f) * m;
+    let a = |i: usize, p: usize| dpanel[p0 + i + p * md];
+    let mut j = 0;
+    while j < c {
+        let jw = (c - j).min(4);
+        // Rows from j (the lower part starts at the diagonal).
+        let mut i = j;
+        while i < r {
+            let iw = (r - i).min(4);
+            if iw == 4 && jw == 4 {
+                let mut acc = [[0.0f64; 4]; 4];
+                for p in 0..kd {
+                    let col = &dpanel[p0 + p * md..p0 + p * md + r];
+                    let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
+                    let bv = [col[j], col[j + 1], col[j + 2], col[j + 3]];
+                    for (jj, accj) in acc.iter_mut().enumerate() {
+                        for ii in 0..4 {
+                            accj[ii] += av[ii] * bv[jj];
+                        }
+                    }
+                }
+                for (jj, accj) in acc.iter().enumerate() {
+                    let cj = col_at(j + jj);
+                    for ii in 0..4 {
+                        if i + ii >= j + jj {
+                            target[row_at(i + ii) + cj] -= accj[ii];
+                        }
+                    }
+                }
+            } else {
+                for jj in 0..jw {
+                    let cj = col_at(j + jj);
+                    for ii in 0..iw {
+                        if i + ii < j + jj {
+                            continue;
+                        }
+                        let mut acc = 0.0;
+                        for p in 0..kd {
+                            acc += a(i + ii, p) * a(j + jj, p);
+                        }
+                        target[row_at(i + ii) + cj] -= acc;
+                    }
+                }
+            }
+            i += iw;
+        }
+        j += jw;
+    }
+}
+
+/// Dense Cholesky of the `k x k` diagonal block of the column-major `m x k`
+/// panel and triangular solve of the `m - k` rows below, in place
+/// (right-looking within the panel). On a non-positive pivot returns its
+/// column in the panel.
+fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
+    for j in 0..k {
+        let (left, right) = panel.split_at_mut((j + 1) * m);
+        let colj = &mut left[j * m..];
+        let d = colj[j];
+        if d <= 0.0 || !d.is_finite() {
+            return Err(j);
+        }
+        let ljj = d.sqrt();
+        colj[j] = ljj;
+        let inv = 1.0 / ljj;
+        for v in &mut colj[j + 1..] {
+            *v *= inv;
+        }
+        let colj = &colj[..];
+        // Rank-1 update of the remaining columns, two at a time.
+        let mut jj = j + 1;
+        while jj + 1 < k {
+            let (c0, c1) = right[(jj - j - 1) * m..(jj - j + 1) * m].split_at_mut(m);
+            let (t0, t1) = (colj[jj], colj[jj + 1]);
+            c0[jj] -= colj[jj] * t0;
+            for i in jj + 1..m {
+                let v = colj[i];
+                c0[i] -= v * t0;
+                c1[i] -= v * t1;
+            }
+            jj += 2;
+        }
+        if jj < k {
+            let c0 = &mut right[(jj - j - 1) * m..(jj - j) * m];
+            let t0 = colj[jj];
+            for i in jj..m {
+                c0[i] -= colj[i] * t0;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Forward and backward substitution with the supernodal factor on `R`
+/// interleaved right-hand sides (`y[i * R + r]`).
+pub(super) fn solve_fixed<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64]) {
+    let ns = sn.len();
+    // L z = y.
+    for s in 0..ns {
+        let (f, l) = (sn.start[s], sn.start[s + 1]);
+        let k = l - f;
+        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let m = rows.len();
+        let below = &rows[k..];
+        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        for j in 0..k {
+            let col = &panel[j * m..(j + 1) * m];
+            let mut yj = [0.0; R];
+            let d = col[j];
+            for r in 0..R {
+                yj[r] = y[(f + j) * R + r] / d;
+                y[(f + j) * R + r] = yj[r];
+            }
+            for i in j + 1..k {
+                let v = col[i];
+                for r in 0..R {
+                    y[(f + i) * R + r] -= v * yj[r];
+                }
+            }
+            for (&row, &v) in below.iter().zip(&col[k..]) {
+                let yi = &mut y[row as usize * R..row as usize * R + R];
+                for r in 0..R {
+                    yi[r] -= v * yj[r];
+                }
+            }
+        }
+    }
+    // Lᵀ w = z.
+    for s in (0..ns).rev() {
+        let (f, l) = (sn.start[s], sn.start[s + 1]);
+        let k = l - f;
+        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let m = rows.len();
+        let below = &rows[k..];
+        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        for j in (0..k).rev() {
+            let col = &panel[j * m..(j + 1) * m];
+            let mut acc = [0.0; R];
+            acc.copy_from_slice(&y[(f + j) * R..(f + j) * R + R]);
+            for i in j + 1..k {
+                let v = col[i];
+                for r in 0..R {
+                    acc[r] -= v * y[(f + i) * R + r];
+                }
+            }
+            for (&row, &v) in below.iter().zip(&col[k..]) {
+                let yi = &y[row as usize * R..row as usize * R + R];
+                for r in 0..R {
+                    acc[r] -= v * yi[r];
+                }
+            }
+            let d = col[j];
+            for r in 0..R {
+                y[(f + j) * R + r] = acc[r] / d;
+            }
+        }
+    }
+}
+
+/// As [`solve_fixed`] for a run-time count; `tmp` has length `nrhs`.
+pub(super) fn solve_any(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize, tmp: &mut [f64]) {
+    let ns = sn.len();
+    for s in 0..ns {
+        let (f, l) = (sn.start[s], sn.start[s + 1]);
+        let k = l - f;
+        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let m = rows.len();
+        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        for j in 0..k {
+            let col = &panel[j * m..(j + 1) * m];
+            let d = col[j];
+            for (t, v) in tmp.iter_mut().zip(&mut y[(f + j) * nrhs..(f + j + 1) * nrhs]) {
+                *v /= d;
+                *t = *v;
+            }
+            for (&row, &v) in rows[j + 1..].iter().zip(&col[j + 1..]) {
+                let i = row as usize;
+                for (yi, &t) in y[i * nrhs..(i + 1) * nrhs].iter_mut().zip(tmp.iter()) {
+                    *yi -= v * t;
+                }
+            }
+        }
+    }
+    for s in (0..ns).rev() {
+        let (f, l) = (sn.start[s], sn.start[s + 1]);
+        let k = l - f;
+        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let m = rows.len();
+        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        for j in (0..k).rev() {
+            let col = &panel[j * m..(j + 1) * m];
+            tmp.copy_from_slice(&y[(f + j) * nrhs..(f + j + 1) * nrhs]);
+            for (&row, &v) in rows[j + 1..].iter().zip(&col[j + 1..]) {
+                let i = row as usize;
+                for (t, &yi) in tmp.iter_mut().zip(&y[i * nrhs..(i + 1) * nrhs]) {
+                    *t -= v * yi;
+                }
+            }
+            let d = col[j];
+            for (v, &t) in y[(f + j) * nrhs..(f + j + 1) * nrhs].iter_mut().zip(tmp.iter()) {
+                *v = t / d;
+            }
+        }
+    }
+}
