@@ -1,0 +1,432 @@
+//! The open mesh, its pins, undo history and solver.
+
+use std::collections::BTreeSet;
+
+use arap::io::obj::ObjMesh;
+use arap::{DeformOptions, Deformer, Handle};
+use eframe::egui::{self, Pos2, pos2};
+use glam::DVec2;
+use web_time::Instant;
+
+use crate::files::InputFile;
+use crate::geometry;
+
+/// A pin: a point of the mesh and where the user wants it.
+#[derive(Clone, Debug)]
+pub(crate) struct Pin {
+    pub handle: Handle,
+    pub target: DVec2,
+}
+
+/// A mesh loaded and prepared (the product of a load job, which may run on
+/// another thread).
+#[derive(Debug)]
+pub(crate) struct Model {
+    pub name: String,
+    pub obj: ObjMesh,
+    pub deformer: Deformer,
+    pub edges: Vec<[u32; 2]>,
+    /// Texture coordinates of each corner of each triangle (egui convention:
+    /// v down), when the OBJ has usable `vt`.
+    pub corner_uvs: Option<Vec<[Pos2; 3]>>,
+    pub texture: Option<egui::ColorImage>,
+    /// Why a texture named by the OBJ could not be used, if so.
+    pub texture_note: Option<String>,
+    pub prepare_ms: f64,
+}
+
+/// The most undo steps kept.
+const UNDO_LIMIT: usize = 500;
+
+/// The open document.
+#[derive(Debug)]
+pub(crate) struct Document {
+    pub name: String,
+    pub obj: ObjMesh,
+    deformer: Deformer,
+    pub edges: Vec<[u32; 2]>,
+    pub corner_uvs: Option<Vec<[Pos2; 3]>>,
+    /// Current (deformed) vertex positions.
+    pub positions: Vec<DVec2>,
+    pub pins: Vec<Pin>,
+    pub selected: BTreeSet<usize>,
+    undo: Vec<Vec<Pin>>,
+    redo: Vec<Vec<Pin>>,
+    handles_dirty: bool,
+    targets_dirty: bool,
+    /// The last factorisation failed: no solves until the pins change.
+    solver_broken: bool,
+    targets: Vec<DVec2>,
+    /// Duration of the last solve, in milliseconds.
+    pub solve_ms: Option<f64>,
+    /// Duration of the last factorisation (`set_handles`), in milliseconds.
+    pub factor_ms: Option<f64>,
+    /// Duration of the load and precomputation, in milliseconds.
+    pub prepare_ms: f64,
+}
+
+impl Document {
+    pub fn new(model: Model) -> Self {
+        let positions = model.deformer.mesh().positions().to_vec();
+        Self {
+            name: model.name,
+            obj: model.obj,
+            deformer: model.deformer,
+            edges: model.edges,
+            corner_uvs: model.corner_uvs,
+            positions,
+            pins: Vec::new(),
+            selected: BTreeSet::new(),
+            undo: Vec::new(),
+            redo: Vec::new(),
+            handles_dirty: false,
+            targets_dirty: false,
+            solver_broken: false,
+            targets: Vec::new(),
+            solve_ms: None,
+            factor_ms: None,
+            prepare_ms: model.prepare_ms,
+        }
+    }
+
+    pub fn mesh(&self) -> &arap::Mesh {
+        self.deformer.mesh()
+    }
+
+    pub fn rest(&self) -> &[DVec2] {
+        self.deformer.mesh().positions()
+    }
+
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        self.deformer.mesh().triangles()
+    }
+
+    /// Records the current pins for undo; call before every edit.
+    pub fn checkpoint(&mut self) {
+        self.push_undo(self.pins.clone());
+    }
+
+    /// Records `pins` (a state before an edit already made) for undo.
+    pub fn push_undo(&mut self, pins: Vec<Pin>) {
+        self.undo.push(pins);
+        if self.undo.len() > UNDO_LIMIT {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    pub fn undo(&mut self) -> bool {
+        let Some(pins) = self.undo.pop() else { return false };
+        self.redo.push(std::mem::replace(&mut self.pins, pins));
+        self.pins_replaced();
+        true
+    }
+
+    pub fn redo(&mut self) -> bool {
+        let Some(pins) = self.redo.pop() else { return false };
+        self.undo.push(std::mem::replace(&mut self.pins, pins));
+        self.pins_replaced();
+        true
+    }
+
+    fn pins_replaced(&mut self) {
+        self.selected.retain(|&i| i < self.pins.len());
+        self.handles_changed();
+    }
+
+    /// Adds a pin (after a [`Self::checkpoint`]) and returns its index.
+    pub fn add_pin(&mut self, handle: Handle, target: DVec2) -> usize {
+        self.pins.push(Pin { handle, target });
+        self.handles_changed();
+        self.pins.len() - 1
+    }
+
+    /// Removes the pins at `indices` (after a [`Self::checkpoint`]).
+    pub fn remove_pins(&mut self, indices: &BTreeSet<usize>) {
+        let mut i = 0;
+        self.pins.retain(|_| {
+            let keep = !indices.contains(&i);
+            i += 1;
+            keep
+        });
+        self.selected.clear();
+        self.handles_changed();
+    }
+
+    /// Moves every pin back to where its point is in the rest mesh (undoable).
+    pub fn reset_pose(&mut self) {
+        self.checkpoint();
+        let rest = self.deformer.mesh().positions();
+        for pin in &mut self.pins {
+            if let Ok(p) = pin.handle.position(self.deformer.mesh(), rest) {
+                pin.target = p;
+            }
+        }
+        self.targets_changed();
+    }
+
+    /// Removes every pin (undoable).
+    pub fn clear_pins(&mut self) {
+        if !self.pins.is_empty() {
+            self.checkpoint();
+            self.pins.clear();
+            self.selected.clear();
+            self.handles_changed();
+        }
+    }
+
+    /// The set of pins changed: factorise before the next solve.
+    pub fn handles_changed(&mut self) {
+        self.handles_dirty = true;
+        self.targets_dirty = true;
+        self.solver_broken = false;
+    }
+
+    /// Only targets moved: the next update solves again.
+    pub fn targets_changed(&mut self) {
+        self.targets_dirty = true;
+    }
+
+    /// Whether the next [`Self::update`] factorises (slow on big meshes).
+    pub fn needs_factorisation(&self) -> bool {
+        self.handles_dirty && !self.pins.is_empty()
+    }
+
+    /// Whether [`Self::update`] has work to do.
+    pub fn needs_update(&self) -> bool {
+        self.targets_dirty && !self.solver_broken
+    }
+
+    /// Factorises if the pin set changed and solves if targets moved.
+    pub fn update(&mut self) -> Result<(), arap::Error> {
+        if !self.needs_update() {
+            return Ok(());
+        }
+        self.targets_dirty = false;
+        if self.pins.is_empty() {
+            self.positions.clear();
+            self.positions.extend_from_slice(self.deformer.mesh().positions());
+            self.handles_dirty = false;
+            return Ok(());
+        }
+        if self.handles_dirty {
+            self.handles_dirty = false;
+            let handles: Vec<Handle> = self.pins.iter().map(|p| p.handle).collect();
+            let start = Instant::now();
+            if let Err(e) = self.deformer.set_handles(&handles) {
+                self.solver_broken = true;
+                return Err(e);
+            }
+            self.factor_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        }
+        self.targets.clear();
+        self.targets.extend(self.pins.iter().map(|p| p.target));
+        let start = Instant::now();
+        let mut out = std::mem::take(&mut self.positions);
+        let result = self.deformer.solve_into(&self.targets, &mut out);
+        if result.is_ok() && out.len() == self.rest().len() {
+            self.positions = out;
+        } else {
+            // Keep showing the last good pose.
+            self.positions = self.deformer.mesh().positions().to_vec();
+        }
+        self.solve_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        result
+    }
+
+    /// The deformed mesh as OBJ text.
+    pub fn export_obj(&self) -> String {
+        arap::io::obj::write_obj(&self.obj, &self.positions)
+    }
+
+    /// The file name to suggest for an export.
+    pub fn export_name(&self) -> String {
+        let base = crate::files::base_name(&self.name);
+        let stem = base.strip_suffix(".obj").or_else(|| base.strip_suffix(".OBJ")).unwrap_or(base);
+        format!("{}-deformed.obj", if stem.is_empty() { "mesh" } else { stem })
+    }
+
+    /// Whether the mesh has texture coordinates.
+    pub fn has_uvs(&self) -> bool {
+        self.corner_uvs.is_some()
+    }
+}
+
+/// The material libraries an OBJ names (`mtllib` lines), read without
+/// parsing the rest (natively, to read them from next to the OBJ).
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn material_libs(obj: &[u8]) -> Vec<String> {
+    String::from_utf8_lossy(obj)
+        .lines()
+        .filter_map(|line| line.trim_start().strip_prefix("mtllib"))
+        .filter(|rest| rest.starts_with(char::is_whitespace))
+        .flat_map(|rest| rest.split_whitespace().map(str::to_string).collect::<Vec<_>>())
+        .collect()
+}
+
+/// Reads an OBJ (plus the `.mtl` / texture files among `companions`) and
+/// prepares the solver. Slow on big meshes: run it as a job.
+pub(crate) fn load_model(obj_file: &InputFile, companions: &[InputFile]) -> Result<Model, String> {
+    let start = Instant::now();
+    let name = crate::files::base_name(&obj_file.name).to_string();
+    let obj = arap::io::obj::read_obj(&obj_file.bytes).map_err(|e| format!("{name}: {e}"))?;
+    let mut texture_note = None;
+    let mut texture = None;
+    let corner_uvs = corner_uvs(&obj);
+    if corner_uvs.is_some() {
+        match find_texture(&obj, companions) {
+            Ok(Some(file)) => match decode_image(file) {
+                Ok(image) => texture = Some(image),
+                Err(e) => texture_note = Some(e),
+            },
+            Ok(None) => {}
+            Err(e) => texture_note = Some(e),
+        }
+    }
+    let model = prepare(name, obj, corner_uvs, texture, start)?;
+    Ok(Model { texture_note, ..model })
+}
+
+/// The editor's start-up figure.
+pub(crate) fn default_model() -> Result<Model, String> {
+    let start = Instant::now();
+    let mesh = arap::shapes::figure(60).map_err(|e| e.to_string())?;
+    let obj = ObjMesh::from_mesh(mesh, None).map_err(|e| e.to_string())?;
+    prepare("figure".to_string(), obj, None, None, start)
+}
+
+fn prepare(
+    name: String,
+    obj: ObjMesh,
+    corner_uvs: Option<Vec<[Pos2; 3]>>,
+    texture: Option<egui::ColorImage>,
+    start: Instant,
+) -> Result<Model, String> {
+    let deformer = Deformer::new(obj.mesh.clone(), DeformOptions::default()).map_err(|e| format!("{name}: {e}"))?;
+    let edges = geometry::unique_edges(deformer.mesh().triangles());
+    Ok(Model {
+        name,
+        obj,
+        deformer,
+        edges,
+        corner_uvs,
+        texture,
+        texture_note: None,
+        prepare_ms: start.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// Texture coordinates per triangle corner, in egui's convention (v down),
+/// matching the corner order of the mesh's triangles.
+fn corner_uvs(obj: &ObjMesh) -> Option<Vec<[Pos2; 3]>> {
+    let mesh = &obj.mesh;
+    let uv = |i: u32| obj.texcoords.get(i as usize).map(|t| pos2(t.x as f32, 1.0 - t.y as f32));
+    let mut out = Vec::with_capacity(mesh.triangle_count());
+    match &obj.texcoord_triangles {
+        Some(tt) if tt.len() == mesh.triangle_count() => {
+            for t in tt {
+                let mut c = [uv(t[0])?, uv(t[1])?, uv(t[2])?];
+                // The mesh turns clockwise triangles counter-clockwise by
+                // swapping two corners; do the same to their texture corners
+                // (a texture triangle is normally oriented like its triangle).
+                let area = (c[1] - c[0]).x * (c[2] - c[0]).y - (c[1] - c[0]).y * (c[2] - c[0]).x;
+                if area > 0.0 {
+                    c.swap(1, 2);
+                }
+                out.push(c);
+            }
+        }
+        None if !obj.texcoords.is_empty() && obj.texcoords.len() == mesh.vertex_count() => {
+            for tri in mesh.triangles() {
+                out.push([uv(tri[0])?, uv(tri[1])?, uv(tri[2])?]);
+            }
+        }
+        _ => return None,
+    }
+    Some(out)
+}
+
+/// The texture file for `obj` among `files`: the `map_Kd` of its first
+/// material library found there, else the only image there.
+fn find_texture<'a>(obj: &ObjMesh, files: &'a [InputFile]) -> Result<Option<&'a InputFile>, String> {
+    let by_name = |name: &str| {
+        let wanted = crate::files::base_name(name).to_lowercase();
+        files.iter().find(|f| f.base_name() == wanted)
+    };
+    for lib in &obj.material_libs {
+        if let Some(mtl) = by_name(lib) {
+            let text = String::from_utf8_lossy(&mtl.bytes);
+            if let Some(tex) = arap::io::obj::texture_name_from_mtl(&text) {
+                return match by_name(tex.trim()) {
+                    Some(file) => Ok(Some(file)),
+                    None => Err(format!("texture {} not found: drop it too", tex.trim())),
+                };
+            }
+        }
+    }
+    let mut images = files.iter().filter(|f| is_image(f));
+    match (images.next(), images.next()) {
+        (Some(only), None) => Ok(Some(only)),
+        _ => Ok(None),
+    }
+}
+
+/// Whether the file looks like an image the editor can decode.
+pub(crate) fn is_image(file: &InputFile) -> bool {
+    matches!(file.extension().as_str(), "png" | "jpg" | "jpeg")
+}
+
+/// Decodes a PNG or JPEG.
+pub(crate) fn decode_image(file: &InputFile) -> Result<egui::ColorImage, String> {
+    let name = crate::files::base_name(&file.name);
+    let image = image::load_from_memory(&file.bytes).map_err(|e| format!("{name}: {e}"))?;
+    let rgba = image.to_rgba8();
+    let size = [rgba.width() as usize, rgba.height() as usize];
+    Ok(egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn mtllib_lines() {
+        let obj = b"# x\nmtllib a.mtl b.mtl\nv 0 0\nmtllibx no\n  mtllib c.mtl\n";
+        assert_eq!(material_libs(obj), ["a.mtl", "b.mtl", "c.mtl"]);
+    }
+
+    #[test]
+    fn default_model_solves() {
+        let model = default_model().unwrap();
+        let mut doc = Document::new(model);
+        let n = doc.rest().len();
+        doc.checkpoint();
+        doc.add_pin(Handle::Vertex(0), doc.rest()[0] + DVec2::new(0.5, 0.0));
+        doc.update().unwrap();
+        assert_eq!(doc.positions.len(), n);
+        // One pin: a rigid translation.
+        let d = doc.positions[n - 1] - doc.rest()[n - 1];
+        assert!((d - DVec2::new(0.5, 0.0)).length() < 1e-6, "{d}");
+        assert!(doc.undo());
+        doc.update().unwrap();
+        assert!(doc.pins.is_empty());
+        assert!(doc.positions[0].distance(doc.rest()[0]) < 1e-12);
+        assert!(doc.redo());
+        assert_eq!(doc.pins.len(), 1);
+    }
+
+    #[test]
+    fn bad_obj_is_an_error() {
+        let file = InputFile::new("bad.obj", b"v 0 0\nf 1 2 3\n".to_vec());
+        assert!(load_model(&file, &[]).is_err());
+    }
+}

@@ -1,0 +1,42 @@
+//! The arap editor: an [`eframe`] app to pin and drag 2D meshes with the
+//! as-rigid-as-possible solver of the [`arap`] crate, in the manner of
+//! Photoshop's Puppet Warp.
+//!
+//! The same [`App`] runs natively (`cargo run --release -p arap-editor`) and
+//! on the web (the `arap-wasm` crate starts it in a canvas with
+//! `eframe::WebRunner`). Everything that differs between the two (file
+//! pickers, reading dropped files, downloads) goes through the [`Platform`]
+//! trait, so this crate knows nothing of `wasm-bindgen`.
+//!
+//! # Controls
+//! - click on the mesh: add a pin there (on a vertex when the click is within
+//!   a few pixels of one), and keep the button down to drag it;
+//! - drag a pin: move it (and every other selected pin with it);
+//! - shift-click a pin: add it to / remove it from the selection;
+//!   shift-drag on empty space: box selection;
+//! - Alt-click or right-click a pin: remove it;
+//! - drag empty space or the middle button: pan; wheel or pinch: zoom;
+//! - Ctrl+Z / Ctrl+Shift+Z (or Ctrl+Y): undo / redo; Delete: remove the
+//!   selected pins; F: fit to view; W: wireframe; Ctrl+O / Ctrl+S: open /
+//!   export.
+//!
+//! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it;
+//! dropping an image on a mesh that has texture coordinates textures it.
+
+mod app;
+mod document;
+mod files;
+mod geometry;
+mod state;
+mod view;
+
+pub use app::{App, EditorOptions};
+pub use files::{InputFile, Message, Messenger, Platform};
+pub use state::{SharedState, Snapshot};
+
+#[cfg(not(target_arch = "wasm32"))]
+pub use files::NativePlatform;
+
+/// The egui/eframe version the editor is built with, re-exported so the web
+/// entry point uses the very same one.
+pub use eframe;

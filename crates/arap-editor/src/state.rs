@@ -1,0 +1,151 @@
+//! The automation snapshot behind `globalThis.arapState()` (see
+//! `FORMATS.md`): the app refreshes it every frame, the host serialises it
+//! only when asked.
+
+use std::fmt::Write as _;
+use std::sync::{Arc, Mutex};
+
+use arap::Handle;
+use glam::DVec2;
+
+/// What the editor shows, for tests and scripts.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Current (deformed) vertex positions.
+    pub vertices: Vec<DVec2>,
+    /// Rest positions.
+    pub rest: Vec<DVec2>,
+    /// Triangles (0-based).
+    pub triangles: Vec<[u32; 3]>,
+    /// Pins in order: the handle and its target (mesh coordinates).
+    pub handles: Vec<(Handle, DVec2)>,
+    /// `vertices` in egui points relative to the top-left of the canvas
+    /// (CSS pixels on the web).
+    pub screen_vertices: Vec<[f32; 2]>,
+    /// Duration of the last solve in milliseconds.
+    pub solve_ms: Option<f64>,
+    /// The error shown to the user, if any.
+    pub error: Option<String>,
+    /// CPU time of the previous frame in milliseconds (as eframe measures it).
+    pub frame_ms: Option<f64>,
+    /// How many frames the editor has drawn.
+    pub frames: u64,
+    /// Whether a load or factorisation is under way.
+    pub busy: bool,
+}
+
+/// A [`Snapshot`] shared between the app and its host.
+pub type SharedState = Arc<Mutex<Snapshot>>;
+
+fn push_f64(out: &mut String, x: f64) {
+    if x.is_finite() {
+        let _ = write!(out, "{x:?}");
+    } else {
+        out.push_str("null");
+    }
+}
+
+fn push_point(out: &mut String, p: DVec2) {
+    out.push('[');
+    push_f64(out, p.x);
+    out.push(',');
+    push_f64(out, p.y);
+    out.push(']');
+}
+
+fn push_list<T>(out: &mut String, items: &[T], mut each: impl FnMut(&mut String, &T)) {
+    out.push('[');
+    for (i, item) in items.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        each(out, item);
+    }
+    out.push(']');
+}
+
+impl Snapshot {
+    /// The JSON of `FORMATS.md`, with the screen positions shifted by
+    /// `offset` (the canvas's position on the page).
+    pub fn to_json(&self, offset: [f64; 2]) -> String {
+        let mut out = String::with_capacity(64 + 100 * self.vertices.len());
+        out.push_str("{\"vertices\":");
+        push_list(&mut out, &self.vertices, |o, p| push_point(o, *p));
+        out.push_str(",\"rest\":");
+        push_list(&mut out, &self.rest, |o, p| push_point(o, *p));
+        out.push_str(",\"triangles\":");
+        push_list(&mut out, &self.triangles, |o, t| {
+            let _ = write!(o, "[{},{},{}]", t[0], t[1], t[2]);
+        });
+        out.push_str(",\"handles\":");
+        push_list(&mut out, &self.handles, |o, (handle, target)| {
+            match handle {
+                Handle::Vertex(v) => {
+                    let _ = write!(o, "{{\"vertex\":{v},");
+                }
+                Handle::Point { triangle, bary } => {
+                    let _ = write!(o, "{{\"triangle\":{triangle},\"bary\":");
+                    push_list(o, bary, |o, w| push_f64(o, *w));
+                    o.push(',');
+                }
+            }
+            o.push_str("\"position\":");
+            push_point(o, *target);
+            o.push('}');
+        });
+        out.push_str(",\"screen_vertices\":");
+        push_list(&mut out, &self.screen_vertices, |o, s| {
+            push_point(o, DVec2::new(f64::from(s[0]) + offset[0], f64::from(s[1]) + offset[1]));
+        });
+        out.push_str(",\"solve_ms\":");
+        match self.solve_ms {
+            Some(ms) => push_f64(&mut out, ms),
+            None => out.push_str("null"),
+        }
+        out.push_str(",\"error\":");
+        match &self.error {
+            Some(e) => out.push_str(&serde_json::Value::String(e.clone()).to_string()),
+            None => out.push_str("null"),
+        }
+        out.push_str(",\"frame_ms\":");
+        match self.frame_ms {
+            Some(ms) => push_f64(&mut out, ms),
+            None => out.push_str("null"),
+        }
+        let _ = write!(out, ",\"frames\":{},\"busy\":{}}}", self.frames, self.busy);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_parses_back() {
+        let s = Snapshot {
+            vertices: vec![DVec2::new(0.1, -2.0)],
+            rest: vec![DVec2::ZERO],
+            triangles: vec![[0, 1, 2]],
+            handles: vec![
+                (Handle::Vertex(3), DVec2::new(1.0, 2.0)),
+                (Handle::Point { triangle: 4, bary: [0.2, 0.3, 0.5] }, DVec2::new(-1.0, 0.0)),
+            ],
+            screen_vertices: vec![[10.0, 20.0]],
+            solve_ms: Some(0.5),
+            error: Some("bad \"file\"".into()),
+            frame_ms: None,
+            frames: 3,
+            busy: false,
+        };
+        let v: serde_json::Value = serde_json::from_str(&s.to_json([1.0, 2.0])).unwrap();
+        assert_eq!(v["vertices"][0][0], 0.1);
+        assert_eq!(v["handles"][0]["vertex"], 3);
+        assert_eq!(v["handles"][1]["bary"][2], 0.5);
+        assert_eq!(v["handles"][1]["position"][0], -1.0);
+        assert_eq!(v["screen_vertices"][0][1], 22.0);
+        assert_eq!(v["error"], "bad \"file\"");
+        let empty: serde_json::Value = serde_json::from_str(&Snapshot::default().to_json([0.0; 2])).unwrap();
+        assert!(empty["error"].is_null());
+    }
+}

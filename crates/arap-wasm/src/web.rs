@@ -1,0 +1,156 @@
+//! Browser entry point and platform glue.
+
+use std::sync::{Arc, Mutex};
+
+use arap_editor::eframe;
+use arap_editor::{App, EditorOptions, InputFile, Message, Messenger, Platform, SharedState, Snapshot};
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen_futures::JsFuture;
+
+/// Starts the editor in the canvas with id `canvas_id` and defines
+/// `globalThis.arapState()`. Resolves once the first frame is set up.
+///
+/// # Errors
+/// A JavaScript `Error` when there is no such canvas or WebGL fails.
+#[wasm_bindgen]
+pub async fn start(canvas_id: String) -> Result<(), JsValue> {
+    console_error_panic_hook::set_once();
+    let window = web_sys::window().ok_or_else(|| js_error("no window"))?;
+    let document = window.document().ok_or_else(|| js_error("no document"))?;
+    let canvas = document
+        .get_element_by_id(&canvas_id)
+        .ok_or_else(|| js_error(&format!("no element with id {canvas_id:?}")))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| js_error(&format!("#{canvas_id} is not a <canvas>")))?;
+
+    let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
+    install_state_hook(&state, canvas.clone())?;
+
+    let runner = eframe::WebRunner::new();
+    let options = eframe::WebOptions::default();
+    runner
+        .start(
+            canvas,
+            options,
+            Box::new(move |cc| {
+                Ok(Box::new(App::new(cc, EditorOptions { platform: Box::new(WebPlatform), state: Some(state) })))
+            }),
+        )
+        .await
+}
+
+fn js_error(message: &str) -> JsValue {
+    js_sys::Error::new(message).into()
+}
+
+/// Defines `globalThis.arapState()`: the latest snapshot as JSON, with screen
+/// positions in CSS pixels from the page's top-left.
+fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    let state = state.clone();
+    let hook = Closure::<dyn Fn() -> String>::new(move || {
+        let rect = canvas.get_bounding_client_rect();
+        let (sx, sy) =
+            web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
+        let snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        snapshot.to_json([rect.left() + sx, rect.top() + sy])
+    });
+    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapState"), hook.as_ref())?;
+    // The hook lives as long as the page.
+    hook.forget();
+    Ok(())
+}
+
+/// The browser [`Platform`].
+#[derive(Debug, Clone, Copy)]
+struct WebPlatform;
+
+impl Platform for WebPlatform {
+    fn read_dropped_files(&self, files: Vec<eframe::egui::DroppedFileHandle>, messenger: Messenger) {
+        wasm_bindgen_futures::spawn_local(async move {
+            let mut out = Vec::with_capacity(files.len());
+            for file in files {
+                let name = file.path().display().to_string();
+                match file.bytes_async().await {
+                    Ok(bytes) => out.push(InputFile::new(name, bytes)),
+                    Err(e) => return messenger.send(Message::Error(format!("{name}: {e}"))),
+                }
+            }
+            messenger.send(Message::Files(out));
+        });
+    }
+
+    fn open_files(&self, messenger: Messenger) {
+        if let Err(e) = pick_files(messenger.clone()) {
+            messenger.send(Message::Error(format!("cannot open a file picker: {}", describe(&e))));
+        }
+    }
+
+    fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
+        match download(&suggested_name, &contents) {
+            Ok(()) => messenger.send(Message::Info(format!("downloaded {suggested_name}"))),
+            Err(e) => messenger.send(Message::Error(format!("cannot download: {}", describe(&e)))),
+        }
+    }
+}
+
+fn describe(value: &JsValue) -> String {
+    value
+        .dyn_ref::<js_sys::Error>()
+        .map(|e| String::from(e.message()))
+        .or_else(|| value.as_string())
+        .unwrap_or_else(|| format!("{value:?}"))
+}
+
+/// Shows an `<input type=file multiple>` and sends the chosen files.
+fn pick_files(messenger: Messenger) -> Result<(), JsValue> {
+    let document = web_sys::window().and_then(|w| w.document()).ok_or_else(|| js_error("no document"))?;
+    let input = document.create_element("input")?.dyn_into::<web_sys::HtmlInputElement>()?;
+    input.set_type("file");
+    input.set_multiple(true);
+    input.set_accept(".obj,.mtl,.png,.jpg,.jpeg");
+    let picked = input.clone();
+    let on_change = Closure::once_into_js(move || {
+        let Some(list) = picked.files() else { return };
+        let files: Vec<web_sys::File> = (0..list.length()).filter_map(|i| list.get(i)).collect();
+        wasm_bindgen_futures::spawn_local(async move {
+            let mut out = Vec::with_capacity(files.len());
+            for file in files {
+                match JsFuture::from(file.array_buffer()).await {
+                    Ok(buffer) => out.push(InputFile::new(file.name(), js_sys::Uint8Array::new(&buffer).to_vec())),
+                    Err(e) => {
+                        return messenger.send(Message::Error(format!("{}: {}", file.name(), describe(&e))));
+                    }
+                }
+            }
+            if !out.is_empty() {
+                messenger.send(Message::Files(out));
+            }
+        });
+    });
+    input.set_onchange(Some(on_change.unchecked_ref()));
+    input.click();
+    Ok(())
+}
+
+/// Offers `contents` as a download named `name`.
+fn download(name: &str, contents: &[u8]) -> Result<(), JsValue> {
+    let document = web_sys::window().and_then(|w| w.document()).ok_or_else(|| js_error("no document"))?;
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(contents));
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type("model/obj");
+    let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob)?;
+    let anchor = document.create_element("a")?.dyn_into::<web_sys::HtmlAnchorElement>()?;
+    anchor.set_href(&url);
+    anchor.set_download(name);
+    anchor.click();
+    // Free the blob once the download has started.
+    let revoke = Closure::once_into_js(move || {
+        let _ = web_sys::Url::revoke_object_url(&url);
+    });
+    web_sys::window()
+        .ok_or_else(|| js_error("no window"))?
+        .set_timeout_with_callback_and_timeout_and_arguments_0(revoke.unchecked_ref(), 10_000)?;
+    Ok(())
+}

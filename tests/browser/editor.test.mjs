@@ -1,0 +1,442 @@
+// Browser test of the web editor: headless Chromium (Debian's /usr/bin/chromium)
+// driven by playwright-core.
+//
+//   cargo xtask test                      (builds dist/ and the CLI, then runs this)
+//   ARAP_DIST=dist ARAP_BIN=target/release/arap node --test tests/browser/
+//
+// It serves dist/ on 127.0.0.1 (a free port), drops an OBJ on the canvas,
+// clicks three vertices, drags one pin by 100 px, and checks the result
+// against `arap deform` (the CLI) for the same handles. It also measures the
+// time to the first frame and the frame time while dragging a 10k-vertex mesh.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import http from 'node:http';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import zlib from 'node:zlib';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '..', '..');
+const dist = path.resolve(process.env.ARAP_DIST ?? path.join(root, 'dist'));
+const arapBin = process.env.ARAP_BIN ?? path.join(root, 'target', 'release', 'arap');
+const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const outDir = path.join(here, 'out');
+
+let server;
+let baseUrl;
+let context;
+let page;
+let profileDir;
+let workDir;
+const consoleLines = [];
+
+// ---------------------------------------------------------------- helpers --
+
+const MIME = {
+  '.html': 'text/html; charset=utf-8',
+  '.js': 'text/javascript; charset=utf-8',
+  '.wasm': 'application/wasm',
+  '.css': 'text/css; charset=utf-8',
+};
+
+function serveDist() {
+  return new Promise((resolve, reject) => {
+    const s = http.createServer((req, res) => {
+      const url = new URL(req.url, 'http://localhost');
+      let rel = decodeURIComponent(url.pathname);
+      if (rel.endsWith('/')) rel += 'index.html';
+      const file = path.join(dist, path.normalize(rel));
+      if (!file.startsWith(dist) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+        res.writeHead(404).end('not found');
+        return;
+      }
+      res.writeHead(200, {
+        'Content-Type': MIME[path.extname(file)] ?? 'application/octet-stream',
+        'Cache-Control': 'no-cache',
+      });
+      fs.createReadStream(file).pipe(res);
+    });
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => resolve(s));
+  });
+}
+
+/** A grid mesh of `cols` x `rows` vertices over [0, w] x [0, h], as OBJ text. */
+function gridObj(cols, rows, w, h) {
+  const lines = [`# ${cols} x ${rows} grid written by editor.test.mjs`];
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) {
+      lines.push(`v ${(c * w) / (cols - 1)} ${(r * h) / (rows - 1)} 0`);
+    }
+  }
+  for (let r = 0; r + 1 < rows; r++) {
+    for (let c = 0; c + 1 < cols; c++) {
+      const v = r * cols + c + 1;
+      if ((r + c) % 2 === 0) {
+        lines.push(`f ${v} ${v + 1} ${v + cols + 1}`, `f ${v} ${v + cols + 1} ${v + cols}`);
+      } else {
+        lines.push(`f ${v} ${v + 1} ${v + cols}`, `f ${v + 1} ${v + cols + 1} ${v + cols}`);
+      }
+    }
+  }
+  return lines.join('\n') + '\n';
+}
+
+async function state() {
+  return JSON.parse(await page.evaluate(() => globalThis.arapState()));
+}
+
+/** Waits until `pred(state)` holds, polling once per animation frame. */
+async function waitState(pred, what, timeout = 60_000) {
+  const start = Date.now();
+  for (;;) {
+    const s = await state();
+    if (pred(s)) return s;
+    if (Date.now() - start > timeout) {
+      throw new Error(`timed out waiting for ${what}; error=${s.error}, busy=${s.busy}`);
+    }
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
+  }
+}
+
+/** Waits for `n` animation frames of the page. */
+function frames(n) {
+  return page.evaluate(
+    (n) =>
+      new Promise((resolve) => {
+        let left = n;
+        const tick = () => (--left <= 0 ? resolve() : requestAnimationFrame(tick));
+        requestAnimationFrame(tick);
+      }),
+    n,
+  );
+}
+
+async function dropFile(name, text) {
+  await page.evaluate(
+    ({ name, text }) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([text], name, { type: 'text/plain' }));
+      const canvas = document.getElementById('arap-canvas');
+      for (const type of ['dragenter', 'dragover', 'drop']) {
+        canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
+      }
+    },
+    { name, text },
+  );
+}
+
+/** Where handle `h` is on screen (CSS px), from the state's screen vertices. */
+function handleScreen(s, h) {
+  if (h.vertex !== undefined) return s.screen_vertices[h.vertex];
+  const tri = s.triangles[h.triangle];
+  return [0, 1].map((k) => tri.reduce((acc, v, c) => acc + h.bary[c] * s.screen_vertices[v][k], 0));
+}
+
+function dist2(a, b) {
+  return Math.hypot(a[0] - b[0], a[1] - b[1]);
+}
+
+function bboxDiagonal(points) {
+  let lo = [Infinity, Infinity];
+  let hi = [-Infinity, -Infinity];
+  for (const [x, y] of points) {
+    lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
+    hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
+  }
+  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+/** Decodes an 8-bit RGB/RGBA, non-interlaced PNG (what Chromium writes). */
+function decodePng(buf) {
+  assert.equal(buf.readUInt32BE(0), 0x89504e47, 'not a PNG');
+  let pos = 8;
+  let width, height, colorType, bitDepth, interlace;
+  const idat = [];
+  while (pos < buf.length) {
+    const len = buf.readUInt32BE(pos);
+    const type = buf.toString('ascii', pos + 4, pos + 8);
+    const data = buf.subarray(pos + 8, pos + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0);
+      height = data.readUInt32BE(4);
+      bitDepth = data[8];
+      colorType = data[9];
+      interlace = data[12];
+    } else if (type === 'IDAT') {
+      idat.push(data);
+    } else if (type === 'IEND') {
+      break;
+    }
+    pos += 12 + len;
+  }
+  assert.equal(bitDepth, 8, 'PNG bit depth');
+  assert.equal(interlace, 0, 'PNG interlace');
+  const channels = { 2: 3, 6: 4 }[colorType];
+  assert.ok(channels, `PNG colour type ${colorType}`);
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * channels;
+  const pixels = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; y++) {
+    const filter = raw[y * (stride + 1)];
+    const line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    const out = pixels.subarray(y * stride, (y + 1) * stride);
+    const prev = y > 0 ? pixels.subarray((y - 1) * stride, y * stride) : Buffer.alloc(stride);
+    for (let i = 0; i < stride; i++) {
+      const a = i >= channels ? out[i - channels] : 0;
+      const b = prev[i];
+      const c = i >= channels ? prev[i - channels] : 0;
+      let v = line[i];
+      if (filter === 1) v += a;
+      else if (filter === 2) v += b;
+      else if (filter === 3) v += (a + b) >> 1;
+      else if (filter === 4) {
+        const p = a + b - c;
+        const pa = Math.abs(p - a);
+        const pb = Math.abs(p - b);
+        const pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      out[i] = v & 0xff;
+    }
+  }
+  return { width, height, channels, pixels };
+}
+
+/** Distinct colours and luminance standard deviation of a PNG. */
+function pngStats(buf) {
+  const { width, height, channels, pixels } = decodePng(buf);
+  const colours = new Set();
+  let sum = 0;
+  let sum2 = 0;
+  const n = width * height;
+  for (let i = 0; i < n; i++) {
+    const [r, g, b] = [pixels[i * channels], pixels[i * channels + 1], pixels[i * channels + 2]];
+    colours.add((r << 16) | (g << 8) | b);
+    const l = 0.299 * r + 0.587 * g + 0.114 * b;
+    sum += l;
+    sum2 += l * l;
+  }
+  const mean = sum / n;
+  return { width, height, colours: colours.size, stddev: Math.sqrt(Math.max(0, sum2 / n - mean * mean)) };
+}
+
+async function screenshotNotBlank(name) {
+  const file = path.join(outDir, name);
+  const png = await page.locator('#arap-canvas').screenshot({ path: file });
+  const stats = pngStats(png);
+  console.log(`# screenshot ${file}: ${stats.width}x${stats.height}, ${stats.colours} colours, luminance stddev ${stats.stddev.toFixed(1)}`);
+  assert.ok(stats.colours >= 20 && stats.stddev >= 5, `the canvas looks blank: ${JSON.stringify(stats)}`);
+}
+
+function readObjVertices(text) {
+  return text
+    .split('\n')
+    .filter((l) => /^v\s/.test(l))
+    .map((l) => l.trim().split(/\s+/).slice(1, 3).map(Number));
+}
+
+// ------------------------------------------------------------------ setup --
+
+before(async () => {
+  assert.ok(fs.existsSync(path.join(dist, 'index.html')), `no ${dist}/index.html: run \`cargo xtask dist\``);
+  assert.ok(fs.existsSync(chromiumPath), `no Chromium at ${chromiumPath} (apt-get install chromium)`);
+  fs.mkdirSync(outDir, { recursive: true });
+  workDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-browser-'));
+  profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-chromium-'));
+  server = await serveDist();
+  baseUrl = `http://127.0.0.1:${server.address().port}/`;
+  context = await chromium.launchPersistentContext(profileDir, {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport: { width: 1280, height: 800 },
+    args: [
+      '--headless',
+      '--no-sandbox',
+      '--disable-gpu',
+      '--disable-quic',
+      '--no-first-run',
+      '--disable-background-networking',
+      '--disable-component-update',
+      '--disable-sync',
+    ],
+  });
+  page = context.pages()[0] ?? (await context.newPage());
+  page.on('console', (m) => consoleLines.push(`[${m.type()}] ${m.text()}`));
+  page.on('pageerror', (e) => consoleLines.push(`[pageerror] ${e.message}`));
+});
+
+after(async () => {
+  if (consoleLines.some((l) => /panicked|pageerror/.test(l))) {
+    console.log(consoleLines.join('\n'));
+  }
+  await context?.close();
+  server?.close();
+  for (const dir of [profileDir, workDir]) {
+    if (dir) fs.rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+// ------------------------------------------------------------------ tests --
+
+test('the editor starts and draws the default figure', async () => {
+  const t0 = Date.now();
+  await page.goto(baseUrl);
+  await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  const s = await waitState((s) => s.frames > 0 && s.vertices.length > 0, 'the first frame');
+  const sinceNavigation = await page.evaluate(() => performance.now());
+  console.log(`# time to first frame: ${sinceNavigation.toFixed(0)} ms after navigation start (${Date.now() - t0} ms wall)`);
+  assert.equal(s.error, null);
+  assert.equal(s.vertices.length, s.rest.length);
+  assert.equal(s.screen_vertices.length, s.vertices.length);
+  assert.deepEqual(s.handles, []);
+  await frames(3);
+  await screenshotNotBlank('default.png');
+});
+
+test('drop an OBJ, pin three vertices, drag one by 100 px: matches the CLI', async () => {
+  const cols = 41;
+  const rows = 9;
+  const objText = gridObj(cols, rows, 8, 1.6);
+  const objPath = path.join(workDir, 'bar.obj');
+  fs.writeFileSync(objPath, objText);
+  await dropFile('bar.obj', objText);
+  let s = await waitState((s) => s.vertices.length === cols * rows && !s.busy, 'the dropped mesh');
+  assert.equal(s.error, null);
+  assert.equal(s.triangles.length, 2 * (cols - 1) * (rows - 1));
+  await frames(2);
+  s = await state();
+
+  // Left end, centre, right end of the middle row.
+  const mid = Math.floor(rows / 2);
+  const picks = [mid * cols, mid * cols + Math.floor(cols / 2), mid * cols + cols - 1];
+  for (const [n, v] of picks.entries()) {
+    const [x, y] = s.screen_vertices[v];
+    await page.mouse.click(x, y);
+    s = await waitState((s) => s.handles.length === n + 1, `pin ${n + 1}`);
+  }
+  s = await waitState((s) => !s.busy, 'the factorisation');
+  assert.deepEqual(
+    s.handles.map((h) => h.vertex),
+    picks,
+    `clicks on vertices make vertex pins: ${JSON.stringify(s.handles)}`,
+  );
+  const before = s.handles.map((h) => handleScreen(s, h));
+  const restVertices = s.vertices;
+
+  // Drag the right-hand pin up by 100 px.
+  const [x0, y0] = before[2];
+  await page.mouse.move(x0, y0);
+  await page.mouse.down();
+  const steps = 10;
+  for (let i = 1; i <= steps; i++) {
+    await page.mouse.move(x0, y0 - (100 * i) / steps);
+    await frames(1);
+  }
+  await page.mouse.up();
+  await frames(3);
+  s = await state();
+  assert.equal(s.error, null);
+  assert.equal(s.handles.length, 3);
+
+  const after = s.handles.map((h) => handleScreen(s, h));
+  const follow = dist2(after[2], [x0, y0 - 100]);
+  console.log(`# dragged pin ends ${follow.toFixed(3)} px from the mouse; solve ${s.solve_ms} ms`);
+  assert.ok(follow <= 2, `the pin followed the mouse: ${after[2]} vs ${[x0, y0 - 100]}`);
+  for (const k of [0, 1]) {
+    assert.ok(dist2(after[k], before[k]) <= 2, `pin ${k} stayed: ${after[k]} vs ${before[k]}`);
+  }
+  const moved = Math.max(...s.vertices.map((p, i) => dist2(p, restVertices[i])));
+  const diag = bboxDiagonal(s.rest);
+  assert.ok(moved > 0.05 * diag, `the mesh deformed (max displacement ${moved})`);
+
+  // The same handles through the CLI.
+  assert.ok(fs.existsSync(arapBin), `no CLI at ${arapBin} (set ARAP_BIN; cargo build --release -p arap-cli)`);
+  const handlesPath = path.join(workDir, 'handles.json');
+  const outPath = path.join(workDir, 'out.obj');
+  fs.writeFileSync(handlesPath, JSON.stringify({ handles: s.handles }, null, 1));
+  execFileSync(arapBin, ['deform', objPath, '--handles', handlesPath, '-o', outPath], { stdio: 'inherit' });
+  const cli = readObjVertices(fs.readFileSync(outPath, 'utf8'));
+  assert.equal(cli.length, s.vertices.length);
+  const worst = Math.max(...cli.map((p, i) => dist2(p, s.vertices[i])));
+  console.log(`# editor vs CLI: max vertex difference ${worst.toExponential(2)} (diagonal ${diag.toFixed(3)})`);
+  assert.ok(worst <= 1e-6 * diag, `editor and CLI agree: ${worst} > 1e-6 * ${diag}`);
+
+  await screenshotNotBlank('dragged.png');
+});
+
+test('a bad file keeps the current mesh and shows an error', async () => {
+  const s0 = await state();
+  await dropFile('broken.obj', 'v 0 0 0\nv 1 0 0\nf 1 2 3\n');
+  const s = await waitState((s) => s.error !== null && !s.busy, 'an error');
+  console.log(`# error shown: ${s.error}`);
+  assert.match(s.error, /broken\.obj/);
+  assert.equal(s.vertices.length, s0.vertices.length);
+  assert.equal(s.handles.length, s0.handles.length);
+});
+
+test('frame time while dragging a 10k-vertex mesh', async () => {
+  const cols = 125;
+  const rows = 80;
+  await dropFile('grid10k.obj', gridObj(cols, rows, 12.5, 8));
+  let s = await waitState((s) => s.vertices.length === cols * rows && !s.busy, 'the 10k mesh', 120_000);
+  await frames(2);
+  s = await state();
+  const mid = Math.floor(rows / 2);
+  const picks = [mid * cols, mid * cols + cols - 1];
+  for (const [n, v] of picks.entries()) {
+    const [x, y] = s.screen_vertices[v];
+    await page.mouse.click(x, y);
+    s = await waitState((s) => s.handles.length === n + 1 && !s.busy, `pin ${n + 1}`, 120_000);
+  }
+  const [x0, y0] = handleScreen(s, s.handles[1]);
+  await page.mouse.move(x0, y0);
+  await page.mouse.down();
+  await frames(2);
+  // Record every animation frame while the mouse moves.
+  await page.evaluate(() => {
+    globalThis.__frameTimes = [];
+    globalThis.__recording = true;
+    const tick = (t) => {
+      globalThis.__frameTimes.push(t);
+      if (globalThis.__recording) requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  });
+  const moves = 60;
+  const solves = [];
+  const start = Date.now();
+  for (let i = 1; i <= moves; i++) {
+    const a = (i / moves) * Math.PI;
+    await page.mouse.move(x0 - 150 * (1 - Math.cos(a)), y0 - 150 * Math.sin(a));
+    await frames(1);
+    if (i % 10 === 0) solves.push((await state()).solve_ms);
+  }
+  const wall = Date.now() - start;
+  const times = await page.evaluate(() => {
+    globalThis.__recording = false;
+    return globalThis.__frameTimes;
+  });
+  await page.mouse.up();
+  await frames(2);
+  s = await state();
+  assert.equal(s.error, null);
+  const intervals = times.slice(1).map((t, i) => t - times[i]).sort((a, b) => a - b);
+  const mean = intervals.reduce((a, b) => a + b, 0) / intervals.length;
+  const p50 = intervals[Math.floor(intervals.length / 2)];
+  const p95 = intervals[Math.floor(intervals.length * 0.95)];
+  const solveMean = solves.reduce((a, b) => a + b, 0) / solves.length;
+  console.log(
+    `# 10k-vertex drag (${s.vertices.length} vertices, ${s.triangles.length} triangles): ` +
+      `frame interval mean ${mean.toFixed(1)} ms, median ${p50.toFixed(1)} ms, p95 ${p95.toFixed(1)} ms ` +
+      `over ${intervals.length} frames; solve ${solveMean.toFixed(2)} ms; ${moves} moves in ${wall} ms`,
+  );
+  const after = handleScreen(s, s.handles[1]);
+  assert.ok(dist2(after, [x0 - 300, y0]) <= 2, `the pin followed the mouse: ${after}`);
+  await screenshotNotBlank('grid10k.png');
+});

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Native smoke test: start the release editor on its default figure under
+# Xvfb, wait for its window, take a screenshot of the screen and check that
+# it is not blank (it must show many distinct colours).
+#
+#   ARAP_EDITOR=path/to/arap-editor bash tests/native/smoke.sh
+#
+# Needs xvfb-run, xdotool and ImageMagick (import, convert). Writes
+# tests/native/out/shot.png.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+editor="${ARAP_EDITOR:-$here/../../target/release/arap-editor}"
+out="$here/out"
+mkdir -p "$out"
+rm -f "$out/shot.png" "$out/editor.log"
+
+for tool in xvfb-run xdotool /usr/bin/import /usr/bin/convert; do
+  command -v "$tool" >/dev/null || { echo "smoke: $tool is missing (apt-get install xvfb xdotool imagemagick)" >&2; exit 1; }
+done
+[ -x "$editor" ] || { echo "smoke: no editor binary at $editor (cargo build --release -p arap-editor)" >&2; exit 1; }
+
+# Everything below runs inside the virtual X server.
+inner='
+set -u
+"$EDITOR_BIN" >"$OUT/editor.log" 2>&1 &
+pid=$!
+trap "kill $pid 2>/dev/null; wait $pid 2>/dev/null" EXIT
+win=""
+for _ in $(seq 1 120); do
+  if ! kill -0 $pid 2>/dev/null; then echo "smoke: the editor exited early:" >&2; cat "$OUT/editor.log" >&2; exit 1; fi
+  win=$(xdotool search --onlyvisible --name "arap editor" 2>/dev/null | head -n1 || true)
+  [ -n "$win" ] && break
+  sleep 0.5
+done
+[ -n "$win" ] || { echo "smoke: no editor window after 60 s" >&2; cat "$OUT/editor.log" >&2; exit 1; }
+# Let it draw a few frames.
+sleep 3
+/usr/bin/import -window root "$OUT/shot.png"
+kill -0 $pid || { echo "smoke: the editor died" >&2; exit 1; }
+'
+EDITOR_BIN="$editor" OUT="$out" xvfb-run -a -s "-screen 0 1280x800x24" bash -c "$inner"
+
+colours=$(/usr/bin/convert "$out/shot.png" -format %k info:)
+echo "smoke: screenshot $out/shot.png has $colours distinct colours"
+if [ "$colours" -lt 50 ]; then
+  echo "smoke: the screenshot looks blank" >&2
+  exit 1
+fi
+echo "smoke: ok"
