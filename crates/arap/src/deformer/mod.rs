@@ -239,7 +239,7 @@ impl Deformer {
         let n = solvable_vertices.len();
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
-        let base1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), options.ordering)?;
+        let base1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(options.ordering))?;
         let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
         let mut scratch = Vec::new();
         let anchors = anchor_terms
@@ -448,7 +448,7 @@ impl Deformer {
             .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
-        let step1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), self.options.ordering)?;
+        let step1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(self.options.ordering))?;
         let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
         Ok(Method::Direct { step1, step2 })
     }
@@ -594,6 +594,16 @@ impl Deformer {
             }
         }
         Ok(())
+    }
+}
+
+/// Step 1's unknowns come in (x, y) pairs that couple as dense 2x2 blocks:
+/// ordering the vertex graph and keeping the pairs together gives less fill
+/// than ordering the unknowns one by one.
+fn step1_ordering(ordering: Ordering) -> Ordering {
+    match ordering {
+        Ordering::Amd => Ordering::BlockAmd { block: 2 },
+        other => other,
     }
 }
 
