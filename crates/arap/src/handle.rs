@@ -65,6 +65,16 @@ impl Handle {
         Ok(self.weights(0, mesh)?.apply(positions))
     }
 
+    /// Checks that the handle fits `mesh`; `index` is its place in the
+    /// caller's list, for the error message.
+    ///
+    /// # Errors
+    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
+    /// or [`Error::BadBarycentric`].
+    pub fn validate(&self, index: usize, mesh: &Mesh) -> Result<(), Error> {
+        self.weights(index, mesh).map(|_| ())
+    }
+
     /// Validates the handle against `mesh`; `index` is its place in the
     /// caller's list, for the error message.
     pub(crate) fn weights(&self, index: usize, mesh: &Mesh) -> Result<Weights, Error> {

@@ -110,6 +110,16 @@ impl Mesh {
         self.triangles.len()
     }
 
+    /// Number of vertices used by no triangle. They are allowed: they keep
+    /// their positions unless a handle is on them.
+    pub fn unused_vertex_count(&self) -> usize {
+        let mut used = vec![false; self.positions.len()];
+        for &v in self.triangles.iter().flatten() {
+            used[v as usize] = true;
+        }
+        used.iter().filter(|u| !**u).count()
+    }
+
     /// Edges, their neighbourhoods, and the connected components.
     pub fn topology(&self) -> &Topology {
         &self.topology

@@ -27,6 +27,11 @@ pub struct Welded {
 }
 
 impl Welded {
+    /// A mesh left as it is: every vertex maps to itself.
+    pub fn identity(mesh: Mesh) -> Self {
+        Self { original_to_welded: (0..mesh.vertex_count() as u32).collect(), mesh, merged: 0 }
+    }
+
     /// Positions for the vertices as given, from positions of the welded mesh
     /// (welded copies all get the position of their merged vertex).
     ///
@@ -87,7 +92,7 @@ pub fn weld(positions: Vec<DVec2>, triangles: Vec<[u32; 3]>) -> Result<Welded, E
         }
     }
     if merged == 0 {
-        return Ok(Welded { original_to_welded: (0..n as u32).collect(), mesh: given, merged });
+        return Ok(Welded::identity(given));
     }
 
     // Renumber the kept vertices in their given order.
