@@ -57,6 +57,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod animation;
 mod deformer;
 mod error;
 mod fit;
@@ -64,6 +65,8 @@ mod handle;
 #[cfg(any(feature = "obj", feature = "json"))]
 pub mod io;
 mod mesh;
+#[cfg(feature = "image")]
+pub mod picture;
 pub mod repair;
 pub mod shapes;
 pub mod sparse;

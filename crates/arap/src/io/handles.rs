@@ -33,7 +33,7 @@ struct File {
 }
 
 #[derive(Serialize, Deserialize)]
-struct Entry {
+pub(crate) struct Entry {
     #[serde(skip_serializing_if = "Option::is_none")]
     vertex: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -50,11 +50,7 @@ struct Entry {
 /// `vertex` and `triangle`, `triangle` without `bary`, a non-finite position,
 /// or an index above `u32::MAX`; [`Error::TooLarge`] above [`MAX_HANDLES`].
 pub fn parse_handles(json: &str) -> Result<Vec<HandleTarget>, Error> {
-    let file: File = serde_json::from_str(json).map_err(|e| Error::Parse {
-        format: FORMAT,
-        line: Some(e.line()),
-        message: strip_position(&e.to_string()),
-    })?;
+    let file: File = serde_json::from_str(json).map_err(|e| json_error(FORMAT, &e))?;
     let entries = file.handles;
     if entries.len() > MAX_HANDLES {
         return Err(Error::TooLarge { what: "handles", count: entries.len(), limit: MAX_HANDLES });
@@ -63,7 +59,7 @@ pub fn parse_handles(json: &str) -> Result<Vec<HandleTarget>, Error> {
 }
 
 /// Checks one parsed handle object.
-fn entry_to_target(index: usize, entry: Entry) -> Result<HandleTarget, Error> {
+pub(crate) fn entry_to_target(index: usize, entry: Entry) -> Result<HandleTarget, Error> {
     let bad =
         |message: String| Error::Parse { format: FORMAT, line: None, message: format!("handle {index}: {message}") };
     let to_u32 = |value: u64, what: &str| u32::try_from(value).map_err(|_| bad(format!("{what} {value} is too large")));
@@ -83,25 +79,28 @@ fn entry_to_target(index: usize, entry: Entry) -> Result<HandleTarget, Error> {
     Ok(HandleTarget { handle, position })
 }
 
+/// The file form of one handle and target.
+pub(crate) fn target_to_entry(target: &HandleTarget) -> Entry {
+    let position = target.position.to_array();
+    match target.handle {
+        Handle::Vertex(v) => Entry { vertex: Some(u64::from(v)), triangle: None, bary: None, position },
+        Handle::Point { triangle, bary } => {
+            Entry { vertex: None, triangle: Some(u64::from(triangle)), bary: Some(bary), position }
+        }
+    }
+}
+
 /// Writes handles in the file format above.
 pub fn handles_to_json(handles: &[HandleTarget]) -> String {
-    let file = File {
-        handles: handles
-            .iter()
-            .map(|h| {
-                let position = h.position.to_array();
-                match h.handle {
-                    Handle::Vertex(v) => Entry { vertex: Some(u64::from(v)), triangle: None, bary: None, position },
-                    Handle::Point { triangle, bary } => {
-                        Entry { vertex: None, triangle: Some(u64::from(triangle)), bary: Some(bary), position }
-                    }
-                }
-            })
-            .collect(),
-    };
+    let file = File { handles: handles.iter().map(target_to_entry).collect() };
     // Serialising plain numbers and arrays cannot fail, but NaN becomes null
     // rather than a panic.
     serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+}
+
+/// A serde_json error as [`Error::Parse`].
+pub(crate) fn json_error(format: &'static str, e: &serde_json::Error) -> Error {
+    Error::Parse { format, line: Some(e.line()), message: strip_position(&e.to_string()) }
 }
 
 /// serde_json appends " at line L column C"; the line is reported separately.

@@ -1,0 +1,113 @@
+//! The JSON key frames file:
+//!
+//! ```json
+//! { "keyframes": [
+//!     { "time": 0.0, "handles": [ { "vertex": 12, "position": [1.5, 2.0] } ] },
+//!     { "time": 1.5, "handles": [ { "vertex": 12, "position": [2.0, 2.5] } ] }
+//! ] }
+//! ```
+//!
+//! Every key frame lists the same handles (same vertex, or triangle and
+//! bary, in the same order), with that key's positions; times increase.
+
+use serde::{Deserialize, Serialize};
+
+use super::handles::{Entry, HandleTarget, entry_to_target, json_error, target_to_entry};
+use crate::animation::{Animation, KeyFrame};
+use crate::{Error, MAX_HANDLES};
+
+const FORMAT: &str = "key frames JSON";
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    keyframes: Vec<Key>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Key {
+    time: f64,
+    handles: Vec<Entry>,
+}
+
+/// Parses a key frames file into an [`Animation`].
+///
+/// # Errors
+/// [`Error::Parse`] for invalid JSON, a bad handle, key frames that do not
+/// list the same handles, or times that do not increase (see [`Animation::new`]).
+pub fn parse_keyframes(json: &str) -> Result<Animation, Error> {
+    let file: File = serde_json::from_str(json).map_err(|e| json_error(FORMAT, &e))?;
+    let bad = |message: String| Error::Parse { format: FORMAT, line: None, message };
+    let mut handles = Vec::new();
+    let mut keys = Vec::with_capacity(file.keyframes.len());
+    for (k, key) in file.keyframes.into_iter().enumerate() {
+        if key.handles.len() > MAX_HANDLES {
+            return Err(Error::TooLarge { what: "handles", count: key.handles.len(), limit: MAX_HANDLES });
+        }
+        let targets: Vec<HandleTarget> = key
+            .handles
+            .into_iter()
+            .enumerate()
+            .map(|(i, e)| entry_to_target(i, e))
+            .collect::<Result<_, _>>()
+            .map_err(|e| bad(format!("key frame {k}: {e}")))?;
+        if k == 0 {
+            handles = targets.iter().map(|t| t.handle).collect();
+        } else if targets.len() != handles.len() || targets.iter().zip(&handles).any(|(t, h)| t.handle != *h) {
+            return Err(bad(format!("key frame {k} does not list the same handles as key frame 0")));
+        }
+        keys.push(KeyFrame { time: key.time, targets: targets.iter().map(|t| t.position).collect() });
+    }
+    Animation::new(handles, keys)
+}
+
+/// Writes an animation in the file format above.
+pub fn keyframes_to_json(animation: &Animation) -> String {
+    let file = File {
+        keyframes: animation
+            .keys()
+            .iter()
+            .map(|key| Key {
+                time: key.time,
+                handles: animation
+                    .handles()
+                    .iter()
+                    .zip(&key.targets)
+                    .map(|(&handle, &position)| target_to_entry(&HandleTarget { handle, position }))
+                    .collect(),
+            })
+            .collect(),
+    };
+    serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_errors() {
+        let json = r#"{ "keyframes": [
+            { "time": 0.0, "handles": [ { "vertex": 1, "position": [0, 0] },
+                                        { "triangle": 2, "bary": [0.2, 0.3, 0.5], "position": [1, 0] } ] },
+            { "time": 1.5, "handles": [ { "vertex": 1, "position": [0, 1] },
+                                        { "triangle": 2, "bary": [0.2, 0.3, 0.5], "position": [2, 0] } ] } ] }"#;
+        let animation = parse_keyframes(json).unwrap();
+        assert_eq!(animation.keys().len(), 2);
+        assert_eq!(animation.handles().len(), 2);
+        assert_eq!(parse_keyframes(&keyframes_to_json(&animation)).unwrap(), animation);
+
+        let err = |j: &str| parse_keyframes(j).unwrap_err().to_string();
+        assert!(err(r#"{"keyframes": []}"#).contains("no key frames"));
+        assert!(err("[1, 2").contains("key frames JSON"));
+        let different = r#"{"keyframes": [
+            {"time": 0, "handles": [{"vertex": 1, "position": [0, 0]}]},
+            {"time": 1, "handles": [{"vertex": 2, "position": [0, 0]}]}]}"#;
+        assert!(err(different).contains("same handles"));
+        let backwards = r#"{"keyframes": [
+            {"time": 1, "handles": [{"vertex": 1, "position": [0, 0]}]},
+            {"time": 0, "handles": [{"vertex": 1, "position": [0, 0]}]}]}"#;
+        assert!(err(backwards).contains("not after"));
+    }
+}
