@@ -448,7 +448,8 @@ impl Deformer {
             .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
-        let step1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(self.options.ordering))?;
+        let step1 =
+            CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(self.options.ordering))?;
         let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
         Ok(Method::Direct { step1, step2 })
     }
