@@ -249,3 +249,34 @@ fn barycentric_handles_match_vertex_handles_at_corners_and_interpolate() {
     let b = deform(&mesh, &as_points, &targets);
     assert!(max_distance(&a, &b) < 1e-9);
 }
+
+#[test]
+fn parts_touching_at_one_vertex_deform_separately_without_a_singular_solve() {
+    // Two bars meeting corner to corner at vertex 0 of the first (a bow-tie).
+    let bar = shapes::bar(2.0, 1.0, 4, 2).unwrap();
+    let n = bar.vertex_count() as u32;
+    let mut positions: Vec<DVec2> = bar.positions().to_vec();
+    // The second bar is the first turned by 180 degrees about the origin.
+    positions.extend(bar.positions().iter().skip(1).map(|p| -*p));
+    let second = |v: u32| if v == 0 { 0 } else { v + n - 1 };
+    let mut triangles = bar.triangles().to_vec();
+    triangles.extend(bar.triangles().iter().map(|t| t.map(second)));
+    let mesh = Mesh::new(positions, triangles).unwrap();
+    assert_eq!(mesh.topology().component_count(), 1);
+
+    // Handles on the shared vertex and on the far end of each bar.
+    let far_a = 2 * 5 + 4; // top-right corner of bar A (row 2, column 4)
+    let handles = [Handle::Vertex(0), Handle::Vertex(far_a), Handle::Vertex(second(far_a))];
+    let rest = handle_points(&mesh, &handles);
+    let targets = [rest[0], rest[1] + DVec2::new(-0.5, 1.0), rest[2]];
+    let out = deform(&mesh, &handles, &targets);
+    assert!(out.iter().all(|p| p.is_finite()));
+    for (h, t) in handles.iter().zip(&targets) {
+        assert!(h.position(&mesh, &out).unwrap().distance(*t) < 1e-4);
+    }
+    // Bar B, pinned at rest at both ends, stays at rest; bar A bends.
+    for v in 1..n {
+        assert!(out[second(v) as usize].distance(mesh.positions()[second(v) as usize]) < 1e-6);
+    }
+    assert!(out[far_a as usize].distance(mesh.positions()[far_a as usize]) > 0.5);
+}

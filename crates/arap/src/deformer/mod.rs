@@ -40,6 +40,7 @@ use crate::sparse::{CholeskyFactor, Ordering};
 use crate::{Error, Handle, Mesh};
 
 mod assembly;
+mod bowtie;
 mod low_rank;
 
 use assembly::{PointTerm, scale_matrix, similarity_matrix};
@@ -147,6 +148,8 @@ struct HandleSystem {
     /// The handles of solved components after merging: (user index, term with `w`).
     solved: Vec<(usize, PointTerm)>,
     method: Method,
+    /// Split vertices whose output comes from a copy: `(vertex, copy)`.
+    copy_outputs: Vec<(u32, u32)>,
 }
 
 /// Reusable per-frame buffers, so that a frame allocates nothing.
@@ -175,6 +178,11 @@ struct Workspace {
 #[derive(Debug)]
 pub struct Deformer {
     mesh: Mesh,
+    /// The mesh solved on: `mesh` with bow-tie vertices split (see
+    /// `bowtie.rs`); its first vertices are `mesh`'s.
+    solver_mesh: Mesh,
+    /// `(vertex of mesh, its copy in solver_mesh)` for split vertices.
+    copies: Vec<(u32, u32)>,
     options: DeformOptions,
     /// Centre of the bounding box; everything inside is relative to it.
     origin: DVec2,
@@ -212,14 +220,18 @@ impl Deformer {
                 message: format!("handle_weight must be positive and finite, not {}", options.handle_weight),
             });
         }
+        let (solver_mesh, copies) = match bowtie::split_bowties(&mesh)? {
+            Some(split) => (split.mesh, split.copies),
+            None => (mesh.clone(), Vec::new()),
+        };
         let (min, max) = mesh.bounds();
         let origin = (min + max) * 0.5;
-        let rest: Vec<DVec2> = mesh.positions().iter().map(|p| *p - origin).collect();
-        let topology = mesh.topology();
+        let rest: Vec<DVec2> = solver_mesh.positions().iter().map(|p| *p - origin).collect();
+        let topology = solver_mesh.topology();
         let fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
 
-        let mut solvable_index = vec![NOT_SOLVABLE; mesh.vertex_count()];
-        for &v in mesh.triangles().iter().flatten() {
+        let mut solvable_index = vec![NOT_SOLVABLE; solver_mesh.vertex_count()];
+        for &v in solver_mesh.triangles().iter().flatten() {
             solvable_index[v as usize] = 0;
         }
         let mut solvable_vertices = Vec::new();
@@ -235,7 +247,7 @@ impl Deformer {
             .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
             .collect();
 
-        let anchor_terms = choose_anchors(&mesh, &rest, &solvable_index);
+        let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let n = solvable_vertices.len();
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
@@ -252,13 +264,16 @@ impl Deformer {
             .collect();
 
         let system = HandleSystem {
-            roles: vec![VertexRole::Rest; mesh.vertex_count()],
+            roles: vec![VertexRole::Rest; solver_mesh.vertex_count()],
             rest_points: Vec::new(),
             solved: Vec::new(),
             method: Method::Nothing,
+            copy_outputs: Vec::new(),
         };
         Ok(Self {
             mesh,
+            solver_mesh,
+            copies,
             options,
             origin,
             rest,
@@ -322,31 +337,58 @@ impl Deformer {
         if handles.len() > MAX_HANDLES {
             return Err(Error::TooLarge { what: "handles", count: handles.len(), limit: MAX_HANDLES });
         }
-        let weights: Vec<Weights> =
-            handles.iter().enumerate().map(|(i, h)| h.weights(i, &self.mesh)).collect::<Result<_, _>>()?;
-        let system = self.build_system(handles, &weights)?;
+        // Validate against the mesh as given, so that errors use its numbering.
+        for (i, handle) in handles.iter().enumerate() {
+            handle.validate(i, &self.mesh)?;
+        }
+        let system = self.build_system(handles)?;
         self.system = system;
         self.handles = handles.to_vec();
         Ok(())
     }
 
-    fn build_system(&mut self, handles: &[Handle], weights: &[Weights]) -> Result<HandleSystem, Error> {
-        let topology = self.mesh.topology();
-        let component_of = topology.component_of_vertex();
-        let rest_points: Vec<DVec2> = weights.iter().map(|w| w.apply(&self.rest)).collect();
+    /// The handles on the solver mesh: each user handle, plus one per copy
+    /// of a split vertex it sits on. `(user index, handle, weights)`.
+    fn solver_handles(&self, handles: &[Handle]) -> Result<Vec<(usize, Handle, Weights)>, Error> {
+        let mut expanded = Vec::with_capacity(handles.len());
+        for (i, &handle) in handles.iter().enumerate() {
+            expanded.push((i, handle, handle.weights(i, &self.solver_mesh)?));
+            if let Handle::Vertex(v) = handle {
+                let start = self.copies.partition_point(|&(original, _)| original < v);
+                for &(_, copy) in self.copies[start..].iter().take_while(|&&(original, _)| original == v) {
+                    let h = Handle::Vertex(copy);
+                    expanded.push((i, h, h.weights(i, &self.solver_mesh)?));
+                }
+            }
+        }
+        Ok(expanded)
+    }
 
-        // Merge handles on the same rest point; the last one wins.
-        let winners = merge_coincident(&rest_points, SAME_POINT * self.mesh.diagonal().max(f64::MIN_POSITIVE));
+    fn build_system(&mut self, handles: &[Handle]) -> Result<HandleSystem, Error> {
+        let expanded = self.solver_handles(handles)?;
+        let topology = self.solver_mesh.topology();
+        let component_of = topology.component_of_vertex();
+        let component = |w: &Weights| component_of[w.vertices[0] as usize];
+        let rest_points: Vec<DVec2> = handles
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h.weights(i, &self.solver_mesh).map(|w| w.apply(&self.rest)))
+            .collect::<Result<_, _>>()?;
+
+        // Merge handles on the same rest point of the same component; the last one wins.
+        let points: Vec<(u32, DVec2)> = expanded.iter().map(|(_, _, w)| (component(w), w.apply(&self.rest))).collect();
+        let winners = merge_coincident(&points, SAME_POINT * self.mesh.diagonal().max(f64::MIN_POSITIVE));
 
         // Count the distinct handle points of each component.
         let mut per_component: Vec<(u32, u32)> = vec![(0, 0); topology.component_count()];
-        for &h in &winners {
-            let c = component_of[weights[h].vertices[0] as usize] as usize;
+        for &e in &winners {
+            let (source, _, w) = &expanded[e];
+            let c = component(w) as usize;
             per_component[c].0 += 1;
-            per_component[c].1 = h as u32;
+            per_component[c].1 = *source as u32;
         }
         let solved_component = |c: u32| per_component[c as usize].0 >= 2;
-        let roles: Vec<VertexRole> = (0..self.mesh.vertex_count())
+        let roles: Vec<VertexRole> = (0..self.solver_mesh.vertex_count())
             .map(|v| {
                 let (count, last) = per_component[component_of[v] as usize];
                 match count {
@@ -356,19 +398,33 @@ impl Deformer {
                 }
             })
             .collect();
+        // A split vertex shows the most constrained of its copies.
+        let rank = |role: VertexRole| match role {
+            VertexRole::Rest => 0,
+            VertexRole::Translate(_) => 1,
+            VertexRole::Solved => 2,
+        };
+        let mut copy_outputs: Vec<(u32, u32)> = Vec::new();
+        for &(original, copy) in &self.copies {
+            let current = copy_outputs.iter().rev().find(|(o, _)| *o == original).map_or(original, |&(_, c)| c);
+            if rank(roles[copy as usize]) > rank(roles[current as usize]) {
+                copy_outputs.push((original, copy));
+            }
+        }
+
         let w = self.options.handle_weight;
-        let solved: Vec<(usize, PointTerm)> = winners
+        let solved: Vec<(usize, Handle, PointTerm)> = winners
             .iter()
-            .filter(|&&h| solved_component(component_of[weights[h].vertices[0] as usize]))
-            .map(|&h| {
-                let wt = weights[h];
+            .map(|&e| &expanded[e])
+            .filter(|(_, _, wt)| solved_component(component(wt)))
+            .map(|&(source, handle, wt)| {
                 let term = PointTerm {
                     vertices: wt.vertices.map(|v| self.solvable_index[v as usize]),
                     bary: wt.bary,
                     len: wt.len,
                     coefficient: w,
                 };
-                (h, term)
+                (source, handle, term)
             })
             .collect();
 
@@ -376,7 +432,7 @@ impl Deformer {
             Method::Nothing
         } else {
             let low_rank = if solved.len() <= self.options.max_low_rank_handles {
-                self.low_rank_method(handles, &solved, &solved_component)
+                self.low_rank_method(&solved, &solved_component)
             } else {
                 None
             };
@@ -385,22 +441,22 @@ impl Deformer {
                 None => self.direct_method(&solved, &solved_component)?,
             }
         };
-        Ok(HandleSystem { roles, rest_points, solved, method })
+        let solved = solved.into_iter().map(|(source, _, term)| (source, term)).collect();
+        Ok(HandleSystem { roles, rest_points, solved, method, copy_outputs })
     }
 
     /// The Woodbury form: handle terms added to, and the anchors of solved
     /// components removed from, the base factorisations.
     fn low_rank_method(
         &mut self,
-        handles: &[Handle],
-        solved: &[(usize, PointTerm)],
+        solved: &[(usize, Handle, PointTerm)],
         solved_component: &impl Fn(u32) -> bool,
     ) -> Option<Method> {
         let n = self.solvable_vertices.len();
-        let keys: Vec<TermKey> = solved.iter().map(|(h, _)| TermKey::from(handles[*h])).collect();
+        let keys: Vec<TermKey> = solved.iter().map(|(_, h, _)| TermKey::from(*h)).collect();
         self.cache.retain(|key, _| keys.contains(key));
         let mut scratch = std::mem::take(&mut self.work.scratch);
-        for ((_, term), key) in solved.iter().zip(&keys) {
+        for ((_, _, term), key) in solved.iter().zip(&keys) {
             if !self.cache.contains_key(key) {
                 let columns = base_columns(&self.base1, &self.base2, term, n, &mut scratch);
                 self.cache.insert(*key, columns);
@@ -412,7 +468,7 @@ impl Deformer {
         let terms = solved
             .iter()
             .zip(&keys)
-            .map(|((_, term), key)| (term, 1.0, &self.cache[key]))
+            .map(|((_, _, term), key)| (term, 1.0, &self.cache[key]))
             .chain(removed.iter().map(|a| (&a.term, -1.0, &a.columns)));
 
         let m = solved.len() + removed.len();
@@ -438,13 +494,13 @@ impl Deformer {
     /// matrices definite; those components' results are not used).
     fn direct_method(
         &self,
-        solved: &[(usize, PointTerm)],
+        solved: &[(usize, Handle, PointTerm)],
         solved_component: &impl Fn(u32) -> bool,
     ) -> Result<Method, Error> {
         let n = self.solvable_vertices.len();
         let terms: Vec<PointTerm> = solved
             .iter()
-            .map(|(_, t)| *t)
+            .map(|(_, _, t)| *t)
             .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
@@ -491,18 +547,30 @@ impl Deformer {
             return Err(Error::NonFiniteTarget { handle });
         }
         let origin = self.origin;
-        let system = &mut self.system;
-        let work = &mut self.work;
-        let positions = self.mesh.positions();
+        let system = &self.system;
+        let positions = self.solver_mesh.positions();
 
         out.clear();
         out.extend(system.roles.iter().zip(positions).map(|(role, &p)| match *role {
             VertexRole::Rest | VertexRole::Solved => p,
             VertexRole::Translate(h) => p + (targets[h as usize] - origin) - system.rest_points[h as usize],
         }));
-        if matches!(system.method, Method::Nothing) {
-            return Ok(());
+        if !matches!(system.method, Method::Nothing) {
+            self.solve_two_steps(targets, out, adjust_scale);
         }
+        // Back to the mesh as given: split vertices show their chosen copy.
+        for &(original, copy) in &self.system.copy_outputs {
+            out[original as usize] = out[copy as usize];
+        }
+        out.truncate(self.mesh.vertex_count());
+        Ok(())
+    }
+
+    /// Overwrites the solved vertices of `out` (solver-mesh numbering).
+    fn solve_two_steps(&mut self, targets: &[DVec2], out: &mut [DVec2], adjust_scale: bool) {
+        let origin = self.origin;
+        let system = &mut self.system;
+        let work = &mut self.work;
         let n = self.solvable_vertices.len();
         let w = self.options.handle_weight;
 
@@ -540,7 +608,7 @@ impl Deformer {
                     out[v as usize] = DVec2::new(step1_result[2 * a], step1_result[2 * a + 1]) + origin;
                 }
             }
-            return Ok(());
+            return;
         }
 
         // Step 2: rotate each rest edge by its normalised step-1 fit.
@@ -594,7 +662,6 @@ impl Deformer {
                 out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + origin;
             }
         }
-        Ok(())
     }
 }
 
@@ -675,18 +742,19 @@ fn choose_anchors(mesh: &Mesh, rest: &[DVec2], solvable_index: &[u32]) -> Vec<(u
     anchors
 }
 
-/// Indices of the handles that survive merging: of each group of points
-/// closer than `tolerance`, the last. Returned in increasing order.
-fn merge_coincident(points: &[DVec2], tolerance: f64) -> Vec<usize> {
+/// Indices of the handles that survive merging: of each group of points of
+/// the same component closer than `tolerance`, the last. In increasing order.
+fn merge_coincident(points: &[(u32, DVec2)], tolerance: f64) -> Vec<usize> {
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+    order.sort_unstable_by(|&a, &b| points[a].1.x.total_cmp(&points[b].1.x));
     let mut superseded = vec![false; points.len()];
     for (rank, &a) in order.iter().enumerate() {
         for &b in &order[rank + 1..] {
-            if points[b].x - points[a].x > tolerance {
+            let ((ca, pa), (cb, pb)) = (points[a], points[b]);
+            if pb.x - pa.x > tolerance {
                 break;
             }
-            if points[a].distance(points[b]) <= tolerance {
+            if ca == cb && pa.distance(pb) <= tolerance {
                 superseded[a.min(b)] = true;
             }
         }
