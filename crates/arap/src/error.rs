@@ -102,6 +102,23 @@ pub enum Error {
     /// The sparse factorisation failed. With a valid mesh this indicates a bug;
     /// it is reported rather than panicking.
     Factorization(CholeskyError),
+    /// A picture could not be read or meshed: not a picture, corrupt,
+    /// truncated, or of the wrong size (picture feature).
+    Image {
+        /// What is wrong, in words.
+        message: String,
+    },
+    /// A picture has no opaque pixels (alpha > 0.5), so there is nothing to mesh.
+    EmptyPicture,
+    /// The work was cancelled by its progress callback.
+    Cancelled,
+    /// An option is out of its range.
+    BadOption {
+        /// The option's name.
+        option: &'static str,
+        /// What is wrong with its value.
+        message: String,
+    },
     /// A file could not be parsed.
     Parse {
         /// What kind of file ("OBJ", "handles JSON", ...).
@@ -156,6 +173,12 @@ impl fmt::Display for Error {
                 write!(f, "the target of handle {handle} is NaN or infinite")
             }
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
+            Self::Image { message } => write!(f, "{message}"),
+            Self::EmptyPicture => {
+                write!(f, "the picture has no opaque pixels (alpha > 0.5), so there is nothing to mesh")
+            }
+            Self::Cancelled => write!(f, "cancelled"),
+            Self::BadOption { option, message } => write!(f, "option {option}: {message}"),
             Self::Parse { format, line: Some(line), message } => {
                 write!(f, "{format} line {line}: {message}")
             }

@@ -1,0 +1,283 @@
+//! The opaque mask of a picture and the field whose zero level is the
+//! outline to mesh.
+//!
+//! # The mask
+//! A pixel is opaque when its alpha is at least the threshold (128 of 255 by
+//! default, i.e. alpha > 0.5). Big pictures are not traced at full
+//! resolution: the mask is reduced to cells of `block × block` pixels, where
+//! `block = ⌈longer side / MAX_GRID_SIDE⌉`, and a cell is opaque when at least
+//! half of its pixels are. The mesh density never needs more detail than that.
+//!
+//! # The field
+//! Samples sit at the cell centres `x_i = (i + ½ − pad)·block` (pixels, x right,
+//! y down, the image's top-left corner at the origin), with `pad` transparent
+//! cells around the picture so that every outline closes. With `d_i` the
+//! Euclidean distance (in cells) from sample `i` to the nearest opaque cell's
+//! centre, and `m` the margin in pixels,
+//!
+//! ```text
+//! f_i = min( m + ½·block − block·d_i ,  min(x, W − x, y, H − y) )
+//! ```
+//!
+//! The first term is positive on the opaque cells and falls off linearly
+//! outside, so its zero level lies `m` pixels beyond the mask's edge (the
+//! edge itself being half a cell beyond the last opaque centre); this is the
+//! mask dilated by a disc of radius `m`, which covers the anti-aliased fringe
+//! and rounds convex corners. The second term is the signed distance to the
+//! picture's rectangle, so that the outline never leaves the picture (and
+//! texture coordinates stay in [0, 1]). The minimum of two fields is the
+//! intersection of their positive regions.
+//!
+//! `d` is the exact Euclidean distance transform of Felzenszwalb &
+//! Huttenlocher ("Distance transforms of sampled functions", 2012): a 1D
+//! lower envelope of parabolas along every column, then along every row.
+
+use crate::Error;
+
+/// The longest side, in cells, of the mask that is traced. Pictures with a
+/// longer side are reduced by an integer factor to at most this.
+pub const MAX_GRID_SIDE: u32 = 2048;
+
+/// Distance used for "no opaque cell" (squared cells): larger than any real one.
+const FAR: f64 = 1e30;
+
+/// The sampled field of the module docs.
+#[derive(Debug, Clone)]
+pub(crate) struct Field {
+    /// Samples per row (including the padding).
+    pub columns: usize,
+    /// Rows of samples (including the padding).
+    pub rows: usize,
+    /// Pixels per cell side.
+    pub block: u32,
+    /// Padding cells on each side.
+    pub pad: usize,
+    /// Row-major samples, row 0 at the top.
+    pub values: Vec<f32>,
+}
+
+impl Field {
+    /// The pixel position (x right, y down) of sample `(i, j)`.
+    pub fn position(&self, i: usize, j: usize) -> [f64; 2] {
+        let b = f64::from(self.block);
+        [(i as f64 + 0.5 - self.pad as f64) * b, (j as f64 + 0.5 - self.pad as f64) * b]
+    }
+}
+
+/// The block size for a `width × height` picture.
+pub(crate) fn block_size(width: u32, height: u32) -> u32 {
+    width.max(height).div_ceil(MAX_GRID_SIDE).max(1)
+}
+
+/// Builds the opaque cells of a `width × height` picture, `block` pixels per cell.
+///
+/// `row_opaque(y, out)` fills `out` (one entry per pixel of row `y`) with 1 for
+/// an opaque pixel and 0 otherwise. `progress` gets the fraction of rows done
+/// and returns `false` to cancel.
+///
+/// # Errors
+/// [`Error::Cancelled`] when `progress` returns `false`.
+pub(crate) fn opaque_cells(
+    width: u32,
+    height: u32,
+    block: u32,
+    mut row_opaque: impl FnMut(u32, &mut [u8]),
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<(usize, usize, Vec<u8>), Error> {
+    let columns = width.div_ceil(block) as usize;
+    let rows = height.div_ceil(block) as usize;
+    let mut cells = vec![0u8; columns * rows];
+    let mut row = vec![0u8; width as usize];
+    let mut counts = vec![0u32; columns];
+    let b = block as usize;
+    for cell_row in 0..rows {
+        counts.fill(0);
+        let y0 = cell_row as u32 * block;
+        let y1 = (y0 + block).min(height);
+        for y in y0..y1 {
+            row_opaque(y, &mut row);
+            for (count, chunk) in counts.iter_mut().zip(row.chunks(b)) {
+                *count += chunk.iter().map(|&o| u32::from(o)).sum::<u32>();
+            }
+        }
+        let block_rows = y1 - y0;
+        for (c, &count) in counts.iter().enumerate() {
+            let block_columns = (width - c as u32 * block).min(block);
+            // At least half of the pixels that the cell holds.
+            if 2 * u64::from(count) >= u64::from(block_columns) * u64::from(block_rows) {
+                cells[cell_row * columns + c] = 1;
+            }
+        }
+        if cell_row.is_multiple_of(16) && !progress(cell_row as f32 / rows as f32) {
+            return Err(Error::Cancelled);
+        }
+    }
+    Ok((columns, rows, cells))
+}
+
+/// The field of the module docs for the opaque `cells` (`columns × rows`,
+/// row-major) of a `width × height` picture with `block` pixels per cell.
+///
+/// # Errors
+/// [`Error::Cancelled`] when `progress` returns `false`.
+pub(crate) fn margin_field(
+    width: u32,
+    height: u32,
+    block: u32,
+    (columns, rows, cells): (usize, usize, &[u8]),
+    margin: f64,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<Field, Error> {
+    let b = f64::from(block);
+    // Enough transparent cells that the dilated outline closes inside the grid.
+    let pad = (margin / b + 0.5).ceil() as usize + 2;
+    let (pc, pr) = (columns + 2 * pad, rows + 2 * pad);
+    // Squared distances in cells: 0 on opaque cells, FAR elsewhere, then the transform.
+    let mut dist = vec![FAR; pc * pr];
+    for r in 0..rows {
+        for c in 0..columns {
+            if cells[r * columns + c] != 0 {
+                dist[(r + pad) * pc + c + pad] = 0.0;
+            }
+        }
+    }
+    let mut scratch = Envelope::new(pc.max(pr));
+    // Columns first (strided), through a contiguous buffer.
+    let mut line = vec![0.0; pr];
+    let mut out = vec![0.0; pr];
+    for c in 0..pc {
+        for r in 0..pr {
+            line[r] = dist[r * pc + c];
+        }
+        scratch.transform(&line, &mut out);
+        for r in 0..pr {
+            dist[r * pc + c] = out[r];
+        }
+        if c.is_multiple_of(64) && !progress(0.5 * c as f32 / pc as f32) {
+            return Err(Error::Cancelled);
+        }
+    }
+    let mut out = vec![0.0; pc];
+    for r in 0..pr {
+        let row = &mut dist[r * pc..(r + 1) * pc];
+        scratch.transform(row, &mut out);
+        row.copy_from_slice(&out);
+        if r.is_multiple_of(64) && !progress(0.5 + 0.5 * r as f32 / pr as f32) {
+            return Err(Error::Cancelled);
+        }
+    }
+
+    let (w, h) = (f64::from(width), f64::from(height));
+    let mut field = Field { columns: pc, rows: pr, block, pad, values: Vec::with_capacity(pc * pr) };
+    for r in 0..pr {
+        for c in 0..pc {
+            let [x, y] = field.position(c, r);
+            let dilated = margin + 0.5 * b - b * dist[r * pc + c].sqrt();
+            let inside_rectangle = x.min(w - x).min(y).min(h - y);
+            // f32 is plenty: the values that matter are a few cells from zero.
+            field.values.push(dilated.min(inside_rectangle).max(-1e6) as f32);
+        }
+    }
+    Ok(field)
+}
+
+/// Scratch space for the 1D squared distance transform.
+struct Envelope {
+    /// Positions of the parabolas of the lower envelope.
+    vertices: Vec<usize>,
+    /// Boundaries between them: parabola `k` is lowest on `bounds[k]..bounds[k + 1]`.
+    bounds: Vec<f64>,
+}
+
+impl Envelope {
+    fn new(n: usize) -> Self {
+        Self { vertices: vec![0; n], bounds: vec![0.0; n + 1] }
+    }
+
+    /// `out[q] = min_p (q − p)² + f[p]` over the `p` with `f[p] < FAR`
+    /// (FAR everywhere when there is none).
+    ///
+    /// The parabola rooted at `p` meets the one at `v` (`p > v`) at
+    /// `s = ((f[p] + p²) − (f[v] + v²)) / (2p − 2v)`; the envelope keeps the
+    /// parabolas in order of position, dropping any whose range becomes empty.
+    fn transform(&mut self, f: &[f64], out: &mut [f64]) {
+        let (v, z) = (&mut self.vertices, &mut self.bounds);
+        let mut k: usize = 0;
+        let mut any = false;
+        for (q, &fq) in f.iter().enumerate() {
+            if fq >= FAR {
+                continue;
+            }
+            if !any {
+                any = true;
+                v[0] = q;
+                z[0] = f64::NEG_INFINITY;
+                z[1] = f64::INFINITY;
+                continue;
+            }
+            let qf = q as f64;
+            let s = loop {
+                let p = v[k] as f64;
+                let s = ((fq + qf * qf) - (f[v[k]] + p * p)) / (2.0 * qf - 2.0 * p);
+                // z[0] is -inf, so this stops at k = 0 at the latest.
+                if s <= z[k] && k > 0 {
+                    k -= 1;
+                } else {
+                    break s;
+                }
+            };
+            k += 1;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = f64::INFINITY;
+        }
+        if !any {
+            out.fill(FAR);
+            return;
+        }
+        let mut k = 0;
+        for (q, o) in out.iter_mut().enumerate() {
+            let qf = q as f64;
+            while z[k + 1] < qf {
+                k += 1;
+            }
+            let d = qf - v[k] as f64;
+            *o = d * d + f[v[k]];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_transform_matches_brute_force() {
+        let f = [FAR, 0.0, FAR, FAR, FAR, 4.0, FAR, 0.0, FAR, FAR];
+        let mut out = [0.0; 10];
+        Envelope::new(10).transform(&f, &mut out);
+        for q in 0..10 {
+            let expected = (0..10)
+                .filter(|&p| f[p] < FAR)
+                .map(|p| (q as f64 - p as f64).powi(2) + f[p])
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(out[q], expected, "at {q}");
+        }
+        let mut none = [0.0; 3];
+        Envelope::new(3).transform(&[FAR; 3], &mut none);
+        assert_eq!(none, [FAR; 3]);
+    }
+
+    #[test]
+    fn field_is_positive_on_opaque_pixels_and_the_margin() {
+        // A 5 x 5 picture with one opaque pixel in the middle, margin 1 px.
+        let mut cells = vec![0u8; 25];
+        cells[12] = 1;
+        let field = margin_field(5, 5, 1, (5, 5, &cells), 1.0, &mut |_| true).unwrap();
+        let at = |x: usize, y: usize| field.values[(y + field.pad) * field.columns + x + field.pad];
+        assert!(at(2, 2) > 0.0);
+        assert!(at(3, 2) > 0.0, "the margin covers the neighbours");
+        assert!(at(4, 2) < 0.0);
+        assert!(at(4, 4) < 0.0);
+    }
+}
