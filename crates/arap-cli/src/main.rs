@@ -11,6 +11,8 @@ use arap::io::{handles, obj};
 use arap::{DVec2, DeformOptions, Deformer, Handle};
 use clap::{Parser, Subcommand};
 
+mod picture;
+
 /// Files larger than this are refused before reading (a 4-million-vertex
 /// OBJ, the solver's limit, is well under it).
 const MAX_FILE_BYTES: u64 = 1 << 30;
@@ -38,15 +40,49 @@ enum Command {
         #[arg(short, long)]
         verbose: bool,
     },
+    /// Mesh the opaque region (alpha > 0.5) of a picture, with texture coordinates.
+    MeshImage {
+        /// The picture (PNG; JPEG and GIF also read).
+        image: PathBuf,
+        /// About this many triangle edges across the picture's longer side (default 40).
+        #[arg(long)]
+        density: Option<u32>,
+        /// Where to write the mesh (OBJ with `vt`; pixel units, y up).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Print timings to stderr.
+        #[arg(short, long)]
+        verbose: bool,
+    },
+    /// Draw a textured mesh (its `vt` into the texture) to a PNG with alpha.
+    Render {
+        /// The mesh (OBJ with `vt`), for example deformed by `arap deform`.
+        mesh: PathBuf,
+        /// The picture its texture coordinates refer to.
+        #[arg(long)]
+        texture: PathBuf,
+        /// Where to write the PNG.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Output width in pixels (default: the texture's).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Output height in pixels (default: the texture's).
+        #[arg(long)]
+        height: Option<u32>,
+        /// Print timings to stderr.
+        #[arg(short, long)]
+        verbose: bool,
+    },
 }
 
 /// An error for the user: the file it concerns and what is wrong.
-struct Failure {
+pub(crate) struct Failure {
     file: PathBuf,
     message: String,
 }
 
-fn fail(file: &Path, message: impl ToString) -> Failure {
+pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
     Failure { file: file.to_owned(), message: message.to_string() }
 }
 
@@ -54,6 +90,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Deform { mesh, handles, output, verbose } => deform(&mesh, &handles, &output, verbose),
+        Command::MeshImage { image, density, output, verbose } => {
+            picture::mesh_image(&image, density, &output, verbose)
+        }
+        Command::Render { mesh, texture, output, width, height, verbose } => {
+            picture::render(&mesh, &texture, &output, (width, height), verbose)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -66,7 +108,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn read_file(path: &Path) -> Result<Vec<u8>, Failure> {
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, Failure> {
     let size = std::fs::metadata(path).map_err(|e| fail(path, e))?.len();
     if size > MAX_FILE_BYTES {
         return Err(fail(path, format!("file is {size} bytes, more than the limit of {MAX_FILE_BYTES}")));
