@@ -410,12 +410,17 @@ test('frame time while dragging a 10k-vertex mesh', async () => {
   });
   const moves = 60;
   const solves = [];
+  const cpu = [];
   const start = Date.now();
   for (let i = 1; i <= moves; i++) {
     const a = (i / moves) * Math.PI;
     await page.mouse.move(x0 - 150 * (1 - Math.cos(a)), y0 - 150 * Math.sin(a));
     await frames(1);
-    if (i % 10 === 0) solves.push((await state()).solve_ms);
+    if (i % 5 === 0) {
+      const now = await state();
+      solves.push(now.solve_ms);
+      cpu.push(now.frame_ms);
+    }
   }
   const wall = Date.now() - start;
   const times = await page.evaluate(() => {
@@ -430,11 +435,19 @@ test('frame time while dragging a 10k-vertex mesh', async () => {
   const mean = intervals.reduce((a, b) => a + b, 0) / intervals.length;
   const p50 = intervals[Math.floor(intervals.length / 2)];
   const p95 = intervals[Math.floor(intervals.length * 0.95)];
-  const solveMean = solves.reduce((a, b) => a + b, 0) / solves.length;
+  const avg = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
+  const solveMean = avg(solves);
+  const cpuMean = avg(cpu);
+  const hookMs = await page.evaluate(() => {
+    const t = performance.now();
+    for (let i = 0; i < 10; i++) globalThis.arapState();
+    return (performance.now() - t) / 10;
+  });
   console.log(
     `# 10k-vertex drag (${s.vertices.length} vertices, ${s.triangles.length} triangles): ` +
       `frame interval mean ${mean.toFixed(1)} ms, median ${p50.toFixed(1)} ms, p95 ${p95.toFixed(1)} ms ` +
-      `over ${intervals.length} frames; solve ${solveMean.toFixed(2)} ms; ${moves} moves in ${wall} ms`,
+      `over ${intervals.length} frames (SwiftShader); app CPU per frame ${cpuMean.toFixed(1)} ms ` +
+      `(solve ${solveMean.toFixed(2)} ms); arapState() ${hookMs.toFixed(1)} ms; ${moves} moves in ${wall} ms`,
   );
   const after = handleScreen(s, s.handles[1]);
   assert.ok(dist2(after, [x0 - 300, y0]) <= 2, `the pin followed the mouse: ${after}`);

@@ -37,6 +37,9 @@ const VERTEX_SNAP_RADIUS: f64 = 6.0;
 /// Meshes with at least this many vertices show "Factorising..." for a frame
 /// before factorising.
 const BIG_MESH: usize = 30_000;
+/// A factorisation that took longer than this (ms) shows "Factorising..."
+/// for a frame before the next one.
+const SLOW_FACTOR_MS: f64 = 40.0;
 /// Companion files (`.mtl`, textures) remembered for a later `.obj`.
 const COMPANION_LIMIT: usize = 16;
 
@@ -671,7 +674,8 @@ impl App {
             self.factorise_next_frame = false;
             return;
         }
-        if doc.needs_factorisation() && doc.mesh().vertex_count() >= BIG_MESH && !self.factorise_next_frame {
+        let slow = doc.mesh().vertex_count() >= BIG_MESH || doc.factor_ms.is_some_and(|ms| ms > SLOW_FACTOR_MS);
+        if doc.needs_factorisation() && slow && !self.factorise_next_frame {
             // Show "Factorising..." for a frame first.
             self.factorise_next_frame = true;
             ctx.request_repaint();
@@ -723,14 +727,19 @@ impl App {
         }
         painter.add(Shape::mesh(fill));
 
-        // Wireframe: one thin quad per edge, in one mesh.
-        if self.show_wireframe {
+        // Wireframe: one thin quad per edge, in one mesh; skipped when the
+        // edges are so short on screen that it would be a uniform wash.
+        if self.show_wireframe && mean_edge_length(&screen, &doc.edges) >= 2.5 {
+            let visible = self.canvas.expand(2.0);
             let color = if textured { Color32::from_white_alpha(70) } else { Color32::from_black_alpha(90) };
             let mut wire = egui::Mesh::default();
             wire.reserve_vertices(4 * doc.edges.len());
             wire.reserve_triangles(2 * doc.edges.len());
             for &[i, j] in &doc.edges {
                 let (a, b) = (screen[i as usize], screen[j as usize]);
+                if !visible.contains(a) && !visible.contains(b) {
+                    continue;
+                }
                 let dir = b - a;
                 let len = dir.length();
                 if len.is_nan() || len <= 1e-3 {
@@ -822,6 +831,17 @@ impl App {
         }));
         s.solve_ms = doc.solve_ms;
     }
+}
+
+/// The mean screen length of (a sample of) `edges`.
+fn mean_edge_length(screen: &[Pos2], edges: &[[u32; 2]]) -> f32 {
+    let step = (edges.len() / 256).max(1);
+    let (sum, n) = edges
+        .iter()
+        .step_by(step)
+        .filter_map(|&[i, j]| Some(screen.get(i as usize)?.distance(*screen.get(j as usize)?)))
+        .fold((0.0, 0_u32), |(s, n), d| (s + d, n + 1));
+    if n == 0 { 0.0 } else { sum / n as f32 }
 }
 
 const HELP: &str = "Click on the mesh: add a pin (and drag it right away)\n\
