@@ -8,9 +8,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use arap::io::{handles, obj};
-use arap::{DVec2, DeformOptions, Deformer, Handle};
+use arap::{DVec2, DeformOptions, Deformer, Handle, repair};
 use clap::{Parser, Subcommand};
 
+mod animate;
 mod picture;
 
 /// Files larger than this are refused before reading (a 4-million-vertex
@@ -36,6 +37,10 @@ enum Command {
         /// Where to write the deformed mesh (OBJ, same vertices and faces).
         #[arg(short, long)]
         output: PathBuf,
+        /// Keep coincident vertices of separate pieces apart (by default they
+        /// are welded, which repairs "triangle soup" exports).
+        #[arg(long)]
+        no_weld: bool,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -51,6 +56,35 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
         /// Print timings to stderr.
+        #[arg(short, long)]
+        verbose: bool,
+    },
+    /// Play key frames: write one deformed OBJ per frame (and PNGs and a GIF with --texture).
+    Animate {
+        /// The rest mesh (OBJ; with `vt` for --texture).
+        mesh: PathBuf,
+        /// The key frames file (JSON: times and handle targets).
+        #[arg(long)]
+        keyframes: PathBuf,
+        /// Frames per second.
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        /// The folder for `frame_0000.obj`, ... (created if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also draw each frame with this picture as `frame_0000.png`, ...
+        #[arg(long)]
+        texture: Option<PathBuf>,
+        /// Also write an animated GIF of the drawn frames (needs --texture).
+        #[arg(long)]
+        gif: Option<PathBuf>,
+        /// Move handles along straight lines between key frames (default: smooth curves).
+        #[arg(long)]
+        linear: bool,
+        /// Keep coincident vertices of separate pieces apart.
+        #[arg(long)]
+        no_weld: bool,
+        /// Print progress and timings to stderr.
         #[arg(short, long)]
         verbose: bool,
     },
@@ -89,7 +123,22 @@ pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Deform { mesh, handles, output, verbose } => deform(&mesh, &handles, &output, verbose),
+        Command::Deform { mesh, handles, output, no_weld, verbose } => {
+            deform(&mesh, &handles, &output, !no_weld, verbose)
+        }
+        Command::Animate { mesh, keyframes, fps, output, texture, gif, linear, no_weld, verbose } => {
+            animate::animate(&animate::AnimateArgs {
+                mesh: &mesh,
+                keyframes: &keyframes,
+                fps,
+                output_dir: &output,
+                texture: texture.as_deref(),
+                gif: gif.as_deref(),
+                linear,
+                weld: !no_weld,
+                verbose,
+            })
+        }
         Command::MeshImage { image, density, output, verbose } => {
             picture::mesh_image(&image, density, &output, verbose)
         }
@@ -116,30 +165,89 @@ pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, Failure> {
     std::fs::read(path).map_err(|e| fail(path, e))
 }
 
-fn deform(mesh_path: &Path, handles_path: &Path, output: &Path, verbose: bool) -> Result<(), Failure> {
-    let start = Instant::now();
-    let mesh_file = obj::read_obj(&read_file(mesh_path)?).map_err(|e| fail(mesh_path, e))?;
-    let handles_text = String::from_utf8(read_file(handles_path)?)
-        .map_err(|_| fail(handles_path, "not a text file (invalid UTF-8)"))?;
-    let targets = handles::parse_handles(&handles_text).map_err(|e| fail(handles_path, e))?;
-    let loaded = start.elapsed();
+/// A warning on stderr, in the same one-line form as errors.
+fn warn(file: &Path, message: impl std::fmt::Display) {
+    eprintln!("arap: {}: warning: {message}", file.display());
+}
 
-    let mut deformer =
-        Deformer::new(mesh_file.mesh.clone(), DeformOptions::default()).map_err(|e| fail(mesh_path, e))?;
+/// A file that must be UTF-8 text.
+pub(crate) fn read_text(path: &Path) -> Result<String, Failure> {
+    String::from_utf8(read_file(path)?).map_err(|_| fail(path, "not a text file (invalid UTF-8)"))
+}
+
+/// A mesh read for deformation: the file as read, the welded mesh the solver
+/// works on (with warnings for the repairs), and its deformer.
+pub(crate) struct LoadedMesh {
+    pub file: obj::ObjMesh,
+    welded: repair::Welded,
+    deformer: Deformer,
+}
+
+impl LoadedMesh {
+    /// Reads `path`, welds triangle soup unless `weld` is false, and
+    /// precomputes the deformer.
+    pub fn load(path: &Path, weld: bool) -> Result<Self, Failure> {
+        let file = obj::read_obj(&read_file(path)?).map_err(|e| fail(path, e))?;
+        let unused = file.mesh.unused_vertex_count();
+        if unused > 0 {
+            warn(
+                path,
+                format!("{unused} vertices are used by no face; they keep their positions unless a handle is on them"),
+            );
+        }
+        let welded = if weld {
+            repair::weld(file.mesh.positions().to_vec(), file.mesh.triangles().to_vec()).map_err(|e| fail(path, e))?
+        } else {
+            repair::Welded::identity(file.mesh.clone())
+        };
+        if welded.merged > 0 {
+            warn(
+                path,
+                format!(
+                    "welded {} duplicate vertices that joined separate pieces (--no-weld keeps them apart)",
+                    welded.merged
+                ),
+            );
+        }
+        let deformer = Deformer::new(welded.mesh.clone(), DeformOptions::default()).map_err(|e| fail(path, e))?;
+        Ok(Self { file, welded, deformer })
+    }
+
+    /// Sets handles given in the file's vertex numbering.
+    pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), arap::Error> {
+        for (i, handle) in handles.iter().enumerate() {
+            // Against the mesh as given, so that messages use the file's numbering.
+            handle.validate(i, &self.file.mesh)?;
+        }
+        let mapped: Vec<Handle> = handles.iter().map(|&h| self.welded.map_handle(h)).collect();
+        self.deformer.set_handles(&mapped)
+    }
+
+    /// Deformed positions of the file's vertices.
+    pub fn solve(&mut self, targets: &[DVec2]) -> Result<Vec<DVec2>, arap::Error> {
+        Ok(self.welded.expand(&self.deformer.solve(targets)?))
+    }
+}
+
+fn deform(mesh_path: &Path, handles_path: &Path, output: &Path, weld: bool, verbose: bool) -> Result<(), Failure> {
+    let start = Instant::now();
+    let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
+    let mut mesh = LoadedMesh::load(mesh_path, weld)?;
+    let loaded = start.elapsed();
     let handle_list: Vec<Handle> = targets.iter().map(|t| t.handle).collect();
     let positions: Vec<DVec2> = targets.iter().map(|t| t.position).collect();
-    deformer.set_handles(&handle_list).map_err(|e| fail(handles_path, e))?;
+    mesh.set_handles(&handle_list).map_err(|e| fail(handles_path, e))?;
     let factored = start.elapsed();
-    let deformed = deformer.solve(&positions).map_err(|e| fail(handles_path, e))?;
+    let deformed = mesh.solve(&positions).map_err(|e| fail(handles_path, e))?;
     let solved = start.elapsed();
 
-    std::fs::write(output, obj::write_obj(&mesh_file, &deformed)).map_err(|e| fail(output, e))?;
+    std::fs::write(output, obj::write_obj(&mesh.file, &deformed)).map_err(|e| fail(output, e))?;
     if verbose {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!(
-            "arap: {} vertices, {} triangles, {} handles: read {:.1} ms, precompute+factor {:.1} ms, solve {:.1} ms, total {:.1} ms",
-            mesh_file.mesh.vertex_count(),
-            mesh_file.mesh.triangle_count(),
+            "arap: {} vertices, {} triangles, {} handles: read + precompute {:.1} ms, set handles {:.1} ms, solve {:.1} ms, total {:.1} ms",
+            mesh.file.mesh.vertex_count(),
+            mesh.file.mesh.triangle_count(),
             handle_list.len(),
             ms(loaded),
             ms(factored - loaded),

@@ -1,0 +1,101 @@
+//! `arap animate`: key frames in, one solved frame per time step out.
+
+use std::path::Path;
+use std::time::Instant;
+
+use arap::animation::Interpolation;
+use arap::io::{keyframes, obj};
+use arap::picture::{self, TexturedMesh, View};
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame};
+
+use crate::{Failure, LoadedMesh, fail, read_file, read_text};
+
+/// What `arap animate` was asked for.
+pub(crate) struct AnimateArgs<'a> {
+    pub mesh: &'a Path,
+    pub keyframes: &'a Path,
+    pub fps: f64,
+    pub output_dir: &'a Path,
+    pub texture: Option<&'a Path>,
+    pub gif: Option<&'a Path>,
+    pub linear: bool,
+    pub weld: bool,
+    pub verbose: bool,
+}
+
+/// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif]`.
+pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
+    let start = Instant::now();
+    if args.gif.is_some() && args.texture.is_none() {
+        return Err(fail(args.gif.unwrap_or(args.mesh), "--gif needs --texture (the picture to draw the frames with)"));
+    }
+    let animation = keyframes::parse_keyframes(&read_text(args.keyframes)?).map_err(|e| fail(args.keyframes, e))?;
+    let times = animation.frame_times(args.fps).map_err(|e| fail(args.keyframes, e))?;
+    let mut loaded = LoadedMesh::load(args.mesh, args.weld)?;
+    loaded.set_handles(animation.handles()).map_err(|e| fail(args.keyframes, e))?;
+
+    // The texture and its drawing setup, when frames are drawn.
+    let drawing = match args.texture {
+        Some(texture_path) => {
+            let texture = picture::decode_image(&read_file(texture_path)?).map_err(|e| fail(texture_path, e))?;
+            let Some(corners) = loaded.file.texcoord_triangles.as_deref() else {
+                return Err(fail(
+                    args.mesh,
+                    "the mesh has no texture coordinates, so it cannot be drawn with --texture",
+                ));
+            };
+            let mesh = &loaded.file.mesh;
+            let textured =
+                TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), &loaded.file.texcoords, Some(corners))
+                    .map_err(|e| fail(args.mesh, e))?;
+            let (width, height) = texture.dimensions();
+            Some((texture, textured, View::picture(width, height)))
+        }
+        None => None,
+    };
+
+    std::fs::create_dir_all(args.output_dir).map_err(|e| fail(args.output_dir, e))?;
+    let interpolation = if args.linear { Interpolation::Linear } else { Interpolation::CatmullRom };
+    let mut gif = match args.gif {
+        Some(path) => {
+            let file = std::fs::File::create(path).map_err(|e| fail(path, e))?;
+            let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+            encoder.set_repeat(Repeat::Infinite).map_err(|e| fail(path, e))?;
+            Some((path, encoder))
+        }
+        None => None,
+    };
+    // GIF delays are in hundredths of a second; keep the total duration right.
+    let delay = Delay::from_numer_denom_ms(1000, args.fps.round().max(1.0) as u32);
+
+    let mut targets = Vec::new();
+    for (k, &time) in times.iter().enumerate() {
+        animation.targets_at(time, interpolation, &mut targets);
+        let positions = loaded.solve(&targets).map_err(|e| fail(args.keyframes, e))?;
+        let name = args.output_dir.join(format!("frame_{k:04}.obj"));
+        std::fs::write(&name, obj::write_obj(&loaded.file, &positions)).map_err(|e| fail(&name, e))?;
+        if let Some((texture, textured, view)) = &drawing {
+            let (width, height) = texture.dimensions();
+            let frame = picture::render_textured(textured, &positions, texture, width, height, view)
+                .map_err(|e| fail(args.mesh, e))?;
+            let name = args.output_dir.join(format!("frame_{k:04}.png"));
+            frame.save_with_format(&name, image::ImageFormat::Png).map_err(|e| fail(&name, e))?;
+            if let Some((path, encoder)) = &mut gif {
+                encoder.encode_frame(Frame::from_parts(frame, 0, 0, delay)).map_err(|e| fail(path, e))?;
+            }
+        }
+        if args.verbose && (k % 10 == 0 || k + 1 == times.len()) {
+            eprintln!("arap: frame {} of {} (t = {time:.3} s)", k + 1, times.len());
+        }
+    }
+    if args.verbose {
+        eprintln!(
+            "arap: {} frames of {} vertices in {:.1} ms",
+            times.len(),
+            loaded.file.mesh.vertex_count(),
+            start.elapsed().as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
+}
