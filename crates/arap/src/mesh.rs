@@ -77,8 +77,7 @@ impl Mesh {
             let (pa, pb, pc) = (positions[a as usize], positions[b as usize], positions[c as usize]);
             let twice_area = (pb - pa).perp_dot(pc - pa);
             let longest = (pb - pa).length_squared().max((pc - pb).length_squared()).max((pa - pc).length_squared());
-            // Written so that a NaN area (impossible after the checks above) is refused too.
-            if twice_area.abs().partial_cmp(&(DEGENERATE_RATIO * longest)) != Some(std::cmp::Ordering::Greater) {
+            if !(twice_area.abs() > DEGENERATE_RATIO * longest) {
                 return Err(Error::DegenerateTriangle { triangle: t });
             }
             if twice_area < 0.0 {
