@@ -112,9 +112,10 @@ fn every_bundled_picture_meshes() {
         let out = dir.join(format!("{name}.obj"));
         ok(&arap(&["mesh-image", s(&assets().join(format!("{name}.png"))), "-o", s(&out)]));
         let text = std::fs::read_to_string(&out).unwrap();
-        let uv_ok = text.lines().filter_map(|l| l.strip_prefix("vt ")).all(|l| {
-            l.split_whitespace().map(|x| x.parse::<f64>().unwrap()).all(|x| (0.0..=1.0).contains(&x))
-        });
+        let uv_ok = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("vt "))
+            .all(|l| l.split_whitespace().map(|x| x.parse::<f64>().unwrap()).all(|x| (0.0..=1.0).contains(&x)));
         assert!(uv_ok, "{name}: texture coordinates outside [0, 1]");
     }
 }
@@ -131,9 +132,7 @@ fn bad_files_give_one_line_naming_the_file() {
     let truncated = write("truncated.png", &good_png[..good_png.len() / 3]);
     let text = write("text.png", b"hello, not a picture\n");
     let mut transparent_png = Vec::new();
-    RgbaImage::new(8, 8)
-        .write_to(&mut std::io::Cursor::new(&mut transparent_png), image::ImageFormat::Png)
-        .unwrap();
+    RgbaImage::new(8, 8).write_to(&mut std::io::Cursor::new(&mut transparent_png), image::ImageFormat::Png).unwrap();
     let transparent = write("clear.png", &transparent_png);
     let mesh = dir.join("mesh.obj");
     ok(&arap(&["mesh-image", s(&assets().join("two_parts.png")), "-o", s(&mesh)]));

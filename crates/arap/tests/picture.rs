@@ -370,3 +370,55 @@ fn tiny_and_thin_pictures_give_sensible_meshes() {
     let (lo, hi) = whole.mesh.bounds();
     assert_eq!((lo, hi), (DVec2::ZERO, DVec2::new(30.0, 20.0)));
 }
+
+/// Prints meshing and rendering times. Run with
+/// `cargo test --release -p arap --features image --test picture -- --ignored --nocapture`.
+#[test]
+#[ignore = "a timing report, not a check"]
+fn timing_report() {
+    use std::time::Instant;
+    for size in [1000, 8000] {
+        let rgba = disc(size);
+        let start = Instant::now();
+        let mesh = mesh_from_rgba(size, size, &rgba, &PictureMeshOptions::default(), &mut |_| true).unwrap();
+        eprintln!(
+            "mesh {size} x {size} disc: {:.1} ms, {} vertices",
+            start.elapsed().as_secs_f64() * 1e3,
+            mesh.mesh.vertex_count()
+        );
+    }
+    let source = picture::decode_image(&asset("character.png")).unwrap();
+    for density in [40, 160] {
+        let options = PictureMeshOptions { density, ..Default::default() };
+        let start = Instant::now();
+        let mesh = mesh_from_rgba(512, 512, source.as_raw(), &options, &mut |_| true).unwrap();
+        let meshed = start.elapsed();
+        let textured = TexturedMesh::from_picture(&mesh);
+        let view = View::picture(512, 512);
+        // A deformed pose: a shear and a wave, so triangles are not where the texture is.
+        let positions: Vec<DVec2> = mesh
+            .mesh
+            .positions()
+            .iter()
+            .map(|p| DVec2::new(p.x + 0.2 * (p.y - 256.0) + 20.0 * (p.y / 40.0).sin(), p.y))
+            .collect();
+        let mut frame = RgbaImage::new(512, 512);
+        let runs = 20;
+        let start = Instant::now();
+        for _ in 0..runs {
+            frame.fill(0);
+            textured.draw(&positions, &source, &view, &mut frame).unwrap();
+        }
+        let per_frame = start.elapsed().as_secs_f64() * 1e3 / f64::from(runs);
+        let mut big = RgbaImage::new(4096, 4096);
+        let start = Instant::now();
+        textured.draw(&positions, &source, &view, &mut big).unwrap();
+        eprintln!(
+            "character density {density}: {} vertices, {} triangles, meshed in {:.1} ms; 512 x 512 frame {per_frame:.2} ms; 4096 x 4096 frame {:.1} ms",
+            mesh.mesh.vertex_count(),
+            mesh.mesh.triangle_count(),
+            meshed.as_secs_f64() * 1e3,
+            start.elapsed().as_secs_f64() * 1e3
+        );
+    }
+}

@@ -142,18 +142,28 @@ pub(crate) fn margin_field(
         }
     }
     let mut scratch = Envelope::new(pc.max(pr));
-    // Columns first (strided), through a contiguous buffer.
-    let mut line = vec![0.0; pr];
+    // Columns first, a band of COLUMN_BAND at a time through contiguous
+    // buffers, so that the strided reads use whole cache lines.
+    const COLUMN_BAND: usize = 16;
+    let mut lines = vec![0.0; COLUMN_BAND * pr];
     let mut out = vec![0.0; pr];
-    for c in 0..pc {
+    for first in (0..pc).step_by(COLUMN_BAND) {
+        let band = COLUMN_BAND.min(pc - first);
         for r in 0..pr {
-            line[r] = dist[r * pc + c];
+            for k in 0..band {
+                lines[k * pr + r] = dist[r * pc + first + k];
+            }
         }
-        scratch.transform(&line, &mut out);
+        for k in 0..band {
+            scratch.transform(&lines[k * pr..(k + 1) * pr], &mut out);
+            lines[k * pr..(k + 1) * pr].copy_from_slice(&out);
+        }
         for r in 0..pr {
-            dist[r * pc + c] = out[r];
+            for k in 0..band {
+                dist[r * pc + first + k] = lines[k * pr + r];
+            }
         }
-        if c.is_multiple_of(64) && !progress(0.5 * c as f32 / pc as f32) {
+        if !progress(0.5 * first as f32 / pc as f32) {
             return Err(Error::Cancelled);
         }
     }

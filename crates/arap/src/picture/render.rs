@@ -291,22 +291,28 @@ fn draw_triangle(p: [DVec2; 3], uv: [DVec2; 3], boundary: u8, sampler: &Sampler<
     let is_boundary = [boundary & 1 != 0, boundary & 2 != 0, boundary & 4 != 0];
     let raw = out.as_mut();
     for y in y0..=y1 {
-        let py = y as f64 + 0.5;
+        let (px0, py) = (x0 as f64 + 0.5, y as f64 + 0.5);
+        // Edge functions at the row's first pixel, then stepped by a_k per pixel.
+        let mut e = [0; 3].map(|_| 0.0);
+        for k in 0..3 {
+            e[k] = a[k] * px0 + b[k] * py + c[k];
+        }
         for x in x0..=x1 {
-            let px = x as f64 + 0.5;
-            let mut coverage = 1.0f64;
-            let mut e = [0.0; 3];
-            let mut inside = true;
+            let here = e;
             for k in 0..3 {
-                e[k] = a[k] * px + b[k] * py + c[k];
+                e[k] += a[k];
+            }
+            let e = here;
+            if (!is_boundary[0] && e[0] < 0.0) || (!is_boundary[1] && e[1] < 0.0) || (!is_boundary[2] && e[2] < 0.0) {
+                continue;
+            }
+            let mut coverage = 1.0f64;
+            for k in 0..3 {
                 if is_boundary[k] {
-                    let d = e[k] * inverse_length[k];
-                    coverage *= (0.5 + d).clamp(0.0, 1.0);
-                } else if e[k] < 0.0 {
-                    inside = false;
+                    coverage *= (0.5 + e[k] * inverse_length[k]).clamp(0.0, 1.0);
                 }
             }
-            if !inside || coverage <= 0.0 {
+            if coverage <= 0.0 {
                 continue;
             }
             // Weight of corner k + 2 is E_k / (2·area).
@@ -324,6 +330,12 @@ fn draw_triangle(p: [DVec2; 3], uv: [DVec2; 3], boundary: u8, sampler: &Sampler<
     }
 }
 
+/// `v` (0 to 255) rounded to a byte. (`f32::round` is a library call on
+/// baseline x86-64; this is one instruction.)
+fn to_byte(v: f32) -> u8 {
+    (v.clamp(0.0, 255.0) + 0.5) as u8
+}
+
 /// Composites premultiplied sample `s` with alpha replaced by `alpha` (its
 /// alpha times coverage) over a straight-alpha pixel.
 fn composite(dst: &mut [u8], s: [f32; 4], alpha: f32) {
@@ -332,17 +344,17 @@ fn composite(dst: &mut [u8], s: [f32; 4], alpha: f32) {
     let da = f32::from(dst[3]) / 255.0;
     if da == 0.0 {
         for k in 0..3 {
-            dst[k] = straight[k].round().clamp(0.0, 255.0) as u8;
+            dst[k] = to_byte(straight[k]);
         }
-        dst[3] = (alpha * 255.0).round().clamp(0.0, 255.0) as u8;
+        dst[3] = to_byte(alpha * 255.0);
         return;
     }
     let keep = da * (1.0 - alpha);
     let a = alpha + keep;
     for k in 0..3 {
-        dst[k] = ((straight[k] * alpha + f32::from(dst[k]) * keep) / a).round().clamp(0.0, 255.0) as u8;
+        dst[k] = to_byte((straight[k] * alpha + f32::from(dst[k]) * keep) / a);
     }
-    dst[3] = (a * 255.0).round().clamp(0.0, 255.0) as u8;
+    dst[3] = to_byte(a * 255.0);
 }
 
 #[cfg(test)]
