@@ -117,17 +117,21 @@ function frames(n) {
   );
 }
 
-async function dropFile(name, text) {
+/** Drops a file on the canvas; `contents` is text, or a Buffer for binary files. */
+async function dropFile(name, contents) {
+  const base64 = Buffer.isBuffer(contents) ? contents.toString('base64') : null;
+  const text = Buffer.isBuffer(contents) ? null : contents;
   await page.evaluate(
-    ({ name, text }) => {
+    ({ name, text, base64 }) => {
+      const body = base64 === null ? text : Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
       const dt = new DataTransfer();
-      dt.items.add(new File([text], name, { type: 'text/plain' }));
+      dt.items.add(new File([body], name));
       const canvas = document.getElementById('arap-canvas');
       for (const type of ['dragenter', 'dragover', 'drop']) {
         canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
       }
     },
-    { name, text },
+    { name, text, base64 },
   );
 }
 
@@ -378,6 +382,15 @@ test('a bad file keeps the current mesh and shows an error', async () => {
   assert.match(s.error, /broken\.obj/);
   assert.equal(s.vertices.length, s0.vertices.length);
   assert.equal(s.handles.length, s0.handles.length);
+});
+
+test('drop a picture: its opaque region becomes a textured mesh', async () => {
+  const png = fs.readFileSync(path.join(root, 'assets', 'character.png'));
+  await dropFile('character.png', png);
+  const s = await waitState((s) => s.error === null && !s.busy && s.handles.length === 0 && s.vertices.length > 100, 'the picture mesh');
+  console.log(`# character.png meshed: ${s.vertices.length} vertices, ${s.triangles.length} triangles`);
+  await frames(3);
+  await screenshotNotBlank('picture.png');
 });
 
 test('frame time while dragging a 10k-vertex mesh', async () => {

@@ -238,7 +238,7 @@ impl App {
         for file in files {
             match file.extension().as_str() {
                 "obj" => obj = obj.or(Some(file)),
-                "mtl" | "png" | "jpg" | "jpeg" => {
+                "mtl" | "png" | "jpg" | "jpeg" | "gif" => {
                     if document::is_image(&file) {
                         images.push(file.clone());
                     }
@@ -250,7 +250,7 @@ impl App {
                 }
                 _ => {
                     self.error = Some(format!(
-                        "{}: not a mesh (.obj) or an image (.png, .jpg)",
+                        "{}: not a mesh (.obj) or a picture (.png, .jpg, .gif)",
                         crate::files::base_name(&file.name)
                     ));
                 }
@@ -262,18 +262,15 @@ impl App {
             let job: Job = Box::new(move || JobOutput::Model(document::load_model(&obj, &companions).map(Box::new)));
             self.jobs.spawn(label, job, ctx, self.frames);
         } else if let Some(image) = images.pop() {
-            match &self.doc {
-                Some(doc) if doc.has_uvs() => {
-                    let label = format!("Decoding {}...", crate::files::base_name(&image.name));
-                    let job: Job = Box::new(move || JobOutput::Texture(document::decode_image(&image)));
-                    self.jobs.spawn(label, job, ctx, self.frames);
-                }
-                _ => {
-                    self.error = Some(format!(
-                        "{}: the current mesh has no texture coordinates (vt) to map an image with",
-                        crate::files::base_name(&image.name)
-                    ));
-                }
+            let name = crate::files::base_name(&image.name).to_string();
+            // A mesh with texture coordinates but no texture yet takes the
+            // picture as its texture; otherwise the picture becomes the mesh.
+            if self.doc.as_ref().is_some_and(Document::has_uvs) && self.texture.is_none() {
+                let job: Job = Box::new(move || JobOutput::Texture(document::decode_image(&image)));
+                self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
+            } else {
+                let job: Job = Box::new(move || JobOutput::Model(document::picture_model(&image).map(Box::new)));
+                self.jobs.spawn(format!("Meshing {name}..."), job, ctx, self.frames);
             }
         }
     }
@@ -786,7 +783,7 @@ impl App {
             painter.text(
                 self.canvas.left_top() + vec2(12.0, 10.0),
                 Align2::LEFT_TOP,
-                "Click the figure to add pins, drag a pin to deform. Right-click or Alt-click removes a pin.\nDrop an .obj (and its texture) to open it.",
+                "Click the figure to add pins, drag a pin to deform. Right-click or Alt-click removes a pin.\nDrop an .obj (and its texture) or a picture to open it.",
                 FontId::proportional(14.0),
                 text,
             );
@@ -796,7 +793,7 @@ impl App {
             painter.text(
                 self.canvas.center(),
                 Align2::CENTER_CENTER,
-                "Drop an .obj mesh, its .mtl, or a texture image",
+                "Drop an .obj mesh (with its .mtl and texture) or a picture",
                 FontId::proportional(22.0),
                 Color32::WHITE,
             );
@@ -851,7 +848,7 @@ Shift-drag on empty space: box selection\n\
 Right-click or Alt-click a pin: remove it; Delete: remove the selected pins\n\
 Drag empty space or middle button: pan; wheel or pinch: zoom; F: fit\n\
 Ctrl+Z / Ctrl+Shift+Z: undo / redo\n\
-Drop an .obj (with its .mtl and texture) to open it; drop an image to texture the mesh";
+Drop an .obj (with its .mtl and texture) to open it; drop a picture to mesh its opaque region";
 
 impl eframe::App for App {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {

@@ -295,12 +295,37 @@ pub(crate) fn load_model(obj_file: &InputFile, companions: &[InputFile]) -> Resu
     Ok(Model { texture_note, ..model })
 }
 
-/// The editor's start-up figure.
+/// The bundled figure the editor opens on.
+const DEFAULT_FIGURE: &[u8] = include_bytes!("../../../assets/figure.obj");
+
+/// The editor's start-up figure: `assets/figure.obj` (or, should that ever
+/// fail to load, the same figure generated in code).
 pub(crate) fn default_model() -> Result<Model, String> {
+    load_model(&InputFile::new("figure.obj", DEFAULT_FIGURE), &[]).or_else(|_| {
+        let start = Instant::now();
+        let mesh = arap::shapes::figure(60).map_err(|e| e.to_string())?;
+        let obj = ObjMesh::from_mesh(mesh, None).map_err(|e| e.to_string())?;
+        prepare("figure".to_string(), obj, None, None, start)
+    })
+}
+
+/// Meshes a picture's opaque region (as `arap mesh-image` does) and opens it
+/// textured with the picture.
+pub(crate) fn picture_model(file: &InputFile) -> Result<Model, String> {
     let start = Instant::now();
-    let mesh = arap::shapes::figure(60).map_err(|e| e.to_string())?;
-    let obj = ObjMesh::from_mesh(mesh, None).map_err(|e| e.to_string())?;
-    prepare("figure".to_string(), obj, None, None, start)
+    let name = crate::files::base_name(&file.name).to_string();
+    let rgba = arap::picture::decode_image(&file.bytes).map_err(|e| format!("{name}: {e}"))?;
+    let options = arap::picture::PictureMeshOptions::default();
+    let picture = arap::picture::mesh_from_rgba(rgba.width(), rgba.height(), rgba.as_raw(), &options, &mut |_| true)
+        .map_err(|e| format!("{name}: {e}"))?;
+    let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
+    let corner_uvs = corner_uvs(&obj);
+    let texture = color_image(image::DynamicImage::ImageRgba8(rgba));
+    let name = match name.rsplit_once('.') {
+        Some((stem, _)) => format!("{stem}.obj"),
+        None => format!("{name}.obj"),
+    };
+    prepare(name, obj, corner_uvs, Some(texture), start)
 }
 
 fn prepare(
@@ -381,16 +406,27 @@ fn find_texture<'a>(obj: &ObjMesh, files: &'a [InputFile]) -> Result<Option<&'a 
 
 /// Whether the file looks like an image the editor can decode.
 pub(crate) fn is_image(file: &InputFile) -> bool {
-    matches!(file.extension().as_str(), "png" | "jpg" | "jpeg")
+    matches!(file.extension().as_str(), "png" | "jpg" | "jpeg" | "gif")
 }
 
-/// Decodes a PNG or JPEG.
+/// The largest texture side uploaded; bigger pictures are scaled down
+/// (WebGL guarantees only 4096).
+const MAX_TEXTURE_SIDE: u32 = 4096;
+
+/// Decodes a PNG, JPEG or GIF.
 pub(crate) fn decode_image(file: &InputFile) -> Result<egui::ColorImage, String> {
     let name = crate::files::base_name(&file.name);
     let image = image::load_from_memory(&file.bytes).map_err(|e| format!("{name}: {e}"))?;
-    let rgba = image.to_rgba8();
+    Ok(color_image(image))
+}
+
+fn color_image(mut image: image::DynamicImage) -> egui::ColorImage {
+    if image.width().max(image.height()) > MAX_TEXTURE_SIDE {
+        image = image.resize(MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE, image::imageops::FilterType::Triangle);
+    }
+    let rgba = image.into_rgba8();
     let size = [rgba.width() as usize, rgba.height() as usize];
-    Ok(egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw()))
+    egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw())
 }
 
 #[cfg(test)]
@@ -422,6 +458,22 @@ mod tests {
         assert!(doc.positions[0].distance(doc.rest()[0]) < 1e-12);
         assert!(doc.redo());
         assert_eq!(doc.pins.len(), 1);
+    }
+
+    #[test]
+    fn default_model_is_the_bundled_figure() {
+        let model = default_model().unwrap();
+        assert_eq!(model.name, "figure.obj");
+        assert!(model.deformer.mesh().vertex_count() > 100);
+    }
+
+    #[test]
+    fn a_picture_becomes_a_textured_mesh() {
+        let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();
+        let model = picture_model(&InputFile::new("character.png", bytes)).unwrap();
+        assert_eq!(model.name, "character.obj");
+        assert!(model.texture.is_some());
+        assert_eq!(model.corner_uvs.as_ref().map(Vec::len), Some(model.deformer.mesh().triangle_count()));
     }
 
     #[test]

@@ -158,7 +158,7 @@ impl Platform for NativePlatform {
         std::thread::spawn(move || {
             let picked = rfd::FileDialog::new()
                 .set_title("Open a mesh or a texture")
-                .add_filter("Meshes and images", &["obj", "mtl", "png", "jpg", "jpeg"])
+                .add_filter("Meshes and images", &["obj", "mtl", "png", "jpg", "jpeg", "gif"])
                 .add_filter("All files", &["*"])
                 .pick_files();
             if let Some(paths) = picked {

@@ -20,8 +20,10 @@
 //!   selected pins; F: fit to view; W: wireframe; Ctrl+O / Ctrl+S: open /
 //!   export.
 //!
-//! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it;
-//! dropping an image on a mesh that has texture coordinates textures it.
+//! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it.
+//! Dropping a picture meshes its opaque region (as `arap mesh-image` does)
+//! and opens it textured, except on a mesh that has texture coordinates but
+//! no texture yet, which takes the picture as its texture.
 
 mod app;
 mod document;

@@ -108,7 +108,7 @@ fn pick_files(messenger: Messenger) -> Result<(), JsValue> {
     let input = document.create_element("input")?.dyn_into::<web_sys::HtmlInputElement>()?;
     input.set_type("file");
     input.set_multiple(true);
-    input.set_accept(".obj,.mtl,.png,.jpg,.jpeg");
+    input.set_accept(".obj,.mtl,.png,.jpg,.jpeg,.gif");
     let picked = input.clone();
     let on_change = Closure::once_into_js(move || {
         let Some(list) = picked.files() else { return };
