@@ -393,6 +393,63 @@ test('drop a picture: its opaque region becomes a textured mesh', async () => {
   await screenshotNotBlank('picture.png');
 });
 
+test('box selection moves several pins; undo, redo, right-click removal, OBJ export', async () => {
+  const cols = 21;
+  const rows = 5;
+  const objText = gridObj(cols, rows, 4, 0.8);
+  await dropFile('small.obj', objText);
+  let s = await waitState((s) => s.vertices.length === cols * rows && !s.busy && s.handles.length === 0, 'the mesh');
+  await frames(2);
+  s = await state();
+  const mid = Math.floor(rows / 2);
+  const picks = [mid * cols, mid * cols + 10, mid * cols + cols - 1];
+  for (const [n, v] of picks.entries()) {
+    const [x, y] = s.screen_vertices[v];
+    await page.mouse.click(x, y);
+    s = await waitState((s) => s.handles.length === n + 1, `pin ${n + 1}`);
+  }
+  const at = (s, k) => handleScreen(s, s.handles[k]);
+  const p = [0, 1, 2].map((k) => at(s, k));
+
+  // Shift-drag a box around the middle and right pins, then drag the middle one.
+  await page.keyboard.down('Shift');
+  await page.mouse.move(p[1][0] - 30, p[1][1] - 60);
+  await page.mouse.down();
+  await page.mouse.move(p[2][0] + 20, p[2][1] + 60, { steps: 5 });
+  await page.mouse.up();
+  await page.keyboard.up('Shift');
+  await frames(2);
+  await page.mouse.move(p[1][0], p[1][1]);
+  await page.mouse.down();
+  await page.mouse.move(p[1][0], p[1][1] + 60, { steps: 6 });
+  await page.mouse.up();
+  await frames(3);
+  s = await state();
+  const q = [0, 1, 2].map((k) => at(s, k));
+  assert.ok(dist2(q[0], p[0]) <= 2, 'the unselected pin stayed');
+  assert.ok(dist2(q[1], [p[1][0], p[1][1] + 60]) <= 2, `the grabbed pin moved: ${q[1]}`);
+  assert.ok(dist2(q[2], [p[2][0], p[2][1] + 60]) <= 2, `the other selected pin moved with it: ${q[2]}`);
+
+  // Ctrl+Z undoes the move, Ctrl+Shift+Z redoes it.
+  await page.keyboard.press('Control+z');
+  s = await waitState((s) => dist2(at(s, 2), p[2]) <= 2, 'undo');
+  await page.keyboard.press('Control+Shift+z');
+  s = await waitState((s) => dist2(at(s, 2), [p[2][0], p[2][1] + 60]) <= 2, 'redo');
+
+  // Right-click removes a pin.
+  await page.mouse.click(q[0][0], q[0][1], { button: 'right' });
+  s = await waitState((s) => s.handles.length === 2, 'the right-click removal');
+
+  // Ctrl+S downloads the deformed mesh.
+  const download = page.waitForEvent('download', { timeout: 30_000 });
+  await page.keyboard.press('Control+s');
+  const file = await (await download).path();
+  const exported = readObjVertices(fs.readFileSync(file, 'utf8'));
+  assert.equal(exported.length, s.vertices.length);
+  const worst = Math.max(...exported.map((v, i) => dist2(v, s.vertices[i])));
+  assert.ok(worst < 1e-9, `the export holds the deformed vertices (${worst})`);
+});
+
 test('frame time while dragging a 10k-vertex mesh', async () => {
   const cols = 125;
   const rows = 80;
