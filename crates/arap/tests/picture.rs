@@ -343,6 +343,9 @@ fn tiny_and_thin_pictures_give_sensible_meshes() {
     let one = mesh_from_png_bytes(&png_of(&RgbaImage::from_pixel(1, 1, Rgba([9, 9, 9, 255]))), &options).unwrap();
     assert!(one.mesh.triangle_count() >= 1);
     assert!(one.mesh.positions().iter().all(|p| (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y)));
+    // A strip one pixel high, longer than the traced mask (so reduced): the whole strip.
+    let strip = mesh_from_png_bytes(&png_of(&RgbaImage::from_pixel(5000, 1, Rgba([9, 9, 9, 255]))), &options).unwrap();
+    assert_eq!(strip.mesh.bounds(), (DVec2::ZERO, DVec2::new(5000.0, 1.0)));
     // 1 x 1, transparent.
     let none = mesh_from_png_bytes(&png_of(&RgbaImage::new(1, 1)), &options).unwrap_err();
     assert_eq!(none, Error::EmptyPicture);

@@ -9,14 +9,17 @@
 //! half of its pixels are. The mesh density never needs more detail than that.
 //!
 //! # The field
-//! Samples sit at the cell centres `x_i = (i + ½ − pad)·block` (pixels, x right,
-//! y down, the image's top-left corner at the origin), with `pad` transparent
-//! cells around the picture so that every outline closes. With `d_i` the
-//! Euclidean distance (in cells) from sample `i` to the nearest opaque cell's
-//! centre, and `m` the margin in pixels,
+//! Samples sit at the cell centres (pixels, x right, y down, the image's
+//! top-left corner at the origin; the last cell of a row or column may be
+//! cut short by the picture's edge, and its sample is at the centre of what
+//! remains), plus one line of samples exactly on each side of the picture
+//! and one outside it, so that every outline closes and follows the
+//! picture's edge exactly. With `d` the Euclidean distance (in cells) from a
+//! cell to the nearest opaque cell, and `m` the margin in pixels, a cell's
+//! sample is
 //!
 //! ```text
-//! f_i = min( m + ½·block − block·d_i ,  min(x, W − x, y, H − y) )
+//! f = min( m + ½·block − block·d ,  min(x, W − x, y, H − y) )
 //! ```
 //!
 //! The first term is positive on the opaque cells and falls off linearly
@@ -24,9 +27,11 @@
 //! edge itself being half a cell beyond the last opaque centre); this is the
 //! mask dilated by a disc of radius `m`, which covers the anti-aliased fringe
 //! and rounds convex corners. The second term is the signed distance to the
-//! picture's rectangle, so that the outline never leaves the picture (and
-//! texture coordinates stay in [0, 1]). The minimum of two fields is the
-//! intersection of their positive regions.
+//! picture's rectangle (0 on its sides, negative outside), so that the
+//! outline never leaves the picture and texture coordinates stay in [0, 1].
+//! The minimum of two fields is the intersection of their positive regions.
+//! A sample on a side takes the first term from the cell next to it, less
+//! half a cell per side it lies on.
 //!
 //! `d` is the exact Euclidean distance transform of Felzenszwalb &
 //! Huttenlocher ("Distance transforms of sampled functions", 2012): a 1D
@@ -44,14 +49,14 @@ const FAR: f64 = 1e30;
 /// The sampled field of the module docs.
 #[derive(Debug, Clone)]
 pub(crate) struct Field {
-    /// Samples per row (including the padding).
+    /// Samples per row.
     pub columns: usize,
-    /// Rows of samples (including the padding).
+    /// Rows of samples.
     pub rows: usize,
-    /// Pixels per cell side.
-    pub block: u32,
-    /// Padding cells on each side.
-    pub pad: usize,
+    /// Pixel x of each column of samples.
+    pub xs: Vec<f64>,
+    /// Pixel y (down) of each row of samples.
+    pub ys: Vec<f64>,
     /// Row-major samples, row 0 at the top.
     pub values: Vec<f32>,
 }
@@ -59,9 +64,24 @@ pub(crate) struct Field {
 impl Field {
     /// The pixel position (x right, y down) of sample `(i, j)`.
     pub fn position(&self, i: usize, j: usize) -> [f64; 2] {
-        let b = f64::from(self.block);
-        [(i as f64 + 0.5 - self.pad as f64) * b, (j as f64 + 0.5 - self.pad as f64) * b]
+        [self.xs[i], self.ys[j]]
     }
+}
+
+/// Sample positions along one axis of `cells` cells of `block` pixels over
+/// `extent` pixels, with for each the cell it takes its distance from and
+/// whether it lies on a side: outside, side, cell centres, side, outside.
+fn axis_samples(cells: usize, block: f64, extent: f64) -> Vec<(f64, usize, bool)> {
+    let mut samples = Vec::with_capacity(cells + 4);
+    samples.push((-block, 0, true));
+    samples.push((0.0, 0, true));
+    for c in 0..cells {
+        let start = c as f64 * block;
+        samples.push((0.5 * (start + (start + block).min(extent)), c, false));
+    }
+    samples.push((extent, cells - 1, true));
+    samples.push((extent + block, cells - 1, true));
+    samples
 }
 
 /// The block size for a `width × height` picture.
@@ -116,7 +136,8 @@ pub(crate) fn opaque_cells(
 }
 
 /// The field of the module docs for the opaque `cells` (`columns × rows`,
-/// row-major) of a `width × height` picture with `block` pixels per cell.
+/// row-major, at least one of each) of a `width × height` picture with
+/// `block` pixels per cell.
 ///
 /// # Errors
 /// [`Error::Cancelled`] when `progress` returns `false`.
@@ -129,66 +150,64 @@ pub(crate) fn margin_field(
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<Field, Error> {
     let b = f64::from(block);
-    // Enough transparent cells that the dilated outline closes inside the grid.
-    let pad = (margin / b + 0.5).ceil() as usize + 2;
-    let (pc, pr) = (columns + 2 * pad, rows + 2 * pad);
     // Squared distances in cells: 0 on opaque cells, FAR elsewhere, then the transform.
-    let mut dist = vec![FAR; pc * pr];
-    for r in 0..rows {
-        for c in 0..columns {
-            if cells[r * columns + c] != 0 {
-                dist[(r + pad) * pc + c + pad] = 0.0;
-            }
-        }
-    }
-    let mut scratch = Envelope::new(pc.max(pr));
+    let mut dist: Vec<f64> = cells.iter().map(|&c| if c != 0 { 0.0 } else { FAR }).collect();
+    let mut scratch = Envelope::new(columns.max(rows));
     // Columns first, a band of COLUMN_BAND at a time through contiguous
     // buffers, so that the strided reads use whole cache lines.
     const COLUMN_BAND: usize = 16;
-    let mut lines = vec![0.0; COLUMN_BAND * pr];
-    let mut out = vec![0.0; pr];
-    for first in (0..pc).step_by(COLUMN_BAND) {
-        let band = COLUMN_BAND.min(pc - first);
-        for r in 0..pr {
+    let mut lines = vec![0.0; COLUMN_BAND * rows];
+    let mut out = vec![0.0; rows];
+    for first in (0..columns).step_by(COLUMN_BAND) {
+        let band = COLUMN_BAND.min(columns - first);
+        for r in 0..rows {
             for k in 0..band {
-                lines[k * pr + r] = dist[r * pc + first + k];
+                lines[k * rows + r] = dist[r * columns + first + k];
             }
         }
         for k in 0..band {
-            scratch.transform(&lines[k * pr..(k + 1) * pr], &mut out);
-            lines[k * pr..(k + 1) * pr].copy_from_slice(&out);
+            scratch.transform(&lines[k * rows..(k + 1) * rows], &mut out);
+            lines[k * rows..(k + 1) * rows].copy_from_slice(&out);
         }
-        for r in 0..pr {
+        for r in 0..rows {
             for k in 0..band {
-                dist[r * pc + first + k] = lines[k * pr + r];
+                dist[r * columns + first + k] = lines[k * rows + r];
             }
         }
-        if !progress(0.5 * first as f32 / pc as f32) {
+        if !progress(0.5 * first as f32 / columns as f32) {
             return Err(Error::Cancelled);
         }
     }
-    let mut out = vec![0.0; pc];
-    for r in 0..pr {
-        let row = &mut dist[r * pc..(r + 1) * pc];
+    let mut out = vec![0.0; columns];
+    for r in 0..rows {
+        let row = &mut dist[r * columns..(r + 1) * columns];
         scratch.transform(row, &mut out);
         row.copy_from_slice(&out);
-        if r.is_multiple_of(64) && !progress(0.5 + 0.5 * r as f32 / pr as f32) {
+        if r.is_multiple_of(64) && !progress(0.5 + 0.5 * r as f32 / rows as f32) {
             return Err(Error::Cancelled);
         }
     }
 
     let (w, h) = (f64::from(width), f64::from(height));
-    let mut field = Field { columns: pc, rows: pr, block, pad, values: Vec::with_capacity(pc * pr) };
-    for r in 0..pr {
-        for c in 0..pc {
-            let [x, y] = field.position(c, r);
-            let dilated = margin + 0.5 * b - b * dist[r * pc + c].sqrt();
+    let sx = axis_samples(columns, b, w);
+    let sy = axis_samples(rows, b, h);
+    let mut values = Vec::with_capacity(sx.len() * sy.len());
+    for &(y, cy, y_side) in &sy {
+        for &(x, cx, x_side) in &sx {
+            let sides = f64::from(u8::from(x_side) + u8::from(y_side));
+            let dilated = margin + 0.5 * b - b * dist[cy * columns + cx].sqrt() - 0.5 * b * sides;
             let inside_rectangle = x.min(w - x).min(y).min(h - y);
             // f32 is plenty: the values that matter are a few cells from zero.
-            field.values.push(dilated.min(inside_rectangle).max(-1e6) as f32);
+            values.push(dilated.min(inside_rectangle).max(-1e6) as f32);
         }
     }
-    Ok(field)
+    Ok(Field {
+        columns: sx.len(),
+        rows: sy.len(),
+        xs: sx.iter().map(|s| s.0).collect(),
+        ys: sy.iter().map(|s| s.0).collect(),
+        values,
+    })
 }
 
 /// Scratch space for the 1D squared distance transform.
@@ -284,7 +303,8 @@ mod tests {
         let mut cells = vec![0u8; 25];
         cells[12] = 1;
         let field = margin_field(5, 5, 1, (5, 5, &cells), 1.0, &mut |_| true).unwrap();
-        let at = |x: usize, y: usize| field.values[(y + field.pad) * field.columns + x + field.pad];
+        // Two samples before the first cell: outside, and on the side.
+        let at = |x: usize, y: usize| field.values[(y + 2) * field.columns + x + 2];
         assert!(at(2, 2) > 0.0);
         assert!(at(3, 2) > 0.0, "the margin covers the neighbours");
         assert!(at(4, 2) < 0.0);

@@ -338,7 +338,7 @@ fn mesh_with_rows(
     let mut rings = outline::trace(&field, &mut stage(progress, 0.5, 0.6))?;
     drop(field);
     let (w, h) = (f64::from(width), f64::from(height));
-    outline::fill_corners(&mut rings, w, h);
+    outline::clamp_to_picture(&mut rings, w, h);
 
     let largest = rings.iter().map(|r| 0.5 * outline::twice_signed_area(r).abs()).fold(0.0, f64::max);
     let min_area = options.min_area_px.min(0.5 * largest);

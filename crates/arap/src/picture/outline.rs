@@ -127,41 +127,21 @@ pub(crate) fn trace(field: &Field, progress: &mut dyn FnMut(f32) -> bool) -> Res
     Ok(rings)
 }
 
-/// Puts back the corners of the picture's rectangle `[0, width] × [0,
-/// height]` that marching squares cuts: where one point of a ring lies on
-/// one side of the rectangle and the next on an adjacent side, the corner
-/// between them is inserted. (The field is the minimum of two fields there,
-/// which linear interpolation does not follow into the corner.) Nothing else
-/// can lie in the small triangle this adds: it is in one grid cell, whose
-/// other three corners are outside.
-pub(crate) fn fill_corners(rings: &mut [Ring], width: f64, height: f64) {
-    let eps = 1e-6 * width.max(height).max(1.0);
-    // Bit 0: x = 0, bit 1: x = width, bit 2: y = 0, bit 3: y = height.
-    let sides = |p: DVec2| -> u8 {
-        u8::from(p.x.abs() <= eps)
-            | u8::from((p.x - width).abs() <= eps) << 1
-            | u8::from(p.y.abs() <= eps) << 2
-            | u8::from((p.y - height).abs() <= eps) << 3
-    };
+/// Moves the points just outside the picture's rectangle `[0, width] × [0,
+/// height]` onto it, and drops the repeats this makes.
+///
+/// Crossings between a sample on a side of the picture (value 0) and one
+/// outside it land a hundredth of a cell outside; the ones around a corner
+/// sample land on both sides of the corner and become the corner itself.
+pub(crate) fn clamp_to_picture(rings: &mut [Ring], width: f64, height: f64) {
     for ring in rings.iter_mut() {
-        let n = ring.len();
-        let mut out = Vec::with_capacity(n + 4);
-        for i in 0..n {
-            let (p, q) = (ring[i], ring[(i + 1) % n]);
-            out.push(p);
-            let (a, b) = (sides(p), sides(q));
-            // One on a vertical side, the other on a horizontal side (and not already the corner).
-            let vertical = (a & 3) | (b & 3);
-            let horizontal = (a & 12) | (b & 12);
-            let distinct = (a & 3 != 0 && b & 12 != 0 && a & 12 == 0 && b & 3 == 0)
-                || (a & 12 != 0 && b & 3 != 0 && a & 3 == 0 && b & 12 == 0);
-            if distinct {
-                let x = if vertical & 1 != 0 { 0.0 } else { width };
-                let y = if horizontal & 4 != 0 { 0.0 } else { height };
-                out.push(DVec2::new(x, y));
-            }
+        for p in ring.iter_mut() {
+            *p = DVec2::new(p.x.clamp(0.0, width), p.y.clamp(0.0, height));
         }
-        *ring = out;
+        ring.dedup();
+        while ring.len() > 1 && ring.first() == ring.last() {
+            ring.pop();
+        }
     }
 }
 
@@ -184,7 +164,9 @@ mod tests {
         }
         let field =
             margin_field(width, height, 1, (width as usize, height as usize, &cells), margin, &mut |_| true).unwrap();
-        trace(&field, &mut |_| true).unwrap()
+        let mut rings = trace(&field, &mut |_| true).unwrap();
+        clamp_to_picture(&mut rings, f64::from(width), f64::from(height));
+        rings
     }
 
     #[test]
@@ -218,6 +200,6 @@ mod tests {
             assert!(p.x >= 0.0 && p.x <= 4.0 && p.y >= 0.0 && p.y <= 4.0, "{p}");
         }
         let area = 0.5 * twice_signed_area(&rings[0]).abs();
-        assert!(area > 15.0 && area <= 16.0, "{area}");
+        assert!((area - 16.0).abs() < 1e-9, "the whole picture, corners included: {area}");
     }
 }
