@@ -259,6 +259,7 @@ before(async () => {
     executablePath: chromiumPath,
     headless: true,
     viewport: { width: 1280, height: 800 },
+    hasTouch: true,
     args: [
       '--headless',
       '--no-sandbox',
@@ -448,6 +449,50 @@ test('box selection moves several pins; undo, redo, right-click removal, OBJ exp
   assert.equal(exported.length, s.vertices.length);
   const worst = Math.max(...exported.map((v, i) => dist2(v, s.vertices[i])));
   assert.ok(worst < 1e-9, `the export holds the deformed vertices (${worst})`);
+});
+
+test('touch: a tap adds a pin, one finger drags it, two fingers zoom', async () => {
+  const cols = 21;
+  const rows = 5;
+  await dropFile('touch.obj', gridObj(cols, rows, 4, 0.8));
+  let s = await waitState((s) => s.vertices.length === cols * rows && !s.busy && s.handles.length === 0, 'the mesh');
+  await frames(2);
+  s = await state();
+  const cdp = await context.newCDPSession(page);
+  const touch = async (type, points) => {
+    await cdp.send('Input.dispatchTouchEvent', {
+      type,
+      touchPoints: points.map(([x, y], id) => ({ x, y, id })),
+    });
+    await frames(1);
+  };
+  const v = Math.floor(rows / 2) * cols + cols - 1;
+  const [x, y] = s.screen_vertices[v];
+  await touch('touchStart', [[x, y]]);
+  await touch('touchEnd', []);
+  s = await waitState((s) => s.handles.length === 1, 'a pin from a tap');
+  assert.equal(s.handles[0].vertex, v);
+
+  await touch('touchStart', [[x, y]]);
+  for (let i = 1; i <= 6; i++) await touch('touchMove', [[x, y - 10 * i]]);
+  await touch('touchEnd', []);
+  s = await waitState((s) => !s.busy, 'the drag');
+  const moved = handleScreen(s, s.handles[0]);
+  assert.ok(dist2(moved, [x, y - 60]) <= 2, `one finger dragged the pin: ${moved} vs ${[x, y - 60]}`);
+
+  const span = (s) => dist2(s.screen_vertices[0], s.screen_vertices[cols - 1]);
+  const before = span(s);
+  const [cx, cy] = [640, 420];
+  await touch('touchStart', [[cx - 50, cy], [cx + 50, cy]]);
+  for (let i = 1; i <= 6; i++) await touch('touchMove', [[cx - 50 - 15 * i, cy], [cx + 50 + 15 * i, cy]]);
+  await touch('touchEnd', []);
+  await frames(2);
+  s = await state();
+  const ratio = span(s) / before;
+  console.log(`# pinch zoomed by ${ratio.toFixed(2)} (fingers spread 100 -> 280 px)`);
+  assert.ok(ratio > 1.5, `two fingers zoomed in (${ratio})`);
+  assert.equal(s.handles.length, 1, 'a pinch adds no pin');
+  await cdp.detach();
 });
 
 test('frame time while dragging a 10k-vertex mesh', async () => {

@@ -179,6 +179,8 @@ impl App {
     pub fn new(cc: &eframe::CreationContext<'_>, options: EditorOptions) -> Self {
         let ctx = cc.egui_ctx.clone();
         ctx.options_mut(|o| o.zoom_with_keyboard = false);
+        // The canvas is dark; keep the panels dark too, whatever the system says.
+        ctx.set_theme(egui::Theme::Dark);
         let mut app = Self {
             platform: options.platform,
             state: options.state,
