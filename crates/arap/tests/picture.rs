@@ -337,6 +337,29 @@ fn bad_pictures_give_clear_errors() {
 }
 
 #[test]
+fn damaged_pictures_never_panic() {
+    let good = asset("two_parts.png");
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let options = PictureMeshOptions { density: 10, ..Default::default() };
+    for _ in 0..40 {
+        let mut bytes = good.clone();
+        for _ in 0..1 + next() % 8 {
+            let at = (next() % bytes.len() as u64) as usize;
+            bytes[at] = next() as u8;
+        }
+        let cut = bytes.len() - (next() % 64) as usize;
+        // An error or a mesh, never a panic.
+        let _ = mesh_from_png_bytes(&bytes[..cut], &options);
+    }
+}
+
+#[test]
 fn tiny_and_thin_pictures_give_sensible_meshes() {
     let options = PictureMeshOptions::default();
     // 1 x 1, opaque: a small mesh inside the pixel.

@@ -29,6 +29,30 @@
 //! both in [0, 1], as OBJ `vt` lines have them. So the rest mesh drawn with
 //! [`View::picture`] lies exactly on the picture.
 //!
+//! Textures whose rows run top to bottom with v pointing down (egui, most
+//! GPU APIs) take `(u, 1 − v)`.
+//!
+//! # Example
+//! ```
+//! use arap::picture::{self, PictureMeshOptions, TexturedMesh, View};
+//!
+//! // A 64 x 48 picture: an opaque disc on a transparent background.
+//! let (w, h) = (64u32, 48u32);
+//! let texture = image::RgbaImage::from_fn(w, h, |x, y| {
+//!     let inside = (x as f64 - 32.0).hypot(y as f64 - 24.0) < 20.0;
+//!     image::Rgba([200, 80, 40, if inside { 255 } else { 0 }])
+//! });
+//! // Mesh it (on a worker thread for big pictures: the callback gets the
+//! // progress and returns false to cancel).
+//! let options = PictureMeshOptions { density: 20, ..Default::default() };
+//! let meshed = picture::mesh_from_rgba(w, h, texture.as_raw(), &options, &mut |_done| true)?;
+//! // Draw frames: prepare once, then draw the deformed positions.
+//! let textured = TexturedMesh::from_picture(&meshed);
+//! let frame = picture::render_textured(&textured, meshed.mesh.positions(), &texture, w, h, &View::picture(w, h))?;
+//! assert_eq!(frame.get_pixel(32, 24), texture.get_pixel(32, 24));
+//! # Ok::<(), arap::Error>(())
+//! ```
+//!
 //! # Big pictures
 //! The pixel count is checked from the file's header before the pixels are
 //! decoded ([`MAX_PICTURE_PIXELS`]). Meshing reports its progress to a

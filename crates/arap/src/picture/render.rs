@@ -362,6 +362,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn later_triangles_cover_earlier_ones_and_bad_positions_draw_nothing() {
+        // Left half red, right half blue.
+        let texture = RgbaImage::from_fn(2, 1, |x, _| {
+            if x == 0 { image::Rgba([255, 0, 0, 255]) } else { image::Rgba([0, 0, 255, 255]) }
+        });
+        let positions = [DVec2::new(0.0, 0.0), DVec2::new(8.0, 0.0), DVec2::new(4.0, 8.0)];
+        let red = [DVec2::new(0.25, 0.5); 3];
+        let blue = [DVec2::new(0.75, 0.5); 3];
+        let texcoords = [red, blue].concat();
+        // The same triangle twice (clockwise the second time), red then blue.
+        let mesh = TexturedMesh::new(3, &[[0, 1, 2], [0, 2, 1]], &texcoords, Some(&[[0, 1, 2], [3, 4, 5]])).unwrap();
+        let out = render_textured(&mesh, &positions, &texture, 8, 8, &View::picture(8, 8)).unwrap();
+        assert_eq!(*out.get_pixel(4, 6), image::Rgba([0, 0, 255, 255]));
+        // Anti-aliased boundary: the apex row is partly covered, the corners outside empty.
+        assert_eq!(out.get_pixel(0, 0)[3], 0);
+        let nan = [DVec2::new(f64::NAN, 0.0), DVec2::new(1e300, -1e300), DVec2::new(4.0, 8.0)];
+        let out = render_textured(&mesh, &nan, &texture, 8, 8, &View::picture(8, 8)).unwrap();
+        assert!(out.pixels().all(|p| p[3] == 0));
+        assert!(render_textured(&mesh, &positions[..2], &texture, 8, 8, &View::picture(8, 8)).is_err());
+        assert!(TexturedMesh::new(3, &[[0, 1, 3]], &texcoords, None).is_err());
+    }
+
+    #[test]
     fn boundary_edges_of_two_triangles() {
         let b = boundary_edges(&[[0, 1, 2], [0, 2, 3]]);
         // Triangle 0: edges 01, 12 on the boundary, 20 shared; triangle 1: 02 shared, 23 and 30 boundary.
