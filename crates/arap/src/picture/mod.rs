@@ -78,8 +78,9 @@ use crate::{Error, Mesh};
 /// Checked from the header, before the pixels are decoded.
 pub const MAX_PICTURE_PIXELS: u64 = 100_000_000;
 
-/// The largest accepted [`PictureMeshOptions::density`].
-pub const MAX_DENSITY: u32 = 1000;
+/// The largest accepted [`PictureMeshOptions::density`] (about 600 000
+/// triangles for a fully opaque square picture, meshed in seconds).
+pub const MAX_DENSITY: u32 = 500;
 
 /// How a picture is meshed. Every field has a documented default
 /// ([`PictureMeshOptions::default`]).
@@ -297,7 +298,9 @@ fn check_size(width: u32, height: u32) -> Result<(), Error> {
         return Err(Error::Image { message: format!("the picture is empty ({width} x {height} pixels)") });
     }
     if pixels > MAX_PICTURE_PIXELS {
-        return Err(Error::TooLarge { what: "pixels", count: pixels as usize, limit: MAX_PICTURE_PIXELS as usize });
+        // (Saturating: a u32 x u32 count may not fit a 32-bit usize.)
+        let count = usize::try_from(pixels).unwrap_or(usize::MAX);
+        return Err(Error::TooLarge { what: "pixels", count, limit: MAX_PICTURE_PIXELS as usize });
     }
     Ok(())
 }
