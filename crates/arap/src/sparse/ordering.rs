@@ -74,6 +74,21 @@ pub enum Ordering {
 }
 
 impl Ordering {
+    /// The permutation `perm[new] = old` of this ordering for the pattern of
+    /// the square matrix `a` (only the lower triangle is read), before the
+    /// elimination-tree post-order that [`SymbolicCholesky::new`](super::SymbolicCholesky::new)
+    /// adds. Useful to share one ordering between matrices of the same
+    /// pattern, with [`SymbolicCholesky::with_permutation`](super::SymbolicCholesky::with_permutation).
+    ///
+    /// # Panics
+    ///
+    /// If `a` is not square.
+    #[must_use]
+    pub fn permutation(self, a: &CscMatrix<f64>) -> Vec<usize> {
+        assert_eq!(a.nrows(), a.ncols(), "an ordering needs a square matrix");
+        self.compute(a)
+    }
+
     /// Compute the permutation `perm[new] = old` for the pattern of the
     /// square matrix `a` (only the lower triangle is read). The caller has
     /// checked that `a` is square.

@@ -52,13 +52,7 @@ impl CholeskyFactor {
         }
         if self.kind == FactorKind::Supernodal {
             let sn = &s.supernodes;
-            match nrhs {
-                1 => supernodal::solve_fixed::<1>(sn, &self.values, y),
-                2 => supernodal::solve_fixed::<2>(sn, &self.values, y),
-                3 => supernodal::solve_fixed::<3>(sn, &self.values, y),
-                4 => supernodal::solve_fixed::<4>(sn, &self.values, y),
-                _ => supernodal::solve_any(sn, &self.values, y, nrhs, tmp),
-            }
+            supernodal::solve(sn, &self.values, y, nrhs);
         } else {
             let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
             match nrhs {

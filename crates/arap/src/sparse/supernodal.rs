@@ -366,11 +366,32 @@ fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
     Ok(())
 }
 
-/// Forward and backward substitution with the supernodal factor on `R`
-/// interleaved right-hand sides (`y[i * R + r]`).
-pub(super) fn solve_fixed<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64]) {
+/// Forward and backward substitution with the supernodal factor on `nrhs`
+/// interleaved right-hand sides (`y[i * nrhs + r]`). Right-hand sides are
+/// processed in groups of up to 4 with kernels specialised on the group
+/// size; every right-hand side goes through exactly the same operations
+/// whatever the group, so results do not depend on `nrhs`.
+pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize) {
+    let mut off = 0;
+    while off < nrhs {
+        match nrhs - off {
+            1 => solve_group::<1>(sn, values, y, nrhs, off),
+            2 => solve_group::<2>(sn, values, y, nrhs, off),
+            3 => solve_group::<3>(sn, values, y, nrhs, off),
+            _ => solve_group::<4>(sn, values, y, nrhs, off),
+        }
+        off += 4;
+    }
+}
+
+/// One group of `R` right-hand sides at lanes `off..off + R` of rows of
+/// width `stride`.
+fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
     let ns = sn.len();
-    // L z = y.
+    let at = |i: usize| i * stride + off;
+    // L z = y: per supernode, the dense triangle, then the rows below as a
+    // matrix-vector product, 4 columns at a time (one pass over the rows'
+    // right-hand sides per 4 columns).
     for s in 0..ns {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -379,28 +400,37 @@ pub(super) fn solve_fixed<const R: usize>(sn: &Supernodes, values: &[f64], y: &m
         let below = &rows[k..];
         let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
         for j in 0..k {
-            let col = &panel[j * m..(j + 1) * m];
-            let mut yj = [0.0; R];
+            let col = &panel[j * m..j * m + k];
             let d = col[j];
+            let mut yj = [0.0; R];
             for r in 0..R {
-                yj[r] = y[(f + j) * R + r] / d;
-                y[(f + j) * R + r] = yj[r];
+                yj[r] = y[at(f + j) + r] / d;
+                y[at(f + j) + r] = yj[r];
             }
             for i in j + 1..k {
                 let v = col[i];
                 for r in 0..R {
-                    y[(f + i) * R + r] -= v * yj[r];
-                }
-            }
-            for (&row, &v) in below.iter().zip(&col[k..]) {
-                let yi = &mut y[row as usize * R..row as usize * R + R];
-                for r in 0..R {
-                    yi[r] -= v * yj[r];
+                    y[at(f + i) + r] -= v * yj[r];
                 }
             }
         }
+        if below.is_empty() {
+            continue;
+        }
+        let mut j = 0;
+        while j + 4 <= k {
+            forward_below::<R, 4>(panel, m, k, j, f, below, y, stride, off);
+            j += 4;
+        }
+        match k - j {
+            3 => forward_below::<R, 3>(panel, m, k, j, f, below, y, stride, off),
+            2 => forward_below::<R, 2>(panel, m, k, j, f, below, y, stride, off),
+            1 => forward_below::<R, 1>(panel, m, k, j, f, below, y, stride, off),
+            _ => {}
+        }
     }
-    // Lᵀ w = z.
+    // Lᵀ w = z: per supernode (in reverse), the rows below as dot products
+    // (4 columns at a time), then the transposed dense triangle.
     for s in (0..ns).rev() {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -408,73 +438,121 @@ pub(super) fn solve_fixed<const R: usize>(sn: &Supernodes, values: &[f64], y: &m
         let m = rows.len();
         let below = &rows[k..];
         let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        if !below.is_empty() {
+            let mut j = 0;
+            while j + 4 <= k {
+                backward_below::<R, 4>(panel, m, k, j, f, below, y, stride, off);
+                j += 4;
+            }
+            match k - j {
+                3 => backward_below::<R, 3>(panel, m, k, j, f, below, y, stride, off),
+                2 => backward_below::<R, 2>(panel, m, k, j, f, below, y, stride, off),
+                1 => backward_below::<R, 1>(panel, m, k, j, f, below, y, stride, off),
+                _ => {}
+            }
+        }
         for j in (0..k).rev() {
-            let col = &panel[j * m..(j + 1) * m];
+            let col = &panel[j * m..j * m + k];
             let mut acc = [0.0; R];
-            acc.copy_from_slice(&y[(f + j) * R..(f + j) * R + R]);
+            acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
             for i in j + 1..k {
                 let v = col[i];
                 for r in 0..R {
-                    acc[r] -= v * y[(f + i) * R + r];
-                }
-            }
-            for (&row, &v) in below.iter().zip(&col[k..]) {
-                let yi = &y[row as usize * R..row as usize * R + R];
-                for r in 0..R {
-                    acc[r] -= v * yi[r];
+                    acc[r] -= v * y[at(f + i) + r];
                 }
             }
             let d = col[j];
             for r in 0..R {
-                y[(f + j) * R + r] = acc[r] / d;
+                y[at(f + j) + r] = acc[r] / d;
             }
         }
     }
 }
 
-/// As [`solve_fixed`] for a run-time count; `tmp` has length `nrhs`.
-pub(super) fn solve_any(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize, tmp: &mut [f64]) {
-    let ns = sn.len();
-    for s in 0..ns {
-        let (f, l) = (sn.start[s], sn.start[s + 1]);
-        let k = l - f;
-        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
-        let m = rows.len();
-        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
-        for j in 0..k {
-            let col = &panel[j * m..(j + 1) * m];
-            let d = col[j];
-            for (t, v) in tmp.iter_mut().zip(&mut y[(f + j) * nrhs..(f + j + 1) * nrhs]) {
-                *v /= d;
-                *t = *v;
+/// `y[below] -= L[below, j..j + W] · y[f + j..f + j + W]` for one group of
+/// right-hand sides.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn forward_below<const R: usize, const W: usize>(
+    panel: &[f64],
+    m: usize,
+    k: usize,
+    j: usize,
+    f: usize,
+    below: &[u32],
+    y: &mut [f64],
+    stride: usize,
+    off: usize,
+) {
+    let nb = below.len();
+    let cols: [&[f64]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
+    let x: [[f64; R]; W] = std::array::from_fn(|q| {
+        let base = (f + j + q) * stride + off;
+        std::array::from_fn(|r| y[base + r])
+    });
+    for (i, &row) in below.iter().enumerate() {
+        let base = row as usize * stride + off;
+        let yi = &mut y[base..base + R];
+        let mut t = [0.0; R];
+        for q in 0..W {
+            let v = cols[q][i];
+            for r in 0..R {
+                t[r] += v * x[q][r];
             }
-            for (&row, &v) in rows[j + 1..].iter().zip(&col[j + 1..]) {
-                let i = row as usize;
-                for (yi, &t) in y[i * nrhs..(i + 1) * nrhs].iter_mut().zip(tmp.iter()) {
-                    *yi -= v * t;
+        }
+        for r in 0..R {
+            yi[r] -= t[r];
+        }
+    }
+}
+
+/// `y[f + j..f + j + W] -= L[below, j..j + W]ᵀ · y[below]` for one group of
+/// right-hand sides (two partial sums per column).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn backward_below<const R: usize, const W: usize>(
+    panel: &[f64],
+    m: usize,
+    k: usize,
+    j: usize,
+    f: usize,
+    below: &[u32],
+    y: &mut [f64],
+    stride: usize,
+    off: usize,
+) {
+    let nb = below.len();
+    let cols: [&[f64]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
+    let mut acc = [[[0.0; R]; W]; 2];
+    let pairs = nb / 2;
+    for p in 0..pairs {
+        for h in 0..2 {
+            let i = 2 * p + h;
+            let base = below[i] as usize * stride + off;
+            let yi = &y[base..base + R];
+            for q in 0..W {
+                let v = cols[q][i];
+                for r in 0..R {
+                    acc[h][q][r] += v * yi[r];
                 }
             }
         }
     }
-    for s in (0..ns).rev() {
-        let (f, l) = (sn.start[s], sn.start[s + 1]);
-        let k = l - f;
-        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
-        let m = rows.len();
-        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
-        for j in (0..k).rev() {
-            let col = &panel[j * m..(j + 1) * m];
-            tmp.copy_from_slice(&y[(f + j) * nrhs..(f + j + 1) * nrhs]);
-            for (&row, &v) in rows[j + 1..].iter().zip(&col[j + 1..]) {
-                let i = row as usize;
-                for (t, &yi) in tmp.iter_mut().zip(&y[i * nrhs..(i + 1) * nrhs]) {
-                    *t -= v * yi;
-                }
+    if nb % 2 == 1 {
+        let i = nb - 1;
+        let base = below[i] as usize * stride + off;
+        let yi = &y[base..base + R];
+        for q in 0..W {
+            let v = cols[q][i];
+            for r in 0..R {
+                acc[0][q][r] += v * yi[r];
             }
-            let d = col[j];
-            for (v, &t) in y[(f + j) * nrhs..(f + j + 1) * nrhs].iter_mut().zip(tmp.iter()) {
-                *v = t / d;
-            }
+        }
+    }
+    for q in 0..W {
+        let base = (f + j + q) * stride + off;
+        for r in 0..R {
+            y[base + r] -= acc[0][q][r] + acc[1][q][r];
         }
     }
 }

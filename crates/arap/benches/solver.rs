@@ -1,0 +1,394 @@
+//! Solver benchmark: our sparse Cholesky against faer and nalgebra-sparse on
+//! the ARAP system matrices of disk meshes, plus the deformer's drag frame and
+//! pin change times.
+//!
+//! Run with `cargo bench -p arap --bench solver -- --quick` (sizes up to
+//! 100k vertices) or without `--quick` (up to 500k). Single-threaded
+//! throughout (faer with `Par::Seq`). Times are medians, in milliseconds.
+//!
+//! For each mesh size and each of the two matrices (step 2: `n x n` edge
+//! Laplacian plus handle terms; step 1: `2n x 2n`, interleaved unknowns) one
+//! row compares nnz(L) and the symbolic, numeric, refactor and 2-rhs solve
+//! times. Ours uses AMD on the step-2 matrix and geometric nested
+//! dissection (2x2 blocks) on the step-1 matrix, faer its AMD and whichever
+//! of its simplicial or supernodal variants is faster (the letter after the
+//! time says which), nalgebra-sparse (which has no fill-reducing ordering)
+//! gets the matrix permuted by our ordering and is skipped where its factor
+//! would take too long.
+//!
+//! The last line is `summary: key=value ...`; the ratios are ours / faer's on
+//! the step-2 matrix at 100k vertices (`..._step1` on the step-1 matrix).
+
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Instant;
+
+use arap::sparse::{CholeskyFactor, Ordering, SymbolicCholesky, nested_dissection};
+use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky as FaerSymbolic, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, Mat, Par, Side};
+use nalgebra::DMatrix;
+use nalgebra_sparse::factorization::CscCholesky;
+use nalgebra_sparse::{CooMatrix, CscMatrix};
+
+/// Median wall time of `reps` runs of `f`, in milliseconds.
+fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn once_ms<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let v = f();
+    (v, t.elapsed().as_secs_f64() * 1e3)
+}
+
+/// Deterministic right-hand sides.
+fn rhs(n: usize, nrhs: usize) -> Vec<f64> {
+    (0..n * nrhs).map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0).collect()
+}
+
+/// One matrix's measurements.
+#[derive(Debug, Default, Clone)]
+struct Row {
+    n: usize,
+    nnz: [usize; 3],
+    symbolic: [f64; 2],
+    numeric: [f64; 3],
+    refactor: [f64; 3],
+    solve: [f64; 3],
+    faer_numeric_variant: char,
+    faer_solve_variant: char,
+    residual: f64,
+}
+
+fn ours(a: &CscMatrix<f64>, order: &dyn Fn() -> Vec<usize>, reps: usize, row: &mut Row) -> Vec<usize> {
+    let ((symbolic, perm), t_sym) = once_ms(|| {
+        let perm = order();
+        let s = SymbolicCholesky::with_permutation(a, &perm).expect("square");
+        (s, perm)
+    });
+    let symbolic = Arc::new(symbolic);
+    row.n = a.ncols();
+    row.nnz[0] = symbolic.nnz_l();
+    row.symbolic[0] = t_sym;
+    let (factor, t_num) = once_ms(|| CholeskyFactor::new(Arc::clone(&symbolic), a).expect("SPD"));
+    row.numeric[0] = t_num;
+    let mut factor = factor;
+    row.refactor[0] = median_ms(reps.min(5), || factor.refactor(a).expect("SPD"));
+    let b = rhs(a.ncols(), 2);
+    let mut x = b.clone();
+    let mut scratch = Vec::new();
+    row.solve[0] = median_ms(reps * 2, || {
+        x.copy_from_slice(&b);
+        factor.solve_in_place(&mut x, 2, &mut scratch);
+    });
+    row.residual = residual(a, &x[..a.ncols()], &b[..a.ncols()]);
+    perm
+}
+
+/// `‖A x − b‖∞ / ‖b‖∞` with `a` holding the lower triangle.
+fn residual(a: &CscMatrix<f64>, x: &[f64], b: &[f64]) -> f64 {
+    let mut r: Vec<f64> = b.iter().map(|v| -v).collect();
+    for (i, j, &v) in a.triplet_iter() {
+        if i >= j {
+            r[i] += v * x[j];
+            if i != j {
+                r[j] += v * x[i];
+            }
+        }
+    }
+    r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / b.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+fn faer(a: &CscMatrix<f64>, reps: usize, row: &mut Row) {
+    let n = a.ncols();
+    let colptr: Vec<u32> = a.col_offsets().iter().map(|&x| u32::try_from(x).expect("fits")).collect();
+    let rowidx: Vec<u32> = a.row_indices().iter().map(|&x| u32::try_from(x).expect("fits")).collect();
+    let pattern = SymbolicSparseColMatRef::new_checked(n, n, &colptr, None, &rowidx);
+    let mat = SparseColMatRef::new(pattern, a.values());
+    let b = rhs(n, 2);
+    let mut best_num = (f64::INFINITY, ' ');
+    let mut best_solve = (f64::INFINITY, ' ');
+    let mut best_sym = f64::INFINITY;
+    for (threshold, letter) in
+        [(SupernodalThreshold::FORCE_SIMPLICIAL, 's'), (SupernodalThreshold::FORCE_SUPERNODAL, 'S')]
+    {
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: threshold, ..Default::default() };
+        let (symbolic, t_sym): (FaerSymbolic<u32>, f64) = once_ms(|| {
+            factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params).expect("faer")
+        });
+        best_sym = best_sym.min(t_sym);
+        if letter == 's' {
+            row.nnz[1] = symbolic.len_val();
+        }
+        let mut values = vec![0.0f64; symbolic.len_val()];
+        let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
+        let mut factor_once = || {
+            symbolic
+                .factorize_numeric_llt(
+                    &mut values,
+                    mat,
+                    Side::Lower,
+                    Default::default(),
+                    Par::Seq,
+                    MemStack::new(&mut buf),
+                    Default::default(),
+                )
+                .map(|_| ())
+                .expect("faer SPD");
+        };
+        let (_, t_num) = once_ms(&mut factor_once);
+        let t_re = median_ms(reps.min(5), &mut factor_once);
+        if t_num.min(t_re) < best_num.0 {
+            best_num = (t_num.min(t_re), letter);
+            row.numeric[1] = t_num;
+            row.refactor[1] = t_re;
+        }
+        let llt = LltRef::<'_, u32, f64>::new(&symbolic, &values);
+        let mut sbuf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
+        let mut x = Mat::<f64>::zeros(n, 2);
+        let t_solve = median_ms(reps * 2, || {
+            for c in 0..2 {
+                for i in 0..n {
+                    x[(i, c)] = b[c * n + i];
+                }
+            }
+            llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut sbuf));
+        });
+        if t_solve < best_solve.0 {
+            best_solve = (t_solve, letter);
+        }
+        black_box(&x);
+    }
+    row.symbolic[1] = best_sym;
+    row.solve[1] = best_solve.0;
+    row.faer_numeric_variant = best_num.1;
+    row.faer_solve_variant = best_solve.1;
+}
+
+/// nalgebra-sparse's `CscCholesky` on `P A Pᵀ` (full symmetric storage).
+fn nalgebra(a: &CscMatrix<f64>, perm: &[usize], reps: usize, row: &mut Row) {
+    let n = a.ncols();
+    let mut iperm = vec![0; n];
+    for (new, &old) in perm.iter().enumerate() {
+        iperm[old] = new;
+    }
+    let mut coo = CooMatrix::new(n, n);
+    for (i, j, &v) in a.triplet_iter() {
+        if i >= j {
+            coo.push(iperm[i], iperm[j], v);
+            if i != j {
+                coo.push(iperm[j], iperm[i], v);
+            }
+        }
+    }
+    let full = CscMatrix::from(&coo);
+    let (factor, t_num) = once_ms(|| CscCholesky::factor(&full).expect("SPD"));
+    row.nnz[2] = factor.l().nnz();
+    row.numeric[2] = t_num;
+    let mut factor = factor;
+    row.refactor[2] = median_ms(reps.min(3), || factor.refactor(full.values()).expect("SPD"));
+    let b = DMatrix::from_column_slice(n, 2, &rhs(n, 2));
+    row.solve[2] = median_ms(reps, || {
+        black_box(factor.solve(&b));
+    });
+}
+
+/// Vertex handles near `count` points on a circle of radius 0.7.
+fn handles(mesh: &Mesh, count: usize) -> Vec<Handle> {
+    (0..count)
+        .map(|k| {
+            let angle = std::f64::consts::TAU * k as f64 / count as f64 + 0.3;
+            Handle::Vertex(mesh.nearest_vertex(DVec2::from_angle(angle) * 0.7))
+        })
+        .collect()
+}
+
+/// Median drag frame, and the worst of pin add / pin remove (6 <-> 7 handles).
+fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64) {
+    let mesh = deformer.mesh().clone();
+    let six = handles(&mesh, 6);
+    let mut seven = six.clone();
+    seven.push(Handle::Vertex(mesh.nearest_vertex(DVec2::new(0.1, -0.2))));
+    deformer.set_handles(&six).expect("handles");
+    let rest: Vec<DVec2> = six.iter().map(|h| h.position(&mesh, mesh.positions()).expect("on mesh")).collect();
+    let mut out = Vec::new();
+    let mut frame = 0usize;
+    let mut targets = rest.clone();
+    deformer.solve_into(&targets, &mut out).expect("solve");
+    let drag = median_ms(reps * 3, || {
+        frame += 1;
+        targets[0] = rest[0] + DVec2::new(0.002 * frame as f64, 0.001 * frame as f64);
+        deformer.solve_into(&targets, &mut out).expect("solve");
+    });
+    black_box(&out);
+    let mut add = Vec::new();
+    let mut remove = Vec::new();
+    for _ in 0..reps.min(5) {
+        add.push(once_ms(|| deformer.set_handles(&seven).expect("handles")).1);
+        remove.push(once_ms(|| deformer.set_handles(&six).expect("handles")).1);
+    }
+    add.sort_by(f64::total_cmp);
+    remove.sort_by(f64::total_cmp);
+    (drag, add[add.len() / 2], remove[remove.len() / 2])
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let sizes: &[(u32, &str)] = if quick {
+        &[(18, "1k"), (57, "10k"), (182, "100k")]
+    } else {
+        &[(18, "1k"), (57, "10k"), (182, "100k"), (408, "500k")]
+    };
+    // Development filters: `--size 100k` (repeatable) runs only those sizes,
+    // `--no-deformer` and `--no-nalgebra` skip those parts.
+    let only: Vec<&str> = args.windows(2).filter(|w| w[0] == "--size").map(|w| w[1].as_str()).collect();
+    let sizes: Vec<(u32, &str)> = sizes.iter().copied().filter(|(_, l)| only.is_empty() || only.contains(l)).collect();
+    let with_deformer = !args.iter().any(|a| a == "--no-deformer");
+    let with_nalgebra = !args.iter().any(|a| a == "--no-nalgebra");
+    println!("arap solver benchmark: disk meshes, single thread, times in ms (median); ours / faer / nalgebra-sparse");
+    println!(
+        "faer: AMD, best of simplicial (s) and supernodal (S); nalgebra: on our ordering, '-' = skipped (too slow)"
+    );
+    println!(
+        "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8}",
+        "size",
+        "matrix",
+        "n",
+        "nnz(L) ours/faer/nalg",
+        "symbolic o/f",
+        "numeric o/f/nalg",
+        "refactor o/f/nalg",
+        "solve2 o/f/nalg",
+        "residual"
+    );
+    let mut summary: Vec<(String, f64)> = Vec::new();
+    let mut deformer_lines = Vec::new();
+    let mut order_lines = Vec::new();
+    for &(rings, label) in &sizes {
+        let mesh = arap::shapes::disk(1.0, rings).expect("disk");
+        let nv = mesh.vertex_count();
+        let reps = if nv > 200_000 {
+            3
+        } else if nv > 50_000 {
+            5
+        } else {
+            15
+        };
+        let (mut deformer, t_new) =
+            once_ms(|| Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer"));
+        let (a1, a2) = deformer.debug_matrices();
+        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+        let step2_order = || Ordering::Amd.permutation(&a2);
+        let step1_order = || nested_dissection(&a1, &coords, 2);
+        let step2_alt = || nested_dissection(&a2, &coords, 1);
+        let step1_alt = || Ordering::BlockAmd { block: 2 }.permutation(&a1);
+        let alt = [
+            ("step2 ND", SymbolicCholesky::with_permutation(&a2, &step2_alt()).expect("square").nnz_l()),
+            ("step1 block AMD", SymbolicCholesky::with_permutation(&a1, &step1_alt()).expect("square").nnz_l()),
+        ];
+        let matrices: [(&str, &CscMatrix<f64>, &dyn Fn() -> Vec<usize>); 2] =
+            [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];
+        for (name, a, order) in matrices {
+            let mut row = Row::default();
+            let perm = ours(a, order, reps, &mut row);
+            faer(a, reps, &mut row);
+            // nalgebra-sparse's factorisation is simplicial and slow: only
+            // where it takes seconds, not minutes.
+            if with_nalgebra && row.nnz[0] < if quick { 6_000_000 } else { 12_000_000 } {
+                nalgebra(a, &perm, reps, &mut row);
+            }
+            let nal = |v: f64, present: bool| if present { format!("{v:.1}") } else { "-".to_string() };
+            let has_nal = row.nnz[2] > 0;
+            println!(
+                "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8.1e}",
+                label,
+                name,
+                row.n,
+                format!("{}/{}/{}", row.nnz[0], row.nnz[1], if has_nal { row.nnz[2].to_string() } else { "-".into() }),
+                format!("{:.1}/{:.1}", row.symbolic[0], row.symbolic[1]),
+                format!(
+                    "{:.1}/{:.1}{}/{}",
+                    row.numeric[0],
+                    row.numeric[1].min(row.refactor[1]),
+                    row.faer_numeric_variant,
+                    nal(row.numeric[2], has_nal)
+                ),
+                format!("{:.1}/{:.1}/{}", row.refactor[0], row.refactor[1], nal(row.refactor[2], has_nal)),
+                format!(
+                    "{:.2}/{:.2}{}/{}",
+                    row.solve[0],
+                    row.solve[1],
+                    row.faer_solve_variant,
+                    nal(row.solve[2], has_nal)
+                ),
+                row.residual
+            );
+            if label == "100k" {
+                let suffix = if name == "step2" { "" } else { "_step1" };
+                summary.push((format!("solve_ratio_faer_100k{suffix}"), row.solve[0] / row.solve[1]));
+                // Against faer's faster variant, refactor (warm) against
+                // refactor: both reuse their analysis and buffers.
+                summary.push((
+                    format!("factor_ratio_faer_100k{suffix}"),
+                    row.refactor[0] / row.numeric[1].min(row.refactor[1]),
+                ));
+                summary.push((format!("nnz_ratio_faer_100k{suffix}"), row.nnz[0] as f64 / row.nnz[1] as f64));
+            }
+        }
+        order_lines.push(format!(
+            "{label:>5}: nnz(L) with the other orderings: {} = {}, {} = {}",
+            alt[0].0, alt[0].1, alt[1].0, alt[1].1
+        ));
+        if !with_deformer {
+            continue;
+        }
+        let (drag, add, remove) = deformer_times(&mut deformer, reps);
+        deformer_lines.push(format!(
+            "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms, pin add {add:.1} ms, pin remove {remove:.1} ms"
+        ));
+        if label == "10k" {
+            summary.push(("drag_ms_10k".into(), drag));
+        }
+        if label == "100k" {
+            summary.push(("drag_ms_100k".into(), drag));
+            summary.push(("pin_change_ms_100k".into(), add.max(remove)));
+        }
+    }
+    for line in order_lines {
+        println!("{line}");
+    }
+    println!("deformer (6 vertex handles, pin change 6 <-> 7):");
+    for line in deformer_lines {
+        println!("{line}");
+    }
+    let order = [
+        "drag_ms_10k",
+        "drag_ms_100k",
+        "pin_change_ms_100k",
+        "solve_ratio_faer_100k",
+        "factor_ratio_faer_100k",
+        "nnz_ratio_faer_100k",
+    ];
+    let mut keys: Vec<&(String, f64)> = Vec::new();
+    for k in order {
+        keys.extend(summary.iter().filter(|(name, _)| name == k));
+    }
+    keys.extend(summary.iter().filter(|(name, _)| !order.contains(&name.as_str())));
+    let line: Vec<String> = keys.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
+    println!("summary: {}", line.join(" "));
+}
