@@ -249,7 +249,9 @@ mod tests {
         let key = |t: f64, n: usize| KeyFrame { time: t, targets: vec![DVec2::ZERO; n] };
         let h = vec![Handle::Vertex(0)];
         assert!(Animation::new(h.clone(), vec![]).is_err());
-        assert!(Animation::new(h.clone(), vec![key(1.0, 1), key(1.0, 1)]).unwrap_err().to_string().contains("not after"));
+        assert!(
+            Animation::new(h.clone(), vec![key(1.0, 1), key(1.0, 1)]).unwrap_err().to_string().contains("not after")
+        );
         assert!(Animation::new(h.clone(), vec![key(0.0, 2)]).unwrap_err().to_string().contains("2 targets"));
         assert!(Animation::new(h.clone(), vec![key(f64::NAN, 1)]).is_err());
         let mut nan = key(0.0, 1);
