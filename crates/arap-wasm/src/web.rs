@@ -24,6 +24,13 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .dyn_into::<web_sys::HtmlCanvasElement>()
         .map_err(|_| js_error(&format!("#{canvas_id} is not a <canvas>")))?;
 
+    // Create the WebGL2 context before eframe does, without multisampling:
+    // egui anti-aliases its shapes itself, and 4x MSAA makes every frame cost
+    // several times more on software renderers. eframe then gets this context.
+    let attributes = js_sys::Object::new();
+    js_sys::Reflect::set(&attributes, &JsValue::from_str("antialias"), &JsValue::FALSE)?;
+    let _ = canvas.get_context_with_context_options("webgl2", &attributes);
+
     let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
     install_state_hook(&state, canvas.clone())?;
 
