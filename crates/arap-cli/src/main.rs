@@ -231,8 +231,8 @@ impl LoadedMesh {
 
 fn deform(mesh_path: &Path, handles_path: &Path, output: &Path, weld: bool, verbose: bool) -> Result<(), Failure> {
     let start = Instant::now();
-    let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
     let mut mesh = LoadedMesh::load(mesh_path, weld)?;
+    let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
     let loaded = start.elapsed();
     let handle_list: Vec<Handle> = targets.iter().map(|t| t.handle).collect();
     let positions: Vec<DVec2> = targets.iter().map(|t| t.position).collect();
