@@ -163,6 +163,8 @@ pub struct App {
     jobs: Jobs,
     companions: Vec<InputFile>,
     frames: u64,
+    /// How many meshes have been opened (versions the published rest mesh).
+    loads: u64,
     /// Set on the frame that shows "Factorising..." before doing it.
     factorise_next_frame: bool,
     canvas: Rect,
@@ -198,6 +200,7 @@ impl App {
             jobs: Jobs::new(),
             companions: Vec::new(),
             frames: 0,
+            loads: 0,
             factorise_next_frame: false,
             canvas: Rect::NOTHING,
         };
@@ -221,6 +224,7 @@ impl App {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
         self.doc = Some(Document::new(model));
+        self.loads += 1;
         self.needs_fit = true;
         self.gesture = Gesture::Idle;
         self.error = None;
@@ -817,10 +821,13 @@ impl App {
         s.busy = self.jobs.running > 0 || self.factorise_next_frame;
         let Some(doc) = &self.doc else { return };
         s.vertices.clone_from(&doc.positions);
-        s.rest.clear();
-        s.rest.extend_from_slice(doc.rest());
-        s.triangles.clear();
-        s.triangles.extend_from_slice(doc.triangles());
+        if s.mesh_version != self.loads {
+            s.mesh_version = self.loads;
+            s.rest.clear();
+            s.rest.extend_from_slice(doc.rest());
+            s.triangles.clear();
+            s.triangles.extend_from_slice(doc.triangles());
+        }
         s.handles.clear();
         s.handles.extend(doc.pins.iter().map(|p| (p.handle, p.target)));
         s.screen_vertices.clear();

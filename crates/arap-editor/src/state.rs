@@ -32,6 +32,11 @@ pub struct Snapshot {
     pub frames: u64,
     /// Whether a load or factorisation is under way.
     pub busy: bool,
+    /// Changes whenever `rest` or `triangles` change (a new mesh), so that
+    /// their JSON, the bulk of the snapshot, is written once per mesh.
+    pub mesh_version: u64,
+    /// `(mesh_version, JSON of rest and triangles)` from the last call.
+    static_json: Option<(u64, String)>,
 }
 
 /// A [`Snapshot`] shared between the app and its host.
@@ -67,16 +72,25 @@ fn push_list<T>(out: &mut String, items: &[T], mut each: impl FnMut(&mut String,
 impl Snapshot {
     /// The JSON of `FORMATS.md`, with the screen positions shifted by
     /// `offset` (the canvas's position on the page).
-    pub fn to_json(&self, offset: [f64; 2]) -> String {
-        let mut out = String::with_capacity(64 + 100 * self.vertices.len());
+    ///
+    /// Takes `&mut self` to cache the JSON of the rest mesh between calls.
+    pub fn to_json(&mut self, offset: [f64; 2]) -> String {
+        let version = self.mesh_version;
+        if self.static_json.as_ref().is_none_or(|(v, _)| *v != version) {
+            let mut part = String::with_capacity(64 + 60 * (self.rest.len() + self.triangles.len()));
+            part.push_str(",\"rest\":");
+            push_list(&mut part, &self.rest, |o, p| push_point(o, *p));
+            part.push_str(",\"triangles\":");
+            push_list(&mut part, &self.triangles, |o, t| {
+                let _ = write!(o, "[{},{},{}]", t[0], t[1], t[2]);
+            });
+            self.static_json = Some((version, part));
+        }
+        let static_part = self.static_json.as_ref().map_or("", |(_, json)| json.as_str());
+        let mut out = String::with_capacity(64 + 100 * self.vertices.len() + static_part.len());
         out.push_str("{\"vertices\":");
         push_list(&mut out, &self.vertices, |o, p| push_point(o, *p));
-        out.push_str(",\"rest\":");
-        push_list(&mut out, &self.rest, |o, p| push_point(o, *p));
-        out.push_str(",\"triangles\":");
-        push_list(&mut out, &self.triangles, |o, t| {
-            let _ = write!(o, "[{},{},{}]", t[0], t[1], t[2]);
-        });
+        out.push_str(static_part);
         out.push_str(",\"handles\":");
         push_list(&mut out, &self.handles, |o, (handle, target)| {
             match handle {
@@ -94,8 +108,16 @@ impl Snapshot {
             o.push('}');
         });
         out.push_str(",\"screen_vertices\":");
+        // Screen positions are f32: print them as such (shortest form that
+        // reads back as the same f32, a tenth of a micro-pixel at 1000 px).
+        let (dx, dy) = (offset[0] as f32, offset[1] as f32);
         push_list(&mut out, &self.screen_vertices, |o, s| {
-            push_point(o, DVec2::new(f64::from(s[0]) + offset[0], f64::from(s[1]) + offset[1]));
+            let (x, y) = (s[0] + dx, s[1] + dy);
+            if x.is_finite() && y.is_finite() {
+                let _ = write!(o, "[{x:?},{y:?}]");
+            } else {
+                o.push_str("[null,null]");
+            }
         });
         out.push_str(",\"solve_ms\":");
         match self.solve_ms {
@@ -137,7 +159,10 @@ mod tests {
             frame_ms: None,
             frames: 3,
             busy: false,
+            mesh_version: 1,
+            static_json: None,
         };
+        let mut s = s;
         let v: serde_json::Value = serde_json::from_str(&s.to_json([1.0, 2.0])).unwrap();
         assert_eq!(v["vertices"][0][0], 0.1);
         assert_eq!(v["handles"][0]["vertex"], 3);
@@ -145,6 +170,13 @@ mod tests {
         assert_eq!(v["handles"][1]["position"][0], -1.0);
         assert_eq!(v["screen_vertices"][0][1], 22.0);
         assert_eq!(v["error"], "bad \"file\"");
+        assert_eq!(v["rest"][0][0], 0.0);
+        assert_eq!(v["triangles"][0][2], 2);
+        // A new mesh replaces the cached part.
+        s.rest = vec![DVec2::new(5.0, 6.0)];
+        s.mesh_version = 2;
+        let v: serde_json::Value = serde_json::from_str(&s.to_json([0.0; 2])).unwrap();
+        assert_eq!(v["rest"][0][1], 6.0);
         let empty: serde_json::Value = serde_json::from_str(&Snapshot::default().to_json([0.0; 2])).unwrap();
         assert!(empty["error"].is_null());
     }

@@ -59,7 +59,7 @@ fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -
         let rect = canvas.get_bounding_client_rect();
         let (sx, sy) =
             web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
-        let snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         snapshot.to_json([rect.left() + sx, rect.top() + sy])
     });
     js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapState"), hook.as_ref())?;
