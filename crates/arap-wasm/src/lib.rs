@@ -7,11 +7,28 @@
 //! editor's [`arap_editor::Platform`] with browser APIs: `<input type=file>`
 //! to open files, reading dropped files, and downloads.
 //!
+//! It also holds the solver's JavaScript API (`solver.rs`): the `Deformer`
+//! class and `meshPicture`, for any page or Node script. `cargo xtask pkg`
+//! builds that alone (without the `editor` feature) as an npm package.
+//!
 //! Built by `cargo xtask dist` (`cargo build --target wasm32-unknown-unknown`
 //! plus wasm-bindgen); on other targets this crate is empty.
 
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(target_arch = "wasm32", feature = "editor"))]
 mod web;
 
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(target_arch = "wasm32", feature = "editor"))]
 pub use web::start;
+
+#[cfg(target_arch = "wasm32")]
+mod solver;
+
+#[cfg(target_arch = "wasm32")]
+pub use solver::{Deformer, PictureMesh, memory_bytes, mesh_picture};
+
+/// Turns a Rust panic (a bug: no input should cause one) into a readable
+/// console message instead of an opaque `unreachable` trap.
+#[cfg(target_arch = "wasm32")]
+pub(crate) fn install_panic_hook() {
+    console_error_panic_hook::set_once();
+}

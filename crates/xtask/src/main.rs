@@ -5,8 +5,11 @@
 //!   `arap-wasm`, its wasm-bindgen glue made in-process, and `web/`);
 //! - `serve [--port P] [--debug]`: `dist`, then serves `dist/` on
 //!   `127.0.0.1:P` (default 8080; 0 picks a free port);
+//! - `pkg`: builds the solver's JavaScript module (`arap-wasm` without the
+//!   editor) into `pkg/` as an npm package for browsers and Node;
 //! - `test [--no-browser] [--no-native]`: every check of the project, in
-//!   order, stopping at the first failure.
+//!   order, stopping at the first failure (the Node tests of the JavaScript
+//!   package always run; the browser and Xvfb tests can be skipped).
 //!
 //! Nothing here downloads anything: wasm-bindgen is a library dependency
 //! pinned to the exact `wasm-bindgen` version in `Cargo.lock`.
@@ -22,6 +25,7 @@ type Result<T = ()> = std::result::Result<T, String>;
 const USAGE: &str = "usage: cargo xtask <command>
   dist [--debug]                     build the web editor into dist/
   serve [--port P] [--debug]         dist, then serve dist/ on 127.0.0.1:P (default 8080)
+  pkg                                build the solver's JavaScript package into pkg/
   test [--no-browser] [--no-native]  fmt, clippy (native + wasm32), tests, docs, builds, browser and Xvfb tests";
 
 fn main() {
@@ -37,6 +41,7 @@ fn run(args: &[String]) -> Result {
     let flag = |name: &str| rest.iter().any(|a| a == name);
     let known: &[&str] = match command.as_str() {
         "dist" => &["--debug"],
+        "pkg" => &[],
         "serve" => &["--debug", "--port"],
         "test" => &["--no-browser", "--no-native"],
         "help" | "--help" | "-h" => {
@@ -57,6 +62,7 @@ fn run(args: &[String]) -> Result {
     let ws = Workspace::locate()?;
     match command.as_str() {
         "dist" => ws.dist(flag("--debug")).map(|_| ()),
+        "pkg" => ws.pkg().map(|_| ()),
         "serve" => {
             let port = match rest.iter().position(|a| a == "--port") {
                 Some(i) => rest
@@ -146,6 +152,53 @@ impl Workspace {
         Ok(dist)
     }
 
+    /// Builds the solver's JavaScript package into `pkg/` and returns that
+    /// directory: the wasm-bindgen ES module and TypeScript declarations, a
+    /// `node.js` entry that loads the wasm from disk, `package.json` and a README.
+    fn pkg(&self) -> Result<PathBuf> {
+        let mut build = self.cargo();
+        build.args([
+            "build",
+            "-p",
+            "arap-wasm",
+            "--lib",
+            "--target",
+            "wasm32-unknown-unknown",
+            "--release",
+            "--no-default-features",
+        ]);
+        run_command(&mut build)?;
+        let wasm = self.target.join("wasm32-unknown-unknown/release/arap_wasm.wasm");
+        let pkg = self.root.join("pkg");
+        if pkg.exists() {
+            std::fs::remove_dir_all(&pkg).map_err(|e| format!("cannot clear {}: {e}", pkg.display()))?;
+        }
+        std::fs::create_dir_all(&pkg).map_err(|e| format!("cannot create {}: {e}", pkg.display()))?;
+        wasm_bindgen_cli_support::Bindgen::new()
+            .input_path(&wasm)
+            .web(true)
+            .map_err(|e| format!("wasm-bindgen: {e:#}"))?
+            .omit_default_module_path(false)
+            .typescript(true)
+            .generate(&pkg)
+            .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))?;
+        let write = |name: &str, text: &str| {
+            let path = pkg.join(name);
+            std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        };
+        write("node.js", PKG_NODE_ENTRY)?;
+        write(
+            "node.d.ts",
+            "export * from './arap_wasm.js';
+",
+        )?;
+        write("package.json", &PKG_JSON.replace("VERSION", env!("CARGO_PKG_VERSION")))?;
+        write("README.md", PKG_README)?;
+        let size = std::fs::metadata(pkg.join("arap_wasm_bg.wasm")).map(|m| m.len()).unwrap_or(0);
+        println!("pkg: {} (wasm: {:.2} MB)", pkg.display(), size as f64 / 1e6);
+        Ok(pkg)
+    }
+
     fn test(&self, browser: bool, native: bool) -> Result {
         let total = Instant::now();
         let step = |name: &str, f: &mut dyn FnMut() -> Result| -> Result {
@@ -199,6 +252,15 @@ impl Workspace {
             Ok(())
         })?;
         let release = self.target.join("release");
+        step("JavaScript package tests (Node)", &mut || {
+            let pkg = self.pkg()?;
+            let mut c = Command::new("node");
+            c.current_dir(&self.root)
+                .args(["--test", "--test-reporter=spec", "tests/js/"])
+                .env("ARAP_PKG", &pkg)
+                .env("ARAP_BIN", release.join("arap"));
+            run_command(&mut c)
+        })?;
         if browser {
             step("browser tests", &mut || {
                 let dir = self.root.join("tests/browser");
@@ -224,6 +286,76 @@ impl Workspace {
         Ok(())
     }
 }
+
+/// Node entry of the package: instantiates the wasm from the file beside it,
+/// so `import { Deformer } from 'arap'` works without `init()`.
+const PKG_NODE_ENTRY: &str = "// Node entry: loads the wasm from disk, then re-exports the API.
+import { readFileSync } from 'node:fs';
+import init from './arap_wasm.js';
+
+await init({ module_or_path: readFileSync(new URL('./arap_wasm_bg.wasm', import.meta.url)) });
+
+export * from './arap_wasm.js';
+";
+
+const PKG_JSON: &str = r#"{
+  "name": "arap",
+  "version": "VERSION",
+  "description": "As-rigid-as-possible 2D shape deformation (Igarashi et al.), compiled from Rust to WebAssembly",
+  "license": "MIT OR Apache-2.0",
+  "type": "module",
+  "main": "./node.js",
+  "types": "./arap_wasm.d.ts",
+  "exports": {
+    ".": {
+      "node": { "types": "./node.d.ts", "default": "./node.js" },
+      "types": "./arap_wasm.d.ts",
+      "default": "./arap_wasm.js"
+    }
+  },
+  "files": ["arap_wasm.js", "arap_wasm.d.ts", "arap_wasm_bg.wasm", "arap_wasm_bg.wasm.d.ts", "node.js", "node.d.ts", "README.md"],
+  "engines": { "node": ">=20" }
+}
+"#;
+
+const PKG_README: &str = r#"# arap
+
+As-rigid-as-possible deformation of 2D triangle meshes (Igarashi, Moscovich &
+Hughes 2005, in the two-step form of Igarashi & Igarashi 2009), compiled from
+Rust to WebAssembly. Pin points of a mesh, move them, and the mesh follows
+while every part keeps its shape.
+
+## In a browser (ES module)
+
+```js
+import init, { Deformer } from './arap_wasm.js';
+await init(); // fetches arap_wasm_bg.wasm next to the script
+
+const positions = new Float64Array([0, 0, 1, 0, 1, 1, 0, 1]); // x, y per vertex
+const triangles = new Uint32Array([0, 1, 2, 0, 2, 3]);
+const deformer = new Deformer(positions, triangles);
+deformer.setHandles(new Uint32Array([0, 2]));                  // pin vertices 0 and 2
+const out = new Float64Array(2 * deformer.vertexCount);
+deformer.solveInto(new Float64Array([0, 0, 1.5, 1.2]), out);   // one x, y per handle, every frame
+deformer.free();
+```
+
+## In Node 20
+
+```js
+import { Deformer } from 'arap'; // the node entry loads the wasm itself
+const d = Deformer.fromObj(objText);
+d.setHandlesJson(handlesJson);   // {"handles": [{"vertex": 3, "position": [1, 2]}, ...]}
+const out = d.solve(d.currentTargets());
+```
+
+Also: `setPointHandles(triangles, bary)` for pins inside triangles,
+`locate(x, y)` to find the triangle under a point, `meshPicture(pngBytes,
+density)` to mesh a picture's opaque region (positions, triangles and
+texture coordinates), `memoryBytes()`. Every failure (a bad mesh, a missing
+vertex, NaN targets, a freed object) throws an `Error` with a readable
+message. Types are in `arap_wasm.d.ts`.
+"#;
 
 fn run_command(c: &mut Command) -> Result {
     let shown = format!(

@@ -1,0 +1,288 @@
+//! The JavaScript API of the solver: `Deformer` and friends, for any web page
+//! or Node script (see `shared/FORMATS.md` and the package README written by
+//! `cargo xtask pkg`).
+//!
+//! Every failure is a thrown JavaScript `Error` whose message is the Rust
+//! error's text; no input makes Rust panic. Positions are interleaved
+//! `x0, y0, x1, y1, ...` in `Float64Array`s; triangles `a, b, c, ...` in a
+//! `Uint32Array`.
+
+use arap::io::handles::parse_handles;
+use arap::io::obj::read_obj;
+use arap::{DVec2, DeformOptions, Handle, Mesh};
+use wasm_bindgen::prelude::*;
+
+/// A thrown `Error` with the message of any Rust error.
+fn to_js(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// Interleaved coordinates to points.
+fn points(values: &[f64], what: &str) -> Result<Vec<DVec2>, JsError> {
+    if !values.len().is_multiple_of(2) {
+        return Err(JsError::new(&format!("{what} must hold x, y pairs, but has odd length {}", values.len())));
+    }
+    Ok(values.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect())
+}
+
+fn write_points(points: &[DVec2], out: &mut [f64]) {
+    for (o, p) in out.chunks_exact_mut(2).zip(points) {
+        o[0] = p.x;
+        o[1] = p.y;
+    }
+}
+
+/// An as-rigid-as-possible deformer for one mesh.
+///
+/// ```js
+/// const d = new Deformer(positions, triangles);   // Float64Array, Uint32Array
+/// d.setHandles(new Uint32Array([0, 17]));        // pins on vertices 0 and 17
+/// const out = d.solve(new Float64Array([0, 0, 3, 2])); // one x, y per handle
+/// d.free();
+/// ```
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct Deformer {
+    inner: arap::Deformer,
+    /// The targets given by `setHandlesJson`, or the handles' rest positions.
+    targets: Vec<DVec2>,
+    scratch: Vec<DVec2>,
+}
+
+#[wasm_bindgen]
+impl Deformer {
+    /// Builds a deformer from interleaved vertex positions and triangle
+    /// indices (0-based). Precomputes everything that depends on the mesh.
+    ///
+    /// # Errors
+    /// An `Error` for a bad mesh: odd or empty arrays, NaN or infinite
+    /// coordinates, out-of-range indices, degenerate or duplicate triangles,
+    /// non-manifold edges, more than the size limits.
+    #[wasm_bindgen(constructor)]
+    pub fn new(positions: &[f64], triangles: &[u32]) -> Result<Deformer, JsError> {
+        crate::install_panic_hook();
+        let positions = points(positions, "positions")?;
+        if !triangles.len().is_multiple_of(3) {
+            return Err(JsError::new(&format!(
+                "triangles must hold a, b, c triples, but its length {} is not a multiple of 3",
+                triangles.len()
+            )));
+        }
+        let triangles: Vec<[u32; 3]> = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let mesh = Mesh::new(positions, triangles).map_err(to_js)?;
+        Self::from_mesh(mesh)
+    }
+
+    /// Builds a deformer from the text of an OBJ file (vertices in file order).
+    ///
+    /// # Errors
+    /// An `Error` naming the line or the problem.
+    #[wasm_bindgen(js_name = fromObj)]
+    pub fn from_obj(text: &str) -> Result<Deformer, JsError> {
+        crate::install_panic_hook();
+        Self::from_mesh(read_obj(text.as_bytes()).map_err(to_js)?.mesh)
+    }
+
+    fn from_mesh(mesh: Mesh) -> Result<Deformer, JsError> {
+        let inner = arap::Deformer::new(mesh, DeformOptions::default()).map_err(to_js)?;
+        Ok(Deformer { inner, targets: Vec::new(), scratch: Vec::new() })
+    }
+
+    /// Number of vertices.
+    #[wasm_bindgen(getter, js_name = vertexCount)]
+    pub fn vertex_count(&self) -> usize {
+        self.inner.mesh().vertex_count()
+    }
+
+    /// Number of triangles.
+    #[wasm_bindgen(getter, js_name = triangleCount)]
+    pub fn triangle_count(&self) -> usize {
+        self.inner.mesh().triangle_count()
+    }
+
+    /// Number of handles set.
+    #[wasm_bindgen(getter, js_name = handleCount)]
+    pub fn handle_count(&self) -> usize {
+        self.inner.handles().len()
+    }
+
+    /// The rest positions, interleaved.
+    #[wasm_bindgen(js_name = restPositions)]
+    pub fn rest_positions(&self) -> Vec<f64> {
+        self.inner.mesh().positions().iter().flat_map(|p| [p.x, p.y]).collect()
+    }
+
+    /// The triangles (counter-clockwise), flattened.
+    pub fn triangles(&self) -> Vec<u32> {
+        self.inner.mesh().triangles().iter().flatten().copied().collect()
+    }
+
+    /// Pins the given vertices (in this order; one target each in `solve`).
+    ///
+    /// # Errors
+    /// An `Error` for a vertex that does not exist.
+    #[wasm_bindgen(js_name = setHandles)]
+    pub fn set_handles(&mut self, vertices: &[u32]) -> Result<(), JsError> {
+        let handles: Vec<Handle> = vertices.iter().map(|&v| Handle::Vertex(v)).collect();
+        self.set(&handles)
+    }
+
+    /// Pins points inside triangles: `triangles[i]` with weights
+    /// `bary[3i..3i+3]` (non-negative, summing to 1).
+    ///
+    /// # Errors
+    /// An `Error` for mismatched lengths, a missing triangle or bad weights.
+    #[wasm_bindgen(js_name = setPointHandles)]
+    pub fn set_point_handles(&mut self, triangles: &[u32], bary: &[f64]) -> Result<(), JsError> {
+        if bary.len() != 3 * triangles.len() {
+            return Err(JsError::new(&format!(
+                "bary must hold 3 weights per triangle: {} weights for {} triangles",
+                bary.len(),
+                triangles.len()
+            )));
+        }
+        let handles: Vec<Handle> = triangles
+            .iter()
+            .zip(bary.chunks_exact(3))
+            .map(|(&triangle, b)| Handle::Point { triangle, bary: [b[0], b[1], b[2]] })
+            .collect();
+        self.set(&handles)
+    }
+
+    /// Sets handles from a handles file (`{"handles": [...]}`); its
+    /// positions become the current targets (see `currentTargets`).
+    ///
+    /// # Errors
+    /// An `Error` for invalid JSON or handles that do not fit the mesh.
+    #[wasm_bindgen(js_name = setHandlesJson)]
+    pub fn set_handles_json(&mut self, json: &str) -> Result<(), JsError> {
+        let parsed = parse_handles(json).map_err(to_js)?;
+        let handles: Vec<Handle> = parsed.iter().map(|t| t.handle).collect();
+        self.set(&handles)?;
+        self.targets = parsed.iter().map(|t| t.position).collect();
+        Ok(())
+    }
+
+    fn set(&mut self, handles: &[Handle]) -> Result<(), JsError> {
+        self.inner.set_handles(handles).map_err(to_js)?;
+        let mesh = self.inner.mesh();
+        self.targets = handles.iter().map(|h| h.position(mesh, mesh.positions()).unwrap_or(DVec2::ZERO)).collect();
+        Ok(())
+    }
+
+    /// The current targets, interleaved: the last `setHandlesJson` positions,
+    /// or the handles' rest positions after `setHandles`.
+    #[wasm_bindgen(js_name = currentTargets)]
+    pub fn current_targets(&self) -> Vec<f64> {
+        self.targets.iter().flat_map(|p| [p.x, p.y]).collect()
+    }
+
+    /// Deformed positions (interleaved, one x, y per vertex) for one target
+    /// x, y per handle, in handle order.
+    ///
+    /// # Errors
+    /// An `Error` for the wrong number of targets or non-finite ones.
+    pub fn solve(&mut self, targets: &[f64]) -> Result<Vec<f64>, JsError> {
+        let mut out = vec![0.0; 2 * self.vertex_count()];
+        self.solve_into(targets, &mut out)?;
+        Ok(out)
+    }
+
+    /// Like `solve`, into `out` (length `2 * vertexCount`), reusing the
+    /// solver's buffers so that a frame allocates nothing.
+    ///
+    /// # Errors
+    /// An `Error` for a wrong `out` length, or as `solve`.
+    #[wasm_bindgen(js_name = solveInto)]
+    pub fn solve_into(&mut self, targets: &[f64], out: &mut [f64]) -> Result<(), JsError> {
+        if out.len() != 2 * self.vertex_count() {
+            return Err(JsError::new(&format!(
+                "out must have length 2 * vertexCount = {}, not {}",
+                2 * self.vertex_count(),
+                out.len()
+            )));
+        }
+        let targets = points(targets, "targets")?;
+        self.inner.solve_into(&targets, &mut self.scratch).map_err(to_js)?;
+        write_points(&self.scratch, out);
+        Ok(())
+    }
+
+    /// The triangle containing the rest-mesh point (x, y) and its barycentric
+    /// weights, as `[triangle, b0, b1, b2]`, or `undefined` outside the mesh.
+    pub fn locate(&self, x: f64, y: f64) -> Option<Vec<f64>> {
+        let (t, b) = self.inner.mesh().locate(DVec2::new(x, y))?;
+        Some(vec![f64::from(t), b[0], b[1], b[2]])
+    }
+}
+
+/// A triangle mesh of a picture's opaque region: what `meshPicture` returns.
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct PictureMesh {
+    positions: Vec<f64>,
+    triangles: Vec<u32>,
+    texcoords: Vec<f64>,
+    width: u32,
+    height: u32,
+}
+
+#[wasm_bindgen]
+impl PictureMesh {
+    /// Vertex positions, interleaved, in pixel units with y up from the
+    /// picture's bottom-left corner.
+    #[wasm_bindgen(getter)]
+    pub fn positions(&self) -> Vec<f64> {
+        self.positions.clone()
+    }
+    /// Triangles, flattened.
+    #[wasm_bindgen(getter)]
+    pub fn triangles(&self) -> Vec<u32> {
+        self.triangles.clone()
+    }
+    /// Texture coordinates per vertex, interleaved (u right, v up, in [0, 1]).
+    #[wasm_bindgen(getter)]
+    pub fn texcoords(&self) -> Vec<f64> {
+        self.texcoords.clone()
+    }
+    /// The picture's width in pixels.
+    #[wasm_bindgen(getter)]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    /// The picture's height in pixels.
+    #[wasm_bindgen(getter)]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+}
+
+/// Meshes the opaque region (alpha > 0.5) of a picture file's bytes (PNG),
+/// with about `density` triangle edges across its longer side.
+///
+/// # Errors
+/// An `Error` for a file that is not a readable picture, a fully transparent
+/// picture, or one above the size limit.
+#[wasm_bindgen(js_name = meshPicture)]
+pub fn mesh_picture(bytes: &[u8], density: Option<u32>) -> Result<PictureMesh, JsError> {
+    crate::install_panic_hook();
+    let mut options = arap::picture::PictureMeshOptions::default();
+    if let Some(density) = density {
+        options.density = density;
+    }
+    let meshed = arap::picture::mesh_from_png_bytes(bytes, &options).map_err(to_js)?;
+    Ok(PictureMesh {
+        positions: meshed.mesh.positions().iter().flat_map(|p| [p.x, p.y]).collect(),
+        triangles: meshed.mesh.triangles().iter().flatten().copied().collect(),
+        texcoords: meshed.texcoords.iter().flat_map(|p| [p.x, p.y]).collect(),
+        width: meshed.width,
+        height: meshed.height,
+    })
+}
+
+/// Size of the module's linear memory in bytes (it only ever grows): lets a
+/// page or a test check that a solve loop allocates nothing.
+#[wasm_bindgen(js_name = memoryBytes)]
+pub fn memory_bytes() -> usize {
+    core::arch::wasm32::memory_size(0) * 65536
+}
