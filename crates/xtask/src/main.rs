@@ -148,6 +148,14 @@ impl Workspace {
         }
         let bg = dist.join("arap_wasm_bg.wasm");
         let size = std::fs::metadata(&bg).map(|m| m.len()).unwrap_or(0);
+
+        // The integration example: web/examples/, the JavaScript package and a picture.
+        let examples = dist.join("examples");
+        copy_files(&self.root.join("web/examples"), &examples)?;
+        let picture = self.root.join("assets/character.png");
+        std::fs::copy(&picture, examples.join("character.png")).map_err(|e| format!("{}: {e}", picture.display()))?;
+        let pkg = self.pkg()?;
+        copy_files(&pkg, &dist.join("pkg"))?;
         println!("dist: {} ({} wasm: {:.2} MB)", dist.display(), profile, size as f64 / 1e6);
         Ok(dist)
     }
@@ -253,7 +261,8 @@ impl Workspace {
         })?;
         let release = self.target.join("release");
         step("JavaScript package tests (Node)", &mut || {
-            let pkg = self.pkg()?;
+            // `dist` has just built the package into pkg/.
+            let pkg = self.root.join("pkg");
             let mut c = Command::new("node");
             c.current_dir(&self.root)
                 .args(["--test", "--test-reporter=spec", "tests/js/"])
@@ -356,6 +365,19 @@ texture coordinates), `memoryBytes()`. Every failure (a bad mesh, a missing
 vertex, NaN targets, a freed object) throws an `Error` with a readable
 message. Types are in `arap_wasm.d.ts`.
 "#;
+
+/// Copies the files (not folders) of `from` into `to`, creating it.
+fn copy_files(from: &Path, to: &Path) -> Result {
+    std::fs::create_dir_all(to).map_err(|e| format!("cannot create {}: {e}", to.display()))?;
+    for entry in std::fs::read_dir(from).map_err(|e| format!("{}: {e}", from.display()))? {
+        let entry = entry.map_err(|e| e.to_string())?;
+        if entry.file_type().map_err(|e| e.to_string())?.is_file() {
+            let target = to.join(entry.file_name());
+            std::fs::copy(entry.path(), &target).map_err(|e| format!("copy to {}: {e}", target.display()))?;
+        }
+    }
+    Ok(())
+}
 
 fn run_command(c: &mut Command) -> Result {
     let shown = format!(
