@@ -36,18 +36,24 @@ use nalgebra::DMatrix;
 use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
-/// Median wall time of `reps` runs of `f`, in milliseconds.
+/// Median wall time of up to `reps` runs of `f`, in milliseconds; stops
+/// early once the runs have taken more than [`BUDGET_MS`] (at least one run).
 fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
-    let mut times: Vec<f64> = (0..reps.max(1))
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
+    let mut times = Vec::new();
+    let mut total = 0.0;
+    while times.len() < reps.max(1) && (times.is_empty() || total < BUDGET_MS) {
+        let t = Instant::now();
+        f();
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        total += ms;
+        times.push(ms);
+    }
     times.sort_by(f64::total_cmp);
     times[times.len() / 2]
 }
+
+/// Time budget of one repeated measurement.
+const BUDGET_MS: f64 = 1000.0;
 
 fn once_ms<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = Instant::now();
@@ -59,6 +65,9 @@ fn once_ms<T>(f: impl FnOnce() -> T) -> (T, f64) {
 fn rhs(n: usize, nrhs: usize) -> Vec<f64> {
     (0..n * nrhs).map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0).collect()
 }
+
+/// Computes a fill-reducing permutation.
+type OrderFn<'a> = dyn Fn() -> Vec<usize> + 'a;
 
 /// One matrix's measurements.
 #[derive(Debug, Default, Clone)]
@@ -74,7 +83,7 @@ struct Row {
     residual: f64,
 }
 
-fn ours(a: &CscMatrix<f64>, order: &dyn Fn() -> Vec<usize>, reps: usize, row: &mut Row) -> Vec<usize> {
+fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> Vec<usize> {
     let ((symbolic, perm), t_sym) = once_ms(|| {
         let perm = order();
         let s = SymbolicCholesky::with_permutation(a, &perm).expect("square");
@@ -237,7 +246,8 @@ fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64) {
     black_box(&out);
     let mut add = Vec::new();
     let mut remove = Vec::new();
-    for _ in 0..reps.min(5) {
+    let start = Instant::now();
+    while add.len() < reps.min(5) && (add.is_empty() || start.elapsed().as_secs_f64() * 1e3 < 2.0 * BUDGET_MS) {
         add.push(once_ms(|| deformer.set_handles(&seven).expect("handles")).1);
         remove.push(once_ms(|| deformer.set_handles(&six).expect("handles")).1);
     }
@@ -301,7 +311,7 @@ fn main() {
             ("step2 ND", SymbolicCholesky::with_permutation(&a2, &step2_alt()).expect("square").nnz_l()),
             ("step1 block AMD", SymbolicCholesky::with_permutation(&a1, &step1_alt()).expect("square").nnz_l()),
         ];
-        let matrices: [(&str, &CscMatrix<f64>, &dyn Fn() -> Vec<usize>); 2] =
+        let matrices: [(&str, &CscMatrix<f64>, &OrderFn<'_>); 2] =
             [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];
         for (name, a, order) in matrices {
             let mut row = Row::default();

@@ -5,13 +5,18 @@
 //! three stages that can be reused independently:
 //!
 //! 1. [`SymbolicCholesky::new`]: a fill-reducing [`Ordering`] (approximate
-//!    minimum degree by default), the elimination tree and the exact
-//!    pattern of `L`. Depends on the sparsity pattern only.
+//!    minimum degree by default, or [`Ordering::BlockAmd`] for matrices made
+//!    of small dense blocks), the elimination tree, the exact pattern of `L`
+//!    and its supernodes. Depends on the sparsity pattern only.
+//!    [`SymbolicCholesky::with_permutation`] takes an ordering computed
+//!    elsewhere, such as the geometric [`nested_dissection`] of a mesh.
 //! 2. [`CholeskyFactor::new`] / [`CholeskyFactor::refactor`]: the numeric
-//!    values of `L` with `P A Pᵀ = L Lᵀ` (a simplicial up-looking
-//!    factorisation), reusing all buffers on refactorisation.
+//!    values of `L` with `P A Pᵀ = L Lᵀ`, reusing all buffers on
+//!    refactorisation. [`FactorKind`] selects a simplicial up-looking
+//!    factorisation or a supernodal left-looking one with dense panels
+//!    (what [`FactorKind::Auto`] picks for mesh matrices).
 //! 3. [`CholeskyFactor::solve_in_place`]: forward and backward substitution
-//!    for any number of right-hand sides in one pass over `L`, without
+//!    for any number of right-hand sides in one pass over `L` each, without
 //!    allocating once the caller's scratch buffer has grown.
 //!
 //! # Conventions
@@ -67,6 +72,6 @@ mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;
-pub use numeric::{CholeskyFactor, FactorKind};
+pub use numeric::{AUTO_SUPERNODE_WIDTH, CholeskyFactor, FactorKind};
 pub use ordering::Ordering;
 pub use symbolic::SymbolicCholesky;

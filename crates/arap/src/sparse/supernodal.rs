@@ -190,11 +190,13 @@ pub(super) struct SuperWork {
     link: Vec<usize>,
     /// Next unprocessed position in each supernode's row pattern.
     pos: Vec<usize>,
+    /// Packed rows of a descendant for the update kernel.
+    pack: Vec<f64>,
 }
 
 impl SuperWork {
     pub(super) fn new(n: usize, ns: usize) -> Self {
-        Self { map: vec![0; n], head: vec![NONE; ns], link: vec![NONE; ns], pos: vec![0; ns] }
+        Self { map: vec![0; n], head: vec![NONE; ns], link: vec![NONE; ns], pos: vec![0; ns], pack: Vec::new() }
     }
 }
 
@@ -208,7 +210,7 @@ pub(super) fn factorize(
     perm: &[usize],
 ) -> Result<(), CholeskyError> {
     let ns = sn.len();
-    let SuperWork { map, head, link, pos } = work;
+    let SuperWork { map, head, link, pos, pack } = work;
     head.fill(NONE);
     for s in 0..ns {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
@@ -232,7 +234,7 @@ pub(super) fn factorize(
             #[allow(clippy::cast_possible_truncation)]
             let p1 = p0 + drows[p0..].partition_point(|&r| (r as usize) < l);
             let dpanel = &done[sn.valptr[d]..sn.valptr[d] + md * kd];
-            update(dpanel, md, kd, p0, p1, drows, map, f, m, panel);
+            update(dpanel, md, kd, p0, p1, drows, map, f, m, panel, pack);
             pos[d] = p1;
             if p1 < md {
                 let t = sn.of_col[drows[p1] as usize] as usize;
@@ -256,6 +258,10 @@ pub(super) fn factorize(
 /// Subtract `L_d[p0.., :] · L_d[p0..p1, :]ᵀ` (lower part) from the target
 /// panel: row `drows[p0 + i]`, column `drows[p0 + j] - f` of the target is at
 /// `map[row] + col * m`.
+///
+/// The rows `p0..` of `L_d` are first packed in tiles of 4 rows, `p` major
+/// (`pack[(t * kd + p) * 4 + ii] = L_d[p0 + 4 t + ii, p]`, zero padded), so
+/// that the 4 x 4 register tiles of the product read two contiguous streams.
 #[allow(clippy::too_many_arguments)]
 fn update(
     dpanel: &[f64],
@@ -268,102 +274,171 @@ fn update(
     f: usize,
     m: usize,
     target: &mut [f64],
+    pack: &mut Vec<f64>,
 ) {
     let r = md - p0; // rows of the product
     let c = p1 - p0; // columns of the product
-    // Target offsets of the product's rows and columns.
     let row_at = |i: usize| map[drows[p0 + i] as usize];
     let col_at = |j: usize| (drows[p0 + j] as usize - f) * m;
-    let a = |i: usize, p: usize| dpanel[p0 + i + p * md];
-    let mut j = 0;
-    while j < c {
-        let jw = (c - j).min(4);
-        // Rows from j (the lower part starts at the diagonal).
-        let mut i = j;
+    if c <= 4 {
+        // One column tile: every row of L_d is used once, packing would
+        // only copy. Read the columns in place.
+        let cols: [usize; 4] = std::array::from_fn(|jj| if jj < c { col_at(jj) } else { 0 });
+        let mut i = 0;
         while i < r {
             let iw = (r - i).min(4);
-            if iw == 4 && jw == 4 {
-                let mut acc = [[0.0f64; 4]; 4];
+            let mut acc = [[0.0f64; 4]; 4];
+            if iw == 4 && c == 4 {
                 for p in 0..kd {
                     let col = &dpanel[p0 + p * md..p0 + p * md + r];
                     let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
-                    let bv = [col[j], col[j + 1], col[j + 2], col[j + 3]];
+                    let bv = [col[0], col[1], col[2], col[3]];
                     for (jj, accj) in acc.iter_mut().enumerate() {
                         for ii in 0..4 {
                             accj[ii] += av[ii] * bv[jj];
                         }
                     }
                 }
-                for (jj, accj) in acc.iter().enumerate() {
-                    let cj = col_at(j + jj);
-                    for ii in 0..4 {
-                        if i + ii >= j + jj {
-                            target[row_at(i + ii) + cj] -= accj[ii];
+            } else {
+                for p in 0..kd {
+                    let col = &dpanel[p0 + p * md..p0 + p * md + r];
+                    for (jj, accj) in acc.iter_mut().enumerate().take(c) {
+                        for ii in 0..iw {
+                            accj[ii] += col[i + ii] * col[jj];
                         }
                     }
                 }
-            } else {
-                for jj in 0..jw {
-                    let cj = col_at(j + jj);
-                    for ii in 0..iw {
-                        if i + ii < j + jj {
-                            continue;
-                        }
-                        let mut acc = 0.0;
-                        for p in 0..kd {
-                            acc += a(i + ii, p) * a(j + jj, p);
-                        }
-                        target[row_at(i + ii) + cj] -= acc;
+            }
+            for (jj, accj) in acc.iter().enumerate().take(c) {
+                for (ii, &v) in accj.iter().enumerate().take(iw) {
+                    if i + ii >= jj {
+                        target[row_at(i + ii) + cols[jj]] -= v;
                     }
                 }
             }
             i += iw;
         }
-        j += jw;
+        return;
+    }
+    let tiles = r.div_ceil(4);
+    pack.clear();
+    pack.resize(tiles * kd * 4, 0.0);
+    for p in 0..kd {
+        let col = &dpanel[p0 + p * md..p0 + p * md + r];
+        for (i, &v) in col.iter().enumerate() {
+            pack[((i / 4) * kd + p) * 4 + i % 4] = v;
+        }
+    }
+    for tj in 0..c.div_ceil(4) {
+        let j = 4 * tj;
+        let jw = (c - j).min(4);
+        let b = &pack[tj * kd * 4..(tj + 1) * kd * 4];
+        let cols: [usize; 4] = std::array::from_fn(|jj| if jj < jw { col_at(j + jj) } else { 0 });
+        // Row tiles from the diagonal tile down.
+        for ti in tj..tiles {
+            let i = 4 * ti;
+            let iw = (r - i).min(4);
+            let a = &pack[ti * kd * 4..(ti + 1) * kd * 4];
+            let mut acc = [[0.0f64; 4]; 4];
+            for (av, bv) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+                for (jj, accj) in acc.iter_mut().enumerate() {
+                    for ii in 0..4 {
+                        accj[ii] += av[ii] * bv[jj];
+                    }
+                }
+            }
+            for (jj, accj) in acc.iter().enumerate().take(jw) {
+                for (ii, &v) in accj.iter().enumerate().take(iw) {
+                    if i + ii >= j + jj {
+                        target[row_at(i + ii) + cols[jj]] -= v;
+                    }
+                }
+            }
+        }
     }
 }
 
 /// Dense Cholesky of the `k x k` diagonal block of the column-major `m x k`
-/// panel and triangular solve of the `m - k` rows below, in place
-/// (right-looking within the panel). On a non-positive pivot returns its
-/// column in the panel.
+/// panel and triangular solve of the `m - k` rows below, in place. Blocked
+/// left-looking: each block of 4 columns first subtracts the contribution
+/// of all columns left of it (4 x 4 register tiles, every loaded value used
+/// 4 times), then is factored column by column. On a non-positive pivot
+/// returns its column in the panel.
 fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
-    for j in 0..k {
-        let (left, right) = panel.split_at_mut((j + 1) * m);
-        let colj = &mut left[j * m..];
-        let d = colj[j];
-        if d <= 0.0 || !d.is_finite() {
-            return Err(j);
+    let mut jb = 0;
+    while jb < k {
+        let w = (k - jb).min(4);
+        let (left, right) = panel.split_at_mut(jb * m);
+        let block = &mut right[..w * m];
+        if jb > 0 {
+            block_update(left, block, m, jb, w);
         }
-        let ljj = d.sqrt();
-        colj[j] = ljj;
-        let inv = 1.0 / ljj;
-        for v in &mut colj[j + 1..] {
-            *v *= inv;
-        }
-        let colj = &colj[..];
-        // Rank-1 update of the remaining columns, two at a time.
-        let mut jj = j + 1;
-        while jj + 1 < k {
-            let (c0, c1) = right[(jj - j - 1) * m..(jj - j + 1) * m].split_at_mut(m);
-            let (t0, t1) = (colj[jj], colj[jj + 1]);
-            c0[jj] -= colj[jj] * t0;
-            for i in jj + 1..m {
-                let v = colj[i];
-                c0[i] -= v * t0;
-                c1[i] -= v * t1;
+        for q in 0..w {
+            let j = jb + q;
+            let (done, rest) = block.split_at_mut((q + 1) * m);
+            let colj = &mut done[q * m..];
+            let d = colj[j];
+            if d <= 0.0 || !d.is_finite() {
+                return Err(j);
             }
-            jj += 2;
-        }
-        if jj < k {
-            let c0 = &mut right[(jj - j - 1) * m..(jj - j) * m];
-            let t0 = colj[jj];
-            for i in jj..m {
-                c0[i] -= colj[i] * t0;
+            let ljj = d.sqrt();
+            colj[j] = ljj;
+            let inv = 1.0 / ljj;
+            for v in &mut colj[j + 1..] {
+                *v *= inv;
+            }
+            for q2 in q + 1..w {
+                let jj = jb + q2;
+                let t = colj[jj];
+                let c = &mut rest[(q2 - q - 1) * m..(q2 - q) * m];
+                for i in jj..m {
+                    c[i] -= colj[i] * t;
+                }
             }
         }
+        jb += w;
     }
     Ok(())
+}
+
+/// `block[i, q] -= Σ_{p < jb} left[i, p] · left[jb + q, p]` for the rows
+/// `i >= jb + q` of the `w <= 4` block columns (column-major, leading
+/// dimension `m`; `left` holds the `jb` columns before the block).
+fn block_update(left: &[f64], block: &mut [f64], m: usize, jb: usize, w: usize) {
+    let mut i = jb;
+    while i < m {
+        let iw = (m - i).min(4);
+        let mut acc = [[0.0f64; 4]; 4];
+        if iw == 4 && w == 4 {
+            for p in 0..jb {
+                let col = &left[p * m..(p + 1) * m];
+                let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
+                let bv = [col[jb], col[jb + 1], col[jb + 2], col[jb + 3]];
+                for (q, accq) in acc.iter_mut().enumerate() {
+                    for ii in 0..4 {
+                        accq[ii] += av[ii] * bv[q];
+                    }
+                }
+            }
+        } else {
+            for p in 0..jb {
+                let col = &left[p * m..(p + 1) * m];
+                for (q, accq) in acc.iter_mut().enumerate().take(w) {
+                    for ii in 0..iw {
+                        accq[ii] += col[i + ii] * col[jb + q];
+                    }
+                }
+            }
+        }
+        for (q, accq) in acc.iter().enumerate().take(w) {
+            for (ii, &v) in accq.iter().enumerate().take(iw) {
+                if i + ii >= jb + q {
+                    block[q * m + i + ii] -= v;
+                }
+            }
+        }
+        i += iw;
+    }
 }
 
 /// Forward and backward substitution with the supernodal factor on `nrhs`
@@ -389,9 +464,10 @@ pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize)
 fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
     let ns = sn.len();
     let at = |i: usize| i * stride + off;
-    // L z = y: per supernode, the dense triangle, then the rows below as a
-    // matrix-vector product, 4 columns at a time (one pass over the rows'
-    // right-hand sides per 4 columns).
+    // L z = y: per supernode, in groups of up to 4 columns (so that the
+    // panel is read front to back): the group's part of the dense triangle,
+    // then the rows below as a matrix-vector product (one pass over the
+    // rows' right-hand sides per group).
     for s in 0..ns {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -399,38 +475,38 @@ fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], s
         let m = rows.len();
         let below = &rows[k..];
         let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
-        for j in 0..k {
-            let col = &panel[j * m..j * m + k];
-            let d = col[j];
-            let mut yj = [0.0; R];
-            for r in 0..R {
-                yj[r] = y[at(f + j) + r] / d;
-                y[at(f + j) + r] = yj[r];
-            }
-            for i in j + 1..k {
-                let v = col[i];
+        let mut j0 = 0;
+        while j0 < k {
+            let w = (k - j0).min(4);
+            for j in j0..j0 + w {
+                let col = &panel[j * m..j * m + k];
+                let d = col[j];
+                let mut yj = [0.0; R];
                 for r in 0..R {
-                    y[at(f + i) + r] -= v * yj[r];
+                    yj[r] = y[at(f + j) + r] / d;
+                    y[at(f + j) + r] = yj[r];
+                }
+                for i in j + 1..k {
+                    let v = col[i];
+                    for r in 0..R {
+                        y[at(f + i) + r] -= v * yj[r];
+                    }
                 }
             }
-        }
-        if below.is_empty() {
-            continue;
-        }
-        let mut j = 0;
-        while j + 4 <= k {
-            forward_below::<R, 4>(panel, m, k, j, f, below, y, stride, off);
-            j += 4;
-        }
-        match k - j {
-            3 => forward_below::<R, 3>(panel, m, k, j, f, below, y, stride, off),
-            2 => forward_below::<R, 2>(panel, m, k, j, f, below, y, stride, off),
-            1 => forward_below::<R, 1>(panel, m, k, j, f, below, y, stride, off),
-            _ => {}
+            if !below.is_empty() {
+                match w {
+                    4 => forward_below::<R, 4>(panel, m, k, j0, f, below, y, stride, off),
+                    3 => forward_below::<R, 3>(panel, m, k, j0, f, below, y, stride, off),
+                    2 => forward_below::<R, 2>(panel, m, k, j0, f, below, y, stride, off),
+                    _ => forward_below::<R, 1>(panel, m, k, j0, f, below, y, stride, off),
+                }
+            }
+            j0 += w;
         }
     }
-    // Lᵀ w = z: per supernode (in reverse), the rows below as dot products
-    // (4 columns at a time), then the transposed dense triangle.
+    // Lᵀ w = z: per supernode in reverse, in groups of up to 4 columns from
+    // the last: the rows below as dot products, then the group's part of the
+    // transposed dense triangle.
     for s in (0..ns).rev() {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -438,33 +514,34 @@ fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], s
         let m = rows.len();
         let below = &rows[k..];
         let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
-        if !below.is_empty() {
-            let mut j = 0;
-            while j + 4 <= k {
-                backward_below::<R, 4>(panel, m, k, j, f, below, y, stride, off);
-                j += 4;
-            }
-            match k - j {
-                3 => backward_below::<R, 3>(panel, m, k, j, f, below, y, stride, off),
-                2 => backward_below::<R, 2>(panel, m, k, j, f, below, y, stride, off),
-                1 => backward_below::<R, 1>(panel, m, k, j, f, below, y, stride, off),
-                _ => {}
-            }
-        }
-        for j in (0..k).rev() {
-            let col = &panel[j * m..j * m + k];
-            let mut acc = [0.0; R];
-            acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
-            for i in j + 1..k {
-                let v = col[i];
-                for r in 0..R {
-                    acc[r] -= v * y[at(f + i) + r];
+        let mut j1 = k;
+        while j1 > 0 {
+            let w = j1.min(4);
+            let j0 = j1 - w;
+            if !below.is_empty() {
+                match w {
+                    4 => backward_below::<R, 4>(panel, m, k, j0, f, below, y, stride, off),
+                    3 => backward_below::<R, 3>(panel, m, k, j0, f, below, y, stride, off),
+                    2 => backward_below::<R, 2>(panel, m, k, j0, f, below, y, stride, off),
+                    _ => backward_below::<R, 1>(panel, m, k, j0, f, below, y, stride, off),
                 }
             }
-            let d = col[j];
-            for r in 0..R {
-                y[at(f + j) + r] = acc[r] / d;
+            for j in (j0..j1).rev() {
+                let col = &panel[j * m..j * m + k];
+                let mut acc = [0.0; R];
+                acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
+                for i in j + 1..k {
+                    let v = col[i];
+                    for r in 0..R {
+                        acc[r] -= v * y[at(f + i) + r];
+                    }
+                }
+                let d = col[j];
+                for r in 0..R {
+                    y[at(f + j) + r] = acc[r] / d;
+                }
             }
+            j1 = j0;
         }
     }
 }
@@ -553,6 +630,119 @@ fn backward_below<const R: usize, const W: usize>(
         let base = (f + j + q) * stride + off;
         for r in 0..R {
             y[base + r] -= acc[0][q][r] + acc[1][q][r];
+        }
+    }
+}
+
+#[cfg(test)]
+mod profile {
+    use crate::sparse::test_util::arap_like_matrices;
+    use crate::sparse::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+    use std::sync::Arc;
+
+    /// CPU time of this thread (10 ms resolution), from /proc.
+    fn cpu_seconds() -> f64 {
+        let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap_or_default();
+        let fields: Vec<&str> = stat.rsplit(')').next().unwrap_or("").split_whitespace().collect();
+        let ticks: f64 = fields.get(11..13).map_or(0.0, |f| f.iter().filter_map(|v| v.parse::<f64>().ok()).sum());
+        ticks / 100.0
+    }
+
+    /// Solve-time profile on the 100k disk; run with
+    /// `ARAP_PROFILE=1 cargo test -p arap --release supernodal::profile -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "profile, not a test"]
+    fn solve_profile() {
+        let mesh = crate::shapes::disk(1.0, 182).expect("disk");
+        let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
+        let a2 = if std::env::var("ARAP_STEP1").is_ok() { a1 } else { a2 };
+        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+        let n = a2.ncols();
+        // Streaming reference: read as many bytes as two passes over the
+        // lower trapezoids (values) plus the y traffic.
+        let big: Vec<f64> = (0..10_000_000).map(|i| i as f64).collect();
+        let mut best = std::time::Duration::MAX;
+        for _ in 0..10 {
+            let t = std::time::Instant::now();
+            let mut acc = [0.0f64; 4];
+            for c in big.chunks_exact(4) {
+                for q in 0..4 {
+                    acc[q] += c[q];
+                }
+            }
+            std::hint::black_box(acc);
+            best = best.min(t.elapsed());
+        }
+        eprintln!("streaming 80 MB: {best:?}");
+        for (name, perm) in [
+            ("AMD", Ordering::Amd.permutation(&a2)),
+            ("ND", nested_dissection(&a2, &coords, a2.ncols() / coords.len())),
+        ] {
+            let s = Arc::new(SymbolicCholesky::with_permutation(&a2, &perm).expect("valid"));
+            let sn = &s.supernodes;
+            let mut widths = [0usize; 6];
+            for k in 0..sn.len() {
+                let w = sn.start[k + 1] - sn.start[k];
+                widths[[1, 2, 4, 8, 16, usize::MAX].iter().position(|&b| w <= b).unwrap_or(5)] += 1;
+            }
+            let lower_panel: usize = (0..sn.len())
+                .map(|k| {
+                    let w = sn.start[k + 1] - sn.start[k];
+                    let m = sn.rowptr[k + 1] - sn.rowptr[k];
+                    w * m - w * (w - 1) / 2
+                })
+                .sum();
+            let mut f = CholeskyFactor::with_kind(Arc::clone(&s), &a2, FactorKind::Supernodal).expect("SPD");
+            let mut best_factor = std::time::Duration::MAX;
+            let mut best_cpu = f64::MAX;
+            for _ in 0..3 {
+                let c = cpu_seconds();
+                let t = std::time::Instant::now();
+                f.refactor(&a2).expect("SPD");
+                best_factor = best_factor.min(t.elapsed());
+                best_cpu = best_cpu.min(cpu_seconds() - c);
+            }
+            eprintln!("{name}: refactor (min) {best_factor:?}, thread CPU {best_cpu:.2} s");
+            let b: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
+            let mut x = b.clone();
+            let mut scratch = Vec::new();
+            let reps = if std::env::var("ARAP_PROFILE").is_ok() { 300 } else { 20 };
+            let mut best = std::time::Duration::MAX;
+            for _ in 0..reps {
+                x.copy_from_slice(&b);
+                let t = std::time::Instant::now();
+                f.solve_in_place(&mut x, 2, &mut scratch);
+                best = best.min(t.elapsed());
+            }
+            for nrhs in [1usize, 4] {
+                let b: Vec<f64> = (0..nrhs * n).map(|i| (i % 13) as f64).collect();
+                let mut x = b.clone();
+                let mut best = std::time::Duration::MAX;
+                for _ in 0..reps {
+                    x.copy_from_slice(&b);
+                    let t = std::time::Instant::now();
+                    f.solve_in_place(&mut x, nrhs, &mut scratch);
+                    best = best.min(t.elapsed());
+                }
+                eprintln!("{name}: {nrhs}-rhs solve (min) {best:?}");
+            }
+            if std::env::var("ARAP_STEP1").is_ok() {
+                continue;
+            }
+            let g = CholeskyFactor::with_kind(Arc::clone(&s), &a2, FactorKind::Simplicial).expect("SPD");
+            let mut best_simplicial = std::time::Duration::MAX;
+            for _ in 0..reps {
+                x.copy_from_slice(&b);
+                let t = std::time::Instant::now();
+                g.solve_in_place(&mut x, 2, &mut scratch);
+                best_simplicial = best_simplicial.min(t.elapsed());
+            }
+            eprintln!(
+                "{name}: nnz(L) {}, {} supernodes (widths <=1,2,4,8,16,more: {widths:?}), panel values {}, lower trapezoids {lower_panel}, 2-rhs solve (min) {best:?}, simplicial {best_simplicial:?}",
+                s.nnz_l(),
+                sn.len(),
+                sn.values_len(),
+            );
         }
     }
 }
