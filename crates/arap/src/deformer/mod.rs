@@ -130,6 +130,7 @@ struct Anchor {
 
 /// How the current handle set is solved.
 #[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // one per deformer: boxing would only add indirection
 enum Method {
     /// No component has two handles: nothing to solve.
     Nothing,
