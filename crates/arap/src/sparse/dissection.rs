@@ -412,7 +412,8 @@ mod fill_report {
     #[test]
     #[ignore = "fill report, not a test"]
     fn fill_on_disks() {
-        for rings in [18u32, 57, 182] {
+        let sizes: &[u32] = if std::env::var_os("ARAP_500K").is_some() { &[18, 57, 182, 408] } else { &[18, 57, 182] };
+        for &rings in sizes {
             let mesh = crate::shapes::disk(1.0, rings).expect("disk");
             let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
             let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();

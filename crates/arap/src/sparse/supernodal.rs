@@ -447,6 +447,15 @@ fn block_update(left: &[f64], block: &mut [f64], m: usize, jb: usize, w: usize) 
 /// size; every right-hand side goes through exactly the same operations
 /// whatever the group, so results do not depend on `nrhs`.
 pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize) {
+    // The common counts with literal strides, so that the row offsets are
+    // shifts (the kernels are inlined into each arm).
+    match nrhs {
+        1 => return solve_group::<1>(sn, values, y, 1, 0),
+        2 => return solve_group::<2>(sn, values, y, 2, 0),
+        3 => return solve_group::<3>(sn, values, y, 3, 0),
+        4 => return solve_group::<4>(sn, values, y, 4, 0),
+        _ => {}
+    }
     let mut off = 0;
     while off < nrhs {
         match nrhs - off {
@@ -461,6 +470,7 @@ pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize)
 
 /// One group of `R` right-hand sides at lanes `off..off + R` of rows of
 /// width `stride`.
+#[inline(always)]
 fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
     let ns = sn.len();
     let at = |i: usize| i * stride + off;
@@ -480,10 +490,11 @@ fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], s
             let w = (k - j0).min(4);
             for j in j0..j0 + w {
                 let col = &panel[j * m..j * m + k];
-                let d = col[j];
+                // The reciprocal does not wait for y: off the critical path.
+                let inv = 1.0 / col[j];
                 let mut yj = [0.0; R];
                 for r in 0..R {
-                    yj[r] = y[at(f + j) + r] / d;
+                    yj[r] = y[at(f + j) + r] * inv;
                     y[at(f + j) + r] = yj[r];
                 }
                 for i in j + 1..k {
@@ -536,9 +547,9 @@ fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], s
                         acc[r] -= v * y[at(f + i) + r];
                     }
                 }
-                let d = col[j];
+                let inv = 1.0 / col[j];
                 for r in 0..R {
-                    y[at(f + j) + r] = acc[r] / d;
+                    y[at(f + j) + r] = acc[r] * inv;
                 }
             }
             j1 = j0;
