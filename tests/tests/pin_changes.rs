@@ -99,3 +99,23 @@ fn far_from_the_origin_the_low_rank_path_stays_exact() {
     let error = max_distance(&a.solve(&targets).unwrap(), &b.solve(&targets).unwrap());
     assert!(error < 1e-7 * d, "{error} vs diagonal {d}");
 }
+
+#[test]
+fn a_10k_vertex_mesh_stays_on_the_low_rank_path_and_matches_direct() {
+    // Handle rows of the capacitance matrix are of the order of w² B⁻¹, anchor
+    // rows of 1: a pivot test that mixed the two sent big meshes (and stiff
+    // handles) to the slow path.
+    let mesh = shapes::disk(1.0, 57).unwrap();
+    assert!(mesh.vertex_count() > 9_900);
+    let handles = spread_handles(&mesh);
+    let targets: Vec<DVec2> =
+        handle_points(&mesh, &handles).iter().enumerate().map(|(i, p)| *p + DVec2::new(0.3 * i as f64, -0.2)).collect();
+    let stiff = DeformOptions { handle_weight: 1e5, ..DeformOptions::default() };
+    let mut low = Deformer::new(mesh.clone(), stiff.clone()).unwrap();
+    low.set_handles(&handles).unwrap();
+    assert!(low.uses_low_rank_updates());
+    let mut fresh = Deformer::new(mesh.clone(), DeformOptions { max_low_rank_handles: 0, ..stiff }).unwrap();
+    fresh.set_handles(&handles).unwrap();
+    let error = max_distance(&low.solve(&targets).unwrap(), &fresh.solve(&targets).unwrap());
+    assert!(error < 1e-8 * mesh.diagonal(), "{error}");
+}

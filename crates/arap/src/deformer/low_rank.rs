@@ -37,6 +37,8 @@ pub(crate) struct LowRank {
     /// The non-zeros `(row, value)` of each column of `U`.
     u: Vec<Vec<(usize, f64)>>,
     signs: Vec<f64>,
+    /// `C`'s rows are stored scaled by these (see `new`); right-hand sides must be too.
+    row_scale: Vec<f64>,
     capacitance: LU<f64, Dyn, Dyn>,
     /// Reused per-frame buffers.
     small: DMatrix<f64>,
@@ -57,15 +59,23 @@ impl LowRank {
             }
         }
         // Symmetrise away rounding: C is symmetric in exact arithmetic.
-        let c = (&c + c.transpose()) * 0.5;
-        let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut c = (&c + c.transpose()) * 0.5;
+        // Handle rows are of the order of w² and anchor rows of 1: scale every
+        // row to a largest entry of 1, so that one relative pivot test fits all.
+        let row_scale: Vec<f64> = (0..m)
+            .map(|i| {
+                let largest = c.row(i).iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                if largest > 0.0 { 1.0 / largest } else { 1.0 }
+            })
+            .collect();
+        for (i, scale) in row_scale.iter().enumerate() {
+            c.row_mut(i).scale_mut(*scale);
+        }
         let capacitance = c.lu();
-        let pivot_floor = 1e-13 * scale.max(1.0);
-        let u_diag = capacitance.u().diagonal();
-        if m > 0 && u_diag.iter().any(|p| !(p.abs() > pivot_floor)) {
+        if m > 0 && capacitance.u().diagonal().iter().any(|p| !(p.abs() > 1e-12)) {
             return None;
         }
-        Some(Self { y, rows, u, signs, capacitance, small: DMatrix::zeros(m, 2) })
+        Some(Self { y, rows, u, signs, row_scale, capacitance, small: DMatrix::zeros(m, 2) })
     }
 
     /// Number of low-rank columns.
@@ -78,7 +88,7 @@ impl LowRank {
         let m = self.columns();
         let mut q = self.small.column_mut(0);
         for j in 0..m {
-            q[j] = self.signs[j] * g[j];
+            q[j] = self.row_scale[j] * self.signs[j] * g[j];
         }
         let mut q = self.small.columns_mut(0, 1);
         // A singular C was refused in `new`, so this cannot fail.
@@ -111,7 +121,7 @@ impl LowRank {
             for rhs in 0..2 {
                 let z_r = &z[rhs * rows..(rhs + 1) * rows];
                 let utz: f64 = column.iter().map(|&(row, value)| value * z_r[row]).sum();
-                self.small[(j, rhs)] = utz - self.signs[j] * g[rhs * m + j];
+                self.small[(j, rhs)] = self.row_scale[j] * (utz - self.signs[j] * g[rhs * m + j]);
             }
         }
         let _ = self.capacitance.solve_mut(&mut self.small);

@@ -252,7 +252,8 @@ impl Deformer {
         let n = solvable_vertices.len();
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
-        let base1 = CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(options.ordering))?;
+        let coords: Vec<[f64; 2]> = solvable_vertices.iter().map(|&v| rest[v as usize].to_array()).collect();
+        let base1 = factor_step1(&similarity_matrix(n, edges(), &terms), options.ordering, &coords)?;
         let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
         let mut scratch = Vec::new();
         let anchors = anchor_terms
@@ -505,8 +506,8 @@ impl Deformer {
             .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
-        let step1 =
-            CholeskyFactor::factor(&similarity_matrix(n, edges(), &terms), step1_ordering(self.options.ordering))?;
+        let coords: Vec<[f64; 2]> = self.solvable_vertices.iter().map(|&v| self.rest[v as usize].to_array()).collect();
+        let step1 = factor_step1(&similarity_matrix(n, edges(), &terms), self.options.ordering, &coords)?;
         let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
         Ok(Method::Direct { step1, step2 })
     }
@@ -666,13 +667,19 @@ impl Deformer {
     }
 }
 
-/// Step 1's unknowns come in (x, y) pairs that couple as dense 2x2 blocks:
-/// ordering the vertex graph and keeping the pairs together gives less fill
-/// than ordering the unknowns one by one.
-fn step1_ordering(ordering: Ordering) -> Ordering {
+/// Factors a step-1 matrix. Its unknowns come in (x, y) pairs that couple
+/// as dense 2x2 blocks over a wide stencil (every edge couples its four
+/// neighbourhood vertices), where a geometric nested dissection of the
+/// vertices gives far less fill than minimum degree (0.74 of AMD's at 100k
+/// vertices, see `benches/solver.rs`). Other orderings are used as asked.
+fn factor_step1(a: &CscMatrix<f64>, ordering: Ordering, coords: &[[f64; 2]]) -> Result<CholeskyFactor, Error> {
     match ordering {
-        Ordering::Amd => Ordering::BlockAmd { block: 2 },
-        other => other,
+        Ordering::Amd => {
+            let permutation = crate::sparse::nested_dissection(a, coords, 2);
+            let symbolic = crate::sparse::SymbolicCholesky::with_permutation(a, &permutation)?;
+            Ok(CholeskyFactor::new(symbolic, a)?)
+        }
+        other => Ok(CholeskyFactor::factor(a, other)?),
     }
 }
 
