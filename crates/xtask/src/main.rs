@@ -5,6 +5,9 @@
 //!   `arap-wasm`, its wasm-bindgen glue made in-process, and `web/`);
 //! - `serve [--port P] [--debug]`: `dist`, then serves `dist/` on
 //!   `127.0.0.1:P` (default 8080; 0 picks a free port);
+//! - `bench [--quick]`: the solver benchmark (`crates/arap/benches/solver.rs`):
+//!   our Cholesky against faer and nalgebra-sparse on the ARAP matrices, and
+//!   the deformer's drag and pin-change times, ending with a `summary:` line;
 //! - `pkg`: builds the solver's JavaScript module (`arap-wasm` without the
 //!   editor) into `pkg/` as an npm package for browsers and Node;
 //! - `test [--no-browser] [--no-native]`: every check of the project, in
@@ -26,6 +29,7 @@ const USAGE: &str = "usage: cargo xtask <command>
   dist [--debug]                     build the web editor into dist/
   serve [--port P] [--debug]         dist, then serve dist/ on 127.0.0.1:P (default 8080)
   pkg                                build the solver's JavaScript package into pkg/
+  bench [--quick]                    solver benchmark against faer and nalgebra-sparse (--quick: up to 100k)
   test [--no-browser] [--no-native]  fmt, clippy (native + wasm32), tests, docs, builds, browser and Xvfb tests";
 
 fn main() {
@@ -42,6 +46,7 @@ fn run(args: &[String]) -> Result {
     let known: &[&str] = match command.as_str() {
         "dist" => &["--debug"],
         "pkg" => &[],
+        "bench" => &["--quick"],
         "serve" => &["--debug", "--port"],
         "test" => &["--no-browser", "--no-native"],
         "help" | "--help" | "-h" => {
@@ -63,6 +68,14 @@ fn run(args: &[String]) -> Result {
     match command.as_str() {
         "dist" => ws.dist(flag("--debug")).map(|_| ()),
         "pkg" => ws.pkg().map(|_| ()),
+        "bench" => {
+            let mut c = ws.cargo();
+            c.args(["bench", "-p", "arap", "--bench", "solver", "--"]);
+            if flag("--quick") {
+                c.arg("--quick");
+            }
+            run_command(&mut c)
+        }
         "serve" => {
             let port = match rest.iter().position(|a| a == "--port") {
                 Some(i) => rest
