@@ -375,14 +375,41 @@ test('drop an OBJ, pin three vertices, drag one by 100 px: matches the CLI', asy
   await screenshotNotBlank('dragged.png');
 });
 
-test('a bad file keeps the current mesh and shows an error', async () => {
+test('three bad files in a row each show an error and keep the work; then a good file loads', async () => {
   const s0 = await state();
-  await dropFile('broken.obj', 'v 0 0 0\nv 1 0 0\nf 1 2 3\n');
-  const s = await waitState((s) => s.error !== null && !s.busy, 'an error');
-  console.log(`# error shown: ${s.error}`);
-  assert.match(s.error, /broken\.obj/);
-  assert.equal(s.vertices.length, s0.vertices.length);
-  assert.equal(s.handles.length, s0.handles.length);
+  const png = fs.readFileSync(path.join(root, 'assets', 'character.png'));
+  const bad = [
+    ['broken.obj', 'v 0 0 0\nv 1 0 0\nf 1 2 3\n'],
+    ['garbage.obj', Buffer.from(Array.from({ length: 2048 }, (_, i) => (i * 7919 + 13) % 256))],
+    ['truncated.png', png.subarray(0, Math.floor(png.length / 3))],
+  ];
+  for (const [name, contents] of bad) {
+    await dropFile(name, contents);
+    const s = await waitState((s) => s.error !== null && s.error.includes(name) && !s.busy, `the error for ${name}`);
+    console.log(`# error shown: ${s.error}`);
+    assert.equal(s.vertices.length, s0.vertices.length, `${name} replaced the mesh`);
+    assert.equal(s.handles.length, s0.handles.length, `${name} lost the pins`);
+    assert.ok(!consoleLines.some((l) => /panicked|pageerror/.test(l)), consoleLines.join('\n'));
+  }
+  // A good file after the bad ones: it loads, and pinning and dragging work.
+  await dropFile('good.obj', gridObj(9, 3, 4, 1));
+  await waitState((s) => s.error === null && !s.busy && s.vertices.length === 27, 'the good mesh');
+  // Let the view settle on the new mesh before reading screen positions.
+  await frames(5);
+  const s = await state();
+  const [a, b] = [s.screen_vertices[0], s.screen_vertices[8]];
+  await page.mouse.click(a[0], a[1]);
+  await page.mouse.move(b[0], b[1]);
+  await page.mouse.down();
+  for (let k = 1; k <= 5; k++) await page.mouse.move(b[0], b[1] - 10 * k);
+  await page.mouse.up();
+  // The last move reaches the app within a frame or two: wait for it.
+  const moved = await waitState(
+    (s) => s.handles.length === 2 && !s.busy && Math.abs(s.screen_vertices[8][1] - (b[1] - 50)) < 2,
+    'the good mesh following the drag',
+    10_000,
+  );
+  assert.equal(moved.error, null);
 });
 
 test('drop a picture: its opaque region becomes a textured mesh', async () => {
