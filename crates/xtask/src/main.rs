@@ -137,19 +137,7 @@ impl Workspace {
         let profile = if debug { "debug" } else { "release" };
         let wasm = self.target.join("wasm32-unknown-unknown").join(profile).join("arap_wasm.wasm");
         let dist = self.root.join("dist");
-        if dist.exists() {
-            std::fs::remove_dir_all(&dist).map_err(|e| format!("cannot clear {}: {e}", dist.display()))?;
-        }
-        std::fs::create_dir_all(&dist).map_err(|e| format!("cannot create {}: {e}", dist.display()))?;
-        wasm_bindgen_cli_support::Bindgen::new()
-            .input_path(&wasm)
-            .web(true)
-            .map_err(|e| format!("wasm-bindgen: {e:#}"))?
-            .omit_default_module_path(false)
-            .debug(debug)
-            .typescript(false)
-            .generate(&dist)
-            .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))?;
+        bindgen(&wasm, &dist, debug, false)?;
         let web = self.root.join("web");
         let entries = std::fs::read_dir(&web).map_err(|e| format!("{}: {e}", web.display()))?;
         for entry in entries {
@@ -191,18 +179,7 @@ impl Workspace {
         run_command(&mut build)?;
         let wasm = self.target.join("wasm32-unknown-unknown/release/arap_wasm.wasm");
         let pkg = self.root.join("pkg");
-        if pkg.exists() {
-            std::fs::remove_dir_all(&pkg).map_err(|e| format!("cannot clear {}: {e}", pkg.display()))?;
-        }
-        std::fs::create_dir_all(&pkg).map_err(|e| format!("cannot create {}: {e}", pkg.display()))?;
-        wasm_bindgen_cli_support::Bindgen::new()
-            .input_path(&wasm)
-            .web(true)
-            .map_err(|e| format!("wasm-bindgen: {e:#}"))?
-            .omit_default_module_path(false)
-            .typescript(true)
-            .generate(&pkg)
-            .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))?;
+        bindgen(&wasm, &pkg, false, true)?;
         let write = |name: &str, text: &str| {
             let path = pkg.join(name);
             std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
@@ -378,6 +355,25 @@ texture coordinates), `memoryBytes()`. Every failure (a bad mesh, a missing
 vertex, NaN targets, a freed object) throws an `Error` with a readable
 message. Types are in `arap_wasm.d.ts`.
 "#;
+
+/// Empties `out` and writes the wasm-bindgen ES module (target `web`) of
+/// `wasm` into it, in-process with the library pinned to the crate's version.
+fn bindgen(wasm: &Path, out: &Path, debug: bool, typescript: bool) -> Result {
+    if out.exists() {
+        std::fs::remove_dir_all(out).map_err(|e| format!("cannot clear {}: {e}", out.display()))?;
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    wasm_bindgen_cli_support::Bindgen::new()
+        .input_path(wasm)
+        .web(true)
+        .map_err(|e| format!("wasm-bindgen: {e:#}"))?
+        // Without this, `init()` with no argument cannot find the .wasm.
+        .omit_default_module_path(false)
+        .debug(debug)
+        .typescript(typescript)
+        .generate(out)
+        .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))
+}
 
 /// Copies the files (not folders) of `from` into `to`, creating it.
 fn copy_files(from: &Path, to: &Path) -> Result {
