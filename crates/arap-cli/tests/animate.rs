@@ -1,27 +1,14 @@
 //! `arap animate`: key frames equal `arap deform`, and the GIF is right.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn arap(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().unwrap()
-}
+mod common;
 
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
-}
+use common::{arap, assets, obj_vertices, temp_dir};
 
 fn vertices(path: &Path) -> Vec<[f64; 2]> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let mut w = l.split_whitespace().map(|x| x.parse::<f64>().unwrap());
-            [w.next().unwrap(), w.next().unwrap()]
-        })
-        .collect()
+    obj_vertices(&std::fs::read_to_string(path).unwrap())
 }
 
 fn handles_json(vertices: &[u32], positions: &[[f64; 2]]) -> String {
@@ -35,8 +22,7 @@ fn handles_json(vertices: &[u32], positions: &[[f64; 2]]) -> String {
 
 #[test]
 fn key_frames_match_deform_and_the_gif_has_every_frame() {
-    let dir = std::env::temp_dir().join(format!("arap-animate-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("animate");
     let picture = assets().join("character.png");
     let mesh = dir.join("character.obj");
     let out = arap(&["mesh-image", picture.to_str().unwrap(), "--density", "24", "-o", mesh.to_str().unwrap()]);
@@ -119,8 +105,7 @@ fn key_frames_match_deform_and_the_gif_has_every_frame() {
 
 #[test]
 fn bad_animations_give_one_line_errors() {
-    let dir = std::env::temp_dir().join(format!("arap-animate-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("animate-bad");
     let mesh = assets().join("bar.obj");
     let cases = [
         (r#"{"keyframes": []}"#, "no key frames"),

@@ -1,32 +1,9 @@
 //! Runs the `arap` binary on good and bad files.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn arap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().expect("run arap")
-}
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("arap-cli-test-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn read_vertices(text: &str) -> Vec<[f64; 2]> {
-    text.lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let mut w = l.split_whitespace().map(|x| x.parse::<f64>().unwrap());
-            [w.next().unwrap(), w.next().unwrap()]
-        })
-        .collect()
-}
+use common::{arap, assets, obj_vertices, temp_dir};
 
 #[test]
 fn deforms_every_bundled_asset_and_keeps_the_faces() {
@@ -48,7 +25,7 @@ fn deforms_every_bundled_asset_and_keeps_the_faces() {
         let output = std::fs::read_to_string(&out).unwrap();
         let faces = |t: &str| t.lines().filter(|l| l.starts_with("f ")).map(str::to_owned).collect::<Vec<_>>();
         assert_eq!(faces(&input), faces(&output), "{name}: faces changed");
-        let (before, after) = (read_vertices(&input), read_vertices(&output));
+        let (before, after) = (obj_vertices(&input), obj_vertices(&output));
         assert_eq!(before.len(), after.len());
         let moved = before.iter().zip(&after).filter(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-3).count();
         assert!(moved > before.len() / 4, "{name}: only {moved} vertices moved");

@@ -8,18 +8,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::temp_dir;
+
 const TIME_LIMIT: Duration = Duration::from_secs(10);
 /// Address-space limit for each run, in KiB (1 GiB).
 const MEMORY_LIMIT_KIB: u64 = 1 << 20;
 
 fn corpus() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/bad")
-}
-
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("arap-corpus-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Runs `arap ARGS` under a 1 GiB address-space limit, timed.
@@ -104,7 +102,7 @@ fn cases() -> Vec<Case> {
 fn every_corpus_case_has_its_defined_outcome() {
     let all = cases();
     assert!(all.len() >= 40, "the corpus has {} cases", all.len());
-    let dir = scratch();
+    let dir = temp_dir("corpus");
     let mut failures = Vec::new();
     for case in &all {
         match run_case(case, &dir) {
@@ -117,7 +115,7 @@ fn every_corpus_case_has_its_defined_outcome() {
 
 #[test]
 fn huge_inputs_are_refused_quickly_within_memory() {
-    let dir = scratch();
+    let dir = temp_dir("corpus");
     // 10 million vertices: over the 4 million limit.
     let big_mesh = dir.join("ten_million.obj");
     {

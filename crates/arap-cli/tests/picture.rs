@@ -1,24 +1,14 @@
 //! `arap mesh-image`, `arap deform` and `arap render` as a picture pipeline.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
+
+mod common;
+
+use common::{arap, assets, obj_vertices, temp_dir};
 
 use image::RgbaImage;
-
-fn arap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().expect("run arap")
-}
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("arap-cli-picture-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -26,16 +16,6 @@ fn s(p: &Path) -> &str {
 
 fn ok(output: &Output) {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-}
-
-fn vertices(obj: &str) -> Vec<[f64; 2]> {
-    obj.lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let mut w = l.split_whitespace().map(|x| x.parse::<f64>().unwrap());
-            [w.next().unwrap(), w.next().unwrap()]
-        })
-        .collect()
 }
 
 fn nearest(vertices: &[[f64; 2]], x: f64, y: f64) -> usize {
@@ -60,7 +40,7 @@ fn a_picture_is_meshed_deformed_and_rendered() {
     let text = std::fs::read_to_string(&mesh).unwrap();
     assert!(text.lines().any(|l| l.starts_with("vt ")), "no texture coordinates");
     assert!(text.lines().filter(|l| l.starts_with("f ")).all(|l| l.contains('/')), "faces without vt");
-    let rest = vertices(&text);
+    let rest = obj_vertices(&text);
 
     // Undeformed, the render is the picture (its opaque part exactly).
     let same = dir.join("same.png");
