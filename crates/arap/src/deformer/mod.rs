@@ -371,14 +371,14 @@ impl Deformer {
         let topology = self.solver_mesh.topology();
         let component_of = topology.component_of_vertex();
         let component = |w: &Weights| component_of[w.vertices[0] as usize];
-        let rest_points: Vec<DVec2> = handles
-            .iter()
-            .enumerate()
-            .map(|(i, h)| h.weights(i, &self.solver_mesh).map(|w| w.apply(&self.rest)))
-            .collect::<Result<_, _>>()?;
-
         // Merge handles on the same rest point of the same component; the last one wins.
         let points: Vec<(u32, DVec2)> = expanded.iter().map(|(_, _, w)| (component(w), w.apply(&self.rest))).collect();
+        // Each user handle's own entry comes first among those of its source
+        // (copies of a split vertex follow it, at the same point).
+        let mut rest_points = vec![DVec2::ZERO; handles.len()];
+        for (e, (source, _, _)) in expanded.iter().enumerate().rev() {
+            rest_points[*source] = points[e].1;
+        }
         let winners = merge_coincident(&points, SAME_POINT * self.mesh.diagonal().max(f64::MIN_POSITIVE));
 
         // Count the distinct handle points of each component.
