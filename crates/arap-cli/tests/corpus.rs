@@ -149,3 +149,38 @@ fn huge_inputs_are_refused_quickly_within_memory() {
     };
     run_case(&case, &dir).unwrap();
 }
+
+#[test]
+fn a_16k_picture_is_refused_from_its_header() {
+    // 16384 x 16384 RGBA is 1 GiB decoded: over MAX_PICTURE_PIXELS (100 M),
+    // so it must be refused before decoding, inside the 1 GiB limit. The file
+    // is a real, complete PNG (streamed row by row: opaque bottom half).
+    const SIDE: u32 = 16_384;
+    let dir = temp_dir("corpus");
+    let path = dir.join("huge_16k.png");
+    {
+        let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        let mut encoder = png::Encoder::new(file, SIDE, SIDE);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::Fastest);
+        let mut writer = encoder.write_header().unwrap();
+        let mut stream = writer.stream_writer().unwrap();
+        let transparent = vec![0u8; SIDE as usize * 4];
+        let opaque = vec![255u8; SIDE as usize * 4];
+        for row in 0..SIDE {
+            stream.write_all(if row < SIDE / 2 { &transparent } else { &opaque }).unwrap();
+        }
+        stream.finish().unwrap();
+    }
+    let case = Case {
+        command: "mesh-image".into(),
+        input: path.clone(),
+        extra: None,
+        exit: Some(1),
+        text: "too many pixels: 268435456 (the limit is 100000000)".into(),
+    };
+    let result = run_case(&case, &dir);
+    std::fs::remove_file(&path).unwrap();
+    eprintln!("16k picture: {}", result.unwrap());
+}
