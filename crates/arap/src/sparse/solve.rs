@@ -15,6 +15,7 @@
 //! to all of them. For the common counts 1 to 4 the inner loops are
 //! specialised on a compile-time width.
 
+use super::symbolic::NONE;
 use super::{CholeskyFactor, FactorKind, supernodal};
 
 impl CholeskyFactor {
@@ -70,6 +71,70 @@ impl CholeskyFactor {
         }
     }
 
+    /// Solve `A x = b` in place for one right-hand side `b` that is zero
+    /// except at the indices in `nonzeros` (a point constraint's column, say).
+    ///
+    /// Same result as [`solve_in_place`](Self::solve_in_place) with
+    /// `nrhs = 1`, in about half the time on a large factor: `L z = P b` is
+    /// non-zero only on the paths from those indices to the root of the
+    /// elimination tree (Gilbert & Peierls), so the forward substitution
+    /// reads only the columns on these paths; the backward one reads all of `L`.
+    ///
+    /// # Panics
+    ///
+    /// As [`solve_in_place`](Self::solve_in_place); in debug builds, if `b`
+    /// is non-zero outside `nonzeros`.
+    pub fn solve_sparse_in_place(&self, rhs: &mut [f64], nonzeros: &[usize], scratch: &mut Vec<f64>) {
+        let n = self.n();
+        assert_eq!(rhs.len(), n, "right-hand side has length {} but the factor is {n} x {n}", rhs.len());
+        assert!(self.valid, "solve with a Cholesky factor whose last factorisation failed");
+        debug_assert!(
+            rhs.iter().enumerate().all(|(i, &v)| v == 0.0 || nonzeros.contains(&i)),
+            "right-hand side non-zero outside the given indices"
+        );
+        if n == 0 {
+            return;
+        }
+        let s = &*self.symbolic;
+        scratch.clear();
+        scratch.resize(n, 0.0);
+        for (i, &old) in s.perm.iter().enumerate() {
+            scratch[i] = rhs[old];
+        }
+        // The reach: every node on the tree paths from the non-zeros, in
+        // increasing order (children before parents).
+        let (count, parent): (usize, &dyn Fn(usize) -> usize) = if self.kind == FactorKind::Supernodal {
+            (s.supernodes.len(), &|k| supernodal::supernode_parent(&s.supernodes, k))
+        } else {
+            (n, &|j| s.parent[j])
+        };
+        let node = |i: usize| {
+            let j = s.iperm[i];
+            if self.kind == FactorKind::Supernodal { s.supernodes.of_col[j] as usize } else { j }
+        };
+        let mut seen = vec![false; count];
+        let mut reach = Vec::new();
+        for &i in nonzeros {
+            let mut k = node(i);
+            while k != NONE && !seen[k] {
+                seen[k] = true;
+                reach.push(k);
+                k = parent(k);
+            }
+        }
+        reach.sort_unstable();
+        if self.kind == FactorKind::Supernodal {
+            supernodal::solve_sparse(&s.supernodes, &self.values, scratch, &reach);
+        } else {
+            let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
+            l.forward_fixed::<1>(scratch, reach.iter().copied());
+            l.backward_fixed::<1>(scratch);
+        }
+        for (i, &old) in s.perm.iter().enumerate() {
+            rhs[old] = scratch[i];
+        }
+    }
+
     /// Solve `A X = B` for `nrhs` right-hand sides and return `X` (same
     /// column-major layout as `rhs`). Allocates; see
     /// [`solve_in_place`](Self::solve_in_place) for the allocation-free
@@ -99,8 +164,14 @@ impl Lower<'_> {
     /// sides.
     fn solve_fixed<const R: usize>(&self, y: &mut [f64]) {
         let n = self.colptr.len() - 1;
-        // L z = y.
-        for j in 0..n {
+        self.forward_fixed::<R>(y, 0..n);
+        self.backward_fixed::<R>(y);
+    }
+
+    /// `L z = y` over the given columns (increasing; all columns where `z`
+    /// can be non-zero).
+    fn forward_fixed<const R: usize>(&self, y: &mut [f64], columns: impl Iterator<Item = usize>) {
+        for j in columns {
             let (start, end) = (self.colptr[j], self.colptr[j + 1]);
             let d = self.values[start];
             let mut yj = [0.0; R];
@@ -115,7 +186,11 @@ impl Lower<'_> {
                 }
             }
         }
-        // Lᵀ w = z.
+    }
+
+    /// `Lᵀ w = z`.
+    fn backward_fixed<const R: usize>(&self, y: &mut [f64]) {
+        let n = self.colptr.len() - 1;
         for j in (0..n).rev() {
             let (start, end) = (self.colptr[j], self.colptr[j + 1]);
             let mut acc = [0.0; R];
@@ -176,6 +251,33 @@ mod tests {
     fn random_rhs(n: usize, nrhs: usize, seed: u64) -> Vec<f64> {
         let mut rng = SplitMix(seed);
         (0..n * nrhs).map(|_| 2.0 * rng.unit() - 1.0).collect()
+    }
+
+    #[test]
+    fn a_sparse_right_hand_side_gives_the_full_solve() {
+        use crate::sparse::FactorKind;
+        let meshes = [grid_laplacian(40, 30, 1e-3), mesh_2x2_blocks(25, 20, 1e-3)];
+        for a in &meshes {
+            let n = a.ncols();
+            for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
+                for ordering in [Ordering::Natural, Ordering::Amd] {
+                    let symbolic = std::sync::Arc::new(SymbolicCholesky::new(a, ordering).expect("square"));
+                    let factor = CholeskyFactor::with_kind(symbolic, a, kind).expect("SPD");
+                    let mut scratch = Vec::new();
+                    for nonzeros in [vec![0], vec![n - 1], vec![n / 2, 7, n / 3], vec![]] {
+                        let mut b = vec![0.0; n];
+                        for (k, &i) in nonzeros.iter().enumerate() {
+                            b[i] = 1.0 + k as f64;
+                        }
+                        let want = factor.solve(&b, 1);
+                        factor.solve_sparse_in_place(&mut b, &nonzeros, &mut scratch);
+                        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let err = b.iter().zip(&want).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                        assert!(err <= 1e-13 * scale.max(1e-300), "{kind:?} {ordering:?} {nonzeros:?}: {err:e}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

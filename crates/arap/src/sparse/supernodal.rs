@@ -472,13 +472,45 @@ pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize)
 /// width `stride`.
 #[inline(always)]
 fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
-    let ns = sn.len();
+    forward_group::<R>(sn, values, y, stride, off, 0..sn.len());
+    backward_group::<R>(sn, values, y, stride, off);
+}
+
+/// Forward then backward substitution on one right-hand side that is zero
+/// outside the columns of the supernodes in `reach` (increasing): the
+/// forward substitution only changes those (they are closed under taking
+/// the parent), so it skips every other panel.
+pub(super) fn solve_sparse(sn: &Supernodes, values: &[f64], y: &mut [f64], reach: &[usize]) {
+    forward_group::<1>(sn, values, y, 1, 0, reach.iter().copied());
+    backward_group::<1>(sn, values, y, 1, 0);
+}
+
+/// The parent of supernode `s` in the supernodal elimination tree, or
+/// [`NONE`] for a root: the supernode of its first row below its columns
+/// (every stored row of a panel is an ancestor of its columns, and the
+/// smallest one is the parent of its last column).
+pub(super) fn supernode_parent(sn: &Supernodes, s: usize) -> usize {
+    let k = sn.start[s + 1] - sn.start[s];
+    let (from, to) = (sn.rowptr[s], sn.rowptr[s + 1]);
+    if to - from > k { sn.of_col[sn.rows[from + k] as usize] as usize } else { NONE }
+}
+
+/// `L z = y` over the given supernodes (increasing).
+#[inline(always)]
+fn forward_group<const R: usize>(
+    sn: &Supernodes,
+    values: &[f64],
+    y: &mut [f64],
+    stride: usize,
+    off: usize,
+    supernodes: impl Iterator<Item = usize>,
+) {
     let at = |i: usize| i * stride + off;
-    // L z = y: per supernode, in groups of up to 4 columns (so that the
-    // panel is read front to back): the group's part of the dense triangle,
-    // then the rows below as a matrix-vector product (one pass over the
-    // rows' right-hand sides per group).
-    for s in 0..ns {
+    // Per supernode, in groups of up to 4 columns (so that the panel is read
+    // front to back): the group's part of the dense triangle, then the rows
+    // below as a matrix-vector product (one pass over the rows' right-hand
+    // sides per group).
+    for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
         let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
@@ -515,10 +547,16 @@ fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], s
             j0 += w;
         }
     }
-    // Lᵀ w = z: per supernode in reverse, in groups of up to 4 columns from
-    // the last: the rows below as dot products, then the group's part of the
+}
+
+/// `Lᵀ w = z` over all supernodes.
+#[inline(always)]
+fn backward_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
+    let at = |i: usize| i * stride + off;
+    // Per supernode in reverse, in groups of up to 4 columns from the last:
+    // the rows below as dot products, then the group's part of the
     // transposed dense triangle.
-    for s in (0..ns).rev() {
+    for s in (0..sn.len()).rev() {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
         let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
