@@ -17,6 +17,20 @@
 //! building `G_k` from coordinates relative to `v_i` gives the same `P_k`
 //! (a translation of the rest neighbourhood only mixes the translation
 //! unknowns) with far better conditioning.
+//!
+//! `G_kᵀ G_k` has the form `[[σ, 0, X, Y], [0, σ, Y, -X], [X, Y, m, 0],
+//! [Y, -X, 0, m]]`, and so does its inverse `[[α, 0, β, γ], [0, α, γ, -β],
+//! ...]`. Applying it to a neighbour's two columns of `G_kᵀ` shows that `P_k`
+//! needs only two numbers per neighbour, `a_n = α x_n + β` and
+//! `b_n = α y_n + γ`:
+//!
+//! ```text
+//! c = Σ a_n x'_n + b_n y'_n,    s = Σ b_n x'_n - a_n y'_n
+//! ```
+//!
+//! i.e. `c - i s = Σ (a_n - i b_n) z'_n` with `z = x + i y`: the fit is
+//! complex-linear, which `deformer/low_rank.rs` relies on. Storing `a, b`
+//! instead of `P_k` halves what a frame streams through.
 
 use glam::DVec2;
 use nalgebra::{Matrix4, Vector4};
@@ -26,69 +40,53 @@ use crate::topology::Edge;
 /// The precomputed fit of one edge.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct EdgeFit {
-    /// Size of `N_k`: 3 on the boundary, 4 inside.
-    pub len: usize,
-    /// `P_k`: row 0 gives `c`, row 1 gives `s`, from the interleaved
-    /// coordinates `(x_0, y_0, x_1, y_1, ...)` of the deformed neighbourhood.
-    pub p: [[f64; 8]; 2],
+    /// `a_n` and `b_n` of each neighbour (see the module docs); zero past `len`.
+    pub a: [f64; 4],
+    pub b: [f64; 4],
     /// The rest edge `e_k = v_j - v_i`.
     pub rest_edge: DVec2,
+    /// Size of `N_k`: 3 on the boundary, 4 inside.
+    pub len: usize,
 }
 
 impl EdgeFit {
     /// Precomputes the fit from rest positions.
-    ///
-    /// `Gᵀ G` has the closed form below (with `x, y` relative to `v_i`),
-    /// and is invertible because a valid triangle has three distinct,
-    /// non-collinear corners.
     pub fn new(edge: &Edge, rest: &[DVec2]) -> Self {
         let neighbourhood = edge.neighbourhood();
-        let len = neighbourhood.len();
         let origin = rest[neighbourhood[0] as usize];
         let local: Vec<DVec2> = neighbourhood.iter().map(|&v| rest[v as usize] - origin).collect();
-
-        let (mut sum_sq, mut sum_x, mut sum_y) = (0.0, 0.0, 0.0);
-        for q in &local {
-            sum_sq += q.length_squared();
-            sum_x += q.x;
-            sum_y += q.y;
-        }
-        let m = len as f64;
-        #[rustfmt::skip]
-        let gtg = Matrix4::new(
-            sum_sq, 0.0,    sum_x, sum_y,
-            0.0,    sum_sq, sum_y, -sum_x,
-            sum_x,  sum_y,  m,     0.0,
-            sum_y,  -sum_x, 0.0,   m,
-        );
-        // A valid mesh never gives a singular matrix; the identity fallback
-        // only keeps this function total.
-        let inverse = gtg.try_inverse().unwrap_or_else(Matrix4::identity);
-
-        let mut p = [[0.0; 8]; 2];
-        for (n, q) in local.iter().enumerate() {
-            // Columns of Gᵀ for this neighbour's x and y rows.
-            let column_x = Vector4::new(q.x, q.y, 1.0, 0.0);
-            let column_y = Vector4::new(q.y, -q.x, 0.0, 1.0);
-            let px = inverse * column_x;
-            let py = inverse * column_y;
-            p[0][2 * n] = px[0];
-            p[1][2 * n] = px[1];
-            p[0][2 * n + 1] = py[0];
-            p[1][2 * n + 1] = py[1];
+        let p = general_fit(&local);
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        for n in 0..local.len() {
+            a[n] = p[0][2 * n];
+            b[n] = p[0][2 * n + 1];
         }
         let [i, j] = edge.ends();
-        Self { len, p, rest_edge: rest[j as usize] - rest[i as usize] }
+        Self { a, b, rest_edge: rest[j as usize] - rest[i as usize], len: local.len() }
+    }
+
+    /// `P_k` in full: row 0 gives `c`, row 1 gives `s`, from the interleaved
+    /// coordinates `(x_0, y_0, x_1, y_1, ...)` of the deformed neighbourhood.
+    pub fn p(&self) -> [[f64; 8]; 2] {
+        let mut p = [[0.0; 8]; 2];
+        for n in 0..self.len {
+            p[0][2 * n] = self.a[n];
+            p[0][2 * n + 1] = self.b[n];
+            p[1][2 * n] = self.b[n];
+            p[1][2 * n + 1] = -self.a[n];
+        }
+        p
     }
 
     /// `(c, s)` of the similarity that best fits the deformed neighbourhood;
     /// `deformed(n)` is the deformed position of neighbour `n` (`0..len`).
+    #[inline]
     pub fn similarity(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
         let (mut c, mut s) = (0.0, 0.0);
         for n in 0..self.len {
             let v = deformed(n);
-            c += self.p[0][2 * n] * v.x + self.p[0][2 * n + 1] * v.y;
-            s += self.p[1][2 * n] * v.x + self.p[1][2 * n + 1] * v.y;
+            c += self.a[n] * v.x + self.b[n] * v.y;
+            s += self.b[n] * v.x - self.a[n] * v.y;
         }
         (c, s)
     }
@@ -97,13 +95,49 @@ impl EdgeFit {
     /// rest edge, `T_k e_k = E_k (c, s)ᵀ` with `E_k = [[e_x, e_y], [e_y, -e_x]]`.
     pub fn edge_map(&self) -> [[f64; 8]; 2] {
         let e = self.rest_edge;
+        let p = self.p();
         let mut out = [[0.0; 8]; 2];
         for col in 0..2 * self.len {
-            out[0][col] = e.x * self.p[0][col] + e.y * self.p[1][col];
-            out[1][col] = e.y * self.p[0][col] - e.x * self.p[1][col];
+            out[0][col] = e.x * p[0][col] + e.y * p[1][col];
+            out[1][col] = e.y * p[0][col] - e.x * p[1][col];
         }
         out
     }
+}
+
+/// `P_k` of a neighbourhood (relative to its first vertex) from the general
+/// least-squares formula, `(Gᵀ G)⁻¹ Gᵀ` with `Gᵀ G` in the closed form of the
+/// module docs, invertible because a valid triangle has three distinct,
+/// non-collinear corners.
+fn general_fit(local: &[DVec2]) -> [[f64; 8]; 2] {
+    let (mut sum_sq, mut sum_x, mut sum_y) = (0.0, 0.0, 0.0);
+    for q in local {
+        sum_sq += q.length_squared();
+        sum_x += q.x;
+        sum_y += q.y;
+    }
+    let m = local.len() as f64;
+    #[rustfmt::skip]
+    let gtg = Matrix4::new(
+        sum_sq, 0.0,    sum_x, sum_y,
+        0.0,    sum_sq, sum_y, -sum_x,
+        sum_x,  sum_y,  m,     0.0,
+        sum_y,  -sum_x, 0.0,   m,
+    );
+    // A valid mesh never gives a singular matrix; the identity fallback
+    // only keeps this function total.
+    let inverse = gtg.try_inverse().unwrap_or_else(Matrix4::identity);
+    let mut p = [[0.0; 8]; 2];
+    for (n, q) in local.iter().enumerate() {
+        // Columns of Gᵀ for this neighbour's x and y rows.
+        let px = inverse * Vector4::new(q.x, q.y, 1.0, 0.0);
+        let py = inverse * Vector4::new(q.y, -q.x, 0.0, 1.0);
+        p[0][2 * n] = px[0];
+        p[1][2 * n] = px[1];
+        p[0][2 * n + 1] = py[0];
+        p[1][2 * n + 1] = py[1];
+    }
+    p
 }
 
 #[cfg(test)]
@@ -132,7 +166,29 @@ mod tests {
         let fit_far = edge_fit(&far);
         for row in 0..2 {
             for col in 0..8 {
-                assert!((fit.p[row][col] - fit_far.p[row][col]).abs() < 1e-9);
+                assert!((fit.p()[row][col] - fit_far.p()[row][col]).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn two_numbers_per_neighbour_give_the_general_fit() {
+        // Irregular neighbourhoods, interior and boundary, at several scales.
+        let shapes: [&[DVec2]; 3] = [
+            &[DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.1), DVec2::new(0.4, 0.8), DVec2::new(0.6, -0.7)],
+            &[DVec2::new(0.0, 0.0), DVec2::new(3e-3, 1e-3), DVec2::new(-1e-3, 2e-3)],
+            &[DVec2::new(0.0, 0.0), DVec2::new(-40.0, 7.0), DVec2::new(-13.0, 31.0), DVec2::new(-5.0, -22.0)],
+        ];
+        for local in shapes {
+            let general = general_fit(local);
+            let neighbours = [0, 1, 2, if local.len() == 4 { 3 } else { crate::topology::NO_VERTEX }];
+            let compact = EdgeFit::new(&Edge { neighbours }, local).p();
+            let scale = general.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for row in 0..2 {
+                for col in 0..2 * local.len() {
+                    let (g, c) = (general[row][col], compact[row][col]);
+                    assert!((g - c).abs() <= 1e-12 * scale, "row {row} col {col}: {g} vs {c}");
+                }
             }
         }
     }
