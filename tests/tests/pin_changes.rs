@@ -119,3 +119,27 @@ fn a_10k_vertex_mesh_stays_on_the_low_rank_path_and_matches_direct() {
     let error = max_distance(&low.solve(&targets).unwrap(), &fresh.solve(&targets).unwrap());
     assert!(error < 1e-8 * mesh.diagonal(), "{error}");
 }
+
+#[test]
+fn the_similarity_matrix_commutes_with_multiplication_by_i() {
+    // Low-rank step 1 derives B⁻¹ u_y as J B⁻¹ u_x; that needs every 2x2
+    // vertex block of the step-1 matrix to be a complex number [[a, -b], [b, a]].
+    for mesh in [shapes::figure(8).unwrap(), two_pieces(), shapes::annulus(1.0, 2.0, 4, 24).unwrap()] {
+        let deformer = Deformer::new(mesh, DeformOptions::default()).unwrap();
+        let (a1, _) = deformer.debug_matrices();
+        let n = a1.nrows() / 2;
+        let mut blocks = std::collections::HashMap::<(usize, usize), [f64; 4]>::new();
+        let mut largest = 0.0f64;
+        for (row, col, &value) in a1.triplet_iter() {
+            let mut put = |r: usize, c: usize| blocks.entry((r / 2, c / 2)).or_default()[2 * (r % 2) + c % 2] = value;
+            put(row, col);
+            put(col, row);
+            largest = largest.max(value.abs());
+        }
+        assert!(blocks.len() > n, "blocks off the diagonal");
+        for (&(i, j), &[a, b, c, d]) in &blocks {
+            let tolerance = 1e-12 * largest;
+            assert!((a - d).abs() <= tolerance && (b + c).abs() <= tolerance, "block ({i}, {j}): {a} {b} {c} {d}");
+        }
+    }
+}

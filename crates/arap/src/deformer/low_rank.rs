@@ -25,15 +25,27 @@
 //!
 //! Anchors are weighted 1 (like an edge), not `w`, so that removing one does
 //! not subtract two nearly equal large numbers in `C`.
+//!
+//! # Paired columns (step 1)
+//!
+//! Step 1 is complex-linear: writing a vertex as `z = x + i y`, the fitted
+//! similarity of an edge is `c - i s = Σ (a_n - i b_n) z_n` (see `fit.rs`), so
+//! every edge residual and point term is a complex multiple of the unknowns,
+//! and the real `2n x 2n` matrix commutes with `J`, the multiplication by `i`
+//! (`(x, y) -> (-y, x)` per vertex). A point term's two columns are `u_x` and
+//! `u_y = J u_x`, hence `B⁻¹ u_y = J B⁻¹ u_x`: one substitution gives both,
+//! and only half of `Y` is stored and streamed per frame.
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 /// One step's low-rank correction.
 #[derive(Debug)]
 pub(crate) struct LowRank {
-    /// `Y = B⁻¹ U`, column-major, `rows x columns`.
+    /// `Y = B⁻¹ U`, column-major, `rows x columns`; when `paired`, only
+    /// its even columns (`rows x columns / 2`): column `2t + 1` is `J` of column `2t`.
     y: Vec<f64>,
     rows: usize,
+    paired: bool,
     /// The non-zeros `(row, value)` of each column of `U`.
     u: Vec<Vec<(usize, f64)>>,
     signs: Vec<f64>,
@@ -42,6 +54,7 @@ pub(crate) struct LowRank {
     capacitance: LU<f64, Dyn, Dyn>,
     /// Reused per-frame buffers.
     small: DMatrix<f64>,
+    pair_sums: Vec<f64>,
 }
 
 impl LowRank {
@@ -49,13 +62,31 @@ impl LowRank {
     /// columns and the signs. `None` when the capacitance matrix is singular,
     /// which means the corrected matrix is.
     pub fn new(y: Vec<f64>, rows: usize, u: Vec<Vec<(usize, f64)>>, signs: Vec<f64>) -> Option<Self> {
+        Self::build(y, rows, u, signs, false)
+    }
+
+    /// Like [`LowRank::new`] for a complex-linear step (see the module docs):
+    /// `U`'s columns come in pairs `(u, J u)`, and `y_half` holds `B⁻¹ u` of
+    /// each pair only (`rows` even, `rows x columns / 2`).
+    pub fn new_paired(y_half: Vec<f64>, rows: usize, u: Vec<Vec<(usize, f64)>>, signs: Vec<f64>) -> Option<Self> {
+        Self::build(y_half, rows, u, signs, true)
+    }
+
+    fn build(y: Vec<f64>, rows: usize, u: Vec<Vec<(usize, f64)>>, signs: Vec<f64>, paired: bool) -> Option<Self> {
         let m = u.len();
-        debug_assert_eq!(y.len(), rows * m);
+        debug_assert_eq!(y.len(), if paired { rows * m.div_ceil(2) } else { rows * m });
         let mut c = DMatrix::from_diagonal(&DVector::from_vec(signs.clone()));
         for (i, column) in u.iter().enumerate() {
             for j in 0..m {
-                let y_j = &y[j * rows..(j + 1) * rows];
-                c[(i, j)] += column.iter().map(|&(row, value)| value * y_j[row]).sum::<f64>();
+                let stored = if paired { j / 2 } else { j };
+                let y_j = &y[stored * rows..(stored + 1) * rows];
+                // (J y)[2v] = -y[2v + 1], (J y)[2v + 1] = y[2v].
+                let entry = |row: usize| match (paired && j % 2 == 1, row % 2) {
+                    (false, _) => y_j[row],
+                    (true, 0) => -y_j[row + 1],
+                    (true, _) => y_j[row - 1],
+                };
+                c[(i, j)] += column.iter().map(|&(row, value)| value * entry(row)).sum::<f64>();
             }
         }
         // Symmetrise away rounding: C is symmetric in exact arithmetic.
@@ -75,7 +106,17 @@ impl LowRank {
         if m > 0 && capacitance.u().diagonal().iter().any(|p| !(p.abs() > 1e-12)) {
             return None;
         }
-        Some(Self { y, rows, u, signs, row_scale, capacitance, small: DMatrix::zeros(m, 2) })
+        Some(Self {
+            y,
+            rows,
+            paired,
+            u,
+            signs,
+            row_scale,
+            capacitance,
+            small: DMatrix::zeros(m, 2),
+            pair_sums: Vec::new(),
+        })
     }
 
     /// Number of low-rank columns.
@@ -93,14 +134,42 @@ impl LowRank {
         let mut q = self.small.columns_mut(0, 1);
         // A singular C was refused in `new`, so this cannot fail.
         let _ = self.capacitance.solve_mut(&mut q);
+        let rows = self.rows;
         out.fill(0.0);
-        for j in 0..m {
-            let coefficient = self.small[(j, 0)];
-            if coefficient != 0.0 {
-                let y_j = &self.y[j * self.rows..(j + 1) * self.rows];
-                for (o, y) in out.iter_mut().zip(y_j) {
-                    *o += coefficient * y;
+        if !self.paired {
+            for j in 0..m {
+                let coefficient = self.small[(j, 0)];
+                if coefficient != 0.0 {
+                    let y_j = &self.y[j * rows..(j + 1) * rows];
+                    for (o, y) in out.iter_mut().zip(y_j) {
+                        *o += coefficient * y;
+                    }
                 }
+            }
+            return;
+        }
+        // Σ_t q_2t Y_t + J Σ_t q_2t+1 Y_t, in blocks of rows that stay in L1
+        // while every stored column streams through once.
+        const BLOCK: usize = 1024;
+        let pairs = m / 2;
+        let odd = &mut self.pair_sums;
+        odd.clear();
+        odd.resize(BLOCK, 0.0);
+        for start in (0..rows).step_by(BLOCK) {
+            let len = BLOCK.min(rows - start);
+            let (even, odd) = (&mut out[start..start + len], &mut odd[..len]);
+            odd.fill(0.0);
+            for t in 0..pairs {
+                let (qe, qo) = (self.small[(2 * t, 0)], self.small[(2 * t + 1, 0)]);
+                let y_t = &self.y[t * rows + start..t * rows + start + len];
+                for ((e, o), y) in even.iter_mut().zip(odd.iter_mut()).zip(y_t) {
+                    *e += qe * y;
+                    *o += qo * y;
+                }
+            }
+            for (e, o) in even.chunks_exact_mut(2).zip(odd.chunks_exact(2)) {
+                e[0] -= o[1];
+                e[1] += o[0];
             }
         }
     }
@@ -116,6 +185,7 @@ impl LowRank {
     /// Keeping the handle part `U g` out of `b` matters: `B⁻¹ (U g)` is of
     /// the order of `w²` and would cancel against the correction.
     pub fn solve_two(&mut self, z: &mut [f64], g: &[f64]) {
+        debug_assert!(!self.paired, "paired columns are for step 1's solve_columns");
         let (m, rows) = (self.columns(), self.rows);
         for (j, column) in self.u.iter().enumerate() {
             for rhs in 0..2 {
@@ -177,6 +247,59 @@ mod tests {
         for (got, want) in out.iter().zip(expected.iter()) {
             assert!((got - want).abs() < 1e-10, "{got} {want}");
         }
+    }
+
+    /// The real form of a complex Hermitian positive definite matrix
+    /// (interleaved `(re, im)` unknowns) commutes with `J`.
+    fn complex_spd(vertices: usize) -> DMatrix<f64> {
+        let n = 2 * vertices;
+        let re = DMatrix::from_fn(vertices, vertices, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
+        let im = DMatrix::from_fn(vertices, vertices, |i, j| ((i * 2 + j * 5) % 5) as f64 - 2.0);
+        let mut r = DMatrix::zeros(n, n);
+        for i in 0..vertices {
+            for j in 0..vertices {
+                let (a, b) = (re[(i, j)], im[(i, j)]);
+                r[(2 * i, 2 * j)] = a;
+                r[(2 * i, 2 * j + 1)] = -b;
+                r[(2 * i + 1, 2 * j)] = b;
+                r[(2 * i + 1, 2 * j + 1)] = a;
+            }
+        }
+        &r * r.transpose() + DMatrix::identity(n, n) * 2.0
+    }
+
+    #[test]
+    fn paired_columns_match_the_full_correction() {
+        let b = complex_spd(4);
+        let n = b.nrows();
+        // Two point terms (one added, one removed), each as its (u, J u) pair.
+        let points = [vec![(0usize, 2.0), (2, 0.5)], vec![(3, 1.5)]];
+        let signs = vec![1.0, 1.0, -1.0, -1.0];
+        let mut u = Vec::new();
+        for point in &points {
+            for axis in 0..2 {
+                u.push(point.iter().map(|&(v, value)| (2 * v + axis, value)).collect::<Vec<_>>());
+            }
+        }
+        let mut u_dense = DMatrix::zeros(n, u.len());
+        for (j, col) in u.iter().enumerate() {
+            for &(row, v) in col {
+                u_dense[(row, j)] = v;
+            }
+        }
+        let y = b.clone().try_inverse().unwrap() * &u_dense;
+        let half: Vec<f64> =
+            (0..u.len()).step_by(2).flat_map(|j| y.column(j).iter().copied().collect::<Vec<_>>()).collect();
+        let mut full = LowRank::new(y.as_slice().to_vec(), n, u.clone(), signs.clone()).unwrap();
+        let mut paired = LowRank::new_paired(half, n, u, signs).unwrap();
+        let g = [0.7, -0.2, 0.0, 0.0];
+        let (mut want, mut got) = (vec![0.0; n], vec![0.0; n]);
+        full.solve_columns(&g, &mut want);
+        paired.solve_columns(&g, &mut got);
+        for (got, want) in got.iter().zip(&want) {
+            assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "{got} {want}");
+        }
+        assert!(want.iter().any(|v| v.abs() > 1e-3), "a non-trivial solution");
     }
 
     #[test]

@@ -94,10 +94,11 @@ enum VertexRole {
     Solved,
 }
 
-/// Base solves for one point term: `B₁⁻¹ [u_x u_y]` and `B₂⁻¹ u`.
+/// Base solves for one point term: `B₁⁻¹ u_x` (`B₁⁻¹ u_y` is `J` of it, see
+/// `low_rank.rs`) and `B₂⁻¹ u`.
 #[derive(Debug, Clone)]
 struct TermColumns {
-    /// Two columns of length `2n`.
+    /// One column of length `2n`.
     y1: Vec<f64>,
     /// One column of length `n`.
     y2: Vec<f64>,
@@ -474,7 +475,7 @@ impl Deformer {
             .chain(removed.iter().map(|a| (&a.term, -1.0, &a.columns)));
 
         let m = solved.len() + removed.len();
-        let (mut y1, mut u1, mut s1) = (Vec::with_capacity(4 * n * m), Vec::new(), Vec::new());
+        let (mut y1, mut u1, mut s1) = (Vec::with_capacity(2 * n * m), Vec::new(), Vec::new());
         let (mut y2, mut u2, mut s2) = (Vec::with_capacity(n * m), Vec::new(), Vec::new());
         for (term, sign, columns) in terms {
             y1.extend_from_slice(&columns.y1);
@@ -486,7 +487,7 @@ impl Deformer {
             u2.push(term.entries().collect());
             s2.push(sign);
         }
-        let step1 = LowRank::new(y1, 2 * n, u1, s1)?;
+        let step1 = LowRank::new_paired(y1, 2 * n, u1, s1)?;
         let step2 = LowRank::new(y2, n, u2, s2)?;
         Some(Method::LowRank { step1, step2 })
     }
@@ -691,15 +692,18 @@ fn base_columns(
     n: usize,
     scratch: &mut Vec<f64>,
 ) -> TermColumns {
-    let mut y1 = vec![0.0; 4 * n];
+    let mut y1 = vec![0.0; 2 * n];
     let mut y2 = vec![0.0; n];
+    let (mut rows1, mut rows2) = (Vec::with_capacity(3), Vec::with_capacity(3));
     for (v, u) in term.entries() {
         y1[2 * v] += u;
-        y1[2 * n + 2 * v + 1] += u;
         y2[v] += u;
+        rows1.push(2 * v);
+        rows2.push(v);
     }
-    base1.solve_in_place(&mut y1, 2, scratch);
-    base2.solve_in_place(&mut y2, 1, scratch);
+    // The columns are point constraints: a few non-zeros.
+    base1.solve_sparse_in_place(&mut y1, &rows1, scratch);
+    base2.solve_sparse_in_place(&mut y2, &rows2, scratch);
     TermColumns { y1, y2 }
 }
 
