@@ -52,6 +52,29 @@ fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
     times[times.len() / 2]
 }
 
+/// CPU time of this thread in milliseconds, from the scheduler's nanosecond
+/// count (Linux); `None` elsewhere. On a loaded machine it leaves out the
+/// time spent waiting for a core, which wall time includes.
+fn thread_cpu_ms() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = stat.split_whitespace().next()?.parse().ok()?;
+    Some(ns / 1e6)
+}
+
+/// Mean thread CPU time of `reps` runs of `f` (NaN where not available;
+/// the count is updated at scheduler ticks, so only a mean over many runs
+/// is meaningful).
+fn mean_cpu_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    let start = thread_cpu_ms();
+    for _ in 0..reps.max(1) {
+        f();
+    }
+    match (start, thread_cpu_ms()) {
+        (Some(a), Some(b)) => (b - a) / reps.max(1) as f64,
+        _ => f64::NAN,
+    }
+}
+
 /// Time budget of one repeated measurement.
 const BUDGET_MS: f64 = 1000.0;
 
@@ -226,8 +249,8 @@ fn handles(mesh: &Mesh, count: usize) -> Vec<Handle> {
         .collect()
 }
 
-/// Median drag frame, and the worst of pin add / pin remove (6 <-> 7 handles).
-fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64) {
+/// Median drag frame (wall, thread CPU), and pin add / pin remove (6 <-> 7 handles).
+fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64, f64) {
     let mesh = deformer.mesh().clone();
     let six = handles(&mesh, 6);
     let mut seven = six.clone();
@@ -243,6 +266,11 @@ fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64) {
         targets[0] = rest[0] + DVec2::new(0.002 * frame as f64, 0.001 * frame as f64);
         deformer.solve_into(&targets, &mut out).expect("solve");
     });
+    let drag_cpu = mean_cpu_ms(reps * 20, || {
+        frame += 1;
+        targets[0] = rest[0] + DVec2::new(0.002 * frame as f64, 0.001 * frame as f64);
+        deformer.solve_into(&targets, &mut out).expect("solve");
+    });
     black_box(&out);
     let mut add = Vec::new();
     let mut remove = Vec::new();
@@ -253,7 +281,7 @@ fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64) {
     }
     add.sort_by(f64::total_cmp);
     remove.sort_by(f64::total_cmp);
-    (drag, add[add.len() / 2], remove[remove.len() / 2])
+    (drag, drag_cpu, add[add.len() / 2], remove[remove.len() / 2])
 }
 
 fn main() {
@@ -265,11 +293,12 @@ fn main() {
         &[(18, "1k"), (57, "10k"), (182, "100k"), (408, "500k")]
     };
     // Development filters: `--size 100k` (repeatable) runs only those sizes,
-    // `--no-deformer` and `--no-nalgebra` skip those parts.
+    // `--no-deformer`, `--no-nalgebra` and `--deformer-only` skip those parts.
     let only: Vec<&str> = args.windows(2).filter(|w| w[0] == "--size").map(|w| w[1].as_str()).collect();
     let sizes: Vec<(u32, &str)> = sizes.iter().copied().filter(|(_, l)| only.is_empty() || only.contains(l)).collect();
     let with_deformer = !args.iter().any(|a| a == "--no-deformer");
     let with_nalgebra = !args.iter().any(|a| a == "--no-nalgebra");
+    let with_matrices = !args.iter().any(|a| a == "--deformer-only");
     println!("arap solver benchmark: disk meshes, single thread, times in ms (median); ours / faer / nalgebra-sparse");
     println!(
         "faer: AMD, best of simplicial (s) and supernodal (S); nalgebra: on our ordering, '-' = skipped (too slow)"
@@ -307,13 +336,17 @@ fn main() {
         let step1_order = || nested_dissection(&a1, &coords, 2);
         let step2_alt = || nested_dissection(&a2, &coords, 1);
         let step1_alt = || Ordering::BlockAmd { block: 2 }.permutation(&a1);
-        let alt = [
-            ("step2 ND", SymbolicCholesky::with_permutation(&a2, &step2_alt()).expect("square").nnz_l()),
-            ("step1 block AMD", SymbolicCholesky::with_permutation(&a1, &step1_alt()).expect("square").nnz_l()),
-        ];
+        let nnz = |a: &CscMatrix<f64>, perm: Vec<usize>| {
+            SymbolicCholesky::with_permutation(a, &perm).expect("square").nnz_l()
+        };
+        let alt = if with_matrices {
+            [("step2 ND", nnz(&a2, step2_alt())), ("step1 block AMD", nnz(&a1, step1_alt()))]
+        } else {
+            [("step2 ND", 0), ("step1 block AMD", 0)]
+        };
         let matrices: [(&str, &CscMatrix<f64>, &OrderFn<'_>); 2] =
             [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];
-        for (name, a, order) in matrices {
+        for (name, a, order) in matrices.into_iter().filter(|_| with_matrices) {
             let mut row = Row::default();
             let perm = ours(a, order, reps, &mut row);
             faer(a, reps, &mut row);
@@ -360,16 +393,18 @@ fn main() {
                 summary.push((format!("nnz_ratio_faer_100k{suffix}"), row.nnz[0] as f64 / row.nnz[1] as f64));
             }
         }
-        order_lines.push(format!(
-            "{label:>5}: nnz(L) with the other orderings: {} = {}, {} = {}",
-            alt[0].0, alt[0].1, alt[1].0, alt[1].1
-        ));
+        if with_matrices {
+            order_lines.push(format!(
+                "{label:>5}: nnz(L) with the other orderings: {} = {}, {} = {}",
+                alt[0].0, alt[0].1, alt[1].0, alt[1].1
+            ));
+        }
         if !with_deformer {
             continue;
         }
-        let (drag, add, remove) = deformer_times(&mut deformer, reps);
+        let (drag, drag_cpu, add, remove) = deformer_times(&mut deformer, reps);
         deformer_lines.push(format!(
-            "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms, pin add {add:.1} ms, pin remove {remove:.1} ms"
+            "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms (thread CPU {drag_cpu:.2} ms), pin add {add:.1} ms, pin remove {remove:.1} ms"
         ));
         if label == "10k" {
             summary.push(("drag_ms_10k".into(), drag));
