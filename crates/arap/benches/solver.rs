@@ -104,6 +104,8 @@ struct Row {
     faer_numeric_variant: char,
     faer_solve_variant: char,
     residual: f64,
+    /// Time to stream `2 nnz(L)` values (the bandwidth floor of our solve).
+    stream: f64,
 }
 
 fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> Vec<usize> {
@@ -128,7 +130,35 @@ fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> 
         factor.solve_in_place(&mut x, 2, &mut scratch);
     });
     row.residual = residual(a, &x[..a.ncols()], &b[..a.ncols()]);
+    // The least any substitution pair must read: every value of L twice.
+    let floor_bytes = 2 * 8 * symbolic.nnz_l();
+    black_box(stream_sum(floor_bytes)); // allocate and fill outside the timing
+    row.stream = median_ms(reps * 2, || {
+        black_box(stream_sum(floor_bytes));
+    });
     perm
+}
+
+/// Reads `bytes` of f64s (a buffer kept between calls) as fast as this core
+/// can, and returns their sum: the memory-bandwidth floor of a solve.
+fn stream_sum(bytes: usize) -> f64 {
+    thread_local! {
+        static BUFFER: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    BUFFER.with(|buffer| {
+        let mut buffer = buffer.borrow_mut();
+        let len = bytes / 8;
+        if buffer.len() != len {
+            *buffer = (0..len).map(|i| (i % 17) as f64).collect();
+        }
+        let mut acc = [0.0f64; 8];
+        for chunk in buffer.chunks_exact(8) {
+            for (a, v) in acc.iter_mut().zip(chunk) {
+                *a += v;
+            }
+        }
+        acc.iter().sum()
+    })
 }
 
 /// `‖A x − b‖∞ / ‖b‖∞` with `a` holding the lower triangle.
@@ -301,10 +331,10 @@ fn main() {
     let with_matrices = !args.iter().any(|a| a == "--deformer-only");
     println!("arap solver benchmark: disk meshes, single thread, times in ms (median); ours / faer / nalgebra-sparse");
     println!(
-        "faer: AMD, best of simplicial (s) and supernodal (S); nalgebra: on our ordering, '-' = skipped (too slow)"
+        "faer: AMD, best of simplicial (s) and supernodal (S); nalgebra: on our ordering, '-' = skipped (too slow); floor: streaming 2 nnz(L) values"
     );
     println!(
-        "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8}",
+        "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8} | {:>8}",
         "size",
         "matrix",
         "n",
@@ -313,6 +343,7 @@ fn main() {
         "numeric o/f/nalg",
         "refactor o/f/nalg",
         "solve2 o/f/nalg",
+        "floor",
         "residual"
     );
     let mut summary: Vec<(String, f64)> = Vec::new();
@@ -358,7 +389,7 @@ fn main() {
             let nal = |v: f64, present: bool| if present { format!("{v:.1}") } else { "-".to_string() };
             let has_nal = row.nnz[2] > 0;
             println!(
-                "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8.1e}",
+                "{:>5} {:>6} {:>8} | {:>26} | {:>15} | {:>24} | {:>22} | {:>21} | {:>8.2} | {:>8.1e}",
                 label,
                 name,
                 row.n,
@@ -379,11 +410,15 @@ fn main() {
                     row.faer_solve_variant,
                     nal(row.solve[2], has_nal)
                 ),
+                row.stream,
                 row.residual
             );
             if label == "100k" {
                 let suffix = if name == "step2" { "" } else { "_step1" };
                 summary.push((format!("solve_ratio_faer_100k{suffix}"), row.solve[0] / row.solve[1]));
+                // What the ratio would be if our solve ran at this core's
+                // streaming bandwidth (reading L twice and nothing else).
+                summary.push((format!("solve_floor_ratio_faer_100k{suffix}"), row.stream / row.solve[1]));
                 // Against faer's faster variant, refactor (warm) against
                 // refactor: both reuse their analysis and buffers.
                 summary.push((
