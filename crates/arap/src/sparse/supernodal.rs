@@ -752,6 +752,43 @@ mod profile {
                 best_cpu = best_cpu.min(cpu_seconds() - c);
             }
             eprintln!("{name}: refactor (min) {best_factor:?}, thread CPU {best_cpu:.2} s");
+            // Forward and backward apart, and the forward pass per width class.
+            {
+                let mut y: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
+                let time = |f: &mut dyn FnMut()| {
+                    let mut best = std::time::Duration::MAX;
+                    for _ in 0..30 {
+                        let t = std::time::Instant::now();
+                        f();
+                        best = best.min(t.elapsed());
+                    }
+                    best
+                };
+                let fw = time(&mut || super::forward_group::<2>(sn, &f.values, &mut y, 2, 0, 0..sn.len()));
+                let bw = time(&mut || super::backward_group::<2>(sn, &f.values, &mut y, 2, 0));
+                let whole = time(&mut || super::solve(sn, &f.values, &mut y, 2));
+                let mut scratch = Vec::new();
+                let mut x: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
+                let wrapped = time(&mut || f.solve_in_place(&mut x, 2, &mut scratch));
+                eprintln!("{name}: supernodal::solve {whole:?}, solve_in_place {wrapped:?}");
+                let mut classes = String::new();
+                for (lo, hi) in [(1, 1), (2, 2), (3, 4), (5, 8), (9, 16), (17, usize::MAX)] {
+                    let chosen: Vec<usize> =
+                        (0..sn.len()).filter(|&k| (lo..=hi).contains(&(sn.start[k + 1] - sn.start[k]))).collect();
+                    let values: usize = chosen
+                        .iter()
+                        .map(|&k| {
+                            let w = sn.start[k + 1] - sn.start[k];
+                            let m = sn.rowptr[k + 1] - sn.rowptr[k];
+                            w * m - w * (w - 1) / 2
+                        })
+                        .sum();
+                    let t =
+                        time(&mut || super::forward_group::<2>(sn, &f.values, &mut y, 2, 0, chosen.iter().copied()));
+                    classes += &format!(" w{lo}-{hi}: {} sn, {values} values, {t:?};", chosen.len());
+                }
+                eprintln!("{name}: 2-rhs forward {fw:?}, backward {bw:?};{classes}");
+            }
             let b: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
             let mut x = b.clone();
             let mut scratch = Vec::new();
