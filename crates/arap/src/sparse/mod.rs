@@ -61,8 +61,10 @@
 
 mod dissection;
 mod error;
+mod hermitian;
 mod numeric;
 mod ordering;
+mod scalar;
 mod solve;
 mod supernodal;
 mod symbolic;
@@ -72,6 +74,7 @@ mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;
+pub use hermitian::HermitianFactor;
 pub use numeric::{AUTO_SUPERNODE_WIDTH, CholeskyFactor, FactorKind};
 pub use ordering::Ordering;
 pub use symbolic::SymbolicCholesky;

@@ -82,7 +82,7 @@ struct Workspace {
     /// One tree path being discovered.
     path: Vec<usize>,
     /// Buffers of the supernodal factorisation.
-    sup: SuperWork,
+    sup: SuperWork<f64>,
 }
 
 impl std::fmt::Debug for CholeskyFactor {

@@ -26,6 +26,7 @@
 //! them fast: a solve is bound by the memory bandwidth of streaming `L`.
 
 use super::CholeskyError;
+use super::scalar::Scalar;
 use super::symbolic::NONE;
 
 /// Supernodes of `L`: the column ranges, the shared row patterns and the
@@ -182,7 +183,7 @@ impl Supernodes {
 
 /// Reusable buffers of the supernodal factorisation.
 #[derive(Debug, Clone, Default)]
-pub(super) struct SuperWork {
+pub(super) struct SuperWork<T> {
     /// Relative position of a row in the current supernode's pattern.
     map: Vec<usize>,
     /// Linked lists of the descendants that update a supernode next.
@@ -191,10 +192,10 @@ pub(super) struct SuperWork {
     /// Next unprocessed position in each supernode's row pattern.
     pos: Vec<usize>,
     /// Packed rows of a descendant for the update kernel.
-    pack: Vec<f64>,
+    pack: Vec<T>,
 }
 
-impl SuperWork {
+impl<T> SuperWork<T> {
     pub(super) fn new(n: usize, ns: usize) -> Self {
         Self { map: vec![0; n], head: vec![NONE; ns], link: vec![NONE; ns], pos: vec![0; ns], pack: Vec::new() }
     }
@@ -203,10 +204,10 @@ impl SuperWork {
 /// Left-looking supernodal factorisation. `values` holds the assembled
 /// lower triangle of `P A Pᵀ` in the panel layout on entry, `L` on success.
 /// `perm` maps a failing pivot back to the original numbering.
-pub(super) fn factorize(
+pub(super) fn factorize<T: Scalar>(
     sn: &Supernodes,
-    values: &mut [f64],
-    work: &mut SuperWork,
+    values: &mut [T],
+    work: &mut SuperWork<T>,
     perm: &[usize],
 ) -> Result<(), CholeskyError> {
     let ns = sn.len();
@@ -263,8 +264,8 @@ pub(super) fn factorize(
 /// (`pack[(t * kd + p) * 4 + ii] = L_d[p0 + 4 t + ii, p]`, zero padded), so
 /// that the 4 x 4 register tiles of the product read two contiguous streams.
 #[allow(clippy::too_many_arguments)]
-fn update(
-    dpanel: &[f64],
+fn update<T: Scalar>(
+    dpanel: &[T],
     md: usize,
     kd: usize,
     p0: usize,
@@ -273,8 +274,8 @@ fn update(
     map: &[usize],
     f: usize,
     m: usize,
-    target: &mut [f64],
-    pack: &mut Vec<f64>,
+    target: &mut [T],
+    pack: &mut Vec<T>,
 ) {
     let r = md - p0; // rows of the product
     let c = p1 - p0; // columns of the product
@@ -287,12 +288,12 @@ fn update(
         let mut i = 0;
         while i < r {
             let iw = (r - i).min(4);
-            let mut acc = [[0.0f64; 4]; 4];
+            let mut acc = [[T::default(); 4]; 4];
             if iw == 4 && c == 4 {
                 for p in 0..kd {
                     let col = &dpanel[p0 + p * md..p0 + p * md + r];
                     let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
-                    let bv = [col[0], col[1], col[2], col[3]];
+                    let bv = [col[0].conj(), col[1].conj(), col[2].conj(), col[3].conj()];
                     for (jj, accj) in acc.iter_mut().enumerate() {
                         for ii in 0..4 {
                             accj[ii] += av[ii] * bv[jj];
@@ -304,7 +305,7 @@ fn update(
                     let col = &dpanel[p0 + p * md..p0 + p * md + r];
                     for (jj, accj) in acc.iter_mut().enumerate().take(c) {
                         for ii in 0..iw {
-                            accj[ii] += col[i + ii] * col[jj];
+                            accj[ii] += col[i + ii] * col[jj].conj();
                         }
                     }
                 }
@@ -322,7 +323,7 @@ fn update(
     }
     let tiles = r.div_ceil(4);
     pack.clear();
-    pack.resize(tiles * kd * 4, 0.0);
+    pack.resize(tiles * kd * 4, T::default());
     for p in 0..kd {
         let col = &dpanel[p0 + p * md..p0 + p * md + r];
         for (i, &v) in col.iter().enumerate() {
@@ -339,11 +340,12 @@ fn update(
             let i = 4 * ti;
             let iw = (r - i).min(4);
             let a = &pack[ti * kd * 4..(ti + 1) * kd * 4];
-            let mut acc = [[0.0f64; 4]; 4];
+            let mut acc = [[T::default(); 4]; 4];
             for (av, bv) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
                 for (jj, accj) in acc.iter_mut().enumerate() {
+                    let bj = bv[jj].conj();
                     for ii in 0..4 {
-                        accj[ii] += av[ii] * bv[jj];
+                        accj[ii] += av[ii] * bj;
                     }
                 }
             }
@@ -364,7 +366,7 @@ fn update(
 /// of all columns left of it (4 x 4 register tiles, every loaded value used
 /// 4 times), then is factored column by column. On a non-positive pivot
 /// returns its column in the panel.
-fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
+fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize) -> Result<(), usize> {
     let mut jb = 0;
     while jb < k {
         let w = (k - jb).min(4);
@@ -377,19 +379,21 @@ fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
             let j = jb + q;
             let (done, rest) = block.split_at_mut((q + 1) * m);
             let colj = &mut done[q * m..];
-            let d = colj[j];
+            // The diagonal of a Hermitian matrix is real: its imaginary
+            // part is rounding and is dropped.
+            let d = colj[j].re();
             if d <= 0.0 || !d.is_finite() {
                 return Err(j);
             }
             let ljj = d.sqrt();
-            colj[j] = ljj;
+            colj[j] = T::from_re(ljj);
             let inv = 1.0 / ljj;
             for v in &mut colj[j + 1..] {
-                *v *= inv;
+                *v = v.scale(inv);
             }
             for q2 in q + 1..w {
                 let jj = jb + q2;
-                let t = colj[jj];
+                let t = colj[jj].conj();
                 let c = &mut rest[(q2 - q - 1) * m..(q2 - q) * m];
                 for i in jj..m {
                     c[i] -= colj[i] * t;
@@ -404,16 +408,16 @@ fn dense_panel(panel: &mut [f64], m: usize, k: usize) -> Result<(), usize> {
 /// `block[i, q] -= Σ_{p < jb} left[i, p] · left[jb + q, p]` for the rows
 /// `i >= jb + q` of the `w <= 4` block columns (column-major, leading
 /// dimension `m`; `left` holds the `jb` columns before the block).
-fn block_update(left: &[f64], block: &mut [f64], m: usize, jb: usize, w: usize) {
+fn block_update<T: Scalar>(left: &[T], block: &mut [T], m: usize, jb: usize, w: usize) {
     let mut i = jb;
     while i < m {
         let iw = (m - i).min(4);
-        let mut acc = [[0.0f64; 4]; 4];
+        let mut acc = [[T::default(); 4]; 4];
         if iw == 4 && w == 4 {
             for p in 0..jb {
                 let col = &left[p * m..(p + 1) * m];
                 let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
-                let bv = [col[jb], col[jb + 1], col[jb + 2], col[jb + 3]];
+                let bv = [col[jb].conj(), col[jb + 1].conj(), col[jb + 2].conj(), col[jb + 3].conj()];
                 for (q, accq) in acc.iter_mut().enumerate() {
                     for ii in 0..4 {
                         accq[ii] += av[ii] * bv[q];
@@ -425,7 +429,7 @@ fn block_update(left: &[f64], block: &mut [f64], m: usize, jb: usize, w: usize) 
                 let col = &left[p * m..(p + 1) * m];
                 for (q, accq) in acc.iter_mut().enumerate().take(w) {
                     for ii in 0..iw {
-                        accq[ii] += col[i + ii] * col[jb + q];
+                        accq[ii] += col[i + ii] * col[jb + q].conj();
                     }
                 }
             }
@@ -450,19 +454,19 @@ pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize)
     // The common counts with literal strides, so that the row offsets are
     // shifts (the kernels are inlined into each arm).
     match nrhs {
-        1 => return solve_group::<1>(sn, values, y, 1, 0),
-        2 => return solve_group::<2>(sn, values, y, 2, 0),
-        3 => return solve_group::<3>(sn, values, y, 3, 0),
-        4 => return solve_group::<4>(sn, values, y, 4, 0),
+        1 => return solve_group::<f64, 1>(sn, values, y, 1, 0),
+        2 => return solve_group::<f64, 2>(sn, values, y, 2, 0),
+        3 => return solve_group::<f64, 3>(sn, values, y, 3, 0),
+        4 => return solve_group::<f64, 4>(sn, values, y, 4, 0),
         _ => {}
     }
     let mut off = 0;
     while off < nrhs {
         match nrhs - off {
-            1 => solve_group::<1>(sn, values, y, nrhs, off),
-            2 => solve_group::<2>(sn, values, y, nrhs, off),
-            3 => solve_group::<3>(sn, values, y, nrhs, off),
-            _ => solve_group::<4>(sn, values, y, nrhs, off),
+            1 => solve_group::<f64, 1>(sn, values, y, nrhs, off),
+            2 => solve_group::<f64, 2>(sn, values, y, nrhs, off),
+            3 => solve_group::<f64, 3>(sn, values, y, nrhs, off),
+            _ => solve_group::<f64, 4>(sn, values, y, nrhs, off),
         }
         off += 4;
     }
@@ -471,18 +475,41 @@ pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize)
 /// One group of `R` right-hand sides at lanes `off..off + R` of rows of
 /// width `stride`.
 #[inline(always)]
-fn solve_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
-    forward_group::<R>(sn, values, y, stride, off, 0..sn.len());
-    backward_group::<R>(sn, values, y, stride, off);
+fn solve_group<T: Scalar, const R: usize>(sn: &Supernodes, values: &[T], y: &mut [T], stride: usize, off: usize) {
+    forward_group::<T, R>(sn, values, y, stride, off, 0..sn.len());
+    backward_group::<T, R>(sn, values, y, stride, off);
+}
+
+/// Forward and backward substitution on one right-hand side (any field).
+pub(super) fn solve_one<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T]) {
+    solve_group::<T, 1>(sn, values, y, 1, 0);
 }
 
 /// Forward then backward substitution on one right-hand side that is zero
 /// outside the columns of the supernodes in `reach` (increasing): the
 /// forward substitution only changes those (they are closed under taking
 /// the parent), so it skips every other panel.
-pub(super) fn solve_sparse(sn: &Supernodes, values: &[f64], y: &mut [f64], reach: &[usize]) {
-    forward_group::<1>(sn, values, y, 1, 0, reach.iter().copied());
-    backward_group::<1>(sn, values, y, 1, 0);
+pub(super) fn solve_sparse<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T], reach: &[usize]) {
+    forward_group::<T, 1>(sn, values, y, 1, 0, reach.iter().copied());
+    backward_group::<T, 1>(sn, values, y, 1, 0);
+}
+
+/// The supernodes on the elimination-tree paths from the given (permuted)
+/// columns to the root, increasing: where `L z = y` can be non-zero when `y`
+/// is zero outside those columns (Gilbert & Peierls).
+pub(super) fn reach(sn: &Supernodes, columns: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut seen = vec![false; sn.len()];
+    let mut reach = Vec::new();
+    for column in columns {
+        let mut k = sn.of_col[column] as usize;
+        while k != NONE && !seen[k] {
+            seen[k] = true;
+            reach.push(k);
+            k = supernode_parent(sn, k);
+        }
+    }
+    reach.sort_unstable();
+    reach
 }
 
 /// The parent of supernode `s` in the supernodal elimination tree, or
@@ -497,10 +524,10 @@ pub(super) fn supernode_parent(sn: &Supernodes, s: usize) -> usize {
 
 /// `L z = y` over the given supernodes (increasing).
 #[inline(always)]
-fn forward_group<const R: usize>(
+fn forward_group<T: Scalar, const R: usize>(
     sn: &Supernodes,
-    values: &[f64],
-    y: &mut [f64],
+    values: &[T],
+    y: &mut [T],
     stride: usize,
     off: usize,
     supernodes: impl Iterator<Item = usize>,
@@ -523,10 +550,10 @@ fn forward_group<const R: usize>(
             for j in j0..j0 + w {
                 let col = &panel[j * m..j * m + k];
                 // The reciprocal does not wait for y: off the critical path.
-                let inv = 1.0 / col[j];
-                let mut yj = [0.0; R];
+                let inv = 1.0 / col[j].re();
+                let mut yj = [T::default(); R];
                 for r in 0..R {
-                    yj[r] = y[at(f + j) + r] * inv;
+                    yj[r] = y[at(f + j) + r].scale(inv);
                     y[at(f + j) + r] = yj[r];
                 }
                 for i in j + 1..k {
@@ -538,10 +565,10 @@ fn forward_group<const R: usize>(
             }
             if !below.is_empty() {
                 match w {
-                    4 => forward_below::<R, 4>(panel, m, k, j0, f, below, y, stride, off),
-                    3 => forward_below::<R, 3>(panel, m, k, j0, f, below, y, stride, off),
-                    2 => forward_below::<R, 2>(panel, m, k, j0, f, below, y, stride, off),
-                    _ => forward_below::<R, 1>(panel, m, k, j0, f, below, y, stride, off),
+                    4 => forward_below::<T, R, 4>(panel, m, k, j0, f, below, y, stride, off),
+                    3 => forward_below::<T, R, 3>(panel, m, k, j0, f, below, y, stride, off),
+                    2 => forward_below::<T, R, 2>(panel, m, k, j0, f, below, y, stride, off),
+                    _ => forward_below::<T, R, 1>(panel, m, k, j0, f, below, y, stride, off),
                 }
             }
             j0 += w;
@@ -551,7 +578,7 @@ fn forward_group<const R: usize>(
 
 /// `Lᵀ w = z` over all supernodes.
 #[inline(always)]
-fn backward_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64], stride: usize, off: usize) {
+fn backward_group<T: Scalar, const R: usize>(sn: &Supernodes, values: &[T], y: &mut [T], stride: usize, off: usize) {
     let at = |i: usize| i * stride + off;
     // Per supernode in reverse, in groups of up to 4 columns from the last:
     // the rows below as dot products, then the group's part of the
@@ -569,25 +596,25 @@ fn backward_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64]
             let j0 = j1 - w;
             if !below.is_empty() {
                 match w {
-                    4 => backward_below::<R, 4>(panel, m, k, j0, f, below, y, stride, off),
-                    3 => backward_below::<R, 3>(panel, m, k, j0, f, below, y, stride, off),
-                    2 => backward_below::<R, 2>(panel, m, k, j0, f, below, y, stride, off),
-                    _ => backward_below::<R, 1>(panel, m, k, j0, f, below, y, stride, off),
+                    4 => backward_below::<T, R, 4>(panel, m, k, j0, f, below, y, stride, off),
+                    3 => backward_below::<T, R, 3>(panel, m, k, j0, f, below, y, stride, off),
+                    2 => backward_below::<T, R, 2>(panel, m, k, j0, f, below, y, stride, off),
+                    _ => backward_below::<T, R, 1>(panel, m, k, j0, f, below, y, stride, off),
                 }
             }
             for j in (j0..j1).rev() {
                 let col = &panel[j * m..j * m + k];
-                let mut acc = [0.0; R];
+                let mut acc = [T::default(); R];
                 acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
                 for i in j + 1..k {
-                    let v = col[i];
+                    let v = col[i].conj();
                     for r in 0..R {
                         acc[r] -= v * y[at(f + i) + r];
                     }
                 }
-                let inv = 1.0 / col[j];
+                let inv = 1.0 / col[j].re();
                 for r in 0..R {
-                    y[at(f + j) + r] = acc[r] * inv;
+                    y[at(f + j) + r] = acc[r].scale(inv);
                 }
             }
             j1 = j0;
@@ -599,27 +626,27 @@ fn backward_group<const R: usize>(sn: &Supernodes, values: &[f64], y: &mut [f64]
 /// right-hand sides.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn forward_below<const R: usize, const W: usize>(
-    panel: &[f64],
+fn forward_below<T: Scalar, const R: usize, const W: usize>(
+    panel: &[T],
     m: usize,
     k: usize,
     j: usize,
     f: usize,
     below: &[u32],
-    y: &mut [f64],
+    y: &mut [T],
     stride: usize,
     off: usize,
 ) {
     let nb = below.len();
-    let cols: [&[f64]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
-    let x: [[f64; R]; W] = std::array::from_fn(|q| {
+    let cols: [&[T]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
+    let x: [[T; R]; W] = std::array::from_fn(|q| {
         let base = (f + j + q) * stride + off;
         std::array::from_fn(|r| y[base + r])
     });
     for (i, &row) in below.iter().enumerate() {
         let base = row as usize * stride + off;
         let yi = &mut y[base..base + R];
-        let mut t = [0.0; R];
+        let mut t = [T::default(); R];
         for q in 0..W {
             let v = cols[q][i];
             for r in 0..R {
@@ -636,20 +663,20 @@ fn forward_below<const R: usize, const W: usize>(
 /// right-hand sides (two partial sums per column).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn backward_below<const R: usize, const W: usize>(
-    panel: &[f64],
+fn backward_below<T: Scalar, const R: usize, const W: usize>(
+    panel: &[T],
     m: usize,
     k: usize,
     j: usize,
     f: usize,
     below: &[u32],
-    y: &mut [f64],
+    y: &mut [T],
     stride: usize,
     off: usize,
 ) {
     let nb = below.len();
-    let cols: [&[f64]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
-    let mut acc = [[[0.0; R]; W]; 2];
+    let cols: [&[T]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
+    let mut acc = [[[T::default(); R]; W]; 2];
     let pairs = nb / 2;
     for p in 0..pairs {
         for h in 0..2 {
@@ -657,7 +684,7 @@ fn backward_below<const R: usize, const W: usize>(
             let base = below[i] as usize * stride + off;
             let yi = &y[base..base + R];
             for q in 0..W {
-                let v = cols[q][i];
+                let v = cols[q][i].conj();
                 for r in 0..R {
                     acc[h][q][r] += v * yi[r];
                 }
@@ -669,7 +696,7 @@ fn backward_below<const R: usize, const W: usize>(
         let base = below[i] as usize * stride + off;
         let yi = &y[base..base + R];
         for q in 0..W {
-            let v = cols[q][i];
+            let v = cols[q][i].conj();
             for r in 0..R {
                 acc[0][q][r] += v * yi[r];
             }
@@ -764,8 +791,8 @@ mod profile {
                     }
                     best
                 };
-                let fw = time(&mut || super::forward_group::<2>(sn, &f.values, &mut y, 2, 0, 0..sn.len()));
-                let bw = time(&mut || super::backward_group::<2>(sn, &f.values, &mut y, 2, 0));
+                let fw = time(&mut || super::forward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, 0..sn.len()));
+                let bw = time(&mut || super::backward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0));
                 let whole = time(&mut || super::solve(sn, &f.values, &mut y, 2));
                 let mut scratch = Vec::new();
                 let mut x: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
@@ -783,8 +810,9 @@ mod profile {
                             w * m - w * (w - 1) / 2
                         })
                         .sum();
-                    let t =
-                        time(&mut || super::forward_group::<2>(sn, &f.values, &mut y, 2, 0, chosen.iter().copied()));
+                    let t = time(&mut || {
+                        super::forward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, chosen.iter().copied())
+                    });
                     classes += &format!(" w{lo}-{hi}: {} sn, {values} values, {t:?};", chosen.len());
                 }
                 eprintln!("{name}: 2-rhs forward {fw:?}, backward {bw:?};{classes}");
