@@ -23,7 +23,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
-use arap::sparse::{CholeskyFactor, Ordering, SymbolicCholesky, nested_dissection};
+use arap::sparse::{CholeskyFactor, HermitianFactor, Ordering, SymbolicCholesky, nested_dissection, real_pattern};
 use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
@@ -377,6 +377,7 @@ fn main() {
         };
         let matrices: [(&str, &CscMatrix<f64>, &OrderFn<'_>); 2] =
             [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];
+        let mut faer_step1 = None;
         for (name, a, order) in matrices.into_iter().filter(|_| with_matrices) {
             let mut row = Row::default();
             let perm = ours(a, order, reps, &mut row);
@@ -426,6 +427,37 @@ fn main() {
                     row.refactor[0] / row.numeric[1].min(row.refactor[1]),
                 ));
                 summary.push((format!("nnz_ratio_faer_100k{suffix}"), row.nnz[0] as f64 / row.nnz[1] as f64));
+            }
+            if name == "step1" {
+                faer_step1 = Some((row.numeric[1].min(row.refactor[1]), row.solve[1], row.nnz[1]));
+            }
+        }
+        if let Some((faer_factor, faer_solve, faer_nnz)) = faer_step1 {
+            // What the deformer factors for step 1: the same problem as a
+            // complex Hermitian n x n matrix.
+            let h = deformer.debug_similarity_complex();
+            let pattern = real_pattern(&h).expect("pattern");
+            let perm = nested_dissection(&pattern, &coords, 1);
+            let (factor, t_new) = once_ms(|| HermitianFactor::with_permutation(&h, &perm).expect("definite"));
+            let mut factor = factor;
+            let t_re = median_ms(reps.min(5), || factor.refactor(&h).expect("definite"));
+            let b = rhs(2 * h.ncols(), 2);
+            let (mut x, mut scratch) = (b.clone(), Vec::new());
+            let t_solve = median_ms(reps * 2, || {
+                x.copy_from_slice(&b);
+                // Two real right-hand sides of the real form are two complex ones.
+                let (x0, x1) = x.split_at_mut(2 * h.ncols());
+                factor.solve_in_place(x0, &mut scratch);
+                factor.solve_in_place(x1, &mut scratch);
+            });
+            println!(
+                "{label:>5} step1 as Hermitian (ours, ND): nnz(L) {} complex = {} reals (faer, real form: {faer_nnz}), analyse + factor {t_new:.1} ms, refactor {t_re:.1} ms (faer {faer_factor:.1}), 2 solves {t_solve:.2} ms (faer {faer_solve:.2})",
+                factor.nnz_l(),
+                2 * factor.nnz_l(),
+            );
+            if label == "100k" {
+                summary.push(("factor_ratio_faer_100k_step1_hermitian".into(), t_re / faer_factor));
+                summary.push(("solve_ratio_faer_100k_step1_hermitian".into(), t_solve / faer_solve));
             }
         }
         if with_matrices {

@@ -4,6 +4,7 @@
 //! mesh; each point term `c² (Σ β v)²` pins a point (a handle with `c = w`, or
 //! an anchor with `c = 1`, see `low_rank.rs`).
 
+use nalgebra::Complex;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
 use crate::fit::EdgeFit;
@@ -74,6 +75,46 @@ pub(crate) fn similarity_matrix<'a>(
     CscMatrix::from(&coo)
 }
 
+/// The step-1 matrix as the complex Hermitian `n x n` matrix whose real form
+/// is [`similarity_matrix`] (lower triangle): with `z = x + i y`, edge `k`'s
+/// residual is `h_k · z = (z_j - z_i) - e_k Σ_n (a_n - i b_n) z_n` (`e_k` the
+/// rest edge as a complex number, see `fit.rs`), so the energy adds
+/// `h_kᴴ h_k`, and a point term `u uᵀ`.
+pub(crate) fn similarity_matrix_complex<'a>(
+    n: usize,
+    edges: impl Iterator<Item = LocalEdge<'a>>,
+    terms: &[PointTerm],
+) -> CscMatrix<Complex<f64>> {
+    let mut coo = CooMatrix::new(n, n);
+    for (fit, local) in edges {
+        let e = Complex::new(fit.rest_edge.x, fit.rest_edge.y);
+        let mut h = [Complex::new(0.0, 0.0); 4];
+        for (q, hq) in h.iter_mut().enumerate().take(fit.len) {
+            *hq = -(e * Complex::new(fit.a[q], -fit.b[q]));
+        }
+        h[0] -= 1.0;
+        h[1] += 1.0;
+        for p in 0..fit.len {
+            for q in 0..fit.len {
+                let (row, col) = (local[p] as usize, local[q] as usize);
+                if row >= col {
+                    coo.push(row, col, h[p].conj() * h[q]);
+                }
+            }
+        }
+    }
+    for term in terms {
+        for (a, ua) in term.entries() {
+            for (b, ub) in term.entries() {
+                if a >= b {
+                    coo.push(a, b, Complex::new(ua * ub, 0.0));
+                }
+            }
+        }
+    }
+    CscMatrix::from(&coo)
+}
+
 /// The step-2 matrix: the edge graph Laplacian plus `Σ_terms u uᵀ`.
 pub(crate) fn scale_matrix<'a>(
     n: usize,
@@ -97,4 +138,48 @@ pub(crate) fn scale_matrix<'a>(
         }
     }
     CscMatrix::from(&coo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::DVec2;
+
+    #[test]
+    fn the_complex_matrix_is_the_real_one_in_complex_form() {
+        let mesh = crate::shapes::figure(6).expect("figure");
+        let rest: Vec<DVec2> = mesh.positions().to_vec();
+        let topology = mesh.topology();
+        let fits: Vec<EdgeFit> = topology.edges().iter().map(|e| EdgeFit::new(e, &rest)).collect();
+        let local: Vec<[u32; 4]> = topology.edges().iter().map(|e| e.neighbours.map(|v| v.min(u32::MAX - 1))).collect();
+        let n = mesh.vertex_count();
+        let terms = [PointTerm { vertices: [3, 4, 5], bary: [0.2, 0.3, 0.5], len: 3, coefficient: 7.0 }];
+        let real = similarity_matrix(n, fits.iter().zip(&local), &terms);
+        let complex = similarity_matrix_complex(n, fits.iter().zip(&local), &terms);
+        let mut blocks = std::collections::HashMap::new();
+        for (row, col, &v) in complex.triplet_iter() {
+            blocks.insert((row, col), v);
+        }
+        let largest = real.values().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(largest > 0.0);
+        // Real form of z = a + ib: [[a, -b], [b, a]]; the real matrix keeps
+        // its lower triangle, so every entry of it is checked once.
+        for (row, col, &v) in real.triplet_iter() {
+            let z = blocks.get(&(row / 2, col / 2)).copied().unwrap_or_default();
+            let want = match (row % 2, col % 2) {
+                (0, 0) | (1, 1) => z.re,
+                (1, 0) => z.im,
+                _ => -z.im,
+            };
+            assert!((v - want).abs() <= 1e-12 * largest, "({row}, {col}): {v} vs {want}");
+        }
+        // And the other way: no complex entry is missing from the real matrix.
+        let entries: std::collections::HashMap<(usize, usize), f64> =
+            real.triplet_iter().map(|(r, c, &v)| ((r, c), v)).collect();
+        let at = |r: usize, c: usize| entries.get(&(r, c)).copied().unwrap_or(0.0);
+        for (p, q, z) in complex.triplet_iter() {
+            assert!((at(2 * p, 2 * q) - z.re).abs() <= 1e-12 * largest, "re ({p}, {q})");
+            assert!((at(2 * p + 1, 2 * q) - z.im).abs() <= 1e-12 * largest, "im ({p}, {q})");
+        }
+    }
 }

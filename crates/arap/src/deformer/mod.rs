@@ -32,18 +32,19 @@
 use std::collections::HashMap;
 
 use glam::DVec2;
+use nalgebra::Complex;
 use nalgebra_sparse::CscMatrix;
 
 use crate::fit::EdgeFit;
 use crate::handle::Weights;
-use crate::sparse::{CholeskyFactor, Ordering};
+use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering};
 use crate::{Error, Handle, Mesh};
 
 mod assembly;
 mod bowtie;
 mod low_rank;
 
-use assembly::{PointTerm, scale_matrix, similarity_matrix};
+use assembly::{PointTerm, scale_matrix, similarity_matrix, similarity_matrix_complex};
 use low_rank::LowRank;
 
 /// The most handles [`Deformer::set_handles`] accepts.
@@ -138,7 +139,7 @@ enum Method {
     /// Low-rank corrections of the base factorisations.
     LowRank { step1: LowRank, step2: LowRank },
     /// Factorisations of the handle set's own matrices.
-    Direct { step1: CholeskyFactor, step2: CholeskyFactor },
+    Direct { step1: HermitianFactor, step2: CholeskyFactor },
 }
 
 /// Everything that depends on the handle set.
@@ -161,6 +162,7 @@ struct Workspace {
     step1: Vec<f64>,
     rhs2: Vec<f64>,
     scratch: Vec<f64>,
+    complex_scratch: Vec<Complex<f64>>,
 }
 
 /// An as-rigid-as-possible deformer for one mesh.
@@ -196,7 +198,8 @@ pub struct Deformer {
     /// Per edge: its neighbours' unknown indices.
     local_edges: Vec<[u32; 4]>,
     anchors: Vec<Anchor>,
-    base1: CholeskyFactor,
+    /// Step 1 is complex-linear: its base is factored as a Hermitian matrix.
+    base1: HermitianFactor,
     base2: CholeskyFactor,
     cache: HashMap<TermKey, TermColumns>,
     handles: Vec<Handle>,
@@ -254,15 +257,15 @@ impl Deformer {
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = solvable_vertices.iter().map(|&v| rest[v as usize].to_array()).collect();
-        let base1 = factor_step1(&similarity_matrix(n, edges(), &terms), options.ordering, &coords)?;
+        let base1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords)?;
         let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
-        let mut scratch = Vec::new();
+        let mut work = Workspace::default();
         let anchors = anchor_terms
             .into_iter()
             .map(|(component, term)| Anchor {
                 component,
                 term,
-                columns: base_columns(&base1, &base2, &term, n, &mut scratch),
+                columns: base_columns(&base1, &base2, &term, n, &mut work),
             })
             .collect();
 
@@ -290,7 +293,7 @@ impl Deformer {
             cache: HashMap::new(),
             handles: Vec::new(),
             system,
-            work: Workspace::default(),
+            work,
         })
     }
 
@@ -317,6 +320,15 @@ impl Deformer {
         let n = self.solvable_vertices.len();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         (similarity_matrix(n, edges(), &terms), scale_matrix(n, edges(), &terms))
+    }
+
+    /// The step-1 base matrix as [`Deformer::new`] factors it: complex
+    /// Hermitian, `n x n` (lower triangle), for benchmarks and tests.
+    #[doc(hidden)]
+    pub fn debug_similarity_complex(&self) -> CscMatrix<Complex<f64>> {
+        let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
+        let edges = self.fits.iter().zip(self.local_edges.iter());
+        similarity_matrix_complex(self.solvable_vertices.len(), edges, &terms)
     }
 
     /// True when the current handle set is solved by low-rank updates of the
@@ -458,14 +470,12 @@ impl Deformer {
         let n = self.solvable_vertices.len();
         let keys: Vec<TermKey> = solved.iter().map(|(_, h, _)| TermKey::from(*h)).collect();
         self.cache.retain(|key, _| keys.contains(key));
-        let mut scratch = std::mem::take(&mut self.work.scratch);
         for ((_, _, term), key) in solved.iter().zip(&keys) {
             if !self.cache.contains_key(key) {
-                let columns = base_columns(&self.base1, &self.base2, term, n, &mut scratch);
+                let columns = base_columns(&self.base1, &self.base2, term, n, &mut self.work);
                 self.cache.insert(*key, columns);
             }
         }
-        self.work.scratch = scratch;
 
         let removed: Vec<&Anchor> = self.anchors.iter().filter(|a| solved_component(a.component)).collect();
         let terms = solved
@@ -508,7 +518,7 @@ impl Deformer {
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         let coords: Vec<[f64; 2]> = self.solvable_vertices.iter().map(|&v| self.rest[v as usize].to_array()).collect();
-        let step1 = factor_step1(&similarity_matrix(n, edges(), &terms), self.options.ordering, &coords)?;
+        let step1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), self.options.ordering, &coords)?;
         let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
         Ok(Method::Direct { step1, step2 })
     }
@@ -600,7 +610,7 @@ impl Deformer {
                         work.step1[2 * a + 1] += w * u * target.y;
                     }
                 }
-                step1.solve_in_place(&mut work.step1, 1, &mut work.scratch);
+                step1.solve_in_place(&mut work.step1, &mut work.complex_scratch);
             }
         }
         let step1_result = &work.step1;
@@ -668,42 +678,44 @@ impl Deformer {
     }
 }
 
-/// Factors a step-1 matrix. Its unknowns come in (x, y) pairs that couple
-/// as dense 2x2 blocks over a wide stencil (every edge couples its four
-/// neighbourhood vertices), where a geometric nested dissection of the
-/// vertices gives far less fill than minimum degree (0.74 of AMD's at 100k
-/// vertices, see `benches/solver.rs`). Other orderings are used as asked.
-fn factor_step1(a: &CscMatrix<f64>, ordering: Ordering, coords: &[[f64; 2]]) -> Result<CholeskyFactor, Error> {
-    match ordering {
-        Ordering::Amd => {
-            let permutation = crate::sparse::nested_dissection(a, coords, 2);
-            let symbolic = crate::sparse::SymbolicCholesky::with_permutation(a, &permutation)?;
-            Ok(CholeskyFactor::new(symbolic, a)?)
-        }
-        other => Ok(CholeskyFactor::factor(a, other)?),
-    }
+/// Factors a step-1 matrix (complex Hermitian, see `sparse/hermitian.rs`).
+/// Its stencil is wide (every edge couples its four neighbourhood
+/// vertices), where a geometric nested dissection of the vertices gives far
+/// less fill than minimum degree (0.74 of AMD's at 100k vertices, see
+/// `benches/solver.rs`). Other orderings are used as asked.
+fn factor_step1(
+    a: &CscMatrix<Complex<f64>>,
+    ordering: Ordering,
+    coords: &[[f64; 2]],
+) -> Result<HermitianFactor, Error> {
+    let pattern = crate::sparse::real_pattern(a)?;
+    let permutation = match ordering {
+        Ordering::Amd => crate::sparse::nested_dissection(&pattern, coords, 1),
+        other => other.permutation(&pattern),
+    };
+    Ok(HermitianFactor::with_permutation(a, &permutation)?)
 }
 
 /// One base solve per step for a point term.
 fn base_columns(
-    base1: &CholeskyFactor,
+    base1: &HermitianFactor,
     base2: &CholeskyFactor,
     term: &PointTerm,
     n: usize,
-    scratch: &mut Vec<f64>,
+    work: &mut Workspace,
 ) -> TermColumns {
     let mut y1 = vec![0.0; 2 * n];
     let mut y2 = vec![0.0; n];
-    let (mut rows1, mut rows2) = (Vec::with_capacity(3), Vec::with_capacity(3));
+    let mut rows = Vec::with_capacity(3);
     for (v, u) in term.entries() {
+        // Real parts: u_x, interleaved as the complex unknowns.
         y1[2 * v] += u;
         y2[v] += u;
-        rows1.push(2 * v);
-        rows2.push(v);
+        rows.push(v);
     }
     // The columns are point constraints: a few non-zeros.
-    base1.solve_sparse_in_place(&mut y1, &rows1, scratch);
-    base2.solve_sparse_in_place(&mut y2, &rows2, scratch);
+    base1.solve_sparse_in_place(&mut y1, &rows, &mut work.complex_scratch);
+    base2.solve_sparse_in_place(&mut y2, &rows, &mut work.scratch);
     TermColumns { y1, y2 }
 }
 

@@ -49,8 +49,7 @@ impl HermitianFactor {
     /// [`SymbolicCholesky::with_permutation`]), [`CholeskyError::NonFinite`],
     /// or [`CholeskyError::NonPositivePivot`] when `a` is not positive definite.
     pub fn with_permutation(a: &CscMatrix<Complex<f64>>, perm: &[usize]) -> Result<Self, CholeskyError> {
-        let pattern = CscMatrix::try_from_pattern_and_values(a.pattern().clone(), vec![1.0; a.nnz()])
-            .map_err(|_| CholeskyError::NotSquare { rows: a.nrows(), cols: a.ncols() })?;
+        let pattern = real_pattern(a)?;
         let symbolic = Arc::new(SymbolicCholesky::with_permutation(&pattern, perm)?);
         let (n, ns) = (symbolic.n, symbolic.supernodes.len());
         let mut factor = Self { symbolic, values: Vec::new(), work: SuperWork::new(n, ns), valid: false };
@@ -151,6 +150,17 @@ impl HermitianFactor {
             rhs[2 * old + 1] = z.im;
         }
     }
+}
+
+/// The pattern of `a` as a real matrix of ones (for orderings and the
+/// symbolic analysis, which only read patterns).
+///
+/// # Errors
+/// None in practice: the values always match the pattern's length (reported
+/// as [`CholeskyError::NotSquare`] if that ever changes).
+pub fn real_pattern(a: &CscMatrix<Complex<f64>>) -> Result<CscMatrix<f64>, CholeskyError> {
+    CscMatrix::try_from_pattern_and_values(a.pattern().clone(), vec![1.0; a.nnz()])
+        .map_err(|_| CholeskyError::NotSquare { rows: a.nrows(), cols: a.ncols() })
 }
 
 #[cfg(test)]

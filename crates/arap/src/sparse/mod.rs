@@ -74,7 +74,7 @@ mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;
-pub use hermitian::HermitianFactor;
+pub use hermitian::{HermitianFactor, real_pattern};
 pub use numeric::{AUTO_SUPERNODE_WIDTH, CholeskyFactor, FactorKind};
 pub use ordering::Ordering;
 pub use symbolic::SymbolicCholesky;
