@@ -26,6 +26,12 @@
 //! Beyond [`DeformOptions::max_low_rank_handles`] handles, the matrices for
 //! the handle set are factored directly instead.
 //!
+//! Step 1 is complex-linear (with `z = x + i y`, every residual is a complex
+//! multiple of the unknowns, see `fit.rs`), so its matrix is assembled and
+//! factored as a complex Hermitian `n x n` matrix
+//! ([`HermitianFactor`]): half the entries and half the work of the real
+//! `2n x 2n` form, whose vectors have the same interleaved `(x, y)` layout.
+//!
 //! The problem is solved in coordinates centred on the mesh's bounding box,
 //! so that a mesh far from the origin loses no digits.
 
