@@ -80,10 +80,25 @@ impl EdgeFit {
 
     /// `(c, s)` of the similarity that best fits the deformed neighbourhood;
     /// `deformed(n)` is the deformed position of neighbour `n` (`0..len`).
-    #[inline]
+    /// The reference form of [`EdgeFit::similarity4`], which frames use.
+    #[cfg(test)]
     pub fn similarity(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
         let (mut c, mut s) = (0.0, 0.0);
         for n in 0..self.len {
+            let v = deformed(n);
+            c += self.a[n] * v.x + self.b[n] * v.y;
+            s += self.b[n] * v.x - self.a[n] * v.y;
+        }
+        (c, s)
+    }
+
+    /// As [`EdgeFit::similarity`] over all four slots: a boundary edge's
+    /// missing fourth neighbour has `a = b = 0`, so `deformed(3)` only has to
+    /// be finite. The fixed trip count lets the per-frame loop unroll.
+    #[inline]
+    pub fn similarity4(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
+        let (mut c, mut s) = (0.0, 0.0);
+        for n in 0..4 {
             let v = deformed(n);
             c += self.a[n] * v.x + self.b[n] * v.y;
             s += self.b[n] * v.x - self.a[n] * v.y;
@@ -160,6 +175,7 @@ mod tests {
                 .collect();
             let (fc, fs) = fit.similarity(|n| deformed[n]);
             assert!((fc - c).abs() < 1e-9 && (fs - s).abs() < 1e-9, "{fc} {fs}");
+            assert_eq!(fit.similarity4(|n| deformed[n]), (fc, fs));
         }
         // Same result when the rest neighbourhood is far from the origin.
         let far: Vec<DVec2> = rest.iter().map(|v| *v + DVec2::new(1e6, -1e6)).collect();
@@ -203,5 +219,8 @@ mod tests {
         let flat: Vec<f64> = rotated.iter().flat_map(|v| [v.x, v.y]).collect();
         let te = DVec2::new((0..6).map(|c| map[0][c] * flat[c]).sum(), (0..6).map(|c| map[1][c] * flat[c]).sum());
         assert!(te.distance(rotated[1] - rotated[0]) < 1e-12);
+        // A boundary edge ignores whatever its missing fourth slot reads.
+        let with_fourth = |n: usize| rotated.get(n).copied().unwrap_or(DVec2::new(123.0, -4.0e5));
+        assert_eq!(fit.similarity4(with_fourth), fit.similarity(|n| rotated[n]));
     }
 }

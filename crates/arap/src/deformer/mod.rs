@@ -255,6 +255,8 @@ impl Deformer {
         let local_edges: Vec<[u32; 4]> = topology
             .edges()
             .iter()
+            // A boundary edge's missing fourth neighbour becomes unknown 0,
+            // which its fit weights by 0 (see `EdgeFit::similarity4`).
             .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
             .collect();
 
@@ -635,7 +637,7 @@ impl Deformer {
         work.rhs2.resize(2 * n, 0.0);
         let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
         for (fit, local) in self.fits.iter().zip(&self.local_edges) {
-            let (c, s) = fit.similarity(|k| {
+            let (c, s) = fit.similarity4(|k| {
                 let a = local[k] as usize;
                 DVec2::new(step1_result[2 * a], step1_result[2 * a + 1])
             });
