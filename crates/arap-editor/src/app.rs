@@ -12,6 +12,7 @@ use glam::DVec2;
 use crate::document::{self, Document, Model, Pin};
 use crate::files::{InputFile, Message, Messenger, Platform};
 use crate::geometry;
+use crate::picture_ui::{self, PictureUi, Purpose};
 use crate::state::SharedState;
 use crate::view::View;
 
@@ -73,6 +74,8 @@ enum Gesture {
 enum JobOutput {
     Model(Result<Box<Model>, String>),
     Texture(Result<egui::ColorImage, String>),
+    /// A file to save: its suggested name and contents.
+    Save(String, Result<Vec<u8>, String>),
 }
 
 type Job = Box<dyn FnOnce() -> JobOutput + Send>;
@@ -168,6 +171,9 @@ pub struct App {
     /// Set on the frame that shows "Factorising..." before doing it.
     factorise_next_frame: bool,
     canvas: Rect,
+    pictures: PictureUi,
+    /// The first-visit hint is shown until the first press on the canvas or load.
+    welcome: bool,
 }
 
 impl std::fmt::Debug for App {
@@ -203,6 +209,8 @@ impl App {
             loads: 0,
             factorise_next_frame: false,
             canvas: Rect::NOTHING,
+            pictures: PictureUi::default(),
+            welcome: true,
         };
         match document::default_model() {
             Ok(model) => app.open_model(&ctx, model),
@@ -228,6 +236,60 @@ impl App {
         self.needs_fit = true;
         self.gesture = Gesture::Idle;
         self.error = None;
+        if self.loads > 1 {
+            self.welcome = false;
+        }
+    }
+
+    /// Replaces a picture document by its mesh at another density, moving
+    /// the pins onto it (same image points, same targets). The undo history
+    /// starts afresh: its pins refer to the old mesh.
+    fn remeshed(&mut self, ctx: &egui::Context, model: Model) {
+        let same_picture = |doc: &Document| {
+            doc.picture
+                .as_ref()
+                .zip(model.picture.as_ref())
+                .is_some_and(|(a, b)| std::sync::Arc::ptr_eq(&a.file.bytes, &b.file.bytes))
+        };
+        let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
+        let pins = crate::picture::transfer_pins(old.mesh(), &old.pins, model.deformer.mesh());
+        let (view, show_texture) = (self.view, self.show_texture);
+        let density = model.picture.as_ref().map_or(0, |p| p.density);
+        self.open_model(ctx, model);
+        self.view = view;
+        self.needs_fit = false;
+        self.show_texture = show_texture;
+        if let Some(doc) = &mut self.doc {
+            doc.pins = pins;
+            doc.handles_changed();
+            let note = format!("density {density}: {} vertices (undo history cleared)", doc.mesh().vertex_count());
+            self.info = Some((note, ctx.input(|i| i.time)));
+        }
+    }
+
+    fn picture_action(&mut self, ctx: &egui::Context, action: picture_ui::Action) {
+        let Some(doc) = &self.doc else { return };
+        let Some(source) = doc.picture.clone() else { return };
+        match action {
+            picture_ui::Action::Remesh(density) => {
+                self.pictures.start(&*self.platform, &self.messenger, source.file, density, Purpose::Remesh);
+            }
+            picture_ui::Action::ExportPng => {
+                let (mesh, obj, positions) = (doc.mesh().clone(), doc.obj.clone(), doc.positions.clone());
+                let name = crate::picture::export_png_name(&source);
+                let job: Job = Box::new(move || {
+                    let png = crate::picture::export_png(
+                        &source,
+                        &mesh,
+                        &obj.texcoords,
+                        obj.texcoord_triangles.as_deref(),
+                        &positions,
+                    );
+                    JobOutput::Save(name, png)
+                });
+                self.jobs.spawn("Rendering the PNG...".into(), job, ctx, self.frames);
+            }
+        }
     }
 
     fn receive(&mut self, ctx: &egui::Context, message: Message) {
@@ -235,6 +297,14 @@ impl App {
             Message::Error(e) => self.error = Some(e),
             Message::Info(text) => self.info = Some((text, ctx.input(|i| i.time))),
             Message::Files(files) => self.receive_files(ctx, files),
+            Message::PictureProgress { id, fraction } => self.pictures.progress(id, fraction),
+            Message::Picture { id, result } => match self.pictures.finish(id, result) {
+                Some((Purpose::Open, Ok(model))) => self.open_model(ctx, model),
+                Some((Purpose::Remesh, Ok(model))) => self.remeshed(ctx, model),
+                Some((_, Err(e))) => self.error = Some(e),
+                None => {}
+            },
+            Message::Panic(text) => panic!("{text}"),
         }
     }
 
@@ -263,6 +333,7 @@ impl App {
             }
         }
         if let Some(obj) = obj {
+            self.pictures.cancel();
             let companions = self.companions.clone();
             let label = format!("Loading {}...", crate::files::base_name(&obj.name));
             let job: Job = Box::new(move || JobOutput::Model(document::load_model(&obj, &companions).map(Box::new)));
@@ -275,8 +346,8 @@ impl App {
                 let job: Job = Box::new(move || JobOutput::Texture(document::decode_image(&image)));
                 self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
             } else {
-                let job: Job = Box::new(move || JobOutput::Model(document::picture_model(&image).map(Box::new)));
-                self.jobs.spawn(format!("Meshing {name}..."), job, ctx, self.frames);
+                let density = crate::picture::DEFAULT_DENSITY;
+                self.pictures.start(&*self.platform, &self.messenger, image, density, Purpose::Open);
             }
         }
     }
@@ -290,6 +361,8 @@ impl App {
                 self.show_texture = true;
                 self.error = None;
             }
+            JobOutput::Save(name, Ok(bytes)) => self.platform.save_file(name, bytes, self.messenger.clone()),
+            JobOutput::Save(_, Err(e)) => self.error = Some(e),
         }
     }
 
@@ -348,8 +421,18 @@ impl App {
         if pressed(shortcut(Modifiers::COMMAND, Key::O)) {
             self.open_dialog();
         }
+        if pressed(shortcut(cmd_shift, Key::S)) {
+            self.picture_action(ctx, picture_ui::Action::ExportPng);
+        }
         if pressed(shortcut(Modifiers::COMMAND, Key::S)) {
             self.export();
+        }
+        for (key, up) in [(Key::OpenBracket, false), (Key::CloseBracket, true)] {
+            if pressed(shortcut(Modifiers::NONE, key))
+                && let Some(density) = self.doc.as_ref().and_then(|doc| self.pictures.stepped_density(doc, up))
+            {
+                self.picture_action(ctx, picture_ui::Action::Remesh(density));
+            }
         }
         if pressed(shortcut(Modifiers::COMMAND, Key::A))
             && let Some(doc) = &mut self.doc
@@ -391,6 +474,10 @@ impl App {
                 .clicked()
             {
                 self.export();
+            }
+            if let Some(action) = self.pictures.toolbar(ui, self.doc.as_ref()) {
+                let ctx = ui.ctx().clone();
+                self.picture_action(&ctx, action);
             }
             ui.separator();
             let (can_undo, can_redo, has_pins) =
@@ -501,6 +588,7 @@ impl App {
     }
 
     fn press(&mut self, pos: Pos2, button: PointerButton, modifiers: Modifiers) {
+        self.welcome = false;
         let hit = self.pin_at(pos);
         match button {
             PointerButton::Secondary => {
@@ -818,7 +906,18 @@ impl App {
         s.frames = self.frames;
         s.frame_ms = frame_ms;
         s.error.clone_from(&self.error);
-        s.busy = self.jobs.running > 0 || self.factorise_next_frame;
+        s.busy = self.jobs.running > 0 || self.factorise_next_frame || self.pictures.is_running();
+        s.progress = self.pictures.status();
+        s.picture = self.doc.as_ref().and_then(|doc| {
+            let p = doc.picture.as_ref()?;
+            Some(crate::state::PictureState {
+                width: p.width,
+                height: p.height,
+                density: p.density,
+                mesh_ms: self.pictures.last_mesh_ms,
+            })
+        });
+        s.welcome = self.welcome;
         let Some(doc) = &self.doc else { return };
         s.vertices.clone_from(&doc.positions);
         if s.mesh_version != self.loads {
@@ -891,7 +990,12 @@ impl eframe::App for App {
             self.canvas_input(ui, &response);
             self.solve(&ctx);
             self.paint(ui);
+            if self.welcome && crate::welcome::show(ui, self.canvas) {
+                self.welcome = false;
+                self.open_dialog();
+            }
         });
+        self.pictures.overlay(&ctx, self.canvas);
         self.publish(frame.info().cpu_usage.map(|s| f64::from(s) * 1e3));
         if self.jobs.running > 0 || self.info.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));

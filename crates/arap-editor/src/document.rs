@@ -10,6 +10,7 @@ use web_time::Instant;
 
 use crate::files::InputFile;
 use crate::geometry;
+use crate::picture::{MAX_TEXTURE_SIDE, MeshedPicture, PictureSource};
 
 /// A pin: a point of the mesh and where the user wants it.
 #[derive(Clone, Debug)]
@@ -33,6 +34,8 @@ pub(crate) struct Model {
     /// Why a texture named by the OBJ could not be used, if so.
     pub texture_note: Option<String>,
     pub prepare_ms: f64,
+    /// The picture the mesh was made from, for picture documents.
+    pub picture: Option<PictureSource>,
 }
 
 /// The most undo steps kept.
@@ -63,6 +66,8 @@ pub(crate) struct Document {
     pub factor_ms: Option<f64>,
     /// Duration of the load and precomputation, in milliseconds.
     pub prepare_ms: f64,
+    /// The picture the mesh was made from, for picture documents.
+    pub picture: Option<PictureSource>,
 }
 
 impl Document {
@@ -86,6 +91,7 @@ impl Document {
             solve_ms: None,
             factor_ms: None,
             prepare_ms: model.prepare_ms,
+            picture: model.picture,
         }
     }
 
@@ -309,23 +315,32 @@ pub(crate) fn default_model() -> Result<Model, String> {
     })
 }
 
-/// Meshes a picture's opaque region (as `arap mesh-image` does) and opens it
-/// textured with the picture.
+/// Meshes a picture's opaque region (as `arap mesh-image` does) at the
+/// default density and opens it textured with the picture (all on this
+/// thread; the app meshes on a worker through [`crate::Platform::mesh_picture`]).
+#[cfg(test)]
 pub(crate) fn picture_model(file: &InputFile) -> Result<Model, String> {
+    let density = crate::picture::DEFAULT_DENSITY;
+    let meshed = crate::picture::mesh_picture_file(file, density, &mut |_| true)?;
+    model_from_picture(file.clone(), density, meshed)
+}
+
+/// Opens a meshed picture textured with the picture (the solver's
+/// precomputation runs here).
+pub(crate) fn model_from_picture(file: InputFile, density: u32, meshed: MeshedPicture) -> Result<Model, String> {
     let start = Instant::now();
     let name = crate::files::base_name(&file.name).to_string();
-    let rgba = arap::picture::decode_image(&file.bytes).map_err(|e| format!("{name}: {e}"))?;
-    let options = arap::picture::PictureMeshOptions::default();
-    let picture = arap::picture::mesh_from_rgba(rgba.width(), rgba.height(), rgba.as_raw(), &options, &mut |_| true)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let MeshedPicture { picture, texture } = meshed;
+    let (width, height) = (picture.width, picture.height);
     let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
     let corner_uvs = corner_uvs(&obj);
-    let texture = color_image(image::DynamicImage::ImageRgba8(rgba));
+    let texture = color_image(image::DynamicImage::ImageRgba8(texture));
     let name = match name.rsplit_once('.') {
         Some((stem, _)) => format!("{stem}.obj"),
         None => format!("{name}.obj"),
     };
-    prepare(name, obj, corner_uvs, Some(texture), start)
+    let model = prepare(name, obj, corner_uvs, Some(texture), start)?;
+    Ok(Model { picture: Some(PictureSource { file, width, height, density }), ..model })
 }
 
 fn prepare(
@@ -346,6 +361,7 @@ fn prepare(
         texture,
         texture_note: None,
         prepare_ms: start.elapsed().as_secs_f64() * 1e3,
+        picture: None,
     })
 }
 
@@ -408,10 +424,6 @@ fn find_texture<'a>(obj: &ObjMesh, files: &'a [InputFile]) -> Result<Option<&'a 
 pub(crate) fn is_image(file: &InputFile) -> bool {
     matches!(file.extension().as_str(), "png" | "jpg" | "jpeg" | "gif")
 }
-
-/// The largest texture side uploaded; bigger pictures are scaled down
-/// (WebGL guarantees only 4096).
-const MAX_TEXTURE_SIDE: u32 = 4096;
 
 /// Decodes a PNG, JPEG or GIF.
 pub(crate) fn decode_image(file: &InputFile) -> Result<egui::ColorImage, String> {

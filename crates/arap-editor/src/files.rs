@@ -49,6 +49,60 @@ pub enum Message {
     Error(String),
     /// A short note for the status bar (e.g. "saved figure.obj").
     Info(String),
+    /// How far the picture meshing `id` ([`Platform::mesh_picture`]) is:
+    /// the fraction done, 0 to 1 (see [`crate::stage_label`]).
+    PictureProgress {
+        /// The [`PictureRequest::id`].
+        id: u64,
+        /// The fraction done.
+        fraction: f32,
+    },
+    /// The result of the picture meshing `id`.
+    Picture {
+        /// The [`PictureRequest::id`].
+        id: u64,
+        /// The meshed picture, or a message naming the file.
+        result: Result<Box<crate::MeshedPicture>, String>,
+    },
+    /// Makes the app panic in its next frame with this message: only for
+    /// testing how a host recovers from a bug (the web page's `?test-panic`).
+    #[doc(hidden)]
+    Panic(String),
+}
+
+/// A picture to mesh off the UI thread ([`Platform::mesh_picture`]).
+#[derive(Clone, Debug)]
+pub struct PictureRequest {
+    /// Names the request in the messages that answer it.
+    pub id: u64,
+    /// The picture file.
+    pub file: InputFile,
+    /// About this many triangle edges across the longer side.
+    pub density: u32,
+}
+
+/// Stops a job started by [`Platform::mesh_picture`] (its result, if any,
+/// is then ignored).
+pub struct Cancel(Option<Box<dyn FnOnce()>>);
+
+impl Cancel {
+    /// A handle that runs `stop` when [`Cancel::cancel`] is called.
+    pub fn new(stop: impl FnOnce() + 'static) -> Self {
+        Self(Some(Box::new(stop)))
+    }
+
+    /// Stops the job.
+    pub fn cancel(mut self) {
+        if let Some(stop) = self.0.take() {
+            stop();
+        }
+    }
+}
+
+impl std::fmt::Debug for Cancel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Cancel")
+    }
 }
 
 /// The app's mailbox: clone it into callbacks and threads; each
@@ -90,6 +144,35 @@ pub trait Platform {
     /// Saves `contents` under a name the user picks (natively) or as a
     /// download named `suggested_name` (on the web).
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger);
+    /// Meshes a picture with [`crate::mesh_picture_file`] off the UI thread
+    /// (a thread natively, a Web Worker on the web), sending
+    /// [`Message::PictureProgress`] now and then and one
+    /// [`Message::Picture`] at the end (none once cancelled).
+    fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel;
+}
+
+/// [`Platform::mesh_picture`] on a thread (natively).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn mesh_picture_on_thread(request: PictureRequest, messenger: Messenger) -> Cancel {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let cancelled = Arc::new(AtomicBool::new(false));
+    let flag = cancelled.clone();
+    std::thread::spawn(move || {
+        let id = request.id;
+        let mut last = -1.0f32;
+        let result = crate::mesh_picture_file(&request.file, request.density, &mut |fraction| {
+            // At most about a hundred progress messages.
+            if fraction - last >= 0.01 || fraction >= 1.0 {
+                last = fraction;
+                messenger.send(Message::PictureProgress { id, fraction });
+            }
+            !flag.load(Ordering::Relaxed)
+        });
+        if !flag.load(Ordering::Relaxed) {
+            messenger.send(Message::Picture { id, result: result.map(Box::new) });
+        }
+    });
+    Cancel::new(move || cancelled.store(true, Ordering::Relaxed))
 }
 
 /// The desktop [`Platform`]: `rfd` dialogs and `std::fs`, off the UI thread.
@@ -169,10 +252,15 @@ impl Platform for NativePlatform {
 
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
         std::thread::spawn(move || {
+            let (title, kind, extension) = if suggested_name.ends_with(".png") {
+                ("Export the deformed picture", "PNG picture", "png")
+            } else {
+                ("Export the deformed mesh", "Wavefront OBJ", "obj")
+            };
             let picked = rfd::FileDialog::new()
-                .set_title("Export the deformed mesh")
+                .set_title(title)
                 .set_file_name(&suggested_name)
-                .add_filter("Wavefront OBJ", &["obj"])
+                .add_filter(kind, &[extension])
                 .save_file();
             if let Some(path) = picked {
                 match std::fs::write(&path, contents) {
@@ -181,5 +269,9 @@ impl Platform for NativePlatform {
                 }
             }
         });
+    }
+
+    fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel {
+        mesh_picture_on_thread(request, messenger)
     }
 }

@@ -29,12 +29,16 @@ mod app;
 mod document;
 mod files;
 mod geometry;
+mod picture;
+mod picture_ui;
 mod state;
 mod view;
+mod welcome;
 
 pub use app::{App, EditorOptions};
-pub use files::{InputFile, Message, Messenger, Platform};
-pub use state::{SharedState, Snapshot};
+pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
+pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
+pub use state::{PictureState, SharedState, Snapshot};
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use files::NativePlatform;

@@ -35,8 +35,28 @@ pub struct Snapshot {
     /// Changes whenever `rest` or `triangles` change (a new mesh), so that
     /// their JSON, the bulk of the snapshot, is written once per mesh.
     pub mesh_version: u64,
+    /// For a picture document: its size, density and meshing time.
+    pub picture: Option<PictureState>,
+    /// The picture meshing under way: its label and fraction done.
+    pub progress: Option<(String, f32)>,
+    /// Whether the first-visit hint is shown.
+    pub welcome: bool,
     /// `(mesh_version, JSON of rest and triangles)` from the last call.
     static_json: Option<(u64, String)>,
+}
+
+/// The `"picture"` field of the snapshot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PictureState {
+    /// The picture's size in pixels.
+    pub width: u32,
+    /// The picture's height in pixels.
+    pub height: u32,
+    /// The density of the current mesh.
+    pub density: u32,
+    /// How long the last meshing took from request to result (worker
+    /// included), in milliseconds.
+    pub mesh_ms: Option<f64>,
 }
 
 /// A [`Snapshot`] shared between the app and its host.
@@ -134,7 +154,32 @@ impl Snapshot {
             Some(ms) => push_f64(&mut out, ms),
             None => out.push_str("null"),
         }
-        let _ = write!(out, ",\"frames\":{},\"busy\":{}}}", self.frames, self.busy);
+        out.push_str(",\"picture\":");
+        match &self.picture {
+            Some(p) => {
+                let _ = write!(
+                    out,
+                    "{{\"width\":{},\"height\":{},\"density\":{},\"mesh_ms\":",
+                    p.width, p.height, p.density
+                );
+                match p.mesh_ms {
+                    Some(ms) => push_f64(&mut out, ms),
+                    None => out.push_str("null"),
+                }
+                out.push('}');
+            }
+            None => out.push_str("null"),
+        }
+        out.push_str(",\"progress\":");
+        match &self.progress {
+            Some((label, fraction)) => {
+                let _ = write!(out, "{{\"label\":{},\"fraction\":", serde_json::Value::String(label.clone()));
+                push_f64(&mut out, f64::from(*fraction));
+                out.push('}');
+            }
+            None => out.push_str("null"),
+        }
+        let _ = write!(out, ",\"welcome\":{},\"frames\":{},\"busy\":{}}}", self.welcome, self.frames, self.busy);
         out
     }
 }
@@ -160,6 +205,9 @@ mod tests {
             frames: 3,
             busy: false,
             mesh_version: 1,
+            picture: Some(PictureState { width: 64, height: 48, density: 40, mesh_ms: Some(12.5) }),
+            progress: Some(("Meshing \"a\"".into(), 0.25)),
+            welcome: true,
             static_json: None,
         };
         let mut s = s;
@@ -172,6 +220,12 @@ mod tests {
         assert_eq!(v["error"], "bad \"file\"");
         assert_eq!(v["rest"][0][0], 0.0);
         assert_eq!(v["triangles"][0][2], 2);
+        assert_eq!(v["picture"]["width"], 64);
+        assert_eq!(v["picture"]["density"], 40);
+        assert_eq!(v["picture"]["mesh_ms"], 12.5);
+        assert_eq!(v["progress"]["label"], "Meshing \"a\"");
+        assert_eq!(v["progress"]["fraction"], 0.25);
+        assert_eq!(v["welcome"], true);
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];
         s.mesh_version = 2;
@@ -179,5 +233,6 @@ mod tests {
         assert_eq!(v["rest"][0][1], 6.0);
         let empty: serde_json::Value = serde_json::from_str(&Snapshot::default().to_json([0.0; 2])).unwrap();
         assert!(empty["error"].is_null());
+        assert!(empty["picture"].is_null() && empty["progress"].is_null());
     }
 }

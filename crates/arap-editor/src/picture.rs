@@ -1,0 +1,299 @@
+//! Picture documents: meshing a picture file (on a worker, with progress),
+//! moving pins onto a new mesh of the same picture, and rendering the deformed
+//! picture to a PNG.
+//!
+//! A picture mesh is in the picture's pixel coordinates (y up, origin at the
+//! bottom-left corner; see [`arap::picture`]), whatever the density, so a
+//! point of one mesh of a picture is the same *image* point in any other
+//! mesh of that picture.
+
+use arap::picture::{PictureMesh, PictureMeshOptions, TexturedMesh, View};
+use arap::{Handle, Mesh};
+use glam::DVec2;
+
+use crate::document::Pin;
+use crate::files::InputFile;
+
+/// The density a dropped picture is meshed at first
+/// ([`PictureMeshOptions::default`]'s).
+pub const DEFAULT_DENSITY: u32 = 40;
+/// The density range offered in the editor.
+pub const DENSITY_RANGE: std::ops::RangeInclusive<u32> = 4..=300;
+
+/// Where a picture document came from: the file (kept compressed, to mesh it
+/// again or export it) and how it was meshed.
+#[derive(Clone, Debug)]
+pub struct PictureSource {
+    /// The picture file as dropped or opened.
+    pub file: InputFile,
+    /// The picture's size in pixels.
+    pub width: u32,
+    /// The picture's height in pixels.
+    pub height: u32,
+    /// The [`PictureMeshOptions::density`] of the current mesh.
+    pub density: u32,
+}
+
+/// A meshed picture: the product of [`mesh_picture_file`], made on a worker.
+#[derive(Debug)]
+pub struct MeshedPicture {
+    /// The mesh in the picture's pixel coordinates.
+    pub picture: PictureMesh,
+    /// The texture: the picture as RGBA, scaled down to at most
+    /// [`MAX_TEXTURE_SIDE`] on its longer side.
+    pub texture: image::RgbaImage,
+}
+
+/// The largest texture side uploaded; bigger pictures are scaled down
+/// (WebGL guarantees only 4096).
+pub const MAX_TEXTURE_SIDE: u32 = 4096;
+
+/// The part of [`mesh_picture_file`] done at `fraction` (0 to 1), in words.
+pub fn stage_label(fraction: f32) -> &'static str {
+    // The bands of `mesh_picture_file`: decoding to 0.1, the library's
+    // stages (mask and margin to 0.5, outline to 0.65, triangulation to 0.95
+    // of its own range) mapped to 0.1..0.9, then the texture.
+    match fraction {
+        f if f < 0.1 => "Decoding",
+        f if f < 0.5 => "Finding the opaque region",
+        f if f < 0.62 => "Tracing the outline",
+        f if f < 0.86 => "Triangulating",
+        f if f < 0.9 => "Building the mesh",
+        _ => "Preparing the texture",
+    }
+}
+
+/// Decodes a picture file, meshes its opaque region at `density` (as
+/// `arap mesh-image` does) and prepares its texture. Slow for big pictures:
+/// run it on a worker. `progress` gets the fraction done (see
+/// [`stage_label`]) and returns `false` to cancel.
+///
+/// # Errors
+/// A message naming the file: not a picture, too big, fully transparent, a
+/// density out of range, or `"cancelled"`.
+pub fn mesh_picture_file(
+    file: &InputFile,
+    density: u32,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<MeshedPicture, String> {
+    let name = crate::files::base_name(&file.name).to_string();
+    let fail = |e: arap::Error| format!("{name}: {e}");
+    // Never report less than before (the stages' ends are rounded floats).
+    let mut done = 0.0f32;
+    let mut progress = |f: f32| {
+        done = done.max(f);
+        progress(done)
+    };
+    if !progress(0.0) {
+        return Err(fail(arap::Error::Cancelled));
+    }
+    let rgba = arap::picture::decode_image(&file.bytes).map_err(fail)?;
+    let options = PictureMeshOptions { density, ..Default::default() };
+    let picture = arap::picture::mesh_from_rgba(rgba.width(), rgba.height(), rgba.as_raw(), &options, &mut |f| {
+        progress(0.1 + 0.8 * f)
+    })
+    .map_err(fail)?;
+    if !progress(0.9) {
+        return Err(fail(arap::Error::Cancelled));
+    }
+    let texture = if rgba.width().max(rgba.height()) > MAX_TEXTURE_SIDE {
+        image::DynamicImage::ImageRgba8(rgba)
+            .resize(MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE, image::imageops::FilterType::Triangle)
+            .into_rgba8()
+    } else {
+        rgba
+    };
+    progress(1.0);
+    Ok(MeshedPicture { picture, texture })
+}
+
+/// The pins of a document moved onto a new mesh of the same picture: each
+/// pin keeps its *image* point (its rest position in `old`, which is a point
+/// of the picture) and its target, so the pose is kept.
+///
+/// A point inside `new` becomes a barycentric handle there; a point outside
+/// it (the outlines of two densities differ by up to a pixel or so) goes to
+/// the nearest vertex of `new`. Pins that would land on the same handle as an
+/// earlier one are dropped (a handle set may not repeat a point).
+pub fn transfer_pins(old: &Mesh, pins: &[Pin], new: &Mesh) -> Vec<Pin> {
+    let mut out: Vec<Pin> = Vec::with_capacity(pins.len());
+    for pin in pins {
+        let Ok(point) = pin.handle.position(old, old.positions()) else { continue };
+        let handle = match new.locate(point) {
+            Some((triangle, bary)) => Handle::Point { triangle, bary },
+            None => match nearest_vertex(new.positions(), point) {
+                Some(v) => Handle::Vertex(v),
+                None => continue,
+            },
+        };
+        let repeated = out
+            .iter()
+            .any(|p| p.handle.position(new, new.positions()).ok() == handle.position(new, new.positions()).ok());
+        if !repeated {
+            out.push(Pin { handle, target: pin.target });
+        }
+    }
+    out
+}
+
+fn nearest_vertex(positions: &[DVec2], point: DVec2) -> Option<u32> {
+    positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (i, p.distance_squared(point)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i as u32)
+}
+
+/// The file name to suggest for a PNG export of `source`.
+pub fn export_png_name(source: &PictureSource) -> String {
+    let base = crate::files::base_name(&source.file.name);
+    let stem = base.rsplit_once('.').map_or(base, |(stem, _)| stem);
+    format!("{}-deformed.png", if stem.is_empty() { "picture" } else { stem })
+}
+
+/// Renders a picture mesh with its vertices at `positions` to a PNG of the
+/// source picture's size, with alpha, as `arap render` does without a size:
+/// the output frame is the picture's frame, so the rest pose reproduces the
+/// picture and parts dragged outside the frame are cut off.
+///
+/// `texcoords` / `texcoord_triangles` are the mesh's (as an OBJ holds them).
+///
+/// # Errors
+/// A message naming the file when it cannot be decoded again or the counts
+/// disagree.
+pub fn export_png(
+    source: &PictureSource,
+    mesh: &Mesh,
+    texcoords: &[DVec2],
+    texcoord_triangles: Option<&[[u32; 3]]>,
+    positions: &[DVec2],
+) -> Result<Vec<u8>, String> {
+    let name = crate::files::base_name(&source.file.name);
+    let fail = |e: arap::Error| format!("{name}: {e}");
+    let texture = arap::picture::decode_image(&source.file.bytes).map_err(fail)?;
+    let textured =
+        TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), texcoords, texcoord_triangles).map_err(fail)?;
+    let (width, height) = texture.dimensions();
+    let frame =
+        arap::picture::render_textured(&textured, positions, &texture, width, height, &View::picture(width, height))
+            .map_err(fail)?;
+    let mut png = Vec::new();
+    frame
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| format!("{name}: cannot write the PNG: {e}"))?;
+    Ok(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::document::{Document, model_from_picture};
+
+    fn character() -> InputFile {
+        let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();
+        InputFile::new("character.png", bytes)
+    }
+
+    fn open(file: &InputFile, density: u32) -> Document {
+        let meshed = mesh_picture_file(file, density, &mut |_| true).unwrap();
+        Document::new(model_from_picture(file.clone(), density, meshed).unwrap())
+    }
+
+    #[test]
+    fn progress_is_monotonic_and_cancel_stops() {
+        let file = character();
+        let mut seen = Vec::new();
+        mesh_picture_file(&file, 30, &mut |f| {
+            seen.push(f);
+            true
+        })
+        .unwrap();
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+        assert_eq!(seen.last(), Some(&1.0));
+        let mut calls = 0;
+        let cancelled = mesh_picture_file(&file, 30, &mut |_| {
+            calls += 1;
+            calls < 3
+        });
+        assert!(cancelled.unwrap_err().contains("cancelled"));
+    }
+
+    #[test]
+    fn remeshed_pins_keep_their_image_points_and_the_pose() {
+        let file = character();
+        let mut doc = open(&file, 30);
+        // Three pins: two vertices and a point inside a triangle; drag one.
+        let n = doc.rest().len();
+        let inner = Handle::Point { triangle: (doc.triangles().len() / 2) as u32, bary: [0.2, 0.3, 0.5] };
+        let handles = [Handle::Vertex(0), Handle::Vertex((n / 2) as u32), inner];
+        for h in handles {
+            let p = h.position(doc.mesh(), doc.rest()).unwrap();
+            doc.add_pin(h, p);
+        }
+        doc.pins[2].target += DVec2::new(25.0, -40.0);
+        doc.update().unwrap();
+        let old_points: Vec<DVec2> =
+            doc.pins.iter().map(|p| p.handle.position(doc.mesh(), doc.rest()).unwrap()).collect();
+
+        let mut new = open(&file, 60);
+        assert!(new.rest().len() > 2 * n, "a denser mesh: {} vs {n} vertices", new.rest().len());
+        new.pins = transfer_pins(doc.mesh(), &doc.pins, new.mesh());
+        new.handles_changed();
+        new.update().unwrap();
+        assert_eq!(new.pins.len(), 3);
+        for (k, (pin, old)) in new.pins.iter().zip(&old_points).enumerate() {
+            let p = pin.handle.position(new.mesh(), new.rest()).unwrap();
+            // Points inside both meshes map exactly; boundary vertices may
+            // snap to the nearest vertex of the new outline.
+            assert!(p.distance(*old) < 1.5, "pin {k} moved on the image: {p} vs {old}");
+            assert_eq!(pin.target, doc.pins[k].target);
+        }
+        // The pose: sample image points inside both meshes and compare where
+        // the two deformations put them.
+        let mut worst: f64 = 0.0;
+        let mut compared = 0;
+        for (t, tri) in doc.triangles().iter().enumerate().step_by(7) {
+            let centre = tri.iter().map(|&v| doc.rest()[v as usize]).sum::<DVec2>() / 3.0;
+            let Some((nt, bary)) = new.mesh().locate(centre) else { continue };
+            let old_at = Handle::Point { triangle: t as u32, bary: [1.0 / 3.0; 3] }
+                .position(doc.mesh(), &doc.positions)
+                .unwrap();
+            let new_at = Handle::Point { triangle: nt, bary }.position(new.mesh(), &new.positions).unwrap();
+            worst = worst.max(old_at.distance(new_at));
+            compared += 1;
+        }
+        assert!(compared > 20);
+        let size = f64::from(doc.picture.as_ref().unwrap().height);
+        assert!(worst < 0.03 * size, "the pose changed by {worst} px (picture {size} px high)");
+    }
+
+    #[test]
+    fn export_of_the_rest_pose_reproduces_the_picture() {
+        let file = character();
+        let doc = open(&file, 40);
+        let source = doc.picture.clone().unwrap();
+        let png =
+            export_png(&source, doc.mesh(), &doc.obj.texcoords, doc.obj.texcoord_triangles.as_deref(), &doc.positions)
+                .unwrap();
+        let out = image::load_from_memory(&png).unwrap().into_rgba8();
+        let original = arap::picture::decode_image(&file.bytes).unwrap();
+        assert_eq!(out.dimensions(), original.dimensions());
+        // PSNR over the opaque region of the source.
+        let (mut sum, mut n) = (0.0f64, 0u64);
+        for (a, b) in original.pixels().zip(out.pixels()) {
+            if a[3] == 255 {
+                for c in 0..4 {
+                    let d = f64::from(a[c]) - f64::from(b[c]);
+                    sum += d * d;
+                }
+                n += 4;
+            }
+        }
+        assert!(n > 1000);
+        let mse = sum / n as f64;
+        let psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() };
+        assert!(psnr >= 30.0, "PSNR {psnr:.1} dB");
+        assert_eq!(export_png_name(&source), "character-deformed.png");
+    }
+}

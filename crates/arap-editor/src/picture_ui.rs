@@ -1,0 +1,171 @@
+//! The editor's picture controls: the meshing job (started through
+//! [`Platform::mesh_picture`], with a progress bar and Cancel), the density
+//! slider of picture documents, and the PNG export button.
+
+use eframe::egui::{self, Align2, Color32, Rect};
+use web_time::Instant;
+
+use crate::document::{Document, Model};
+use crate::files::{Cancel, InputFile, Messenger, PictureRequest, Platform};
+use crate::picture::{DENSITY_RANGE, MeshedPicture, stage_label};
+
+/// Why a picture is being meshed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Purpose {
+    /// A picture just dropped or opened: it becomes the document.
+    Open,
+    /// The open picture at another density: the pins move onto the new mesh.
+    Remesh,
+}
+
+/// What the user asked for in the picture controls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Action {
+    Remesh(u32),
+    ExportPng,
+}
+
+struct Running {
+    id: u64,
+    name: String,
+    file: InputFile,
+    density: u32,
+    purpose: Purpose,
+    fraction: f32,
+    started: Instant,
+    cancel: Cancel,
+}
+
+/// The picture job (at most one at a time) and the slider's state.
+#[derive(Default)]
+pub(crate) struct PictureUi {
+    next_id: u64,
+    running: Option<Running>,
+    /// The density under the slider while it is dragged.
+    editing: Option<u32>,
+    /// How long the last meshing took, from request to result (ms).
+    pub last_mesh_ms: Option<f64>,
+}
+
+impl PictureUi {
+    /// Meshes `file` at `density` on a worker, cancelling any meshing under way.
+    pub fn start(
+        &mut self,
+        platform: &dyn Platform,
+        messenger: &Messenger,
+        file: InputFile,
+        density: u32,
+        purpose: Purpose,
+    ) {
+        self.cancel();
+        self.next_id += 1;
+        let id = self.next_id;
+        let request = PictureRequest { id, file: file.clone(), density };
+        let cancel = platform.mesh_picture(request, messenger.clone());
+        let name = crate::files::base_name(&file.name).to_string();
+        self.running =
+            Some(Running { id, name, file, density, purpose, fraction: 0.0, started: Instant::now(), cancel });
+    }
+
+    /// Stops the meshing under way, if any.
+    pub fn cancel(&mut self) {
+        if let Some(running) = self.running.take() {
+            running.cancel.cancel();
+        }
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    pub fn progress(&mut self, id: u64, fraction: f32) {
+        if let Some(running) = self.running.as_mut().filter(|r| r.id == id) {
+            running.fraction = running.fraction.max(fraction);
+        }
+    }
+
+    /// The label and fraction of the meshing under way.
+    pub fn status(&self) -> Option<(String, f32)> {
+        let r = self.running.as_ref()?;
+        let verb = if r.purpose == Purpose::Open { "Meshing" } else { "Remeshing" };
+        Some((format!("{verb} {} at density {}: {}", r.name, r.density, stage_label(r.fraction)), r.fraction))
+    }
+
+    /// The document model for the result of meshing `id` (`None` for a
+    /// result nobody waits for any more): the solver's precomputation runs
+    /// here.
+    pub fn finish(
+        &mut self,
+        id: u64,
+        result: Result<Box<MeshedPicture>, String>,
+    ) -> Option<(Purpose, Result<Model, String>)> {
+        let running = self.running.take_if(|r| r.id == id)?;
+        self.last_mesh_ms = Some(running.started.elapsed().as_secs_f64() * 1e3);
+        let model =
+            result.and_then(|meshed| crate::document::model_from_picture(running.file, running.density, *meshed));
+        Some((running.purpose, model))
+    }
+
+    /// The density shown: the one being dragged or meshed, else the document's.
+    pub fn shown_density(&self, doc: &Document) -> Option<u32> {
+        let current = doc.picture.as_ref()?.density;
+        Some(self.editing.or_else(|| self.running.as_ref().map(|r| r.density)).unwrap_or(current))
+    }
+
+    /// The toolbar controls for a picture document: a density slider
+    /// (remeshing when released, not while dragged) and Export PNG.
+    pub fn toolbar(&mut self, ui: &mut egui::Ui, doc: Option<&Document>) -> Option<Action> {
+        let doc = doc?;
+        let current = doc.picture.as_ref()?.density;
+        let mut density = self.shown_density(doc).unwrap_or(current);
+        let mut action = None;
+        ui.separator();
+        let response =
+            ui.add(egui::Slider::new(&mut density, DENSITY_RANGE).logarithmic(true).text("density")).on_hover_text(
+                "About this many triangle edges across the picture: remeshes when released, keeping the pins ([ / ])",
+            );
+        if response.dragged() {
+            self.editing = Some(density);
+        } else if response.drag_stopped() || response.changed() {
+            self.editing = None;
+            let target = self.running.as_ref().map_or(current, |r| r.density);
+            if density != target {
+                action = Some(Action::Remesh(density));
+            }
+        }
+        if ui.button("Export PNG").on_hover_text("Save the deformed picture at its size - Ctrl+Shift+S").clicked() {
+            action = Some(Action::ExportPng);
+        }
+        action
+    }
+
+    /// The next density for the `[` (`up == false`) and `]` keys: a step of
+    /// about 25%.
+    pub fn stepped_density(&self, doc: &Document, up: bool) -> Option<u32> {
+        let d = self.shown_density(doc)?;
+        let next = if up { (d + 1).max(d * 5 / 4) } else { (d - 1).min(d * 4 / 5) };
+        Some(next.clamp(*DENSITY_RANGE.start(), *DENSITY_RANGE.end()))
+    }
+
+    /// The progress box over the canvas, with Cancel, while a meshing runs.
+    pub fn overlay(&mut self, ctx: &egui::Context, canvas: Rect) {
+        let Some((label, fraction)) = self.status() else { return };
+        let mut cancel = false;
+        egui::Area::new(egui::Id::unique("picture-progress"))
+            .order(egui::Order::Foreground)
+            .fixed_pos(canvas.center())
+            .pivot(Align2::CENTER_CENTER)
+            .show(ctx, |ui| {
+                egui::Frame::popup(ui.style()).fill(Color32::from_black_alpha(220)).show(ui, |ui| {
+                    ui.set_width(340.0);
+                    ui.label(label);
+                    ui.add(egui::ProgressBar::new(fraction).show_percentage().animate(true));
+                    cancel = ui.button("Cancel").clicked();
+                });
+            });
+        if cancel {
+            self.cancel();
+        }
+        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+    }
+}
