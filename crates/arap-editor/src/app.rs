@@ -445,10 +445,13 @@ impl App {
         if pressed(shortcut(Modifiers::NONE, Key::W)) {
             self.show_wireframe = !self.show_wireframe;
         }
-        if pressed(shortcut(Modifiers::NONE, Key::Escape))
-            && let Some(doc) = &mut self.doc
-        {
-            doc.selected.clear();
+        if pressed(shortcut(Modifiers::NONE, Key::Escape)) {
+            // Escape cancels a picture meshing under way, else clears the selection.
+            if self.pictures.is_running() {
+                self.pictures.cancel();
+            } else if let Some(doc) = &mut self.doc {
+                doc.selected.clear();
+            }
         }
         if (pressed(shortcut(Modifiers::NONE, Key::Delete)) || pressed(shortcut(Modifiers::NONE, Key::Backspace)))
             && let Some(doc) = &mut self.doc
@@ -956,6 +959,7 @@ Shift-drag on empty space: box selection\n\
 Right-click or Alt-click a pin: remove it; Delete: remove the selected pins\n\
 Drag empty space or middle button: pan; wheel or pinch: zoom; F: fit\n\
 Ctrl+Z / Ctrl+Shift+Z: undo / redo\n\
+Pictures: [ / ] lower / raise the density (remeshes, keeping the pins); Ctrl+Shift+S: export PNG; Escape: cancel meshing\n\
 Drop an .obj (with its .mtl and texture) to open it; drop a picture to mesh its opaque region";
 
 impl eframe::App for App {

@@ -18,7 +18,13 @@
 mod web;
 
 #[cfg(all(target_arch = "wasm32", feature = "editor"))]
-pub use web::start;
+pub use web::{Editor, start};
+
+#[cfg(all(target_arch = "wasm32", feature = "editor"))]
+mod picture_worker;
+
+#[cfg(all(target_arch = "wasm32", feature = "editor"))]
+pub use picture_worker::mesh_picture_job;
 
 #[cfg(target_arch = "wasm32")]
 mod solver;

@@ -3,18 +3,60 @@
 use std::sync::{Arc, Mutex};
 
 use arap_editor::eframe;
-use arap_editor::{App, EditorOptions, InputFile, Message, Messenger, Platform, SharedState, Snapshot};
+use arap_editor::{
+    App, Cancel, EditorOptions, InputFile, Message, Messenger, PictureRequest, Platform, SharedState, Snapshot,
+};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::JsFuture;
 
-/// Starts the editor in the canvas with id `canvas_id` and defines
-/// `globalThis.arapState()`. Resolves once the first frame is set up.
+/// The running editor, as `start` returns it: the page polls it for a panic
+/// (a bug) to show a message and offer a restart.
+#[wasm_bindgen]
+pub struct Editor {
+    runner: eframe::WebRunner,
+}
+
+impl std::fmt::Debug for Editor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Editor").field("panicked", &self.runner.has_panicked()).finish()
+    }
+}
+
+#[wasm_bindgen]
+impl Editor {
+    /// Whether the editor has panicked (it then stops drawing and answering).
+    #[wasm_bindgen(js_name = hasPanicked)]
+    pub fn has_panicked(&self) -> bool {
+        self.runner.has_panicked()
+    }
+
+    /// The panic's message, if it has panicked.
+    #[wasm_bindgen(js_name = panicMessage)]
+    pub fn panic_message(&self) -> Option<String> {
+        self.runner.panic_summary().map(|s| s.message())
+    }
+
+    /// Stops the editor and releases its canvas.
+    pub fn destroy(&self) {
+        self.runner.destroy();
+    }
+}
+
+/// Starts the editor in the canvas with id `canvas_id`, opens `files` (an
+/// optional array of `File`s, e.g. `globalThis.arapLastFiles` to re-open the
+/// last files after a restart) and defines `globalThis.arapState()`.
+/// Resolves once the first frame is set up.
+///
+/// Every batch of files the editor reads is kept in
+/// `globalThis.arapLastFiles`. With `?test-panic` in the page's address,
+/// `globalThis.arapDebugPanic()` makes the app panic in its next frame (to
+/// test the page's recovery).
 ///
 /// # Errors
 /// A JavaScript `Error` when there is no such canvas or WebGL fails.
 #[wasm_bindgen]
-pub async fn start(canvas_id: String) -> Result<(), JsValue> {
+pub async fn start(canvas_id: String, files: Option<js_sys::Array>) -> Result<Editor, JsValue> {
     console_error_panic_hook::set_once();
     let window = web_sys::window().ok_or_else(|| js_error("no window"))?;
     let document = window.document().ok_or_else(|| js_error("no document"))?;
@@ -34,6 +76,7 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
     let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
     install_state_hook(&state, canvas.clone())?;
 
+    let test_panic = window.location().search().is_ok_and(|q| q.contains("test-panic"));
     let runner = eframe::WebRunner::new();
     let options = eframe::WebOptions::default();
     runner
@@ -41,10 +84,57 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
             canvas,
             options,
             Box::new(move |cc| {
-                Ok(Box::new(App::new(cc, EditorOptions { platform: Box::new(WebPlatform), state: Some(state) })))
+                let app = App::new(cc, EditorOptions { platform: Box::new(WebPlatform), state: Some(state) });
+                let messenger = app.messenger();
+                if let Some(files) = files {
+                    let files: Vec<web_sys::File> = files.iter().filter_map(|f| f.dyn_into().ok()).collect();
+                    wasm_bindgen_futures::spawn_local(read_files(files, messenger.clone()));
+                }
+                if test_panic {
+                    install_debug_panic(messenger);
+                }
+                Ok(Box::new(app))
             }),
         )
-        .await
+        .await?;
+    Ok(Editor { runner })
+}
+
+/// Defines `globalThis.arapDebugPanic()` (only with `?test-panic`).
+fn install_debug_panic(messenger: Messenger) {
+    let trigger = Closure::<dyn Fn()>::new(move || {
+        messenger.send(Message::Panic("arapDebugPanic: a test panic".into()));
+    });
+    let _ = js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapDebugPanic"), trigger.as_ref());
+    trigger.forget();
+}
+
+/// Keeps the files as `globalThis.arapLastFiles` (an array of `File`s), for
+/// the page to re-open after a restart.
+fn remember_files(files: &[InputFile]) {
+    let list = js_sys::Array::new();
+    for file in files {
+        let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(&file.bytes[..]));
+        if let Ok(f) = web_sys::File::new_with_u8_array_sequence(&parts, &file.name) {
+            list.push(&f);
+        }
+    }
+    let _ = js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapLastFiles"), &list);
+}
+
+/// Reads browser `File`s and sends them as one batch.
+async fn read_files(files: Vec<web_sys::File>, messenger: Messenger) {
+    let mut out = Vec::with_capacity(files.len());
+    for file in files {
+        match JsFuture::from(file.array_buffer()).await {
+            Ok(buffer) => out.push(InputFile::new(file.name(), js_sys::Uint8Array::new(&buffer).to_vec())),
+            Err(e) => return messenger.send(Message::Error(format!("{}: {}", file.name(), describe(&e)))),
+        }
+    }
+    if !out.is_empty() {
+        remember_files(&out);
+        messenger.send(Message::Files(out));
+    }
 }
 
 fn js_error(message: &str) -> JsValue {
@@ -83,6 +173,7 @@ impl Platform for WebPlatform {
                     Err(e) => return messenger.send(Message::Error(format!("{name}: {e}"))),
                 }
             }
+            remember_files(&out);
             messenger.send(Message::Files(out));
         });
     }
@@ -99,9 +190,13 @@ impl Platform for WebPlatform {
             Err(e) => messenger.send(Message::Error(format!("cannot download: {}", describe(&e)))),
         }
     }
+
+    fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel {
+        crate::picture_worker::start(request, messenger)
+    }
 }
 
-fn describe(value: &JsValue) -> String {
+pub(crate) fn describe(value: &JsValue) -> String {
     value
         .dyn_ref::<js_sys::Error>()
         .map(|e| String::from(e.message()))
@@ -120,20 +215,7 @@ fn pick_files(messenger: Messenger) -> Result<(), JsValue> {
     let on_change = Closure::once_into_js(move || {
         let Some(list) = picked.files() else { return };
         let files: Vec<web_sys::File> = (0..list.length()).filter_map(|i| list.get(i)).collect();
-        wasm_bindgen_futures::spawn_local(async move {
-            let mut out = Vec::with_capacity(files.len());
-            for file in files {
-                match JsFuture::from(file.array_buffer()).await {
-                    Ok(buffer) => out.push(InputFile::new(file.name(), js_sys::Uint8Array::new(&buffer).to_vec())),
-                    Err(e) => {
-                        return messenger.send(Message::Error(format!("{}: {}", file.name(), describe(&e))));
-                    }
-                }
-            }
-            if !out.is_empty() {
-                messenger.send(Message::Files(out));
-            }
-        });
+        wasm_bindgen_futures::spawn_local(read_files(files, messenger));
     });
     input.set_onchange(Some(on_change.unchecked_ref()));
     input.click();
@@ -145,7 +227,7 @@ fn download(name: &str, contents: &[u8]) -> Result<(), JsValue> {
     let document = web_sys::window().and_then(|w| w.document()).ok_or_else(|| js_error("no document"))?;
     let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(contents));
     let options = web_sys::BlobPropertyBag::new();
-    options.set_type("model/obj");
+    options.set_type(if name.ends_with(".png") { "image/png" } else { "model/obj" });
     let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)?;
     let url = web_sys::Url::create_object_url_with_blob(&blob)?;
     let anchor = document.create_element("a")?.dyn_into::<web_sys::HtmlAnchorElement>()?;

@@ -1,0 +1,174 @@
+//! Picture meshing in a Web Worker, so that a big picture does not freeze the
+//! page (the web has no threads).
+//!
+//! The page's worker (`web/picture-worker.js`, a module worker) loads this
+//! same bundle and calls [`mesh_picture_job`]; the editor's side
+//! ([`start`]) posts it the file, forwards its progress messages to the app
+//! and rebuilds the [`MeshedPicture`] from the arrays it sends back.
+//! Cancelling terminates the worker.
+//!
+//! Messages, worker to page: `{type: "progress", id, fraction}`, then
+//! `{type: "done", id, positions, triangles, texcoords, width, height,
+//! texture, textureWidth, textureHeight}` or `{type: "error", id, message}`.
+
+use std::cell::RefCell;
+
+use arap::{DVec2, Mesh};
+use arap_editor::{Cancel, MeshedPicture, Message, Messenger, PictureRequest};
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+
+/// The worker script, relative to the page.
+const WORKER_URL: &str = "./picture-worker.js";
+
+thread_local! {
+    /// The worker, kept between jobs (it loads the wasm once).
+    static WORKER: RefCell<Option<web_sys::Worker>> = const { RefCell::new(None) };
+}
+
+/// Runs in the worker: decodes and meshes a picture file as the editor does
+/// ([`arap_editor::mesh_picture_file`]), calling `progress(fraction)` now
+/// and then, and returns the mesh and texture as typed arrays.
+///
+/// # Errors
+/// An `Error` with the message naming the file.
+#[wasm_bindgen(js_name = meshPictureJob)]
+pub fn mesh_picture_job(
+    bytes: &[u8],
+    name: String,
+    density: u32,
+    progress: &js_sys::Function,
+) -> Result<js_sys::Object, JsError> {
+    crate::install_panic_hook();
+    let file = arap_editor::InputFile::new(name, bytes.to_vec());
+    let mut last = -1.0f32;
+    let meshed = arap_editor::mesh_picture_file(&file, density, &mut |fraction| {
+        if fraction - last >= 0.01 || fraction >= 1.0 {
+            last = fraction;
+            let _ = progress.call1(&JsValue::NULL, &JsValue::from_f64(f64::from(fraction)));
+        }
+        true
+    })
+    .map_err(|e| JsError::new(&e))?;
+    let picture = &meshed.picture;
+    let positions: Vec<f64> = picture.mesh.positions().iter().flat_map(|p| [p.x, p.y]).collect();
+    let triangles: Vec<u32> = picture.mesh.triangles().iter().flatten().copied().collect();
+    let texcoords: Vec<f64> = picture.texcoords.iter().flat_map(|p| [p.x, p.y]).collect();
+    let out = js_sys::Object::new();
+    let set = |key: &str, value: &JsValue| js_sys::Reflect::set(&out, &JsValue::from_str(key), value);
+    let fail = |_| JsError::new("cannot build the worker's answer");
+    set("positions", &js_sys::Float64Array::from(positions.as_slice()).into()).map_err(fail)?;
+    set("triangles", &js_sys::Uint32Array::from(triangles.as_slice()).into()).map_err(fail)?;
+    set("texcoords", &js_sys::Float64Array::from(texcoords.as_slice()).into()).map_err(fail)?;
+    set("width", &picture.width.into()).map_err(fail)?;
+    set("height", &picture.height.into()).map_err(fail)?;
+    set("texture", &js_sys::Uint8Array::from(meshed.texture.as_raw().as_slice()).into()).map_err(fail)?;
+    set("textureWidth", &meshed.texture.width().into()).map_err(fail)?;
+    set("textureHeight", &meshed.texture.height().into()).map_err(fail)?;
+    Ok(out)
+}
+
+/// [`arap_editor::Platform::mesh_picture`] on the web: posts the job to the
+/// worker. Failures to start the worker arrive as the job's error.
+pub(crate) fn start(request: PictureRequest, messenger: Messenger) -> Cancel {
+    let id = request.id;
+    if let Err(e) = post(request, messenger.clone()) {
+        terminate();
+        messenger.send(Message::Picture {
+            id,
+            result: Err(format!("cannot start the picture worker: {}", crate::web::describe(&e))),
+        });
+    }
+    Cancel::new(terminate)
+}
+
+/// Stops the worker (and so its job); the next job starts a new one.
+fn terminate() {
+    if let Some(worker) = WORKER.with_borrow_mut(Option::take) {
+        worker.terminate();
+    }
+}
+
+fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
+    let worker = match WORKER.with_borrow(Clone::clone) {
+        Some(worker) => worker,
+        None => {
+            let options = web_sys::WorkerOptions::new();
+            options.set_type(web_sys::WorkerType::Module);
+            let worker = web_sys::Worker::new_with_options(WORKER_URL, &options)?;
+            WORKER.set(Some(worker.clone()));
+            worker
+        }
+    };
+    let errors = messenger.clone();
+    let on_message = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |event: web_sys::MessageEvent| {
+        let data = event.data();
+        let get = |key: &str| js_sys::Reflect::get(&data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED);
+        let Some(id) = get("id").as_f64().map(|id| id as u64) else { return };
+        match get("type").as_string().as_deref() {
+            Some("progress") => {
+                let fraction = get("fraction").as_f64().unwrap_or(0.0) as f32;
+                messenger.send(Message::PictureProgress { id, fraction });
+            }
+            Some("done") => {
+                let result = meshed_from_js(&data).map(Box::new);
+                messenger.send(Message::Picture { id, result });
+            }
+            Some("error") => {
+                // A panic may have left the worker's instance unusable.
+                terminate();
+                let message = get("message").as_string().unwrap_or_else(|| "the picture worker failed".into());
+                messenger.send(Message::Picture { id, result: Err(message) });
+            }
+            _ => {}
+        }
+    });
+    let id = request.id;
+    // A script that fails to load or an uncaught exception: end the job
+    // with an error and drop the worker.
+    let failed = Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |event: web_sys::ErrorEvent| {
+        terminate();
+        let detail = event.message();
+        let message = if detail.is_empty() { "the picture worker failed to start".to_string() } else { detail };
+        errors.send(Message::Picture { id, result: Err(message) });
+    });
+    worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+    worker.set_onerror(Some(failed.as_ref().unchecked_ref()));
+    failed.forget();
+    // One handler per worker, replaced with each job (it keeps the
+    // messenger); the old one is leaked, a few bytes per job.
+    on_message.forget();
+    let message = js_sys::Object::new();
+    let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
+    js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
+    js_sys::Reflect::set(&message, &"name".into(), &request.file.name.clone().into())?;
+    js_sys::Reflect::set(&message, &"density".into(), &request.density.into())?;
+    js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
+    worker.post_message_with_transfer(&message, &js_sys::Array::of1(&bytes.buffer()))?;
+    Ok(())
+}
+
+/// The worker's `done` message as a [`MeshedPicture`] (validated again: it
+/// crossed a boundary).
+fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
+    let get = |key: &str| js_sys::Reflect::get(data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED);
+    let number = |key: &str| get(key).as_f64().map(|v| v as u32).ok_or_else(|| format!("worker answer lacks {key}"));
+    let f64s = |key: &str| get(key).dyn_into::<js_sys::Float64Array>().map(|a| a.to_vec());
+    let positions = f64s("positions").map_err(|_| "worker answer lacks positions")?;
+    let texcoords = f64s("texcoords").map_err(|_| "worker answer lacks texcoords")?;
+    let triangles =
+        get("triangles").dyn_into::<js_sys::Uint32Array>().map_err(|_| "worker answer lacks triangles")?.to_vec();
+    let texture = get("texture").dyn_into::<js_sys::Uint8Array>().map_err(|_| "worker answer lacks texture")?.to_vec();
+    let points = |v: &[f64]| v.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect::<Vec<_>>();
+    let mesh = Mesh::new(points(&positions), triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
+        .map_err(|e| e.to_string())?;
+    let texture = image::RgbaImage::from_raw(number("textureWidth")?, number("textureHeight")?, texture)
+        .ok_or("the worker's texture has the wrong size")?;
+    let picture = arap::picture::PictureMesh {
+        mesh,
+        texcoords: points(&texcoords),
+        width: number("width")?,
+        height: number("height")?,
+    };
+    Ok(MeshedPicture { picture, texture })
+}
