@@ -23,7 +23,20 @@
 //! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it.
 //! Dropping a picture meshes its opaque region (as `arap mesh-image` does)
 //! and opens it textured, except on a mesh that has texture coordinates but
-//! no texture yet, which takes the picture as its texture.
+//! no texture yet, which takes the picture as its texture. Meshing runs off
+//! the UI thread ([`Platform::mesh_picture`]: a thread natively, a Web Worker
+//! on the web) with a progress box and Cancel (or Escape). A picture document
+//! has a density slider (`[` / `]`) that remeshes it when released, keeping
+//! each pin on its image point and its target (the undo history starts
+//! afresh), and Export PNG (Ctrl+Shift+S): the deformed picture at the
+//! picture's size and framing, as `arap render` draws it.
+//!
+//! # Automation hook
+//! Besides the fields of `FORMATS.md`, the [`Snapshot`] JSON has `"frames"`,
+//! `"busy"`, `"frame_ms"`, `"welcome"` (the first-visit hint is shown),
+//! `"picture"` (`{"width", "height", "density", "mesh_ms"}` for a picture
+//! document, else `null`) and `"progress"` (`{"label", "fraction"}` while a
+//! picture is meshed, else `null`).
 
 mod app;
 mod document;
