@@ -96,10 +96,12 @@ pub fn mesh_picture_file(
     if !progress(0.9) {
         return Err(fail(arap::Error::Cancelled));
     }
-    let texture = if rgba.width().max(rgba.height()) > MAX_TEXTURE_SIDE {
-        image::DynamicImage::ImageRgba8(rgba)
-            .resize(MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE, image::imageops::FilterType::Triangle)
-            .into_rgba8()
+    let (w, h) = rgba.dimensions();
+    let texture = if w.max(h) > MAX_TEXTURE_SIDE {
+        // Area averaging: fast, and right for shrinking.
+        let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
+        let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
+        image::imageops::thumbnail(&rgba, side(w), side(h))
     } else {
         rgba
     };
@@ -217,6 +219,16 @@ mod tests {
             calls < 3
         });
         assert!(cancelled.unwrap_err().contains("cancelled"));
+    }
+
+    #[test]
+    fn big_pictures_get_a_reduced_texture() {
+        let picture = image::RgbaImage::from_fn(4300, 40, |x, _| image::Rgba([(x % 256) as u8, 90, 30, 255]));
+        let mut png = Vec::new();
+        picture.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+        let meshed = mesh_picture_file(&InputFile::new("wide.png", png), 20, &mut |_| true).unwrap();
+        assert_eq!((meshed.picture.width, meshed.picture.height), (4300, 40));
+        assert_eq!(meshed.texture.dimensions(), (MAX_TEXTURE_SIDE, 38));
     }
 
     #[test]
