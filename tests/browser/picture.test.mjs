@@ -60,6 +60,16 @@ test('the first visit shows the hint over the default figure', async () => {
   assert.equal(s.progress, null);
 });
 
+test('Ctrl+O opens a file chooser on the web; the chosen picture opens', async () => {
+  const s0 = await h.state();
+  const chooser = h.page.waitForEvent('filechooser', { timeout: 30_000 });
+  await h.page.keyboard.press('Control+o');
+  await (await chooser).setFiles(path.join(root, 'assets', 'character.png'));
+  const s = await h.waitState((s) => s.picture !== null && !s.busy && s.handles.length === 0, 'the chosen picture');
+  assert.equal(s.picture.density, 40);
+  assert.notEqual(s.vertices.length, s0.vertices.length);
+});
+
 test('drop the bundled picture, pin and drag: the picture moves on screen', async () => {
   const png = fs.readFileSync(path.join(root, 'assets', 'character.png'));
   const source = decodePng(png);
@@ -103,7 +113,6 @@ test('drop the bundled picture, pin and drag: the picture moves on screen', asyn
   const pins = s.handles.map((p) => handlePoint(s.screen_vertices, s.triangles, p));
   for (let t = 0; t < s.triangles.length; t += 3) {
     const tri = s.triangles[t];
-    const rest = [0, 1].map((k) => tri.reduce((a, v) => a + s.rest[v][k], 0) / 3);
     const was = [0, 1].map((k) => tri.reduce((a, v) => a + restState.screen_vertices[v][k], 0) / 3);
     const now = [0, 1].map((k) => tri.reduce((a, v) => a + s.screen_vertices[v][k], 0) / 3);
     if (dist2(was, now) < 30 || pins.some((p) => dist2(p, now) < 14 || dist2(p, was) < 14)) continue;
@@ -112,7 +121,6 @@ test('drop the bundled picture, pin and drag: the picture moves on screen', asyn
     matched++;
     if (colourDistance(patch(after, now[0], now[1]), colour) < 40) followed++;
     if (colourDistance(patch(after, was[0], was[1]), colour) > 25) changed++;
-    void rest;
   }
   console.log(`# moved image points: ${matched}; colour followed ${followed}, old place changed ${changed}`);
   assert.ok(matched >= 20, `enough image points moved (${matched})`);
@@ -142,6 +150,14 @@ test('changing the density remeshes and keeps each pin on its image point', asyn
     const at = handlePoint(s.vertices, s.triangles, p);
     assert.ok(dist2(at, p.position) < 0.5, `pin ${k} is on its target: ${at} vs ${p.position}`);
   }
+  // Undo still works on the new mesh: the drag is undone, then redone.
+  const dragged = s.handles[1].position;
+  await h.page.keyboard.press('Control+z');
+  s = await h.waitState((s) => !s.busy && dist2(s.handles[1].position, dragged) > 100, 'the undo');
+  const top = s.handles[1];
+  assert.ok(dist2(top.position, handlePoint(s.rest, s.triangles, top)) < 1e-6, 'undo put the pin back on its rest point');
+  await h.page.keyboard.press('Control+Shift+z');
+  s = await h.waitState((s) => !s.busy && dist2(s.handles[1].position, dragged) < 1e-9, 'the redo');
 });
 
 test('Export PNG downloads the deformed picture at the source size', async () => {
@@ -163,6 +179,12 @@ test('Export PNG downloads the deformed picture at the source size', async () =>
     else if (png.pixels[i] === 0) clear++;
   }
   assert.ok(opaque > 1000 && clear > 1000, `opaque ${opaque} and transparent ${clear} pixels`);
+  // It is the deformed picture: its shape differs from the source's.
+  const source = decodePng(fs.readFileSync(path.join(root, 'assets', 'character.png')));
+  let differ = 0;
+  for (let i = 3; i < png.pixels.length; i += 4) if (Math.abs(png.pixels[i] - source.pixels[i]) > 128) differ++;
+  console.log(`# exported alpha differs from the source's at ${differ} pixels`);
+  assert.ok(differ > 1000, `the export shows the deformation (${differ} pixels differ)`);
 });
 
 /** Drops a generated `size` x `size` picture and watches the page while the worker meshes it. */
@@ -173,10 +195,15 @@ async function meshBig(size) {
   const fractions = [];
   let answers = 0;
   const t0 = Date.now();
+  let last = t0;
+  let maxGap = 0;
   let s = start;
   for (;;) {
     s = await h.state(); // the page answers while the worker works
     answers++;
+    // (Until the result: opening it, e.g. uploading the texture, is a frame of its own.)
+    if (s.progress !== null) maxGap = Math.max(maxGap, Date.now() - last);
+    last = Date.now();
     if (s.progress) fractions.push(s.progress.fraction);
     if (s.picture?.width === size && !s.busy && s.progress === null) break;
     if (s.error) throw new Error(s.error);
@@ -187,16 +214,21 @@ async function meshBig(size) {
   console.log(
     `# ${size} x ${size} picture (${png.length} bytes): meshed in ${s.picture.mesh_ms.toFixed(0)} ms in the worker ` +
       `(request to result); ${s.vertices.length} vertices; ${frames} frames and ${answers} arapState answers meanwhile; ` +
-      `progress seen: ${fractions.length} values up to ${Math.max(0, ...fractions).toFixed(2)}`,
+      `progress seen: ${fractions.length} values up to ${Math.max(0, ...fractions).toFixed(2)}; ` +
+      `longest wait for an answer while meshing ${maxGap} ms`,
   );
-  return { s, frames, fractions };
+  return { s, frames, fractions, maxGap };
 }
 
-test('big pictures mesh in the worker while the page keeps drawing', async () => {
+test('big pictures mesh in the worker while the page keeps drawing', { timeout: 600_000 }, async () => {
   await meshBig(1000);
-  const { frames, fractions } = await meshBig(4000);
+  await meshBig(4000);
+  // 8000 x 8000 takes seconds in the worker: the page must answer all along
+  // (meshing on the page's thread would block it for all that time).
+  const { s, frames, fractions, maxGap } = await meshBig(8000);
   assert.ok(frames >= 5, `frames kept coming while meshing (${frames})`);
   assert.ok(fractions.some((f) => f > 0 && f < 1), `a progress bar showed (${fractions})`);
+  assert.ok(maxGap < Math.max(300, 0.5 * s.picture.mesh_ms), `the page answered all along (longest wait ${maxGap} ms)`);
 });
 
 test('Escape cancels a meshing under way and keeps the document', async () => {

@@ -242,8 +242,8 @@ impl App {
     }
 
     /// Replaces a picture document by its mesh at another density, moving
-    /// the pins onto it (same image points, same targets). The undo history
-    /// starts afresh: its pins refer to the old mesh.
+    /// the pins onto it (same image points, same targets), and those of the
+    /// undo history too (the remesh itself is not an undo step).
     fn remeshed(&mut self, ctx: &egui::Context, model: Model) {
         let same_picture = |doc: &Document| {
             doc.picture
@@ -252,7 +252,6 @@ impl App {
                 .is_some_and(|(a, b)| std::sync::Arc::ptr_eq(&a.file.bytes, &b.file.bytes))
         };
         let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
-        let pins = crate::picture::transfer_pins(old.mesh(), &old.pins, model.deformer.mesh());
         let (view, show_texture) = (self.view, self.show_texture);
         let density = model.picture.as_ref().map_or(0, |p| p.density);
         self.open_model(ctx, model);
@@ -260,9 +259,8 @@ impl App {
         self.needs_fit = false;
         self.show_texture = show_texture;
         if let Some(doc) = &mut self.doc {
-            doc.pins = pins;
-            doc.handles_changed();
-            let note = format!("density {density}: {} vertices (undo history cleared)", doc.mesh().vertex_count());
+            doc.adopt_pins(&old);
+            let note = format!("density {density}: {} vertices", doc.mesh().vertex_count());
             self.info = Some((note, ctx.input(|i| i.time)));
         }
     }

@@ -260,6 +260,23 @@ impl Document {
         format!("{}-deformed.obj", if stem.is_empty() { "mesh" } else { stem })
     }
 
+    /// Takes over `old`'s pins and undo history onto this document's mesh,
+    /// a new mesh of the same picture: every pin set (current, undo, redo)
+    /// goes through [`crate::picture::transfer_pins`], so undo and redo keep
+    /// working across a remesh (they change pins, not the density).
+    pub fn adopt_pins(&mut self, old: &Document) {
+        let mesh = self.deformer.mesh();
+        let transfer = |pins: &[Pin]| crate::picture::transfer_pins(old.mesh(), pins, mesh);
+        let (pins, undo, redo) = (
+            transfer(&old.pins),
+            old.undo.iter().map(|pins| transfer(pins)).collect(),
+            old.redo.iter().map(|pins| transfer(pins)).collect(),
+        );
+        (self.pins, self.undo, self.redo) = (pins, undo, redo);
+        self.selected.clear();
+        self.handles_changed();
+    }
+
     /// Whether the mesh has texture coordinates.
     pub fn has_uvs(&self) -> bool {
         self.corner_uvs.is_some()

@@ -250,8 +250,13 @@ mod tests {
 
         let mut new = open(&file, 60);
         assert!(new.rest().len() > 2 * n, "a denser mesh: {} vs {n} vertices", new.rest().len());
-        new.pins = transfer_pins(doc.mesh(), &doc.pins, new.mesh());
-        new.handles_changed();
+        // The drag of pin 2 is undoable before and after the remesh.
+        doc.push_undo({
+            let mut before = doc.pins.clone();
+            before[2].target -= DVec2::new(25.0, -40.0);
+            before
+        });
+        new.adopt_pins(&doc);
         new.update().unwrap();
         assert_eq!(new.pins.len(), 3);
         for (k, (pin, old)) in new.pins.iter().zip(&old_points).enumerate() {
@@ -278,6 +283,17 @@ mod tests {
         assert!(compared > 20);
         let size = f64::from(doc.picture.as_ref().unwrap().height);
         assert!(worst < 0.03 * size, "the pose changed by {worst} px (picture {size} px high)");
+
+        // Undo on the new mesh: pin 2 back at its image point's rest position.
+        assert!(new.undo());
+        new.update().unwrap();
+        let p = new.pins[2].handle.position(new.mesh(), new.rest()).unwrap();
+        assert!(new.pins[2].target.distance(p) < 1e-9 && p.distance(old_points[2]) < 1e-9);
+        assert!(
+            new.positions.iter().zip(new.rest()).all(|(a, b)| a.distance(*b) < 1e-6),
+            "undo restored the rest pose"
+        );
+        assert!(new.redo());
     }
 
     #[test]
