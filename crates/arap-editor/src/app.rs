@@ -992,7 +992,7 @@ impl eframe::App for App {
             self.canvas_input(ui, &response);
             self.solve(&ctx);
             self.paint(ui);
-            if self.welcome && crate::welcome::show(ui, self.canvas) {
+            if self.welcome && !self.pictures.is_running() && crate::welcome::show(ui, self.canvas) {
                 self.welcome = false;
                 self.open_dialog();
             }

@@ -275,3 +275,66 @@ impl Platform for NativePlatform {
         mesh_picture_on_thread(request, messenger)
     }
 }
+
+#[cfg(test)]
+#[cfg(not(target_arch = "wasm32"))]
+mod tests {
+    use super::*;
+
+    /// A 1500 x 1500 PNG, opaque in a disc.
+    fn disc() -> InputFile {
+        let picture = image::RgbaImage::from_fn(1500, 1500, |x, y| {
+            let inside = (f64::from(x) - 750.0).hypot(f64::from(y) - 750.0) < 700.0;
+            image::Rgba([200, 90, 30, if inside { 255 } else { 0 }])
+        });
+        let mut png = Vec::new();
+        picture.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+        InputFile::new("disc.png", png)
+    }
+
+    /// Waits up to 20 s for the job's end; returns every message seen.
+    fn messages_until_done(messenger: &Messenger) -> Vec<Message> {
+        let mut seen = Vec::new();
+        for _ in 0..400 {
+            seen.extend(messenger.drain());
+            if seen.iter().any(|m| matches!(m, Message::Picture { .. })) {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        seen
+    }
+
+    #[test]
+    fn a_thread_meshes_a_picture_with_progress() {
+        let messenger = Messenger::new(eframe::egui::Context::default());
+        let _running = mesh_picture_on_thread(PictureRequest { id: 7, file: disc(), density: 30 }, messenger.clone());
+        let seen = messages_until_done(&messenger);
+        let progress: Vec<f32> = seen
+            .iter()
+            .filter_map(|m| match m {
+                Message::PictureProgress { id: 7, fraction } => Some(*fraction),
+                _ => None,
+            })
+            .collect();
+        assert!(progress.len() >= 5 && progress.windows(2).all(|w| w[0] <= w[1]), "{progress:?}");
+        match seen.last() {
+            Some(Message::Picture { id: 7, result: Ok(meshed) }) => assert_eq!(meshed.picture.width, 1500),
+            other => panic!("no result: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_cancelled_thread_sends_no_result() {
+        let messenger = Messenger::new(eframe::egui::Context::default());
+        let running = mesh_picture_on_thread(PictureRequest { id: 8, file: disc(), density: 30 }, messenger.clone());
+        running.cancel();
+        // The same job, not cancelled, to know how long it takes.
+        let witness = Messenger::new(eframe::egui::Context::default());
+        let _other = mesh_picture_on_thread(PictureRequest { id: 9, file: disc(), density: 30 }, witness.clone());
+        assert!(messages_until_done(&witness).iter().any(|m| matches!(m, Message::Picture { id: 9, .. })));
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let seen = messenger.drain();
+        assert!(!seen.iter().any(|m| matches!(m, Message::Picture { .. })), "{seen:?}");
+    }
+}
