@@ -5,7 +5,11 @@
 //! `<canvas>` with `eframe::WebRunner`, and defines
 //! `globalThis.arapState()` (see `FORMATS.md`). It also implements the
 //! editor's [`arap_editor::Platform`] with browser APIs: `<input type=file>`
-//! to open files, reading dropped files, and downloads.
+//! to open files, reading dropped files, and downloads; and it meshes
+//! pictures in a module Web Worker (`picture_worker.rs`, with
+//! `web/picture-worker.js`). `start` resolves to an `Editor` handle that the
+//! page polls for a panic, to show its message and restart the editor in a
+//! fresh instance with the last files (`web/index.html`).
 //!
 //! It also holds the solver's JavaScript API (`solver.rs`): the `Deformer`
 //! class and `meshPicture`, for any page or Node script. `cargo xtask pkg`
