@@ -250,7 +250,20 @@ test('a panic shows a message; the restart re-opens the last file and works', as
   await h.waitState((s) => s.frames > 1, 'the first frames');
   const cols = 9;
   await h.dropFile('kept.obj', gridObj(cols, 3, 4, 1));
-  await h.waitState((s) => s.vertices.length === 3 * cols && !s.busy, 'the mesh');
+  let s = await h.waitState((s) => s.vertices.length === 3 * cols && !s.busy, 'the mesh');
+  await h.frames(5);
+  s = await h.state();
+  // A pose to keep: a pin at each end, the right one dragged up 40 px.
+  const [p, q] = [s.screen_vertices[cols], s.screen_vertices[2 * cols - 1]];
+  await h.page.mouse.click(p[0], p[1]);
+  await h.page.mouse.move(q[0], q[1]);
+  await h.page.mouse.down();
+  for (let k = 1; k <= 4; k++) await h.page.mouse.move(q[0], q[1] - 10 * k);
+  await h.page.mouse.up();
+  const posed = await h.waitState(
+    (s) => s.handles.length === 2 && !s.busy && Math.abs(s.screen_vertices[2 * cols - 1][1] - (q[1] - 40)) < 2,
+    'the pose',
+  );
   await h.page.evaluate(() => globalThis.arapDebugPanic());
   await h.page.locator('#crash').waitFor({ state: 'visible', timeout: 10_000 });
   const message = await h.page.locator('#crash-message').textContent();
@@ -261,12 +274,17 @@ test('a panic shows a message; the restart re-opens the last file and works', as
   await h.page.locator('#crash-reload').click();
   await h.page.locator('#crash').waitFor({ state: 'hidden', timeout: 10_000 });
   await h.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
-  // The restarted editor has the last file again.
-  let s = await h.waitState((s) => s.vertices.length === 3 * cols && !s.busy && s.frames > 2, 'the re-opened mesh');
+  // The restarted editor has the last file and the pose again.
+  s = await h.waitState(
+    (s) => s.vertices.length === 3 * cols && !s.busy && s.frames > 2 && s.handles.length === 2,
+    'the re-opened mesh with its pins',
+  );
+  assert.deepEqual(s.handles, posed.handles, 'the pins are back');
+  const worst = Math.max(...s.vertices.map((v, i) => dist2(v, posed.vertices[i])));
+  assert.ok(worst < 1e-9, `the pose is back (${worst})`);
   await h.frames(5);
   s = await h.state();
-  await h.screenshot('restarted.png');
-  console.log(`# restarted: frames ${s.frames}, ${s.vertices.length} vertices, first ${s.screen_vertices[0]}`);
+  // Two more pins on the bottom row, one dragged up 50 px: the restarted editor works.
   const [a, b] = [s.screen_vertices[0], s.screen_vertices[cols - 1]];
   await h.page.mouse.click(a[0], a[1]);
   await h.page.mouse.move(b[0], b[1]);
@@ -274,7 +292,7 @@ test('a panic shows a message; the restart re-opens the last file and works', as
   for (let k = 1; k <= 5; k++) await h.page.mouse.move(b[0], b[1] - 10 * k);
   await h.page.mouse.up();
   s = await h.waitState(
-    (s) => s.handles.length === 2 && !s.busy && Math.abs(s.screen_vertices[cols - 1][1] - (b[1] - 50)) < 2,
+    (s) => s.handles.length === 4 && !s.busy && Math.abs(s.screen_vertices[cols - 1][1] - (b[1] - 50)) < 2,
     'the restarted editor following a drag',
     10_000,
   );

@@ -174,6 +174,8 @@ pub struct App {
     pictures: PictureUi,
     /// The first-visit hint is shown until the first press on the canvas or load.
     welcome: bool,
+    /// Pins for the next mesh opened (after a restart).
+    restore: Option<crate::Restore>,
 }
 
 impl std::fmt::Debug for App {
@@ -211,6 +213,7 @@ impl App {
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             welcome: true,
+            restore: None,
         };
         match document::default_model() {
             Ok(model) => app.open_model(&ctx, model),
@@ -232,6 +235,9 @@ impl App {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
         self.doc = Some(Document::new(model));
+        if let (Some(restore), Some(doc)) = (self.restore.take(), self.doc.as_mut()) {
+            crate::restore::apply(doc, &restore);
+        }
         self.loads += 1;
         self.needs_fit = true;
         self.gesture = Gesture::Idle;
@@ -302,6 +308,7 @@ impl App {
                 Some((_, Err(e))) => self.error = Some(e),
                 None => {}
             },
+            Message::Restore(restore) => self.restore = Some(restore),
             Message::Panic(text) => panic!("{text}"),
         }
     }
@@ -344,7 +351,7 @@ impl App {
                 let job: Job = Box::new(move || JobOutput::Texture(document::decode_image(&image)));
                 self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
             } else {
-                let density = crate::picture::DEFAULT_DENSITY;
+                let density = self.restore.as_ref().and_then(|r| r.density).unwrap_or(crate::picture::DEFAULT_DENSITY);
                 self.pictures.start(&*self.platform, &self.messenger, image, density, Purpose::Open);
             }
         }

@@ -64,6 +64,8 @@ pub enum Message {
         /// The meshed picture, or a message naming the file.
         result: Result<Box<crate::MeshedPicture>, String>,
     },
+    /// Pins to put back on the next mesh opened (after a restart).
+    Restore(crate::Restore),
     /// Makes the app panic in its next frame with this message: only for
     /// testing how a host recovers from a bug (the web page's `?test-panic`).
     #[doc(hidden)]

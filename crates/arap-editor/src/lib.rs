@@ -44,6 +44,7 @@ mod files;
 mod geometry;
 mod picture;
 mod picture_ui;
+mod restore;
 mod state;
 mod view;
 mod welcome;
@@ -51,6 +52,7 @@ mod welcome;
 pub use app::{App, EditorOptions};
 pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
+pub use restore::Restore;
 pub use state::{PictureState, SharedState, Snapshot};
 
 #[cfg(not(target_arch = "wasm32"))]

@@ -48,6 +48,10 @@ impl Editor {
 /// last files after a restart) and defines `globalThis.arapState()`.
 /// Resolves once the first frame is set up.
 ///
+/// `pins` (a handles file's JSON, `{"handles": [...]}`) are put back on the
+/// first mesh opened if they fit it, and a re-opened picture is meshed at
+/// `density`: so a restart keeps the pose. Bad `pins` are ignored.
+///
 /// Every batch of files the editor reads is kept in
 /// `globalThis.arapLastFiles`. With `?test-panic` in the page's address,
 /// `globalThis.arapDebugPanic()` makes the app panic in its next frame (to
@@ -56,7 +60,12 @@ impl Editor {
 /// # Errors
 /// A JavaScript `Error` when there is no such canvas or WebGL fails.
 #[wasm_bindgen]
-pub async fn start(canvas_id: String, files: Option<js_sys::Array>) -> Result<Editor, JsValue> {
+pub async fn start(
+    canvas_id: String,
+    files: Option<js_sys::Array>,
+    pins: Option<String>,
+    density: Option<u32>,
+) -> Result<Editor, JsValue> {
     console_error_panic_hook::set_once();
     let window = web_sys::window().ok_or_else(|| js_error("no window"))?;
     let document = window.document().ok_or_else(|| js_error("no document"))?;
@@ -86,6 +95,11 @@ pub async fn start(canvas_id: String, files: Option<js_sys::Array>) -> Result<Ed
             Box::new(move |cc| {
                 let app = App::new(cc, EditorOptions { platform: Box::new(WebPlatform), state: Some(state) });
                 let messenger = app.messenger();
+                let pins = pins.and_then(|json| arap::io::handles::parse_handles(&json).ok()).unwrap_or_default();
+                if !pins.is_empty() || density.is_some() {
+                    let pins = pins.into_iter().map(|p| (p.handle, p.position)).collect();
+                    messenger.send(Message::Restore(arap_editor::Restore { pins, density }));
+                }
                 if let Some(files) = files {
                     let files: Vec<web_sys::File> = files.iter().filter_map(|f| f.dyn_into().ok()).collect();
                     wasm_bindgen_futures::spawn_local(read_files(files, messenger.clone()));
