@@ -23,18 +23,37 @@
 //! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it.
 //! Dropping a picture meshes its opaque region (as `arap mesh-image` does)
 //! and opens it textured, except on a mesh that has texture coordinates but
-//! no texture yet, which takes the picture as its texture.
+//! no texture yet, which takes the picture as its texture. Meshing runs off
+//! the UI thread ([`Platform::mesh_picture`]: a thread natively, a Web Worker
+//! on the web) with a progress box and Cancel (or Escape). A picture document
+//! has a density slider (`[` / `]`) that remeshes it when released, keeping
+//! each pin on its image point and its target (and those of the undo
+//! history), and Export PNG (Ctrl+Shift+S): the deformed picture at the
+//! picture's size and framing, as `arap render` draws it.
+//!
+//! # Automation hook
+//! Besides the fields of `FORMATS.md`, the [`Snapshot`] JSON has `"frames"`,
+//! `"busy"`, `"frame_ms"`, `"welcome"` (the first-visit hint is shown),
+//! `"picture"` (`{"width", "height", "density", "mesh_ms"}` for a picture
+//! document, else `null`) and `"progress"` (`{"label", "fraction"}` while a
+//! picture is meshed, else `null`).
 
 mod app;
 mod document;
 mod files;
 mod geometry;
+mod picture;
+mod picture_ui;
+mod restore;
 mod state;
 mod view;
+mod welcome;
 
 pub use app::{App, EditorOptions};
-pub use files::{InputFile, Message, Messenger, Platform};
-pub use state::{SharedState, Snapshot};
+pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
+pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
+pub use restore::Restore;
+pub use state::{PictureState, SharedState, Snapshot};
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use files::NativePlatform;
