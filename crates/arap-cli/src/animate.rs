@@ -5,9 +5,7 @@ use std::time::Instant;
 
 use arap::animation::Interpolation;
 use arap::io::{keyframes, obj};
-use arap::picture::{self, TexturedMesh, View};
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame};
+use arap::picture::{self, GifWriter, TexturedMesh, View};
 
 use crate::{Failure, LoadedMesh, fail, read_file, read_text};
 
@@ -60,14 +58,10 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let mut gif = match args.gif {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| fail(path, e))?;
-            let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
-            encoder.set_repeat(Repeat::Infinite).map_err(|e| fail(path, e))?;
-            Some((path, encoder))
+            Some((path, GifWriter::new(std::io::BufWriter::new(file), args.fps).map_err(|e| fail(path, e))?))
         }
         None => None,
     };
-    // GIF delays are in hundredths of a second; keep the total duration right.
-    let delay = Delay::from_numer_denom_ms(1000, args.fps.round().max(1.0) as u32);
 
     let mut targets = Vec::new();
     for (k, &time) in times.iter().enumerate() {
@@ -81,13 +75,20 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
                 .map_err(|e| fail(args.mesh, e))?;
             let name = args.output_dir.join(format!("frame_{k:04}.png"));
             frame.save_with_format(&name, image::ImageFormat::Png).map_err(|e| fail(&name, e))?;
-            if let Some((path, encoder)) = &mut gif {
-                encoder.encode_frame(Frame::from_parts(frame, 0, 0, delay)).map_err(|e| fail(path, e))?;
+            if let Some((path, writer)) = &mut gif {
+                writer.add_frame(frame).map_err(|e| fail(path, e))?;
             }
         }
         if args.verbose && (k % 10 == 0 || k + 1 == times.len()) {
             eprintln!("arap: frame {} of {} (t = {time:.3} s)", k + 1, times.len());
         }
+    }
+    if let Some((path, writer)) = gif {
+        use std::io::Write as _;
+        writer
+            .finish()
+            .and_then(|mut out| out.flush().map_err(|e| arap::Error::Image { message: e.to_string() }))
+            .map_err(|e| fail(path, e))?;
     }
     if args.verbose {
         eprintln!(

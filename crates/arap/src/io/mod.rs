@@ -1,6 +1,6 @@
 //! Reading and writing the project's file formats (see the repository's
 //! `shared/FORMATS.md`): Wavefront OBJ meshes and the JSON handles and key
-//! frames files.
+//! frames files; and a minimal ZIP writer for bundles of frames.
 
 #[cfg(feature = "json")]
 pub mod handles;
@@ -8,3 +8,4 @@ pub mod handles;
 pub mod keyframes;
 #[cfg(feature = "obj")]
 pub mod obj;
+pub mod zip;

@@ -58,6 +58,7 @@
 //! decoded ([`MAX_PICTURE_PIXELS`]). Meshing reports its progress to a
 //! callback, which can cancel it ([`mesh_from_rgba`]).
 
+pub mod frames;
 mod mask;
 mod outline;
 mod render;
@@ -69,6 +70,7 @@ use std::io::Cursor;
 use glam::DVec2;
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
+pub use frames::{GifWriter, encode_png};
 pub use mask::MAX_GRID_SIDE;
 pub use render::{TexturedMesh, View, render_textured};
 
