@@ -29,7 +29,10 @@ mod app;
 mod document;
 mod files;
 mod geometry;
+mod recorder;
+mod scene;
 mod state;
+mod timeline;
 mod view;
 
 pub use app::{App, EditorOptions};

@@ -1,0 +1,471 @@
+//! The scene file (`*.arap.json`): everything the editor needs to restore
+//! a piece of work: the mesh, its texture, the pins, the key frames and the
+//! view. The format is documented in the editor's `SCENE.md`; this module
+//! reads and writes it and checks it, without egui.
+//!
+//! A bad scene is an error message; the caller keeps its current work.
+
+use arap::animation::{Interpolation, KeyFrame};
+use arap::io::handles::{HandleTarget, handles_to_json, parse_handles};
+use arap::{DVec2, Handle};
+use base64::Engine as _;
+use serde::{Deserialize, Serialize};
+
+use crate::document::{self, Model, Pin};
+use crate::files::InputFile;
+use crate::timeline::{FPS_RANGE, Timeline};
+
+/// The `format` field of every scene file.
+pub(crate) const SCENE_FORMAT: &str = "arap-scene";
+/// The version written; files of a later version are refused.
+pub(crate) const SCENE_VERSION: u32 = 1;
+/// The largest scene file read (the mesh and texture limits come first anyway).
+pub(crate) const MAX_SCENE_BYTES: usize = 256 << 20;
+
+/// Display settings saved with a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SceneView {
+    pub wireframe: bool,
+    pub texture: bool,
+    pub pins: bool,
+    /// Mesh point at the canvas centre and screen points per mesh unit;
+    /// `None`: fit the mesh to the canvas.
+    pub camera: Option<(DVec2, f64)>,
+}
+
+impl Default for SceneView {
+    fn default() -> Self {
+        Self { wireframe: true, texture: true, pins: true, camera: None }
+    }
+}
+
+/// A scene in memory.
+#[derive(Clone, Debug)]
+pub(crate) struct Scene {
+    /// The mesh's file name (e.g. `figure.obj`).
+    pub mesh_name: String,
+    /// The rest mesh as OBJ text (with `vt` when textured).
+    pub obj: String,
+    /// The texture as PNG bytes, if any.
+    pub texture_png: Option<Vec<u8>>,
+    pub pins: Vec<Pin>,
+    /// Key frames (one target per pin), interpolation, fps, loop, time.
+    pub timeline: Timeline,
+    pub view: SceneView,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    format: String,
+    version: u32,
+    mesh: MeshPart,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    texture: Option<TexturePart>,
+    #[serde(default)]
+    pins: Vec<serde_json::Value>,
+    #[serde(default)]
+    animation: AnimationPart,
+    #[serde(default)]
+    view: ViewPart,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MeshPart {
+    name: String,
+    obj: String,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TexturePart {
+    png_base64: String,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct AnimationPart {
+    interpolation: String,
+    fps: f64,
+    #[serde(rename = "loop")]
+    looping: bool,
+    time: f64,
+    keyframes: Vec<KeyPart>,
+}
+
+impl Default for AnimationPart {
+    fn default() -> Self {
+        let t = Timeline::default();
+        Self {
+            interpolation: interpolation_name(t.interpolation).into(),
+            fps: t.fps(),
+            looping: t.looping,
+            time: 0.0,
+            keyframes: Vec::new(),
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KeyPart {
+    time: f64,
+    positions: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct ViewPart {
+    wireframe: bool,
+    texture: bool,
+    pins: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    center: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    zoom: Option<f64>,
+}
+
+impl Default for ViewPart {
+    fn default() -> Self {
+        let v = SceneView::default();
+        Self { wireframe: v.wireframe, texture: v.texture, pins: v.pins, center: None, zoom: None }
+    }
+}
+
+fn interpolation_name(i: Interpolation) -> &'static str {
+    match i {
+        Interpolation::Linear => "linear",
+        Interpolation::CatmullRom => "catmull-rom",
+    }
+}
+
+fn point(p: DVec2) -> [f64; 2] {
+    [p.x, p.y]
+}
+
+impl Scene {
+    /// The scene as JSON text.
+    pub fn to_json(&self) -> String {
+        let targets: Vec<HandleTarget> =
+            self.pins.iter().map(|p| HandleTarget { handle: p.handle, position: p.target }).collect();
+        // The pins are written as the handles file writes them.
+        let pins = serde_json::from_str::<serde_json::Value>(&handles_to_json(&targets))
+            .ok()
+            .and_then(|v| v.get("handles").and_then(|h| h.as_array().cloned()))
+            .unwrap_or_default();
+        let t = &self.timeline;
+        let file = File {
+            format: SCENE_FORMAT.into(),
+            version: SCENE_VERSION,
+            mesh: MeshPart { name: self.mesh_name.clone(), obj: self.obj.clone() },
+            texture: self
+                .texture_png
+                .as_ref()
+                .map(|png| TexturePart { png_base64: base64::engine::general_purpose::STANDARD.encode(png) }),
+            pins,
+            animation: AnimationPart {
+                interpolation: interpolation_name(t.interpolation).into(),
+                fps: t.fps(),
+                looping: t.looping,
+                time: t.time(),
+                keyframes: t
+                    .keys()
+                    .iter()
+                    .map(|k| KeyPart { time: k.time, positions: k.targets.iter().copied().map(point).collect() })
+                    .collect(),
+            },
+            view: ViewPart {
+                wireframe: self.view.wireframe,
+                texture: self.view.texture,
+                pins: self.view.pins,
+                center: self.view.camera.map(|(c, _)| point(c)),
+                zoom: self.view.camera.map(|(_, s)| s),
+            },
+        };
+        serde_json::to_string(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// Reads and checks a scene's JSON (everything but the mesh itself,
+    /// which [`open`] reads).
+    ///
+    /// # Errors
+    /// A readable message: not JSON, not a scene, a later version, unknown
+    /// fields, bad pins, key frames that do not match the pins or whose
+    /// times are not increasing numbers, a frame rate or zoom out of range.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        if text.len() > MAX_SCENE_BYTES {
+            return Err(format!(
+                "the scene is {} MB, more than the {} MB limit",
+                text.len() >> 20,
+                MAX_SCENE_BYTES >> 20
+            ));
+        }
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| format!("not a scene file (invalid JSON: {e})"))?;
+        if value.get("format").and_then(serde_json::Value::as_str) != Some(SCENE_FORMAT) {
+            return Err(format!("not a scene file (no \"format\": \"{SCENE_FORMAT}\")"));
+        }
+        match value.get("version").and_then(serde_json::Value::as_u64) {
+            Some(v) if v == u64::from(SCENE_VERSION) => {}
+            Some(v) if v > u64::from(SCENE_VERSION) => {
+                return Err(format!(
+                    "scene version {v} was written by a newer editor (this one reads version {SCENE_VERSION})"
+                ));
+            }
+            _ => return Err("the scene has no valid \"version\"".into()),
+        }
+        let file: File = serde_json::from_value(value).map_err(|e| format!("bad scene: {e}"))?;
+        let handles_json = serde_json::json!({ "handles": file.pins }).to_string();
+        let pins: Vec<Pin> = parse_handles(&handles_json)
+            .map_err(|e| format!("bad scene pins: {e}"))?
+            .into_iter()
+            .map(|t| Pin { handle: t.handle, target: t.position })
+            .collect();
+        let texture_png = match file.texture {
+            Some(t) => Some(
+                base64::engine::general_purpose::STANDARD
+                    .decode(t.png_base64.trim())
+                    .map_err(|e| format!("bad scene texture (base64): {e}"))?,
+            ),
+            None => None,
+        };
+
+        let a = file.animation;
+        let interpolation = match a.interpolation.as_str() {
+            "linear" => Interpolation::Linear,
+            "catmull-rom" => Interpolation::CatmullRom,
+            other => return Err(format!("bad scene: interpolation {other:?} is not \"catmull-rom\" or \"linear\"")),
+        };
+        if !(a.fps >= FPS_RANGE.0 && a.fps <= FPS_RANGE.1) {
+            return Err(format!("bad scene: fps {} is not between {} and {}", a.fps, FPS_RANGE.0, FPS_RANGE.1));
+        }
+        let keys = a
+            .keyframes
+            .into_iter()
+            .map(|k| KeyFrame { time: k.time, targets: k.positions.iter().map(|p| DVec2::new(p[0], p[1])).collect() })
+            .collect();
+        let handles: Vec<Handle> = pins.iter().map(|p| p.handle).collect();
+        let mut timeline = Timeline::with_keys(handles, keys).map_err(|e| format!("bad scene key frames: {e}"))?;
+        timeline.set_interpolation(interpolation);
+        timeline.set_fps(a.fps);
+        timeline.set_looping(a.looping);
+        if !(a.time.is_finite() && a.time >= 0.0) {
+            return Err(format!("bad scene: time {} is not a number of seconds from 0", a.time));
+        }
+        timeline.set_time(a.time);
+
+        let v = file.view;
+        let camera = match (v.center, v.zoom) {
+            (Some(c), Some(zoom)) => {
+                let center = DVec2::new(c[0], c[1]);
+                if !(center.is_finite() && zoom.is_finite() && zoom > 0.0) {
+                    return Err("bad scene: the view's center or zoom is not a finite positive number".into());
+                }
+                Some((center, zoom))
+            }
+            _ => None,
+        };
+        Ok(Self {
+            mesh_name: file.mesh.name,
+            obj: file.mesh.obj,
+            texture_png,
+            pins,
+            timeline,
+            view: SceneView { wireframe: v.wireframe, texture: v.texture, pins: v.pins, camera },
+        })
+    }
+}
+
+/// Whether a file looks like a scene (`.arap.json` or any `.json`).
+pub(crate) fn is_scene(file: &InputFile) -> bool {
+    file.extension() == "json"
+}
+
+/// Reads and prepares a scene file: its mesh and texture, and checks that
+/// the pins fit the mesh. Slow on big meshes: run it as a job.
+///
+/// # Errors
+/// A message naming the file and the problem.
+pub(crate) fn open(file: &InputFile) -> Result<(Model, Scene), String> {
+    let name = crate::files::base_name(&file.name).to_string();
+    let text = std::str::from_utf8(&file.bytes).map_err(|_| format!("{name}: not a scene file (not UTF-8 text)"))?;
+    let scene = Scene::from_json(text).map_err(|e| format!("{name}: {e}"))?;
+    let model = model_of(&scene).map_err(|e| format!("{name}: {e}"))?;
+    Ok((model, scene))
+}
+
+/// The mesh (and texture) of a scene, prepared for solving, after checking
+/// the pins against it.
+///
+/// # Errors
+/// The OBJ's or the texture's error, or a pin that does not fit the mesh.
+pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
+    let obj = InputFile::new(scene.mesh_name.clone(), scene.obj.as_bytes().to_vec());
+    let companions: Vec<InputFile> =
+        scene.texture_png.iter().map(|png| InputFile::new("texture.png", png.clone())).collect();
+    let mut model = document::load_model(&obj, &companions)?;
+    if let Some(png) = &scene.texture_png {
+        if let Some(note) = model.texture_note.take() {
+            return Err(format!("bad scene texture: {note}"));
+        }
+        // A mesh without texture coordinates does not use it, but a broken
+        // texture is still a broken scene.
+        if model.texture.is_none() {
+            document::decode_image(&InputFile::new("texture.png", png.clone()))
+                .map_err(|e| format!("bad scene texture: {e}"))?;
+        }
+    }
+    for (i, pin) in scene.pins.iter().enumerate() {
+        pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
+    }
+    Ok(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::document::Document;
+
+    /// The default figure with two pins, one moved, and three keys.
+    fn scene_of_work() -> (Document, Scene) {
+        let mut doc = Document::new(document::default_model().unwrap());
+        let (a, b) = (doc.rest()[0], doc.rest()[40]);
+        doc.add_pin(Handle::Vertex(0), a);
+        doc.add_pin(Handle::Point { triangle: 7, bary: [0.2, 0.3, 0.5] }, b + DVec2::new(0.3, -0.1));
+        doc.pins[1].target = b + DVec2::new(0.25, 0.4);
+        doc.update().unwrap();
+        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        let mut timeline = Timeline::default();
+        for (k, t) in [0.0, 0.75, 2.0].into_iter().enumerate() {
+            let d = DVec2::new(0.1 * k as f64, -0.2 * k as f64);
+            timeline.add_key(t, &handles, &[a, b + d]).unwrap();
+        }
+        timeline.set_interpolation(Interpolation::Linear);
+        timeline.set_fps(30.0);
+        timeline.set_looping(false);
+        timeline.set_time(0.5);
+        let scene = Scene {
+            mesh_name: doc.name.clone(),
+            obj: arap::io::obj::write_obj(&doc.obj, doc.rest()),
+            texture_png: None,
+            pins: doc.pins.clone(),
+            timeline,
+            view: SceneView {
+                wireframe: false,
+                texture: true,
+                pins: false,
+                camera: Some((DVec2::new(0.5, -1.0), 123.5)),
+            },
+        };
+        (doc, scene)
+    }
+
+    #[test]
+    fn save_then_load_gives_the_same_work() {
+        let (doc, scene) = scene_of_work();
+        let json = scene.to_json();
+        let file = InputFile::new("work.arap.json", json.into_bytes());
+        let (model, loaded) = open(&file).unwrap();
+
+        // Same pins, same keys, same settings.
+        assert_eq!(loaded.pins.len(), 2);
+        for (a, b) in loaded.pins.iter().zip(&doc.pins) {
+            assert_eq!(a.handle, b.handle);
+            assert_eq!(a.target, b.target);
+        }
+        assert_eq!(loaded.timeline.keys(), scene.timeline.keys());
+        assert_eq!(loaded.timeline.handles(), scene.timeline.handles());
+        assert_eq!(loaded.timeline.interpolation, Interpolation::Linear);
+        assert_eq!(loaded.timeline.fps(), 30.0);
+        assert!(!loaded.timeline.looping);
+        assert_eq!(loaded.timeline.time(), 0.5);
+        assert_eq!(loaded.view, scene.view);
+        assert_eq!(loaded.mesh_name, "figure.obj");
+
+        // Same vertices after solving.
+        let mut again = Document::new(model);
+        assert_eq!(again.rest(), doc.rest());
+        assert_eq!(again.triangles(), doc.triangles());
+        again.pins = loaded.pins.clone();
+        again.handles_changed();
+        again.update().unwrap();
+        assert_eq!(again.positions, doc.positions);
+
+        // And the saved text reads back to the same text.
+        assert_eq!(loaded.to_json(), scene.to_json());
+    }
+
+    #[test]
+    fn the_texture_travels_as_png() {
+        let png = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();
+        let picture = document::picture_model(&InputFile::new("character.png", png.clone())).unwrap();
+        let scene = Scene {
+            mesh_name: picture.name.clone(),
+            obj: arap::io::obj::write_obj(&picture.obj, picture.deformer.mesh().positions()),
+            texture_png: Some(png),
+            pins: Vec::new(),
+            timeline: Timeline::default(),
+            view: SceneView::default(),
+        };
+        let (model, loaded) = open(&InputFile::new("pic.arap.json", scene.to_json().into_bytes())).unwrap();
+        assert_eq!(loaded.texture_png, scene.texture_png);
+        let (texture, original) = (model.texture.unwrap(), picture.texture.unwrap());
+        assert_eq!(texture.size, original.size);
+        assert_eq!(texture.pixels, original.pixels);
+        assert!(model.corner_uvs.is_some());
+    }
+
+    #[test]
+    fn bad_scenes_are_readable_errors() {
+        let (_, scene) = scene_of_work();
+        let good: serde_json::Value = serde_json::from_str(&scene.to_json()).unwrap();
+        let with = |edit: &dyn Fn(&mut serde_json::Value)| {
+            let mut v = good.clone();
+            edit(&mut v);
+            let file = InputFile::new("bad.arap.json", v.to_string().into_bytes());
+            open(&file).map(|_| ()).unwrap_err()
+        };
+        let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+            ("no \"format\"", Box::new(|v| v["format"] = "obj".into())),
+            ("newer editor", Box::new(|v| v["version"] = 2.into())),
+            ("valid \"version\"", Box::new(|v| v["version"] = "one".into())),
+            ("unknown field", Box::new(|v| v["extra"] = 1.into())),
+            (
+                "3 targets for 2 handles",
+                Box::new(|v| {
+                    if let Some(list) = v["animation"]["keyframes"][1]["positions"].as_array_mut() {
+                        list.push(serde_json::json!([0, 0]));
+                    }
+                }),
+            ),
+            ("not after", Box::new(|v| v["animation"]["keyframes"][2]["time"] = 0.75.into())),
+            ("fps", Box::new(|v| v["animation"]["fps"] = 0.into())),
+            ("interpolation", Box::new(|v| v["animation"]["interpolation"] = "cubic".into())),
+            ("pins", Box::new(|v| v["pins"][0]["vertex"] = 1_000_000.into())),
+            ("pins", Box::new(|v| v["pins"][0] = serde_json::json!({"position": [0, 0]}))),
+            ("base64", Box::new(|v| v["texture"] = serde_json::json!({"png_base64": "%%%"}))),
+            ("texture", Box::new(|v| v["texture"] = serde_json::json!({"png_base64": "aGVsbG8="}))),
+            ("zoom", Box::new(|v| v["view"]["zoom"] = (-1.0).into())),
+            ("figure.obj", Box::new(|v| v["mesh"]["obj"] = "v 0 0 0\nf 1 2 3\n".into())),
+        ];
+        for (needle, edit) in &cases {
+            let e = with(edit.as_ref());
+            assert!(e.contains(needle) && e.starts_with("bad.arap.json: "), "{needle:?} not in {e:?}");
+        }
+        assert!(open(&InputFile::new("x.json", b"{\"a\": ".to_vec())).unwrap_err().contains("invalid JSON"));
+        assert!(open(&InputFile::new("x.json", vec![0xff, 0xfe])).unwrap_err().contains("UTF-8"));
+    }
+
+    #[test]
+    fn a_minimal_scene_is_just_a_mesh() {
+        let json = serde_json::json!({
+            "format": "arap-scene", "version": 1,
+            "mesh": { "name": "tri.obj", "obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n" }
+        });
+        let (model, scene) = open(&InputFile::new("tri.arap.json", json.to_string().into_bytes())).unwrap();
+        assert_eq!(model.deformer.mesh().vertex_count(), 3);
+        assert!(scene.pins.is_empty() && scene.timeline.is_empty());
+        assert_eq!(scene.view, SceneView::default());
+    }
+}
