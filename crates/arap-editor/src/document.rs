@@ -258,6 +258,36 @@ impl Document {
     pub fn has_uvs(&self) -> bool {
         self.corner_uvs.is_some()
     }
+
+    /// Solves the mesh for `handles` at `targets` into `out` without
+    /// changing the pose shown (for key frames and exports). Handles other
+    /// than the pins' are factorised for this call, and the pins' again at
+    /// the next [`Self::update`].
+    ///
+    /// # Errors
+    /// The solver's error for bad handles or targets.
+    pub fn solve_pose(
+        &mut self,
+        handles: &[Handle],
+        targets: &[DVec2],
+        out: &mut Vec<DVec2>,
+    ) -> Result<(), arap::Error> {
+        if handles.is_empty() {
+            out.clear();
+            out.extend_from_slice(self.rest());
+            return Ok(());
+        }
+        if self.deformer.handles() != handles {
+            let result = self.deformer.set_handles(handles);
+            let pins_match =
+                self.pins.len() == handles.len() && self.pins.iter().zip(handles).all(|(p, h)| p.handle == *h);
+            // Factorise for the pins again (or for the first time) before the next solve.
+            self.handles_dirty = !(pins_match && result.is_ok());
+            self.targets_dirty = true;
+            result?;
+        }
+        self.deformer.solve_into(targets, out)
+    }
 }
 
 /// The material libraries an OBJ names (`mtllib` lines), read without

@@ -27,6 +27,7 @@
 
 mod app;
 mod document;
+mod export;
 mod files;
 mod geometry;
 mod recorder;

@@ -1,0 +1,369 @@
+//! Exporting the animation: every frame from the first key to the last is
+//! solved and written into one file: an animated GIF, or a ZIP of PNG or
+//! OBJ frames. The work is done a few frames at a time
+//! ([`Export::step`]) so that the UI stays live, shows progress and can
+//! cancel, on the web too (no threads). No egui here.
+
+use arap::animation::{Animation, Interpolation};
+use arap::io::obj::{ObjMesh, write_obj};
+use arap::io::zip::ZipWriter;
+use arap::picture::{GifWriter, TexturedMesh, View, encode_png};
+use arap::{DVec2, Handle};
+use image::RgbaImage;
+use web_time::{Duration, Instant};
+
+/// What to export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ExportKind {
+    /// An animated GIF (looping).
+    Gif,
+    /// A ZIP of `frame_0000.png`, ...
+    PngFrames,
+    /// A ZIP of `frame_0000.obj`, ...
+    ObjFrames,
+}
+
+impl ExportKind {
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Gif => "GIF",
+            Self::PngFrames => "PNG frames",
+            Self::ObjFrames => "OBJ frames",
+        }
+    }
+
+    fn file_name(self, stem: &str) -> String {
+        match self {
+            Self::Gif => format!("{stem}.gif"),
+            Self::PngFrames => format!("{stem}-png-frames.zip"),
+            Self::ObjFrames => format!("{stem}-obj-frames.zip"),
+        }
+    }
+
+    /// Whether frames are drawn (and so need a [`Drawing`]).
+    pub fn draws(self) -> bool {
+        !matches!(self, Self::ObjFrames)
+    }
+}
+
+/// The default size of drawn frames, in pixels.
+pub(crate) const DEFAULT_FRAME_SIZE: [u32; 2] = [512, 512];
+/// The largest side of a drawn frame.
+pub(crate) const MAX_FRAME_SIDE: u32 = 4096;
+
+/// How frames are drawn: the mesh, its texture and the part of the plane shown.
+#[derive(Clone, Debug)]
+pub(crate) struct Drawing {
+    pub mesh: TexturedMesh,
+    pub texture: RgbaImage,
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Drawing {
+    /// A drawing of a mesh whose triangle `t` has texture coordinates
+    /// `corner_uvs[t]` (u right, v up) into `texture`.
+    ///
+    /// # Errors
+    /// When the counts disagree or the size is 0 or above [`MAX_FRAME_SIDE`].
+    pub fn new(
+        vertex_count: usize,
+        triangles: &[[u32; 3]],
+        corner_uvs: &[[DVec2; 3]],
+        texture: RgbaImage,
+        view: View,
+        size: [u32; 2],
+    ) -> Result<Self, String> {
+        let [width, height] = size;
+        if width == 0 || height == 0 || width > MAX_FRAME_SIDE || height > MAX_FRAME_SIDE {
+            return Err(format!("frames of {width} x {height} pixels: each side must be 1 to {MAX_FRAME_SIDE}"));
+        }
+        let texcoords: Vec<DVec2> = corner_uvs.iter().flatten().copied().collect();
+        let corners: Vec<[u32; 3]> = (0..corner_uvs.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mesh = TexturedMesh::new(vertex_count, triangles, &texcoords, Some(&corners)).map_err(|e| e.to_string())?;
+        Ok(Self { mesh, texture, view, width, height })
+    }
+
+    /// A drawing in one flat colour (for meshes without a texture).
+    ///
+    /// # Errors
+    /// As [`Drawing::new`].
+    pub fn flat(
+        vertex_count: usize,
+        triangles: &[[u32; 3]],
+        colour: [u8; 4],
+        view: View,
+        size: [u32; 2],
+    ) -> Result<Self, String> {
+        let uvs = vec![[DVec2::splat(0.5); 3]; triangles.len()];
+        Self::new(vertex_count, triangles, &uvs, RgbaImage::from_pixel(1, 1, image::Rgba(colour)), view, size)
+    }
+
+    fn draw(&self, positions: &[DVec2]) -> Result<RgbaImage, String> {
+        arap::picture::render_textured(&self.mesh, positions, &self.texture, self.width, self.height, &self.view)
+            .map_err(|e| e.to_string())
+    }
+}
+
+enum Output {
+    Gif(GifWriter<Vec<u8>>),
+    Zip(ZipWriter),
+}
+
+/// An export under way.
+pub(crate) struct Export {
+    kind: ExportKind,
+    name: String,
+    animation: Animation,
+    interpolation: Interpolation,
+    times: Vec<f64>,
+    next: usize,
+    drawing: Option<Drawing>,
+    obj: Option<ObjMesh>,
+    output: Option<Output>,
+    targets: Vec<DVec2>,
+    positions: Vec<DVec2>,
+    started: Instant,
+}
+
+impl std::fmt::Debug for Export {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Export").field("kind", &self.kind).field("progress", &self.progress()).finish_non_exhaustive()
+    }
+}
+
+/// What [`Export::step`] reached.
+#[derive(Debug)]
+pub(crate) enum Step {
+    /// More frames to go.
+    Running,
+    /// Finished: the file's name and contents.
+    Done { name: String, bytes: Vec<u8>, frames: usize, seconds: f64 },
+}
+
+impl Export {
+    /// Prepares the export of `animation` at `fps` as `kind`, named after
+    /// `stem`. Drawn kinds need `drawing`; OBJ frames need `obj` (the
+    /// mesh's file, to write each frame with its faces and `vt`).
+    ///
+    /// # Errors
+    /// A readable message: no drawing or mesh for the kind, a bad frame rate,
+    /// or too many frames (more than a ZIP holds, or [`arap::animation::MAX_FRAMES`]).
+    pub fn new(
+        kind: ExportKind,
+        stem: &str,
+        animation: Animation,
+        interpolation: Interpolation,
+        fps: f64,
+        drawing: Option<Drawing>,
+        obj: Option<ObjMesh>,
+    ) -> Result<Self, String> {
+        let times = animation.frame_times(fps).map_err(|e| e.to_string())?;
+        if kind.draws() && drawing.is_none() {
+            return Err(format!("{} export needs a picture to draw", kind.label()));
+        }
+        if kind == ExportKind::ObjFrames && obj.is_none() {
+            return Err("OBJ frames need the mesh".into());
+        }
+        if kind != ExportKind::Gif && times.len() > arap::io::zip::MAX_ZIP_FILES {
+            return Err(format!(
+                "{} frames are more than a ZIP holds ({}): lower the frame rate",
+                times.len(),
+                arap::io::zip::MAX_ZIP_FILES
+            ));
+        }
+        let output = match kind {
+            ExportKind::Gif => Output::Gif(GifWriter::new(Vec::new(), fps).map_err(|e| e.to_string())?),
+            ExportKind::PngFrames | ExportKind::ObjFrames => Output::Zip(ZipWriter::new()),
+        };
+        let stem = if stem.is_empty() { "animation" } else { stem };
+        Ok(Self {
+            kind,
+            name: kind.file_name(stem),
+            animation,
+            interpolation,
+            times,
+            next: 0,
+            drawing,
+            obj,
+            output: Some(output),
+            targets: Vec::new(),
+            positions: Vec::new(),
+            started: Instant::now(),
+        })
+    }
+
+    pub fn kind(&self) -> ExportKind {
+        self.kind
+    }
+
+    /// The handles the frames are solved for.
+    pub fn handles(&self) -> &[Handle] {
+        self.animation.handles()
+    }
+
+    /// `(frames done, frames in all)`.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.next, self.times.len())
+    }
+
+    /// Solves and writes frames until `budget` has passed (at least one
+    /// frame). `solve(targets, out)` poses the mesh for the animation's
+    /// handles.
+    ///
+    /// # Errors
+    /// The solver's or encoder's message; the export is then over.
+    pub fn step(
+        &mut self,
+        budget: Duration,
+        solve: &mut dyn FnMut(&[DVec2], &mut Vec<DVec2>) -> Result<(), String>,
+    ) -> Result<Step, String> {
+        let start = Instant::now();
+        while self.next < self.times.len() {
+            let k = self.next;
+            self.animation.targets_at(self.times[k], self.interpolation, &mut self.targets);
+            solve(&self.targets, &mut self.positions)?;
+            self.write_frame(k)?;
+            self.next += 1;
+            if start.elapsed() >= budget {
+                break;
+            }
+        }
+        if self.next < self.times.len() {
+            return Ok(Step::Running);
+        }
+        let bytes = match self.output.take() {
+            Some(Output::Gif(gif)) => gif.finish().map_err(|e| e.to_string())?,
+            Some(Output::Zip(zip)) => zip.finish(),
+            None => return Err("the export has already finished".into()),
+        };
+        Ok(Step::Done {
+            name: self.name.clone(),
+            bytes,
+            frames: self.times.len(),
+            seconds: self.started.elapsed().as_secs_f64(),
+        })
+    }
+
+    fn write_frame(&mut self, k: usize) -> Result<(), String> {
+        let error = |e: arap::Error| e.to_string();
+        match (self.kind, self.output.as_mut()) {
+            (ExportKind::Gif, Some(Output::Gif(gif))) => {
+                let frame = self.drawing.as_ref().ok_or("no drawing")?.draw(&self.positions)?;
+                gif.add_frame(frame).map_err(error)
+            }
+            (ExportKind::PngFrames, Some(Output::Zip(zip))) => {
+                let frame = self.drawing.as_ref().ok_or("no drawing")?.draw(&self.positions)?;
+                zip.add_file(&format!("frame_{k:04}.png"), &encode_png(&frame).map_err(error)?).map_err(error)
+            }
+            (ExportKind::ObjFrames, Some(Output::Zip(zip))) => {
+                let obj = self.obj.as_ref().ok_or("no mesh")?;
+                zip.add_file(&format!("frame_{k:04}.obj"), write_obj(obj, &self.positions).as_bytes()).map_err(error)
+            }
+            _ => Err("the export has already finished".into()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arap::animation::KeyFrame;
+    use arap::{DeformOptions, Deformer};
+
+    /// A 2 x 1 bar and an animation of its right end going up.
+    fn setup() -> (ObjMesh, Deformer, Animation) {
+        let mesh = arap::shapes::bar(2.0, 1.0, 8, 4).unwrap();
+        let right = (0..mesh.vertex_count()).max_by(|&a, &b| mesh.positions()[a].x.total_cmp(&mesh.positions()[b].x));
+        let (left, right) = (0u32, right.unwrap() as u32);
+        let (p0, p1) = (mesh.positions()[0], mesh.positions()[right as usize]);
+        let obj = ObjMesh::from_mesh(mesh.clone(), None).unwrap();
+        let mut deformer = Deformer::new(mesh, DeformOptions::default()).unwrap();
+        let handles = vec![Handle::Vertex(left), Handle::Vertex(right)];
+        deformer.set_handles(&handles).unwrap();
+        let keys = vec![
+            KeyFrame { time: 0.0, targets: vec![p0, p1] },
+            KeyFrame { time: 1.0, targets: vec![p0, p1 + DVec2::new(0.0, 1.0)] },
+        ];
+        (obj, deformer, Animation::new(handles, keys).unwrap())
+    }
+
+    fn run(export: &mut Export, deformer: &mut Deformer) -> (String, Vec<u8>, usize) {
+        let mut solve = |t: &[DVec2], out: &mut Vec<DVec2>| deformer.solve_into(t, out).map_err(|e| e.to_string());
+        let mut steps = 0;
+        loop {
+            steps += 1;
+            match export.step(Duration::ZERO, &mut solve).unwrap() {
+                Step::Running => {}
+                Step::Done { name, bytes, frames, .. } => {
+                    assert_eq!(steps, frames, "one frame per step with no time budget");
+                    return (name, bytes, frames);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn obj_frames_are_the_solved_poses() {
+        let (obj, mut deformer, animation) = setup();
+        let mut export =
+            Export::new(ExportKind::ObjFrames, "bar", animation.clone(), Interpolation::Linear, 10.0, None, Some(obj))
+                .unwrap();
+        assert_eq!(export.progress(), (0, 11));
+        let (name, zip, frames) = run(&mut export, &mut deformer);
+        assert_eq!(name, "bar-obj-frames.zip");
+        assert_eq!(frames, 11);
+        // The last frame in the archive is the last key's pose.
+        let text = String::from_utf8_lossy(&zip);
+        assert!(text.contains("frame_0010.obj") && !text.contains("frame_0011.obj"));
+        let want = deformer.solve(&animation.keys()[1].targets).unwrap();
+        let last = want.last().unwrap();
+        assert!(text.contains(&format!("v {} {} 0", last.x, last.y)));
+    }
+
+    #[test]
+    fn gif_has_one_frame_per_time_step() {
+        let (_, mut deformer, animation) = setup();
+        let view = View::fit(DVec2::new(-0.5, -0.5), DVec2::new(2.5, 2.5), 64, 48);
+        let tris = deformer.mesh().triangles().to_vec();
+        let drawing =
+            Drawing::flat(deformer.mesh().vertex_count(), &tris, [200, 100, 50, 255], view, [64, 48]).unwrap();
+        let mut export =
+            Export::new(ExportKind::Gif, "bar", animation, Interpolation::CatmullRom, 8.0, Some(drawing), None)
+                .unwrap();
+        let (name, gif, frames) = run(&mut export, &mut deformer);
+        assert_eq!((name.as_str(), frames), ("bar.gif", 9));
+        use image::AnimationDecoder as _;
+        let decoded: Vec<_> = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(gif))
+            .unwrap()
+            .into_frames()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(decoded.len(), 9);
+        assert_eq!(decoded[0].buffer().dimensions(), (64, 48));
+        // The bar is drawn (opaque pixels) and moves between first and last frame.
+        let opaque = |f: &image::Frame| f.buffer().pixels().filter(|p| p[3] > 128).count();
+        assert!(opaque(&decoded[0]) > 100);
+        assert_ne!(decoded[0].buffer().as_raw(), decoded[8].buffer().as_raw());
+    }
+
+    #[test]
+    fn bad_requests_are_errors() {
+        let (obj, deformer, animation) = setup();
+        let tris = deformer.mesh().triangles().to_vec();
+        let view = View::picture(4, 4);
+        let n = deformer.mesh().vertex_count();
+        assert!(Drawing::flat(n, &tris, [0; 4], view, [0, 10]).is_err());
+        assert!(Drawing::flat(n, &tris, [0; 4], view, [10, MAX_FRAME_SIDE + 1]).is_err());
+        assert!(Drawing::new(n, &tris, &[], RgbaImage::new(1, 1), view, [8, 8]).is_err());
+        let a = || animation.clone();
+        let i = Interpolation::Linear;
+        assert!(Export::new(ExportKind::Gif, "x", a(), i, 10.0, None, None).unwrap_err().contains("picture"));
+        assert!(Export::new(ExportKind::ObjFrames, "x", a(), i, 10.0, None, None).is_err());
+        assert!(Export::new(ExportKind::ObjFrames, "x", a(), i, 0.0, None, Some(obj.clone())).is_err());
+        // 1 s at 100 000 fps is more frames than a ZIP holds.
+        let e = Export::new(ExportKind::ObjFrames, "x", a(), i, 100_000.0, None, Some(obj)).unwrap_err();
+        assert!(e.contains("ZIP"), "{e}");
+    }
+}
