@@ -15,6 +15,8 @@ use crate::geometry;
 use crate::state::SharedState;
 use crate::view::View;
 
+mod animation_ui;
+
 /// How the app is hosted.
 pub struct EditorOptions {
     /// File dialogs, dropped files and downloads.
@@ -73,6 +75,8 @@ enum Gesture {
 enum JobOutput {
     Model(Result<Box<Model>, String>),
     Texture(Result<egui::ColorImage, String>),
+    /// A scene file's mesh, and the scene (pins, keys, view).
+    Scene(Result<Box<(Model, crate::scene::Scene)>, String>),
 }
 
 type Job = Box<dyn FnOnce() -> JobOutput + Send>;
@@ -168,6 +172,8 @@ pub struct App {
     /// Set on the frame that shows "Factorising..." before doing it.
     factorise_next_frame: bool,
     canvas: Rect,
+    /// Key frames, playback, recording, export and autosave.
+    anim: animation_ui::Animator,
 }
 
 impl std::fmt::Debug for App {
@@ -203,11 +209,13 @@ impl App {
             loads: 0,
             factorise_next_frame: false,
             canvas: Rect::NOTHING,
+            anim: animation_ui::Animator::default(),
         };
         match document::default_model() {
             Ok(model) => app.open_model(&ctx, model),
             Err(e) => app.error = Some(format!("default figure: {e}")),
         }
+        app.restore_autosave(&ctx);
         app
     }
 
@@ -218,6 +226,7 @@ impl App {
     }
 
     fn open_model(&mut self, ctx: &egui::Context, mut model: Model) {
+        self.anim.mesh_opened(model.texture.as_ref());
         self.texture =
             model.texture.take().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
         if let Some(note) = model.texture_note.take() {
@@ -240,10 +249,12 @@ impl App {
 
     fn receive_files(&mut self, ctx: &egui::Context, files: Vec<InputFile>) {
         let mut obj = None;
+        let mut scene = None;
         let mut images = Vec::new();
         for file in files {
             match file.extension().as_str() {
                 "obj" => obj = obj.or(Some(file)),
+                "json" => scene = scene.or(Some(file)),
                 "mtl" | "png" | "jpg" | "jpeg" | "gif" => {
                     if document::is_image(&file) {
                         images.push(file.clone());
@@ -256,13 +267,15 @@ impl App {
                 }
                 _ => {
                     self.error = Some(format!(
-                        "{}: not a mesh (.obj) or a picture (.png, .jpg, .gif)",
+                        "{}: not a mesh (.obj), a picture (.png, .jpg, .gif) or a scene (.json)",
                         crate::files::base_name(&file.name)
                     ));
                 }
             }
         }
-        if let Some(obj) = obj {
+        if let Some(scene) = scene {
+            self.open_scene_file(ctx, scene);
+        } else if let Some(obj) = obj {
             let companions = self.companions.clone();
             let label = format!("Loading {}...", crate::files::base_name(&obj.name));
             let job: Job = Box::new(move || JobOutput::Model(document::load_model(&obj, &companions).map(Box::new)));
@@ -285,7 +298,13 @@ impl App {
         match output {
             JobOutput::Model(Ok(model)) => self.open_model(ctx, *model),
             JobOutput::Model(Err(e)) | JobOutput::Texture(Err(e)) => self.error = Some(e),
+            JobOutput::Scene(Ok(loaded)) => {
+                let (model, scene) = *loaded;
+                self.apply_scene(ctx, model, scene);
+            }
+            JobOutput::Scene(Err(e)) => self.error = Some(e),
             JobOutput::Texture(Ok(image)) => {
+                self.anim.texture_loaded(&image);
                 self.texture = Some(ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
                 self.show_texture = true;
                 self.error = None;
@@ -873,10 +892,12 @@ impl eframe::App for App {
         if !dropped.is_empty() {
             self.platform.read_dropped_files(dropped, self.messenger.clone());
         }
+        self.animation_shortcuts(&ctx);
         self.shortcuts(&ctx);
 
         egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::bottom("timeline").show(ui, |ui| self.timeline_panel(ui));
         egui::CentralPanel::no_frame().show(ui, |ui| {
             let rect = ui.max_rect();
             let response = ui.allocate_rect(rect, Sense::click_and_drag());
@@ -889,10 +910,12 @@ impl eframe::App for App {
                 self.needs_fit = false;
             }
             self.canvas_input(ui, &response);
+            self.animation_frame(&ctx);
             self.solve(&ctx);
             self.paint(ui);
         });
         self.publish(frame.info().cpu_usage.map(|s| f64::from(s) * 1e3));
+        self.publish_animation();
         if self.jobs.running > 0 || self.info.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }

@@ -133,6 +133,9 @@ impl std::fmt::Debug for Export {
     }
 }
 
+/// Poses the mesh: the handles' targets in, the vertex positions out.
+pub(crate) type SolveFn<'a> = dyn FnMut(&[DVec2], &mut Vec<DVec2>) -> Result<(), String> + 'a;
+
 /// What [`Export::step`] reached.
 #[derive(Debug)]
 pub(crate) enum Step {
@@ -214,11 +217,7 @@ impl Export {
     ///
     /// # Errors
     /// The solver's or encoder's message; the export is then over.
-    pub fn step(
-        &mut self,
-        budget: Duration,
-        solve: &mut dyn FnMut(&[DVec2], &mut Vec<DVec2>) -> Result<(), String>,
-    ) -> Result<Step, String> {
+    pub fn step(&mut self, budget: Duration, solve: &mut SolveFn<'_>) -> Result<Step, String> {
         let start = Instant::now();
         while self.next < self.times.len() {
             let k = self.next;

@@ -90,6 +90,41 @@ pub trait Platform {
     /// Saves `contents` under a name the user picks (natively) or as a
     /// download named `suggested_name` (on the web).
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger);
+
+    /// Whether [`Platform::autosave`] keeps anything. When it does, the
+    /// editor saves the scene a second after each change and restores it at
+    /// start. The desktop build keeps no autosave (its files are on disk; see
+    /// the editor's `SCENE.md`); the web build uses `localStorage`.
+    fn autosaves(&self) -> bool {
+        false
+    }
+
+    /// Stores `scene_json` (a scene file) as the autosave, replacing the last.
+    ///
+    /// # Errors
+    /// A message for the status bar (e.g. the scene is too big for the
+    /// browser's storage); the work itself is not affected.
+    fn autosave(&self, scene_json: &str) -> Result<(), String> {
+        let _ = scene_json;
+        Ok(())
+    }
+
+    /// The autosaved scene file, if there is one.
+    fn restore_autosave(&self) -> Option<String> {
+        None
+    }
+}
+
+/// The file-type filter (name, extensions) of a dialog saving `name`.
+#[cfg(not(target_arch = "wasm32"))]
+fn save_filter(name: &str) -> (&'static str, &'static [&'static str]) {
+    let lower = name.to_lowercase();
+    match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
+        "gif" => ("Animated GIF", &["gif"]),
+        "zip" => ("ZIP archive", &["zip"]),
+        "json" => ("arap scene", &["json"]),
+        _ => ("Wavefront OBJ", &["obj"]),
+    }
 }
 
 /// The desktop [`Platform`]: `rfd` dialogs and `std::fs`, off the UI thread.
@@ -157,8 +192,8 @@ impl Platform for NativePlatform {
     fn open_files(&self, messenger: Messenger) {
         std::thread::spawn(move || {
             let picked = rfd::FileDialog::new()
-                .set_title("Open a mesh or a texture")
-                .add_filter("Meshes and images", &["obj", "mtl", "png", "jpg", "jpeg", "gif"])
+                .set_title("Open a mesh, a texture or a scene")
+                .add_filter("Meshes, images and scenes", &["obj", "mtl", "png", "jpg", "jpeg", "gif", "json"])
                 .add_filter("All files", &["*"])
                 .pick_files();
             if let Some(paths) = picked {
@@ -169,10 +204,11 @@ impl Platform for NativePlatform {
 
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
         std::thread::spawn(move || {
+            let (kind, extensions) = save_filter(&suggested_name);
             let picked = rfd::FileDialog::new()
-                .set_title("Export the deformed mesh")
+                .set_title(format!("Save {kind}"))
                 .set_file_name(&suggested_name)
-                .add_filter("Wavefront OBJ", &["obj"])
+                .add_filter(kind, extensions)
                 .save_file();
             if let Some(path) = picked {
                 match std::fs::write(&path, contents) {

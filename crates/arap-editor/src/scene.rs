@@ -277,11 +277,6 @@ impl Scene {
     }
 }
 
-/// Whether a file looks like a scene (`.arap.json` or any `.json`).
-pub(crate) fn is_scene(file: &InputFile) -> bool {
-    file.extension() == "json"
-}
-
 /// Reads and prepares a scene file: its mesh and texture, and checks that
 /// the pins fit the mesh. Slow on big meshes: run it as a job.
 ///
@@ -426,7 +421,8 @@ mod tests {
             let file = InputFile::new("bad.arap.json", v.to_string().into_bytes());
             open(&file).map(|_| ()).unwrap_err()
         };
-        let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+        type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+        let cases: Vec<(&str, Edit)> = vec![
             ("no \"format\"", Box::new(|v| v["format"] = "obj".into())),
             ("newer editor", Box::new(|v| v["version"] = 2.into())),
             ("valid \"version\"", Box::new(|v| v["version"] = "one".into())),

@@ -37,6 +37,27 @@ pub struct Snapshot {
     pub mesh_version: u64,
     /// `(mesh_version, JSON of rest and triangles)` from the last call.
     static_json: Option<(u64, String)>,
+    /// The animation: time cursor, key frames, playback, recording, export.
+    pub animation: AnimationSnapshot,
+}
+
+/// The animation part of a [`Snapshot`] (fields added after FORMATS.md's).
+#[derive(Clone, Debug, Default)]
+pub struct AnimationSnapshot {
+    /// The timeline cursor, in seconds.
+    pub time: f64,
+    /// The key frames' times, in order.
+    pub key_times: Vec<f64>,
+    /// Frames per second of playback, recording and export.
+    pub fps: f64,
+    /// Whether playback is running.
+    pub playing: bool,
+    /// Whether Record is on.
+    pub recording: bool,
+    /// `(frames done, frames in all)` of an export under way.
+    pub export_progress: Option<(usize, usize)>,
+    /// How many times the scene has been autosaved.
+    pub autosaves: u64,
 }
 
 /// A [`Snapshot`] shared between the app and its host.
@@ -134,7 +155,22 @@ impl Snapshot {
             Some(ms) => push_f64(&mut out, ms),
             None => out.push_str("null"),
         }
-        let _ = write!(out, ",\"frames\":{},\"busy\":{}}}", self.frames, self.busy);
+        let _ = write!(out, ",\"frames\":{},\"busy\":{}", self.frames, self.busy);
+        let a = &self.animation;
+        out.push_str(",\"time\":");
+        push_f64(&mut out, a.time);
+        let _ = write!(out, ",\"keyframes\":{},\"key_times\":", a.key_times.len());
+        push_list(&mut out, &a.key_times, |o, t| push_f64(o, *t));
+        out.push_str(",\"fps\":");
+        push_f64(&mut out, a.fps);
+        let _ = write!(out, ",\"playing\":{},\"recording\":{},\"export_progress\":", a.playing, a.recording);
+        match a.export_progress {
+            Some((done, all)) => {
+                let _ = write!(out, "[{done},{all}]");
+            }
+            None => out.push_str("null"),
+        }
+        let _ = write!(out, ",\"autosaves\":{}}}", a.autosaves);
         out
     }
 }
@@ -161,6 +197,12 @@ mod tests {
             busy: false,
             mesh_version: 1,
             static_json: None,
+            animation: AnimationSnapshot {
+                time: 1.5,
+                key_times: vec![0.0, 2.0],
+                export_progress: Some((3, 10)),
+                ..AnimationSnapshot::default()
+            },
         };
         let mut s = s;
         let v: serde_json::Value = serde_json::from_str(&s.to_json([1.0, 2.0])).unwrap();
@@ -172,6 +214,11 @@ mod tests {
         assert_eq!(v["error"], "bad \"file\"");
         assert_eq!(v["rest"][0][0], 0.0);
         assert_eq!(v["triangles"][0][2], 2);
+        assert_eq!(v["time"], 1.5);
+        assert_eq!(v["keyframes"], 2);
+        assert_eq!(v["key_times"][1], 2.0);
+        assert_eq!(v["export_progress"][1], 10);
+        assert_eq!(v["playing"], false);
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];
         s.mesh_version = 2;

@@ -99,6 +99,45 @@ impl Platform for WebPlatform {
             Err(e) => messenger.send(Message::Error(format!("cannot download: {}", describe(&e)))),
         }
     }
+
+    fn autosaves(&self) -> bool {
+        true
+    }
+
+    fn autosave(&self, scene_json: &str) -> Result<(), String> {
+        let storage = local_storage().ok_or("this browser keeps no local storage")?;
+        // A failed write (over the quota) leaves the previous autosave in place.
+        storage.set_item(AUTOSAVE_KEY, scene_json).map_err(|e| {
+            format!(
+                "the scene ({:.1} MB) is too big for the browser's storage, so it is not autosaved: use Save scene ({})",
+                scene_json.len() as f64 / 1e6,
+                describe(&e)
+            )
+        })
+    }
+
+    fn restore_autosave(&self) -> Option<String> {
+        local_storage()?.get_item(AUTOSAVE_KEY).ok().flatten()
+    }
+}
+
+/// The `localStorage` key of the autosaved scene.
+const AUTOSAVE_KEY: &str = "arap-editor-autosave";
+
+fn local_storage() -> Option<web_sys::Storage> {
+    web_sys::window()?.local_storage().ok().flatten()
+}
+
+/// The MIME type of a download, from its name.
+fn mime_type(name: &str) -> &'static str {
+    let lower = name.to_lowercase();
+    match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
+        "gif" => "image/gif",
+        "zip" => "application/zip",
+        "json" => "application/json",
+        "png" => "image/png",
+        _ => "model/obj",
+    }
 }
 
 fn describe(value: &JsValue) -> String {
@@ -115,7 +154,7 @@ fn pick_files(messenger: Messenger) -> Result<(), JsValue> {
     let input = document.create_element("input")?.dyn_into::<web_sys::HtmlInputElement>()?;
     input.set_type("file");
     input.set_multiple(true);
-    input.set_accept(".obj,.mtl,.png,.jpg,.jpeg,.gif");
+    input.set_accept(".obj,.mtl,.png,.jpg,.jpeg,.gif,.json");
     let picked = input.clone();
     let on_change = Closure::once_into_js(move || {
         let Some(list) = picked.files() else { return };
@@ -145,7 +184,7 @@ fn download(name: &str, contents: &[u8]) -> Result<(), JsValue> {
     let document = web_sys::window().and_then(|w| w.document()).ok_or_else(|| js_error("no document"))?;
     let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(contents));
     let options = web_sys::BlobPropertyBag::new();
-    options.set_type("model/obj");
+    options.set_type(mime_type(name));
     let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)?;
     let url = web_sys::Url::create_object_url_with_blob(&blob)?;
     let anchor = document.create_element("a")?.dyn_into::<web_sys::HtmlAnchorElement>()?;
