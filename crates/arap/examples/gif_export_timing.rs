@@ -1,0 +1,80 @@
+//! Times the export of an animation as an animated GIF: 100 frames of a
+//! 10k-vertex textured mesh drawn at 512 x 512, the same steps as the
+//! editor's export and `arap animate --gif` (solve, draw, encode).
+//!
+//! `cargo run --release -p arap --features image --example gif_export_timing`
+
+use std::time::{Duration, Instant};
+
+use arap::animation::{Animation, Interpolation, KeyFrame};
+use arap::picture::{GifWriter, TexturedMesh, View, render_textured};
+use arap::{DVec2, DeformOptions, Deformer, Handle, shapes};
+
+fn main() -> Result<(), arap::Error> {
+    // A 12.5 x 8 sheet of 125 x 80 squares: 126 * 81 = 10 206 vertices.
+    let (columns, rows) = (125u32, 80u32);
+    let mesh = shapes::bar(12.5, 8.0, columns, rows)?;
+    let (lo, hi) = mesh.bounds();
+    let texcoords: Vec<DVec2> = mesh.positions().iter().map(|&p| (p - lo) / (hi - lo)).collect();
+    let textured = TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), &texcoords, None)?;
+    // A 512 x 512 texture with detail (a checkerboard over a gradient).
+    let texture = image::RgbaImage::from_fn(512, 512, |x, y| {
+        let check = ((x / 32) + (y / 32)) % 2 == 0;
+        let shade = if check { 255 } else { 150 };
+        image::Rgba([(x / 2) as u8, (y / 2) as u8, shade, 255])
+    });
+
+    // Pin the left edge's ends; swing the right edge's ends up and back.
+    let stride = columns + 1;
+    let corners = [0, rows * stride, columns, rows * stride + columns];
+    let handles: Vec<Handle> = corners.iter().map(|&v| Handle::Vertex(v)).collect();
+    let rest: Vec<DVec2> = corners.iter().map(|&v| mesh.positions()[v as usize]).collect();
+    let lift = |k: f64| {
+        vec![rest[0], rest[1], rest[2] + DVec2::new(-2.0 * k, 5.0 * k), rest[3] + DVec2::new(-3.0 * k, 4.0 * k)]
+    };
+    let fps = 25.0;
+    let keys = vec![
+        KeyFrame { time: 0.0, targets: lift(0.0) },
+        KeyFrame { time: 2.0, targets: lift(1.0) },
+        KeyFrame { time: 99.0 / fps, targets: lift(0.2) },
+    ];
+    let animation = Animation::new(handles.clone(), keys)?;
+    let times = animation.frame_times(fps)?;
+    assert_eq!(times.len(), 100);
+
+    let start = Instant::now();
+    let mut deformer = Deformer::new(mesh, DeformOptions::default())?;
+    deformer.set_handles(&handles)?;
+    let setup = start.elapsed();
+    let view = View::fit(lo - DVec2::splat(4.0), hi + DVec2::splat(4.0), 512, 512);
+    let mut gif = GifWriter::new(Vec::new(), fps)?;
+    let (mut solve, mut draw, mut encode) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
+    let (mut targets, mut positions) = (Vec::new(), Vec::new());
+    for &t in &times {
+        let t0 = Instant::now();
+        animation.targets_at(t, Interpolation::CatmullRom, &mut targets);
+        deformer.solve_into(&targets, &mut positions)?;
+        let t1 = Instant::now();
+        let frame = render_textured(&textured, &positions, &texture, 512, 512, &view)?;
+        let t2 = Instant::now();
+        gif.add_frame(frame)?;
+        let t3 = Instant::now();
+        solve += t1 - t0;
+        draw += t2 - t1;
+        encode += t3 - t2;
+    }
+    let bytes = gif.finish()?;
+    let total = start.elapsed();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    println!(
+        "100 frames, 10206 vertices, 512x512 GIF ({} KB): total {:.2} s = setup {:.0} ms + solve {:.0} ms + draw {:.0} ms + GIF encode {:.0} ms ({:.1} ms per frame)",
+        bytes.len() / 1024,
+        total.as_secs_f64(),
+        ms(setup),
+        ms(solve),
+        ms(draw),
+        ms(encode),
+        ms(total - setup) / 100.0
+    );
+    Ok(())
+}

@@ -1,0 +1,439 @@
+// Browser test of the editor's animation: record a drag, play it back,
+// export an animated GIF, save and re-open a scene, and the autosave that
+// survives a reload. Headless Chromium (Debian's /usr/bin/chromium) driven
+// by playwright-core, like editor.test.mjs.
+//
+//   cargo xtask dist
+//   ARAP_DIST=dist node --test tests/browser/animation.test.mjs
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import http from 'node:http';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '..', '..');
+const dist = path.resolve(process.env.ARAP_DIST ?? path.join(root, 'dist'));
+const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
+
+let server;
+let baseUrl;
+let context;
+let page;
+let profileDir;
+const consoleLines = [];
+
+// ---------------------------------------------------------------- helpers --
+
+const MIME = {
+  '.html': 'text/html; charset=utf-8',
+  '.js': 'text/javascript; charset=utf-8',
+  '.wasm': 'application/wasm',
+  '.css': 'text/css; charset=utf-8',
+};
+
+function serveDist() {
+  return new Promise((resolve, reject) => {
+    const s = http.createServer((req, res) => {
+      const url = new URL(req.url, 'http://localhost');
+      let rel = decodeURIComponent(url.pathname);
+      if (rel.endsWith('/')) rel += 'index.html';
+      const file = path.join(dist, path.normalize(rel));
+      if (!file.startsWith(dist) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+        res.writeHead(404).end('not found');
+        return;
+      }
+      res.writeHead(200, {
+        'Content-Type': MIME[path.extname(file)] ?? 'application/octet-stream',
+        'Cache-Control': 'no-cache',
+      });
+      fs.createReadStream(file).pipe(res);
+    });
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => resolve(s));
+  });
+}
+
+async function state() {
+  return JSON.parse(await page.evaluate(() => globalThis.arapState()));
+}
+
+/** Waits until `pred(state)` holds, polling once per animation frame. */
+async function waitState(pred, what, timeout = 60_000) {
+  const start = Date.now();
+  for (;;) {
+    const s = await state();
+    if (pred(s)) return s;
+    if (Date.now() - start > timeout) {
+      throw new Error(`timed out waiting for ${what}; error=${s.error}, busy=${s.busy}`);
+    }
+    await frames(1);
+  }
+}
+
+function frames(n) {
+  return page.evaluate(
+    (n) =>
+      new Promise((resolve) => {
+        let left = n;
+        const tick = () => (--left <= 0 ? resolve() : requestAnimationFrame(tick));
+        requestAnimationFrame(tick);
+      }),
+    n,
+  );
+}
+
+async function dropFile(name, contents) {
+  const base64 = Buffer.isBuffer(contents) ? contents.toString('base64') : null;
+  const text = Buffer.isBuffer(contents) ? null : contents;
+  await page.evaluate(
+    ({ name, text, base64 }) => {
+      const body = base64 === null ? text : Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+      const dt = new DataTransfer();
+      dt.items.add(new File([body], name));
+      const canvas = document.getElementById('arap-canvas');
+      for (const type of ['dragenter', 'dragover', 'drop']) {
+        canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
+      }
+    },
+    { name, text, base64 },
+  );
+}
+
+function handleScreen(s, h) {
+  if (h.vertex !== undefined) return s.screen_vertices[h.vertex];
+  const tri = s.triangles[h.triangle];
+  return [0, 1].map((k) => tri.reduce((acc, v, c) => acc + h.bary[c] * s.screen_vertices[v][k], 0));
+}
+
+const dist2 = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+
+/** The largest distance between corresponding vertices of two poses. */
+function poseDistance(a, b) {
+  let worst = 0;
+  for (let i = 0; i < a.length; i++) worst = Math.max(worst, dist2(a[i], b[i]));
+  return worst;
+}
+
+function bboxDiagonal(points) {
+  let lo = [Infinity, Infinity];
+  let hi = [-Infinity, -Infinity];
+  for (const [x, y] of points) {
+    lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
+    hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
+  }
+  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+/**
+ * Walks the blocks of a GIF (GIF89a spec): the logical screen size and,
+ * per image, its descriptor's size and its graphic control delay.
+ */
+function parseGif(buf) {
+  assert.equal(buf.toString('ascii', 0, 6), 'GIF89a', 'GIF signature');
+  const width = buf.readUInt16LE(6);
+  const height = buf.readUInt16LE(8);
+  const flags = buf[10];
+  let pos = 13;
+  if (flags & 0x80) pos += 3 * (1 << ((flags & 7) + 1));
+  const skipSubBlocks = () => {
+    while (buf[pos] !== 0) pos += buf[pos] + 1;
+    pos += 1;
+  };
+  const images = [];
+  let delay = null;
+  let loops = false;
+  for (;;) {
+    assert.ok(pos < buf.length, 'the GIF ends without a trailer');
+    const block = buf[pos];
+    if (block === 0x3b) break;
+    if (block === 0x21) {
+      const label = buf[pos + 1];
+      if (label === 0xf9) delay = buf.readUInt16LE(pos + 4);
+      if (label === 0xff && buf.toString('ascii', pos + 3, pos + 14) === 'NETSCAPE2.0') loops = true;
+      pos += 2;
+      skipSubBlocks();
+    } else if (block === 0x2c) {
+      const w = buf.readUInt16LE(pos + 5);
+      const h = buf.readUInt16LE(pos + 7);
+      const local = buf[pos + 9];
+      pos += 10;
+      if (local & 0x80) pos += 3 * (1 << ((local & 7) + 1));
+      pos += 1; // LZW minimum code size
+      skipSubBlocks();
+      images.push({ w, h, delay });
+    } else {
+      throw new Error(`unknown GIF block 0x${block.toString(16)} at ${pos}`);
+    }
+  }
+  return { width, height, images, loops };
+}
+
+/** The frame count of an export from the first key to the last. */
+function expectedFrames(s) {
+  const first = s.key_times[0];
+  const last = s.key_times[s.key_times.length - 1];
+  return Math.floor((last - first) * s.fps + 1e-9) + 1;
+}
+
+// ------------------------------------------------------------------ setup --
+
+before(async () => {
+  assert.ok(fs.existsSync(path.join(dist, 'index.html')), `no ${dist}/index.html: run \`cargo xtask dist\``);
+  assert.ok(fs.existsSync(chromiumPath), `no Chromium at ${chromiumPath} (apt-get install chromium)`);
+  profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-chromium-anim-'));
+  server = await serveDist();
+  baseUrl = `http://127.0.0.1:${server.address().port}/`;
+  context = await chromium.launchPersistentContext(profileDir, {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport: { width: 1280, height: 800 },
+    acceptDownloads: true,
+    args: [
+      '--headless',
+      '--no-sandbox',
+      '--disable-gpu',
+      '--disable-quic',
+      '--no-first-run',
+      '--disable-background-networking',
+      '--disable-component-update',
+      '--disable-sync',
+    ],
+  });
+  page = context.pages()[0] ?? (await context.newPage());
+  page.on('console', (m) => consoleLines.push(`[${m.type()}] ${m.text()}`));
+  page.on('pageerror', (e) => consoleLines.push(`[pageerror] ${e.message}`));
+  await page.goto(baseUrl);
+  await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  await waitState((s) => s.frames > 0 && s.vertices.length > 0 && !s.busy, 'the first frame');
+});
+
+after(async () => {
+  if (consoleLines.some((l) => /panicked|pageerror/.test(l))) {
+    console.log(consoleLines.join('\n'));
+  }
+  await context?.close();
+  server?.close();
+  if (profileDir) fs.rmSync(profileDir, { recursive: true, force: true });
+});
+
+// ------------------------------------------------------------------ tests --
+
+/** Poses seen while recording: the dragged pin's screen point and the vertices. */
+const recorded = [];
+let picture;
+
+test('record a drag, then play it back: the mesh moves through the recorded poses', async () => {
+  const s0 = await state();
+  assert.equal(s0.keyframes, 0, 'a fresh page has no key frames');
+  assert.equal(s0.recording, false);
+  assert.equal(s0.playing, false);
+
+  picture = fs.readFileSync(path.join(root, 'assets', 'character.png'));
+  await dropFile('character.png', picture);
+  let s = await waitState((s) => !s.busy && s.error === null && s.vertices.length > 100 && s.handles.length === 0, 'the picture mesh');
+  await frames(3);
+  s = await state();
+
+  // Pin the lowest and the highest vertex (screen y grows downwards).
+  const order = s.screen_vertices.map((p, i) => [p[1], i]).sort((a, b) => a[0] - b[0]);
+  const top = order[0][1];
+  const bottom = order[order.length - 1][1];
+  for (const [n, v] of [bottom, top].entries()) {
+    const [x, y] = s.screen_vertices[v];
+    await page.mouse.click(x, y);
+    s = await waitState((s) => s.handles.length === n + 1 && !s.busy, `pin ${n + 1}`);
+  }
+  assert.deepEqual(s.handles.map((h) => h.vertex), [bottom, top]);
+
+  // Record: drag the top pin along an arc.
+  await page.keyboard.press('r');
+  s = await waitState((s) => s.recording, 'record mode');
+  const [x0, y0] = handleScreen(s, s.handles[1]);
+  await page.mouse.move(x0, y0);
+  await page.mouse.down();
+  const steps = 40;
+  for (let i = 1; i <= steps; i++) {
+    const a = (i / steps) * Math.PI;
+    await page.mouse.move(x0 + 120 * Math.sin(a), y0 + 60 * (1 - Math.cos(a)));
+    await frames(1);
+    if (i % 8 === 0) {
+      const now = await state();
+      recorded.push({ pin: handleScreen(now, now.handles[1]), vertices: now.vertices });
+    }
+  }
+  await page.mouse.up();
+  await frames(3);
+  await page.keyboard.press('r');
+  s = await waitState((s) => !s.recording, 'the end of recording');
+  const times = s.key_times;
+  console.log(`# recorded ${times.length} key frames over ${(times[times.length - 1] - times[0]).toFixed(2)} s at ${s.fps} fps`);
+  assert.ok(times.length >= 8, `dense samples: ${times.length} keys`);
+  for (let k = 1; k < times.length; k++) {
+    assert.ok(times[k] > times[k - 1], 'key times increase');
+    const frames = (times[k] - times[k - 1]) * s.fps;
+    assert.ok(Math.abs(frames - Math.round(frames)) < 1e-6, `keys on the frame grid: ${times[k]}`);
+  }
+
+  // Play (Space) and watch: the vertices change and pass through the recorded poses.
+  await page.keyboard.press('Space');
+  await waitState((s) => s.playing, 'playback');
+  const diag = bboxDiagonal(s.rest);
+  const duration = times[times.length - 1] - times[0];
+  const seen = [];
+  const start = Date.now();
+  while (Date.now() - start < (duration + 0.5) * 1000 * 1.5 || seen.length < 20) {
+    const now = await state();
+    seen.push({ time: now.time, pin: handleScreen(now, now.handles[1]), vertices: now.vertices });
+    await frames(1);
+    if (Date.now() - start > 60_000) break;
+  }
+  const distinct = new Set(seen.map((p) => p.vertices[top].map((c) => c.toFixed(4)).join(','))).size;
+  console.log(`# playback: ${seen.length} samples, ${distinct} distinct poses of the pinned vertex`);
+  assert.ok(distinct >= 5, `the mesh moves during playback (${distinct} distinct poses)`);
+  assert.ok(seen.some((p, i) => i > 0 && p.time < seen[i - 1].time), 'playback loops back to the start');
+  for (const [n, pose] of recorded.entries()) {
+    const nearestPin = Math.min(...seen.map((p) => dist2(p.pin, pose.pin)));
+    const nearestPose = Math.min(...seen.map((p) => poseDistance(p.vertices, pose.vertices)));
+    console.log(`# recorded pose ${n}: nearest playback pin ${nearestPin.toFixed(1)} px, vertices ${(nearestPose / diag * 100).toFixed(2)} % of the diagonal`);
+    assert.ok(nearestPin < 30, `playback passes near recorded pin position ${n} (${nearestPin} px)`);
+    assert.ok(nearestPose < 0.05 * diag, `playback passes near recorded pose ${n} (${nearestPose} vs diagonal ${diag})`);
+  }
+  await page.keyboard.press('Space');
+  s = await waitState((s) => !s.playing, 'pause');
+  assert.equal(s.error, null);
+});
+
+test('export an animated GIF: one frame per time step, at the frame size', async () => {
+  const s = await state();
+  const want = expectedFrames(s);
+  const download = page.waitForEvent('download', { timeout: 180_000 });
+  const t0 = Date.now();
+  await page.keyboard.press('g');
+  const progress = await waitState((s) => s.export_progress !== null, 'the export to start', 10_000);
+  assert.equal(progress.export_progress[1], want, 'the export counts the frames');
+  const file = await (await download).path();
+  const seconds = (Date.now() - t0) / 1000;
+  const gif = parseGif(fs.readFileSync(file));
+  console.log(`# GIF: ${gif.images.length} frames of ${gif.width}x${gif.height} in ${seconds.toFixed(1)} s (${fs.statSync(file).size} bytes)`);
+  assert.equal(gif.images.length, want);
+  assert.deepEqual([gif.width, gif.height], [512, 512]);
+  assert.ok(gif.images.every((im) => im.w === 512 && im.h === 512), 'every frame is full size');
+  assert.ok(gif.loops, 'the GIF loops');
+  assert.ok(gif.images.every((im) => im.delay === Math.round(100 / s.fps)), `delays of 1/${s.fps} s`);
+  const after = await waitState((s) => s.export_progress === null, 'the end of the export');
+  assert.equal(after.error, null);
+});
+
+test('save the scene, open another mesh, drop the scene back: the work returns', async () => {
+  const s = await state();
+  const download = page.waitForEvent('download', { timeout: 30_000 });
+  await page.keyboard.press('Control+Shift+S');
+  const file = await (await download).path();
+  const scene = JSON.parse(fs.readFileSync(file, 'utf8'));
+  assert.equal(scene.format, 'arap-scene');
+  assert.equal(scene.version, 1);
+  assert.equal(scene.pins.length, 2);
+  assert.equal(scene.animation.keyframes.length, s.keyframes);
+  assert.ok(scene.texture.png_base64.length > 100, 'the texture is in the scene');
+
+  // Another mesh replaces the work...
+  await dropFile('tri.obj', 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n');
+  await waitState((s) => !s.busy && s.vertices.length === 3 && s.keyframes === 0, 'the other mesh');
+  // ... a broken scene is an error that keeps it ...
+  await dropFile('broken.arap.json', '{"format": "arap-scene", "version": 1, "mesh": 5}');
+  let t = await waitState((s) => s.error !== null && s.error.includes('broken.arap.json'), 'the bad scene error');
+  assert.equal(t.vertices.length, 3);
+  // ... and the saved scene brings everything back.
+  await dropFile('character.arap.json', fs.readFileSync(file));
+  const keys = s.keyframes;
+  t = await waitState((t) => !t.busy && t.keyframes === keys && t.handles.length === 2, 'the scene', 60_000);
+  assert.deepEqual(t.handles, s.handles);
+  assert.deepEqual(t.key_times, s.key_times);
+  assert.equal(t.vertices.length, s.vertices.length);
+  assert.ok(poseDistance(t.vertices, s.vertices) < 1e-9, 'the same pose');
+});
+
+test('autosave: a reload restores the pins and key frames', async () => {
+  let s = await state();
+  const saves = s.autosaves;
+  // A change to save (the wireframe toggle), then wait for the autosave.
+  await page.keyboard.press('w');
+  s = await waitState((s) => s.autosaves > saves, 'an autosave', 20_000);
+  const stored = await page.evaluate(() => localStorage.getItem('arap-editor-autosave').length);
+  console.log(`# autosaved scene: ${(stored / 1e6).toFixed(2)} M characters in localStorage`);
+  await page.reload();
+  await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  const back = await waitState(
+    (t) => !t.busy && t.frames > 2 && t.handles.length === s.handles.length && t.keyframes === s.keyframes,
+    'the restored scene',
+    60_000,
+  );
+  assert.equal(back.error, null);
+  assert.deepEqual(back.handles, s.handles);
+  assert.deepEqual(back.key_times, s.key_times);
+  assert.equal(back.vertices.length, s.vertices.length);
+  assert.ok(poseDistance(back.vertices, s.vertices) < 1e-9, 'the same pose after the reload');
+  assert.ok(!consoleLines.some((l) => /panicked|pageerror/.test(l)), consoleLines.join('\n'));
+});
+
+test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF', async () => {
+  // A 125 x 80 grid (10 206 vertices) with texture coordinates, in a scene
+  // with the character picture as its texture and three keys over 3.96 s at 25 fps.
+  const cols = 126;
+  const rows = 81;
+  const lines = [];
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) lines.push(`v ${(c * 12.5) / (cols - 1)} ${(r * 8) / (rows - 1)} 0`);
+  }
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) lines.push(`vt ${c / (cols - 1)} ${r / (rows - 1)}`);
+  }
+  for (let r = 0; r + 1 < rows; r++) {
+    for (let c = 0; c + 1 < cols; c++) {
+      const v = r * cols + c + 1;
+      const [a, b, d, e] = [v, v + 1, v + cols + 1, v + cols];
+      lines.push(`f ${a}/${a} ${b}/${b} ${d}/${d}`, `f ${a}/${a} ${d}/${d} ${e}/${e}`);
+    }
+  }
+  const right = cols - 1;
+  const scene = {
+    format: 'arap-scene',
+    version: 1,
+    mesh: { name: 'grid10k.obj', obj: lines.join('\n') + '\n' },
+    texture: { png_base64: picture.toString('base64') },
+    pins: [
+      { vertex: 0, position: [0, 0] },
+      { vertex: right, position: [12.5, 0] },
+    ],
+    animation: {
+      interpolation: 'catmull-rom',
+      fps: 25,
+      loop: true,
+      time: 0,
+      keyframes: [
+        { time: 0, positions: [[0, 0], [12.5, 0]] },
+        { time: 2, positions: [[0, 0], [9, 6]] },
+        { time: 3.96, positions: [[0, 0], [11, 2]] },
+      ],
+    },
+    view: { wireframe: false, texture: true, pins: true },
+  };
+  await dropFile('grid10k.arap.json', JSON.stringify(scene));
+  const s = await waitState((s) => !s.busy && s.vertices.length === cols * rows && s.keyframes === 3, 'the 10k scene', 120_000);
+  assert.equal(expectedFrames(s), 100);
+  await frames(3);
+  const download = page.waitForEvent('download', { timeout: 600_000 });
+  const t0 = Date.now();
+  await page.keyboard.press('g');
+  const file = await (await download).path();
+  const seconds = (Date.now() - t0) / 1000;
+  const gif = parseGif(fs.readFileSync(file));
+  console.log(`# web export: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF in ${seconds.toFixed(1)} s (${(seconds * 10).toFixed(0)} ms per frame, ${fs.statSync(file).size} bytes)`);
+  assert.equal(gif.images.length, 100);
+  assert.deepEqual([gif.width, gif.height], [512, 512]);
+});
