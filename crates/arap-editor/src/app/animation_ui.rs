@@ -568,7 +568,13 @@ impl App {
             timeline.set_interpolation(interpolation);
             let mut fps = timeline.fps();
             if ui
-                .add(egui::DragValue::new(&mut fps).range(FPS_RANGE.0..=FPS_RANGE.1).speed(0.2).suffix(" fps"))
+                .add(
+                    egui::DragValue::new(&mut fps)
+                        .range(FPS_RANGE.0..=FPS_RANGE.1)
+                        .speed(0.2)
+                        .fixed_decimals(0)
+                        .suffix(" fps"),
+                )
                 .changed()
             {
                 timeline.set_fps(fps.round());
