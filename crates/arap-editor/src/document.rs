@@ -491,6 +491,31 @@ mod tests {
     }
 
     #[test]
+    fn posing_other_handles_leaves_the_pins_pose_alone() {
+        let mut doc = Document::new(default_model().unwrap());
+        let (a, b) = (doc.rest()[0], doc.rest()[50]);
+        doc.add_pin(Handle::Vertex(0), a);
+        doc.add_pin(Handle::Vertex(50), b + DVec2::new(0.4, 0.2));
+        doc.update().unwrap();
+        let shown = doc.positions.clone();
+        // A key's pose with one handle only (as when a pin joins old keys).
+        let mut pose = Vec::new();
+        doc.solve_pose(&[Handle::Vertex(0)], &[a + DVec2::new(1.0, 0.0)], &mut pose).unwrap();
+        assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
+        assert_eq!(doc.positions, shown, "the shown pose is untouched");
+        // The next update factorises for the pins again and gives the same pose.
+        assert!(doc.needs_update());
+        doc.update().unwrap();
+        assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
+        // The pins' own handles: no refactorisation, the same solve as update.
+        let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        doc.solve_pose(&handles, &targets, &mut pose).unwrap();
+        assert_eq!(pose, doc.positions);
+        assert!(doc.solve_pose(&[Handle::Vertex(1_000_000)], &[a], &mut pose).is_err());
+    }
+
+    #[test]
     fn default_model_is_the_bundled_figure() {
         let model = default_model().unwrap();
         assert_eq!(model.name, "figure.obj");
