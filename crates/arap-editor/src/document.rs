@@ -281,6 +281,36 @@ impl Document {
     pub fn has_uvs(&self) -> bool {
         self.corner_uvs.is_some()
     }
+
+    /// Solves the mesh for `handles` at `targets` into `out` without
+    /// changing the pose shown (for key frames and exports). Handles other
+    /// than the pins' are factorised for this call, and the pins' again at
+    /// the next [`Self::update`].
+    ///
+    /// # Errors
+    /// The solver's error for bad handles or targets.
+    pub fn solve_pose(
+        &mut self,
+        handles: &[Handle],
+        targets: &[DVec2],
+        out: &mut Vec<DVec2>,
+    ) -> Result<(), arap::Error> {
+        if handles.is_empty() {
+            out.clear();
+            out.extend_from_slice(self.rest());
+            return Ok(());
+        }
+        if self.deformer.handles() != handles {
+            let result = self.deformer.set_handles(handles);
+            let pins_match =
+                self.pins.len() == handles.len() && self.pins.iter().zip(handles).all(|(p, h)| p.handle == *h);
+            // Factorise for the pins again (or for the first time) before the next solve.
+            self.handles_dirty = !(pins_match && result.is_ok());
+            self.targets_dirty = true;
+            result?;
+        }
+        self.deformer.solve_into(targets, out)
+    }
 }
 
 /// The material libraries an OBJ names (`mtllib` lines), read without
@@ -487,6 +517,31 @@ mod tests {
         assert!(doc.positions[0].distance(doc.rest()[0]) < 1e-12);
         assert!(doc.redo());
         assert_eq!(doc.pins.len(), 1);
+    }
+
+    #[test]
+    fn posing_other_handles_leaves_the_pins_pose_alone() {
+        let mut doc = Document::new(default_model().unwrap());
+        let (a, b) = (doc.rest()[0], doc.rest()[50]);
+        doc.add_pin(Handle::Vertex(0), a);
+        doc.add_pin(Handle::Vertex(50), b + DVec2::new(0.4, 0.2));
+        doc.update().unwrap();
+        let shown = doc.positions.clone();
+        // A key's pose with one handle only (as when a pin joins old keys).
+        let mut pose = Vec::new();
+        doc.solve_pose(&[Handle::Vertex(0)], &[a + DVec2::new(1.0, 0.0)], &mut pose).unwrap();
+        assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
+        assert_eq!(doc.positions, shown, "the shown pose is untouched");
+        // The next update factorises for the pins again and gives the same pose.
+        assert!(doc.needs_update());
+        doc.update().unwrap();
+        assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
+        // The pins' own handles: no refactorisation, the same solve as update.
+        let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        doc.solve_pose(&handles, &targets, &mut pose).unwrap();
+        assert_eq!(pose, doc.positions);
+        assert!(doc.solve_pose(&[Handle::Vertex(1_000_000)], &[a], &mut pose).is_err());
     }
 
     #[test]

@@ -151,6 +151,42 @@ pub trait Platform {
     /// [`Message::PictureProgress`] now and then and one
     /// [`Message::Picture`] at the end (none once cancelled).
     fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel;
+
+    /// Whether [`Platform::autosave`] keeps anything. When it does, the
+    /// editor saves the scene a second after each change and restores it at
+    /// start. The desktop build keeps no autosave (its files are on disk; see
+    /// the editor's `SCENE.md`); the web build uses `localStorage`.
+    fn autosaves(&self) -> bool {
+        false
+    }
+
+    /// Stores `scene_json` (a scene file) as the autosave, replacing the last.
+    ///
+    /// # Errors
+    /// A message for the status bar (e.g. the scene is too big for the
+    /// browser's storage); the work itself is not affected.
+    fn autosave(&self, scene_json: &str) -> Result<(), String> {
+        let _ = scene_json;
+        Ok(())
+    }
+
+    /// The autosaved scene file, if there is one.
+    fn restore_autosave(&self) -> Option<String> {
+        None
+    }
+}
+
+/// The file-type filter (name, extensions) of a dialog saving `name`.
+#[cfg(not(target_arch = "wasm32"))]
+fn save_filter(name: &str) -> (&'static str, &'static [&'static str]) {
+    let lower = name.to_lowercase();
+    match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
+        "gif" => ("Animated GIF", &["gif"]),
+        "zip" => ("ZIP archive", &["zip"]),
+        "json" => ("arap scene", &["json"]),
+        "png" => ("PNG picture", &["png"]),
+        _ => ("Wavefront OBJ", &["obj"]),
+    }
 }
 
 /// [`Platform::mesh_picture`] on a thread (natively).
@@ -242,8 +278,8 @@ impl Platform for NativePlatform {
     fn open_files(&self, messenger: Messenger) {
         std::thread::spawn(move || {
             let picked = rfd::FileDialog::new()
-                .set_title("Open a mesh or a texture")
-                .add_filter("Meshes and images", &["obj", "mtl", "png", "jpg", "jpeg", "gif"])
+                .set_title("Open a mesh, a texture or a scene")
+                .add_filter("Meshes, images and scenes", &["obj", "mtl", "png", "jpg", "jpeg", "gif", "json"])
                 .add_filter("All files", &["*"])
                 .pick_files();
             if let Some(paths) = picked {
@@ -254,15 +290,11 @@ impl Platform for NativePlatform {
 
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
         std::thread::spawn(move || {
-            let (title, kind, extension) = if suggested_name.ends_with(".png") {
-                ("Export the deformed picture", "PNG picture", "png")
-            } else {
-                ("Export the deformed mesh", "Wavefront OBJ", "obj")
-            };
+            let (kind, extensions) = save_filter(&suggested_name);
             let picked = rfd::FileDialog::new()
-                .set_title(title)
+                .set_title(format!("Save {kind}"))
                 .set_file_name(&suggested_name)
-                .add_filter(kind, &[extension])
+                .add_filter(kind, extensions)
                 .save_file();
             if let Some(path) = picked {
                 match std::fs::write(&path, contents) {

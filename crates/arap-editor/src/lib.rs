@@ -40,12 +40,16 @@
 
 mod app;
 mod document;
+mod export;
 mod files;
 mod geometry;
 mod picture;
 mod picture_ui;
+mod recorder;
 mod restore;
+mod scene;
 mod state;
+mod timeline;
 mod view;
 mod welcome;
 
