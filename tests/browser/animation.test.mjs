@@ -235,7 +235,11 @@ test('record a drag, then play it back: the mesh moves through the recorded pose
 
   picture = fs.readFileSync(path.join(root, 'assets', 'character.png'));
   await dropFile('character.png', picture);
-  let s = await waitState((s) => !s.busy && s.error === null && s.vertices.length > 100 && s.handles.length === 0, 'the picture mesh');
+  // The picture is read, then meshed in a worker: wait for its mesh, not the default figure's.
+  let s = await waitState(
+    (s) => !s.busy && s.error === null && s.picture !== null && s.vertices.length > 100 && s.handles.length === 0,
+    'the picture mesh',
+  );
   await frames(3);
   s = await state();
 

@@ -164,7 +164,7 @@ test('Export PNG downloads the deformed picture at the source size', async () =>
   const s = await h.state();
   const download = h.page.waitForEvent('download', { timeout: 60_000 });
   const t0 = Date.now();
-  await h.page.keyboard.press('Control+Shift+s');
+  await h.page.keyboard.press('Control+e');
   const d = await download;
   const ms = Date.now() - t0;
   assert.equal(d.suggestedFilename(), 'character-deformed.png');

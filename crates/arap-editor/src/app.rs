@@ -446,7 +446,8 @@ impl App {
         if pressed(shortcut(Modifiers::COMMAND, Key::O)) {
             self.open_dialog();
         }
-        if pressed(shortcut(cmd_shift, Key::S)) {
+        // Ctrl+Shift+S is Save scene (animation_ui.rs).
+        if pressed(shortcut(Modifiers::COMMAND, Key::E)) {
             self.picture_action(ctx, picture_ui::Action::ExportPng);
         }
         if pressed(shortcut(Modifiers::COMMAND, Key::S)) {
@@ -984,7 +985,7 @@ Shift-drag on empty space: box selection\n\
 Right-click or Alt-click a pin: remove it; Delete: remove the selected pins\n\
 Drag empty space or middle button: pan; wheel or pinch: zoom; F: fit\n\
 Ctrl+Z / Ctrl+Shift+Z: undo / redo\n\
-Pictures: [ / ] lower / raise the density (remeshes, keeping the pins); Ctrl+Shift+S: export PNG; Escape: cancel meshing\n\
+Pictures: [ / ] lower / raise the density (remeshes, keeping the pins); Ctrl+E: export PNG; Escape: cancel meshing\n\
 Drop an .obj (with its .mtl and texture) to open it; drop a picture to mesh its opaque region";
 
 impl eframe::App for App {

@@ -28,7 +28,7 @@
 //! on the web) with a progress box and Cancel (or Escape). A picture document
 //! has a density slider (`[` / `]`) that remeshes it when released, keeping
 //! each pin on its image point and its target (and those of the undo
-//! history), and Export PNG (Ctrl+Shift+S): the deformed picture at the
+//! history), and Export PNG (Ctrl+E): the deformed picture at the
 //! picture's size and framing, as `arap render` draws it.
 //!
 //! # Automation hook

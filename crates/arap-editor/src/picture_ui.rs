@@ -133,7 +133,7 @@ impl PictureUi {
                 action = Some(Action::Remesh(density));
             }
         }
-        if ui.button("Export PNG").on_hover_text("Save the deformed picture at its size - Ctrl+Shift+S").clicked() {
+        if ui.button("Export PNG").on_hover_text("Save the deformed picture at its size - Ctrl+E").clicked() {
             action = Some(Action::ExportPng);
         }
         action

@@ -88,12 +88,15 @@ pub async fn start(
     let test_panic = window.location().search().is_ok_and(|q| q.contains("test-panic"));
     let runner = eframe::WebRunner::new();
     let options = eframe::WebOptions::default();
+    // A restart re-opens the last files with their pins itself: the
+    // autosave (up to a second older) would only race with them.
+    let platform = WebPlatform { restore_autosave: files.as_ref().is_none_or(|f| f.length() == 0) };
     runner
         .start(
             canvas,
             options,
             Box::new(move |cc| {
-                let app = App::new(cc, EditorOptions { platform: Box::new(WebPlatform), state: Some(state) });
+                let app = App::new(cc, EditorOptions { platform: Box::new(platform), state: Some(state) });
                 let messenger = app.messenger();
                 let pins = pins.and_then(|json| arap::io::handles::parse_handles(&json).ok()).unwrap_or_default();
                 if !pins.is_empty() || density.is_some() {
@@ -174,7 +177,10 @@ fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -
 
 /// The browser [`Platform`].
 #[derive(Debug, Clone, Copy)]
-struct WebPlatform;
+struct WebPlatform {
+    /// Whether to open the autosave at start (not on a restart).
+    restore_autosave: bool,
+}
 
 impl Platform for WebPlatform {
     fn read_dropped_files(&self, files: Vec<eframe::egui::DroppedFileHandle>, messenger: Messenger) {
@@ -226,6 +232,9 @@ impl Platform for WebPlatform {
     }
 
     fn restore_autosave(&self) -> Option<String> {
+        if !self.restore_autosave {
+            return None;
+        }
         local_storage()?.get_item(AUTOSAVE_KEY).ok().flatten()
     }
 }
