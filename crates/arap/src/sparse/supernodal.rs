@@ -729,7 +729,8 @@ mod profile {
     #[test]
     #[ignore = "profile, not a test"]
     fn solve_profile() {
-        let mesh = crate::shapes::disk(1.0, 182).expect("disk");
+        let rings = std::env::var("ARAP_RINGS").ok().and_then(|r| r.parse().ok()).unwrap_or(182);
+        let mesh = crate::shapes::disk(1.0, rings).expect("disk");
         let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
         let a2 = if std::env::var("ARAP_STEP1").is_ok() { a1 } else { a2 };
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
