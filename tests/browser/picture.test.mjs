@@ -60,10 +60,13 @@ test('the first visit shows the hint over the default figure', async () => {
   assert.equal(s.progress, null);
 });
 
-test('Ctrl+O opens a file chooser on the web; the chosen picture opens', async () => {
+test('Open... opens a file chooser on the web; the chosen picture opens', async () => {
   const s0 = await h.state();
+  // The toolbar's Open... button (top left of the 1280 x 800 page). Ctrl+O
+  // does the same, but headless Chromium sometimes keeps that key for its
+  // own Open File, which made this test flaky.
   const chooser = h.page.waitForEvent('filechooser', { timeout: 30_000 });
-  await h.page.keyboard.press('Control+o');
+  await h.page.mouse.click(84, 12);
   await (await chooser).setFiles(path.join(root, 'assets', 'character.png'));
   const s = await h.waitState((s) => s.picture !== null && !s.busy && s.handles.length === 0, 'the chosen picture');
   assert.equal(s.picture.density, 40);
