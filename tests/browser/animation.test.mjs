@@ -9,124 +9,26 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
-import http from 'node:http';
-import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { bboxDiagonal, dist2, handlePoint, launch, root } from './harness.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '..', '..');
-const dist = path.resolve(process.env.ARAP_DIST ?? path.join(root, 'dist'));
-const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
-
-let server;
-let baseUrl;
-let context;
+/** The harness (server, browser, page helpers) and its page. */
+let h;
 let page;
-let profileDir;
-const consoleLines = [];
+const state = () => h.state();
+const waitState = (pred, what, timeout) => h.waitState(pred, what, timeout);
+const frames = (n) => h.frames(n);
+const dropFile = (name, contents) => h.dropFile(name, contents);
 
 // ---------------------------------------------------------------- helpers --
 
-const MIME = {
-  '.html': 'text/html; charset=utf-8',
-  '.js': 'text/javascript; charset=utf-8',
-  '.wasm': 'application/wasm',
-  '.css': 'text/css; charset=utf-8',
-};
-
-function serveDist() {
-  return new Promise((resolve, reject) => {
-    const s = http.createServer((req, res) => {
-      const url = new URL(req.url, 'http://localhost');
-      let rel = decodeURIComponent(url.pathname);
-      if (rel.endsWith('/')) rel += 'index.html';
-      const file = path.join(dist, path.normalize(rel));
-      if (!file.startsWith(dist) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
-        res.writeHead(404).end('not found');
-        return;
-      }
-      res.writeHead(200, {
-        'Content-Type': MIME[path.extname(file)] ?? 'application/octet-stream',
-        'Cache-Control': 'no-cache',
-      });
-      fs.createReadStream(file).pipe(res);
-    });
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => resolve(s));
-  });
-}
-
-async function state() {
-  return JSON.parse(await page.evaluate(() => globalThis.arapState()));
-}
-
-/** Waits until `pred(state)` holds, polling once per animation frame. */
-async function waitState(pred, what, timeout = 60_000) {
-  const start = Date.now();
-  for (;;) {
-    const s = await state();
-    if (pred(s)) return s;
-    if (Date.now() - start > timeout) {
-      throw new Error(`timed out waiting for ${what}; error=${s.error}, busy=${s.busy}`);
-    }
-    await frames(1);
-  }
-}
-
-function frames(n) {
-  return page.evaluate(
-    (n) =>
-      new Promise((resolve) => {
-        let left = n;
-        const tick = () => (--left <= 0 ? resolve() : requestAnimationFrame(tick));
-        requestAnimationFrame(tick);
-      }),
-    n,
-  );
-}
-
-async function dropFile(name, contents) {
-  const base64 = Buffer.isBuffer(contents) ? contents.toString('base64') : null;
-  const text = Buffer.isBuffer(contents) ? null : contents;
-  await page.evaluate(
-    ({ name, text, base64 }) => {
-      const body = base64 === null ? text : Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
-      const dt = new DataTransfer();
-      dt.items.add(new File([body], name));
-      const canvas = document.getElementById('arap-canvas');
-      for (const type of ['dragenter', 'dragover', 'drop']) {
-        canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
-      }
-    },
-    { name, text, base64 },
-  );
-}
-
-function handleScreen(s, h) {
-  if (h.vertex !== undefined) return s.screen_vertices[h.vertex];
-  const tri = s.triangles[h.triangle];
-  return [0, 1].map((k) => tri.reduce((acc, v, c) => acc + h.bary[c] * s.screen_vertices[v][k], 0));
-}
-
-const dist2 = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+const handleScreen = (s, handle) => handlePoint(s.screen_vertices, s.triangles, handle);
 
 /** The largest distance between corresponding vertices of two poses. */
 function poseDistance(a, b) {
   let worst = 0;
   for (let i = 0; i < a.length; i++) worst = Math.max(worst, dist2(a[i], b[i]));
   return worst;
-}
-
-function bboxDiagonal(points) {
-  let lo = [Infinity, Infinity];
-  let hi = [-Infinity, -Infinity];
-  for (const [x, y] of points) {
-    lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
-    hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
-  }
-  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1]);
 }
 
 /**
@@ -183,42 +85,18 @@ function expectedFrames(s) {
 // ------------------------------------------------------------------ setup --
 
 before(async () => {
-  assert.ok(fs.existsSync(path.join(dist, 'index.html')), `no ${dist}/index.html: run \`cargo xtask dist\``);
-  assert.ok(fs.existsSync(chromiumPath), `no Chromium at ${chromiumPath} (apt-get install chromium)`);
-  profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-chromium-anim-'));
-  server = await serveDist();
-  baseUrl = `http://127.0.0.1:${server.address().port}/`;
-  context = await chromium.launchPersistentContext(profileDir, {
-    executablePath: chromiumPath,
-    headless: true,
-    viewport: { width: 1280, height: 800 },
-    acceptDownloads: true,
-    args: [
-      '--headless',
-      '--no-sandbox',
-      '--disable-gpu',
-      '--disable-quic',
-      '--no-first-run',
-      '--disable-background-networking',
-      '--disable-component-update',
-      '--disable-sync',
-    ],
-  });
-  page = context.pages()[0] ?? (await context.newPage());
-  page.on('console', (m) => consoleLines.push(`[${m.type()}] ${m.text()}`));
-  page.on('pageerror', (e) => consoleLines.push(`[pageerror] ${e.message}`));
-  await page.goto(baseUrl);
+  h = await launch();
+  page = h.page;
+  await page.goto(h.baseUrl);
   await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
   await waitState((s) => s.frames > 0 && s.vertices.length > 0 && !s.busy, 'the first frame');
 });
 
 after(async () => {
-  if (consoleLines.some((l) => /panicked|pageerror/.test(l))) {
-    console.log(consoleLines.join('\n'));
+  if (h?.consoleLines.some((l) => /panicked|pageerror/.test(l))) {
+    console.log(h.consoleLines.join('\n'));
   }
-  await context?.close();
-  server?.close();
-  if (profileDir) fs.rmSync(profileDir, { recursive: true, force: true });
+  await h?.close();
 });
 
 // ------------------------------------------------------------------ tests --
@@ -382,7 +260,7 @@ test('autosave: a reload restores the pins and key frames', async () => {
   assert.deepEqual(back.key_times, s.key_times);
   assert.equal(back.vertices.length, s.vertices.length);
   assert.ok(poseDistance(back.vertices, s.vertices) < 1e-9, 'the same pose after the reload');
-  assert.ok(!consoleLines.some((l) => /panicked|pageerror/.test(l)), consoleLines.join('\n'));
+  assert.ok(!h.consoleLines.some((l) => /panicked|pageerror/.test(l)), h.consoleLines.join('\n'));
 });
 
 test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF', async () => {

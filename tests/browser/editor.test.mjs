@@ -13,65 +13,32 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
-import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
-import zlib from 'node:zlib';
-import { chromium } from 'playwright-core';
+import { bboxDiagonal, decodePng, dist2, handlePoint, launch, outDir, root } from './harness.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '..', '..');
-const dist = path.resolve(process.env.ARAP_DIST ?? path.join(root, 'dist'));
 const arapBin = process.env.ARAP_BIN ?? path.join(root, 'target', 'release', 'arap');
-const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const outDir = path.join(here, 'out');
 
-let server;
-let baseUrl;
-let context;
+/** The harness (server, browser, page helpers), its page, and a scratch directory. */
+let h;
 let page;
-let profileDir;
 let workDir;
-const consoleLines = [];
+const state = () => h.state();
+const waitState = (pred, what, timeout) => h.waitState(pred, what, timeout);
+const frames = (n) => h.frames(n);
+const dropFile = (name, contents) => h.dropFile(name, contents);
 
 // ---------------------------------------------------------------- helpers --
 
-const MIME = {
-  '.html': 'text/html; charset=utf-8',
-  '.js': 'text/javascript; charset=utf-8',
-  '.wasm': 'application/wasm',
-  '.css': 'text/css; charset=utf-8',
-};
-
-function serveDist() {
-  return new Promise((resolve, reject) => {
-    const s = http.createServer((req, res) => {
-      const url = new URL(req.url, 'http://localhost');
-      let rel = decodeURIComponent(url.pathname);
-      if (rel.endsWith('/')) rel += 'index.html';
-      const file = path.join(dist, path.normalize(rel));
-      if (!file.startsWith(dist) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
-        res.writeHead(404).end('not found');
-        return;
-      }
-      res.writeHead(200, {
-        'Content-Type': MIME[path.extname(file)] ?? 'application/octet-stream',
-        'Cache-Control': 'no-cache',
-      });
-      fs.createReadStream(file).pipe(res);
-    });
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => resolve(s));
-  });
-}
-
-/** A grid mesh of `cols` x `rows` vertices over [0, w] x [0, h], as OBJ text. */
-function gridObj(cols, rows, w, h) {
+/**
+ * A grid mesh of `cols` x `rows` vertices over [0, width] x [0, height], as
+ * OBJ text, its squares split along alternating diagonals.
+ */
+function gridObj(cols, rows, width, height) {
   const lines = [`# ${cols} x ${rows} grid written by editor.test.mjs`];
   for (let r = 0; r < rows; r++) {
     for (let c = 0; c < cols; c++) {
-      lines.push(`v ${(c * w) / (cols - 1)} ${(r * h) / (rows - 1)} 0`);
+      lines.push(`v ${(c * width) / (cols - 1)} ${(r * height) / (rows - 1)} 0`);
     }
   }
   for (let r = 0; r + 1 < rows; r++) {
@@ -87,130 +54,7 @@ function gridObj(cols, rows, w, h) {
   return lines.join('\n') + '\n';
 }
 
-async function state() {
-  return JSON.parse(await page.evaluate(() => globalThis.arapState()));
-}
-
-/** Waits until `pred(state)` holds, polling once per animation frame. */
-async function waitState(pred, what, timeout = 60_000) {
-  const start = Date.now();
-  for (;;) {
-    const s = await state();
-    if (pred(s)) return s;
-    if (Date.now() - start > timeout) {
-      throw new Error(`timed out waiting for ${what}; error=${s.error}, busy=${s.busy}`);
-    }
-    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
-  }
-}
-
-/** Waits for `n` animation frames of the page. */
-function frames(n) {
-  return page.evaluate(
-    (n) =>
-      new Promise((resolve) => {
-        let left = n;
-        const tick = () => (--left <= 0 ? resolve() : requestAnimationFrame(tick));
-        requestAnimationFrame(tick);
-      }),
-    n,
-  );
-}
-
-/** Drops a file on the canvas; `contents` is text, or a Buffer for binary files. */
-async function dropFile(name, contents) {
-  const base64 = Buffer.isBuffer(contents) ? contents.toString('base64') : null;
-  const text = Buffer.isBuffer(contents) ? null : contents;
-  await page.evaluate(
-    ({ name, text, base64 }) => {
-      const body = base64 === null ? text : Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
-      const dt = new DataTransfer();
-      dt.items.add(new File([body], name));
-      const canvas = document.getElementById('arap-canvas');
-      for (const type of ['dragenter', 'dragover', 'drop']) {
-        canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
-      }
-    },
-    { name, text, base64 },
-  );
-}
-
-/** Where handle `h` is on screen (CSS px), from the state's screen vertices. */
-function handleScreen(s, h) {
-  if (h.vertex !== undefined) return s.screen_vertices[h.vertex];
-  const tri = s.triangles[h.triangle];
-  return [0, 1].map((k) => tri.reduce((acc, v, c) => acc + h.bary[c] * s.screen_vertices[v][k], 0));
-}
-
-function dist2(a, b) {
-  return Math.hypot(a[0] - b[0], a[1] - b[1]);
-}
-
-function bboxDiagonal(points) {
-  let lo = [Infinity, Infinity];
-  let hi = [-Infinity, -Infinity];
-  for (const [x, y] of points) {
-    lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
-    hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
-  }
-  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1]);
-}
-
-/** Decodes an 8-bit RGB/RGBA, non-interlaced PNG (what Chromium writes). */
-function decodePng(buf) {
-  assert.equal(buf.readUInt32BE(0), 0x89504e47, 'not a PNG');
-  let pos = 8;
-  let width, height, colorType, bitDepth, interlace;
-  const idat = [];
-  while (pos < buf.length) {
-    const len = buf.readUInt32BE(pos);
-    const type = buf.toString('ascii', pos + 4, pos + 8);
-    const data = buf.subarray(pos + 8, pos + 8 + len);
-    if (type === 'IHDR') {
-      width = data.readUInt32BE(0);
-      height = data.readUInt32BE(4);
-      bitDepth = data[8];
-      colorType = data[9];
-      interlace = data[12];
-    } else if (type === 'IDAT') {
-      idat.push(data);
-    } else if (type === 'IEND') {
-      break;
-    }
-    pos += 12 + len;
-  }
-  assert.equal(bitDepth, 8, 'PNG bit depth');
-  assert.equal(interlace, 0, 'PNG interlace');
-  const channels = { 2: 3, 6: 4 }[colorType];
-  assert.ok(channels, `PNG colour type ${colorType}`);
-  const raw = zlib.inflateSync(Buffer.concat(idat));
-  const stride = width * channels;
-  const pixels = Buffer.alloc(height * stride);
-  for (let y = 0; y < height; y++) {
-    const filter = raw[y * (stride + 1)];
-    const line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
-    const out = pixels.subarray(y * stride, (y + 1) * stride);
-    const prev = y > 0 ? pixels.subarray((y - 1) * stride, y * stride) : Buffer.alloc(stride);
-    for (let i = 0; i < stride; i++) {
-      const a = i >= channels ? out[i - channels] : 0;
-      const b = prev[i];
-      const c = i >= channels ? prev[i - channels] : 0;
-      let v = line[i];
-      if (filter === 1) v += a;
-      else if (filter === 2) v += b;
-      else if (filter === 3) v += (a + b) >> 1;
-      else if (filter === 4) {
-        const p = a + b - c;
-        const pa = Math.abs(p - a);
-        const pb = Math.abs(p - b);
-        const pc = Math.abs(p - c);
-        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
-      }
-      out[i] = v & 0xff;
-    }
-  }
-  return { width, height, channels, pixels };
-}
+const handleScreen = (s, handle) => handlePoint(s.screen_vertices, s.triangles, handle);
 
 /** Distinct colours and luminance standard deviation of a PNG. */
 function pngStats(buf) {
@@ -248,50 +92,24 @@ function readObjVertices(text) {
 // ------------------------------------------------------------------ setup --
 
 before(async () => {
-  assert.ok(fs.existsSync(path.join(dist, 'index.html')), `no ${dist}/index.html: run \`cargo xtask dist\``);
-  assert.ok(fs.existsSync(chromiumPath), `no Chromium at ${chromiumPath} (apt-get install chromium)`);
-  fs.mkdirSync(outDir, { recursive: true });
   workDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-browser-'));
-  profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'arap-chromium-'));
-  server = await serveDist();
-  baseUrl = `http://127.0.0.1:${server.address().port}/`;
-  context = await chromium.launchPersistentContext(profileDir, {
-    executablePath: chromiumPath,
-    headless: true,
-    viewport: { width: 1280, height: 800 },
-    hasTouch: true,
-    args: [
-      '--headless',
-      '--no-sandbox',
-      '--disable-gpu',
-      '--disable-quic',
-      '--no-first-run',
-      '--disable-background-networking',
-      '--disable-component-update',
-      '--disable-sync',
-    ],
-  });
-  page = context.pages()[0] ?? (await context.newPage());
-  page.on('console', (m) => consoleLines.push(`[${m.type()}] ${m.text()}`));
-  page.on('pageerror', (e) => consoleLines.push(`[pageerror] ${e.message}`));
+  h = await launch({ hasTouch: true });
+  page = h.page;
 });
 
 after(async () => {
-  if (consoleLines.some((l) => /panicked|pageerror/.test(l))) {
-    console.log(consoleLines.join('\n'));
+  if (h?.consoleLines.some((l) => /panicked|pageerror/.test(l))) {
+    console.log(h.consoleLines.join('\n'));
   }
-  await context?.close();
-  server?.close();
-  for (const dir of [profileDir, workDir]) {
-    if (dir) fs.rmSync(dir, { recursive: true, force: true });
-  }
+  await h?.close();
+  if (workDir) fs.rmSync(workDir, { recursive: true, force: true });
 });
 
 // ------------------------------------------------------------------ tests --
 
 test('the editor starts and draws the default figure', async () => {
   const t0 = Date.now();
-  await page.goto(baseUrl);
+  await page.goto(h.baseUrl);
   await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
   const s = await waitState((s) => s.frames > 0 && s.vertices.length > 0, 'the first frame');
   const sinceNavigation = await page.evaluate(() => performance.now());
@@ -389,7 +207,7 @@ test('three bad files in a row each show an error and keep the work; then a good
     console.log(`# error shown: ${s.error}`);
     assert.equal(s.vertices.length, s0.vertices.length, `${name} replaced the mesh`);
     assert.equal(s.handles.length, s0.handles.length, `${name} lost the pins`);
-    assert.ok(!consoleLines.some((l) => /panicked|pageerror/.test(l)), consoleLines.join('\n'));
+    assert.ok(!h.consoleLines.some((l) => /panicked|pageerror/.test(l)), h.consoleLines.join('\n'));
   }
   // A good file after the bad ones: it loads, and pinning and dragging work.
   await dropFile('good.obj', gridObj(9, 3, 4, 1));
@@ -485,7 +303,7 @@ test('touch: a tap adds a pin, one finger drags it, two fingers zoom', async () 
   let s = await waitState((s) => s.vertices.length === cols * rows && !s.busy && s.handles.length === 0, 'the mesh');
   await frames(2);
   s = await state();
-  const cdp = await context.newCDPSession(page);
+  const cdp = await h.context.newCDPSession(page);
   const touch = async (type, points) => {
     await cdp.send('Input.dispatchTouchEvent', {
       type,

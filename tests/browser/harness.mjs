@@ -1,4 +1,4 @@
-// Shared set-up of the browser tests that use it (picture.test.mjs): serves
+// Shared set-up of the browser tests (editor, picture and animation): serves
 // dist/ on 127.0.0.1 (a free port), launches Debian's Chromium through
 // playwright-core, and offers the page helpers (arapState, frames, file drops,
 // PNG decoding). Not a test file itself.
@@ -47,8 +47,11 @@ function serveDist() {
   });
 }
 
-/** Starts the server and the browser; returns the harness (call `close()` at the end). */
-export async function launch() {
+/**
+ * Starts the server and the browser; returns the harness (call `close()` at
+ * the end). `hasTouch` gives the page touch events (for the touch gestures).
+ */
+export async function launch({ hasTouch = false } = {}) {
   assert.ok(fs.existsSync(path.join(dist, 'index.html')), `no ${dist}/index.html: run \`cargo xtask dist\``);
   assert.ok(fs.existsSync(chromiumPath), `no Chromium at ${chromiumPath} (apt-get install chromium)`);
   fs.mkdirSync(outDir, { recursive: true });
@@ -58,6 +61,7 @@ export async function launch() {
     executablePath: chromiumPath,
     headless: true,
     viewport: { width: 1280, height: 800 },
+    hasTouch,
     acceptDownloads: true,
     args: [
       '--headless',
@@ -146,6 +150,17 @@ export function handlePoint(points, triangles, h) {
 
 export function dist2(a, b) {
   return Math.hypot(a[0] - b[0], a[1] - b[1]);
+}
+
+/** The diagonal of the bounding box of `points`. */
+export function bboxDiagonal(points) {
+  let lo = [Infinity, Infinity];
+  let hi = [-Infinity, -Infinity];
+  for (const [x, y] of points) {
+    lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
+    hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
+  }
+  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1]);
 }
 
 /** A grid mesh of `cols` x `rows` vertices over [0, w] x [0, h], as OBJ text. */
