@@ -5,7 +5,7 @@ use std::path::Path;
 
 mod common;
 
-use common::{arap, assets, obj_vertices, temp_dir};
+use common::{arap, assets, obj_vertices, ok, temp_dir};
 
 fn vertices(path: &Path) -> Vec<[f64; 2]> {
     obj_vertices(&std::fs::read_to_string(path).unwrap())
@@ -26,7 +26,7 @@ fn key_frames_match_deform_and_the_gif_has_every_frame() {
     let picture = assets().join("character.png");
     let mesh = dir.join("character.obj");
     let out = arap(&["mesh-image", picture.to_str().unwrap(), "--density", "24", "-o", mesh.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    ok(&out);
 
     // Three handles: the lowest, the highest and the rightmost vertex.
     let rest = vertices(&mesh);
@@ -66,7 +66,7 @@ fn key_frames_match_deform_and_the_gif_has_every_frame() {
         "--gif",
         gif.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    ok(&out);
 
     // 0 to 1 s at 10 fps: 11 frames, the keys at frames 0, 5 and 10.
     for (k, (_, positions)) in [0, 5, 10].iter().zip(&keys) {
@@ -81,7 +81,7 @@ fn key_frames_match_deform_and_the_gif_has_every_frame() {
             "-o",
             deformed.to_str().unwrap(),
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        ok(&out);
         let (a, b) = (vertices(&deformed), vertices(&frames.join(format!("frame_{k:04}.obj"))));
         let error = a.iter().zip(&b).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).fold(0.0, f64::max);
         assert!(error < 1e-6, "frame {k}: {error}");

@@ -2,20 +2,15 @@
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 use std::path::Path;
-use std::process::Output;
 
 mod common;
 
-use common::{arap, assets, obj_vertices, temp_dir};
+use common::{arap, assets, obj_vertices, ok, temp_dir};
 
 use image::RgbaImage;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-fn ok(output: &Output) {
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
 }
 
 fn nearest(vertices: &[[f64; 2]], x: f64, y: f64) -> usize {

@@ -9,6 +9,11 @@ pub fn arap(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().expect("run arap")
 }
 
+/// Asserts that a run of `arap` succeeded, showing its stderr if not.
+pub fn ok(output: &Output) {
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+}
+
 /// The repository's `assets/` folder.
 pub fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
