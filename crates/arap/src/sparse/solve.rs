@@ -15,7 +15,7 @@
 //! to all of them. For the common counts 1 to 4 the inner loops are
 //! specialised on a compile-time width.
 
-use super::symbolic::NONE;
+use super::symbolic::tree_reach;
 use super::{CholeskyFactor, FactorKind, supernodal};
 
 impl CholeskyFactor {
@@ -101,31 +101,13 @@ impl CholeskyFactor {
         for (i, &old) in s.perm.iter().enumerate() {
             scratch[i] = rhs[old];
         }
-        // The reach: every node on the tree paths from the non-zeros, in
-        // increasing order (children before parents).
-        let (count, parent): (usize, &dyn Fn(usize) -> usize) = if self.kind == FactorKind::Supernodal {
-            (s.supernodes.len(), &|k| supernodal::supernode_parent(&s.supernodes, k))
-        } else {
-            (n, &|j| s.parent[j])
-        };
-        let node = |i: usize| {
-            let j = s.iperm[i];
-            if self.kind == FactorKind::Supernodal { s.supernodes.of_col[j] as usize } else { j }
-        };
-        let mut seen = vec![false; count];
-        let mut reach = Vec::new();
-        for &i in nonzeros {
-            let mut k = node(i);
-            while k != NONE && !seen[k] {
-                seen[k] = true;
-                reach.push(k);
-                k = parent(k);
-            }
-        }
-        reach.sort_unstable();
+        // Only the elimination-tree paths from the non-zeros (permuted).
+        let starts = nonzeros.iter().map(|&i| s.iperm[i]);
         if self.kind == FactorKind::Supernodal {
+            let reach = supernodal::reach(&s.supernodes, starts);
             supernodal::solve_sparse(&s.supernodes, &self.values, scratch, &reach);
         } else {
+            let reach = tree_reach(n, starts, |j| s.parent[j]);
             let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
             l.forward_fixed::<1>(scratch, reach.iter().copied());
             l.backward_fixed::<1>(scratch);

@@ -27,7 +27,7 @@
 
 use super::CholeskyError;
 use super::scalar::Scalar;
-use super::symbolic::NONE;
+use super::symbolic::{NONE, tree_reach};
 
 /// Supernodes of `L`: the column ranges, the shared row patterns and the
 /// positions of the dense panels.
@@ -498,18 +498,7 @@ pub(super) fn solve_sparse<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T]
 /// columns to the root, increasing: where `L z = y` can be non-zero when `y`
 /// is zero outside those columns (Gilbert & Peierls).
 pub(super) fn reach(sn: &Supernodes, columns: impl Iterator<Item = usize>) -> Vec<usize> {
-    let mut seen = vec![false; sn.len()];
-    let mut reach = Vec::new();
-    for column in columns {
-        let mut k = sn.of_col[column] as usize;
-        while k != NONE && !seen[k] {
-            seen[k] = true;
-            reach.push(k);
-            k = supernode_parent(sn, k);
-        }
-    }
-    reach.sort_unstable();
-    reach
+    tree_reach(sn.len(), columns.map(|column| sn.of_col[column] as usize), |k| supernode_parent(sn, k))
 }
 
 /// The parent of supernode `s` in the supernodal elimination tree, or

@@ -244,6 +244,29 @@ fn postordered(a: &CscMatrix<f64>, perm: Vec<usize>) -> Vec<usize> {
     post.iter().map(|&k| perm[k]).collect()
 }
 
+/// The nodes on the tree paths from `starts` to their roots (`parent` gives
+/// [`NONE`] at a root), each once, increasing: where `L z = y` can be
+/// non-zero when `y` is zero outside `starts` (Gilbert & Peierls), for the
+/// elimination tree of columns or of supernodes.
+pub(super) fn tree_reach(
+    nodes: usize,
+    starts: impl Iterator<Item = usize>,
+    parent: impl Fn(usize) -> usize,
+) -> Vec<usize> {
+    let mut seen = vec![false; nodes];
+    let mut reach = Vec::new();
+    for start in starts {
+        let mut k = start;
+        while k != NONE && !seen[k] {
+            seen[k] = true;
+            reach.push(k);
+            k = parent(k);
+        }
+    }
+    reach.sort_unstable();
+    reach
+}
+
 /// Inverse of a permutation.
 pub(super) fn invert(perm: &[usize]) -> Vec<usize> {
     let mut inv = vec![0; perm.len()];
