@@ -596,7 +596,7 @@ impl Deformer {
         let w = self.options.handle_weight;
 
         // Step 1: the right-hand side is w² Σ β C, i.e. U g with g = w C.
-        work.step1.clear();
+        // (Each branch sets every entry: no zeroing here.)
         work.step1.resize(2 * n, 0.0);
         match &mut system.method {
             Method::Nothing => {}
@@ -611,6 +611,7 @@ impl Deformer {
                 step1.solve_columns(&work.g, &mut work.step1);
             }
             Method::Direct { step1, .. } => {
+                work.step1.fill(0.0);
                 for (h, term) in &system.solved {
                     let target = targets[*h] - origin;
                     for (a, u) in term.entries() {
