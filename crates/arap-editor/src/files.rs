@@ -176,16 +176,30 @@ pub trait Platform {
     }
 }
 
-/// The file-type filter (name, extensions) of a dialog saving `name`.
-#[cfg(not(target_arch = "wasm32"))]
-fn save_filter(name: &str) -> (&'static str, &'static [&'static str]) {
-    let lower = name.to_lowercase();
-    match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
-        "gif" => ("Animated GIF", &["gif"]),
-        "zip" => ("ZIP archive", &["zip"]),
-        "json" => ("arap scene", &["json"]),
-        "png" => ("PNG picture", &["png"]),
-        _ => ("Wavefront OBJ", &["obj"]),
+/// What the editor saves, by the suggested name's extension: the save
+/// dialog's filter natively and the download's MIME type on the web.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SavedKind {
+    /// The dialog filter's name.
+    pub description: &'static str,
+    /// The dialog filter's extensions.
+    pub extensions: &'static [&'static str],
+    /// The download's MIME type.
+    pub mime: &'static str,
+}
+
+impl SavedKind {
+    /// The kind of a file saved as `name` (an OBJ when the extension is not known).
+    pub fn of(name: &str) -> Self {
+        let kind = |description, extensions, mime| Self { description, extensions, mime };
+        let lower = name.to_lowercase();
+        match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
+            "gif" => kind("Animated GIF", &["gif"], "image/gif"),
+            "zip" => kind("ZIP archive", &["zip"], "application/zip"),
+            "json" => kind("arap scene", &["json"], "application/json"),
+            "png" => kind("PNG picture", &["png"], "image/png"),
+            _ => kind("Wavefront OBJ", &["obj"], "model/obj"),
+        }
     }
 }
 
@@ -290,7 +304,7 @@ impl Platform for NativePlatform {
 
     fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
         std::thread::spawn(move || {
-            let (kind, extensions) = save_filter(&suggested_name);
+            let SavedKind { description: kind, extensions, .. } = SavedKind::of(&suggested_name);
             let picked = rfd::FileDialog::new()
                 .set_title(format!("Save {kind}"))
                 .set_file_name(&suggested_name)
@@ -314,6 +328,16 @@ impl Platform for NativePlatform {
 #[cfg(not(target_arch = "wasm32"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn saved_kinds_follow_the_extension() {
+        assert_eq!(SavedKind::of("walk.GIF").mime, "image/gif");
+        assert_eq!(SavedKind::of("frames.zip").extensions, &["zip"]);
+        assert_eq!(SavedKind::of("figure.arap.json").description, "arap scene");
+        assert_eq!(SavedKind::of("character-deformed.png").mime, "image/png");
+        assert_eq!(SavedKind::of("figure-deformed.obj").mime, "model/obj");
+        assert_eq!(SavedKind::of("no-extension").extensions, &["obj"]);
+    }
 
     /// A 1500 x 1500 PNG, opaque in a disc.
     fn disc() -> InputFile {

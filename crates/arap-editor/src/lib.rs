@@ -54,7 +54,7 @@ mod view;
 mod welcome;
 
 pub use app::{App, EditorOptions};
-pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
+pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform, SavedKind};
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
 pub use restore::Restore;
 pub use state::{PictureState, SharedState, Snapshot};

@@ -246,18 +246,6 @@ fn local_storage() -> Option<web_sys::Storage> {
     web_sys::window()?.local_storage().ok().flatten()
 }
 
-/// The MIME type of a download, from its name.
-fn mime_type(name: &str) -> &'static str {
-    let lower = name.to_lowercase();
-    match lower.rsplit_once('.').map_or("", |(_, ext)| ext) {
-        "gif" => "image/gif",
-        "zip" => "application/zip",
-        "json" => "application/json",
-        "png" => "image/png",
-        _ => "model/obj",
-    }
-}
-
 pub(crate) fn describe(value: &JsValue) -> String {
     value
         .dyn_ref::<js_sys::Error>()
@@ -289,7 +277,7 @@ fn download(name: &str, contents: &[u8]) -> Result<(), JsValue> {
     let document = web_sys::window().and_then(|w| w.document()).ok_or_else(|| js_error("no document"))?;
     let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(contents));
     let options = web_sys::BlobPropertyBag::new();
-    options.set_type(mime_type(name));
+    options.set_type(arap_editor::SavedKind::of(name).mime);
     let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)?;
     let url = web_sys::Url::create_object_url_with_blob(&blob)?;
     let anchor = document.create_element("a")?.dyn_into::<web_sys::HtmlAnchorElement>()?;
