@@ -52,24 +52,28 @@ fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
     times[times.len() / 2]
 }
 
-/// CPU time of this thread in milliseconds, from the scheduler's nanosecond
-/// count (Linux); `None` elsewhere. On a loaded machine it leaves out the
-/// time spent waiting for a core, which wall time includes.
-fn thread_cpu_ms() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = stat.split_whitespace().next()?.parse().ok()?;
-    Some(ns / 1e6)
+/// CPU time of this process (all its threads, the finished ones too) in
+/// milliseconds, from /proc (Linux); `None` elsewhere. On a loaded machine
+/// it leaves out the time spent waiting for a core, which wall time includes.
+fn process_cpu_ms() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // After the command name (which may contain spaces): fields 14 and 15
+    // of the whole line, utime and stime, are the 12th and 13th here.
+    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+    let ticks: f64 = fields.get(11..13)?.iter().map(|f| f.parse::<f64>().ok()).sum::<Option<f64>>()?;
+    // The kernel's USER_HZ is 100 on Linux.
+    Some(ticks * 10.0)
 }
 
-/// Mean thread CPU time of `reps` runs of `f` (NaN where not available;
-/// the count is updated at scheduler ticks, so only a mean over many runs
-/// is meaningful).
+/// Mean process CPU time of `reps` runs of `f` (NaN where not available;
+/// the count has a 10 ms resolution, so only a mean over many runs is
+/// meaningful).
 fn mean_cpu_ms(reps: usize, mut f: impl FnMut()) -> f64 {
-    let start = thread_cpu_ms();
+    let start = process_cpu_ms();
     for _ in 0..reps.max(1) {
         f();
     }
-    match (start, thread_cpu_ms()) {
+    match (start, process_cpu_ms()) {
         (Some(a), Some(b)) => (b - a) / reps.max(1) as f64,
         _ => f64::NAN,
     }
@@ -106,6 +110,8 @@ struct Row {
     residual: f64,
     /// Time to stream `2 nnz(L)` values (the bandwidth floor of our solve).
     stream: f64,
+    /// Our 2-rhs solve on two threads (0 when the factor is too small to split).
+    solve_two_threads: f64,
 }
 
 fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> Vec<usize> {
@@ -130,6 +136,14 @@ fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> 
         factor.solve_in_place(&mut x, 2, &mut scratch);
     });
     row.residual = residual(a, &x[..a.ncols()], &b[..a.ncols()]);
+    // The same solve sharing the elimination tree out to two threads.
+    if factor.set_threads(2) > 1 {
+        row.solve_two_threads = median_ms(reps * 2, || {
+            x.copy_from_slice(&b);
+            factor.solve_in_place(&mut x, 2, &mut scratch);
+        });
+    }
+    factor.set_threads(1);
     // The least any substitution pair must read: every value of L twice.
     let floor_bytes = 2 * 8 * symbolic.nnz_l();
     black_box(stream_sum(floor_bytes)); // allocate and fill outside the timing
@@ -279,7 +293,7 @@ fn handles(mesh: &Mesh, count: usize) -> Vec<Handle> {
         .collect()
 }
 
-/// Median drag frame (wall, thread CPU), and pin add / pin remove (6 <-> 7 handles).
+/// Median drag frame (wall, process CPU), and pin add / pin remove (6 <-> 7 handles).
 fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64, f64) {
     let mesh = deformer.mesh().clone();
     let six = handles(&mesh, 6);
@@ -329,7 +343,9 @@ fn main() {
     let with_deformer = !args.iter().any(|a| a == "--no-deformer");
     let with_nalgebra = !args.iter().any(|a| a == "--no-nalgebra");
     let with_matrices = !args.iter().any(|a| a == "--deformer-only");
-    println!("arap solver benchmark: disk meshes, single thread, times in ms (median); ours / faer / nalgebra-sparse");
+    println!(
+        "arap solver benchmark: disk meshes, times in ms (median); ours / faer / nalgebra-sparse, each on one thread (the deformer: the default threads)"
+    );
     println!(
         "faer: AMD, best of simplicial (s) and supernodal (S); nalgebra: on our ordering, '-' = skipped (too slow); floor: streaming 2 nnz(L) values"
     );
@@ -349,6 +365,7 @@ fn main() {
     let mut summary: Vec<(String, f64)> = Vec::new();
     let mut deformer_lines = Vec::new();
     let mut order_lines = Vec::new();
+    let mut threads_lines = Vec::new();
     for &(rings, label) in &sizes {
         let mesh = arap::shapes::disk(1.0, rings).expect("disk");
         let nv = mesh.vertex_count();
@@ -428,6 +445,15 @@ fn main() {
                 ));
                 summary.push((format!("nnz_ratio_faer_100k{suffix}"), row.nnz[0] as f64 / row.nnz[1] as f64));
             }
+            if row.solve_two_threads > 0.0 {
+                threads_lines.push(format!(
+                    "{label:>5} {name}: 2-rhs solve on two threads {:.2} ms (one thread {:.2}, faer {:.2})",
+                    row.solve_two_threads, row.solve[0], row.solve[1]
+                ));
+                if label == "100k" && name == "step2" {
+                    summary.push(("solve_ratio_faer_100k_two_threads".into(), row.solve_two_threads / row.solve[1]));
+                }
+            }
             if name == "step1" {
                 faer_step1 = Some((row.numeric[1].min(row.refactor[1]), row.solve[1], row.nnz[1]));
             }
@@ -470,8 +496,22 @@ fn main() {
             continue;
         }
         let (drag, drag_cpu, add, remove) = deformer_times(&mut deformer, reps);
+        let used = deformer.debug_threads();
+        // The same frame on one thread, where the default shares it out.
+        let one_thread = if used.iter().any(|&t| t > 1) {
+            let options = DeformOptions { threads: 1, ..DeformOptions::default() };
+            let mut single = Deformer::new(mesh.clone(), options).expect("deformer");
+            let (drag1, cpu1, _, _) = deformer_times(&mut single, reps);
+            if label == "100k" {
+                summary.push(("drag_ms_100k_one_thread".into(), drag1));
+            }
+            format!(", on one thread {drag1:.2} ms (CPU {cpu1:.2} ms)")
+        } else {
+            String::new()
+        };
         deformer_lines.push(format!(
-            "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms (thread CPU {drag_cpu:.2} ms), pin add {add:.1} ms, pin remove {remove:.1} ms"
+            "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms (threads: edges {}, step-1 solves {}, step-2 solves {}; CPU {drag_cpu:.2} ms){one_thread}, pin add {add:.1} ms, pin remove {remove:.1} ms",
+            used[0], used[1], used[2]
         ));
         if label == "10k" {
             summary.push(("drag_ms_10k".into(), drag));
@@ -481,7 +521,7 @@ fn main() {
             summary.push(("pin_change_ms_100k".into(), add.max(remove)));
         }
     }
-    for line in order_lines {
+    for line in order_lines.iter().chain(&threads_lines) {
         println!("{line}");
     }
     println!("deformer (6 vertex handles, pin change 6 <-> 7):");

@@ -70,6 +70,7 @@ pub mod picture;
 pub mod repair;
 pub mod shapes;
 pub mod sparse;
+mod threads;
 pub mod topology;
 
 pub use deformer::{DeformOptions, Deformer, MAX_HANDLES};

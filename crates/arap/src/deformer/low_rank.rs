@@ -38,6 +38,8 @@
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
+use crate::threads::run_parts;
+
 /// One step's low-rank correction.
 #[derive(Debug)]
 pub(crate) struct LowRank {
@@ -52,9 +54,8 @@ pub(crate) struct LowRank {
     /// `C`'s rows are stored scaled by these (see `new`); right-hand sides must be too.
     row_scale: Vec<f64>,
     capacitance: LU<f64, Dyn, Dyn>,
-    /// Reused per-frame buffers.
+    /// Reused per-frame buffer.
     small: DMatrix<f64>,
-    pair_sums: Vec<f64>,
 }
 
 impl LowRank {
@@ -106,17 +107,7 @@ impl LowRank {
         if m > 0 && capacitance.u().diagonal().iter().any(|p| !(p.abs() > 1e-12)) {
             return None;
         }
-        Some(Self {
-            y,
-            rows,
-            paired,
-            u,
-            signs,
-            row_scale,
-            capacitance,
-            small: DMatrix::zeros(m, 2),
-            pair_sums: Vec::new(),
-        })
+        Some(Self { y, rows, paired, u, signs, row_scale, capacitance, small: DMatrix::zeros(m, 2) })
     }
 
     /// Number of low-rank columns.
@@ -125,7 +116,8 @@ impl LowRank {
     }
 
     /// `out = A⁻¹ U g = Y C⁻¹ S g` (`g` has one entry per column).
-    pub fn solve_columns(&mut self, g: &[f64], out: &mut [f64]) {
+    /// Long columns are shared out to up to `threads` threads.
+    pub fn solve_columns(&mut self, g: &[f64], out: &mut [f64], threads: usize) {
         let m = self.columns();
         let mut q = self.small.column_mut(0);
         for j in 0..m {
@@ -135,8 +127,8 @@ impl LowRank {
         // A singular C was refused in `new`, so this cannot fail.
         let _ = self.capacitance.solve_mut(&mut q);
         let rows = self.rows;
-        out.fill(0.0);
         if !self.paired {
+            out.fill(0.0);
             for j in 0..m {
                 let coefficient = self.small[(j, 0)];
                 if coefficient != 0.0 {
@@ -149,29 +141,14 @@ impl LowRank {
             return;
         }
         // Σ_t q_2t Y_t + J Σ_t q_2t+1 Y_t, in blocks of rows that stay in L1
-        // while every stored column streams through once.
-        const BLOCK: usize = 1024;
+        // while every stored column streams through once; the blocks are
+        // independent, so long columns are shared out to threads.
         let pairs = m / 2;
-        let odd = &mut self.pair_sums;
-        odd.clear();
-        odd.resize(BLOCK, 0.0);
-        for start in (0..rows).step_by(BLOCK) {
-            let len = BLOCK.min(rows - start);
-            let (even, odd) = (&mut out[start..start + len], &mut odd[..len]);
-            odd.fill(0.0);
-            for t in 0..pairs {
-                let (qe, qo) = (self.small[(2 * t, 0)], self.small[(2 * t + 1, 0)]);
-                let y_t = &self.y[t * rows + start..t * rows + start + len];
-                for ((e, o), y) in even.iter_mut().zip(odd.iter_mut()).zip(y_t) {
-                    *e += qe * y;
-                    *o += qo * y;
-                }
-            }
-            for (e, o) in even.chunks_exact_mut(2).zip(odd.chunks_exact(2)) {
-                e[0] -= o[1];
-                e[1] += o[0];
-            }
-        }
+        let coefficients: Vec<[f64; 2]> =
+            (0..pairs).map(|t| [self.small[(2 * t, 0)], self.small[(2 * t + 1, 0)]]).collect();
+        let y = &self.y;
+        let chunks = row_chunks(out, rows, threads, 2 * BLOCK);
+        run_parts(chunks, |_, (start, chunk)| paired_product(y, rows, start, &coefficients, chunk));
     }
 
     /// Solves `A x = b + U g` for two right-hand sides (column-major
@@ -184,7 +161,8 @@ impl LowRank {
     ///
     /// Keeping the handle part `U g` out of `b` matters: `B⁻¹ (U g)` is of
     /// the order of `w²` and would cancel against the correction.
-    pub fn solve_two(&mut self, z: &mut [f64], g: &[f64]) {
+    /// Long columns are shared out to up to `threads` threads.
+    pub fn solve_two(&mut self, z: &mut [f64], g: &[f64], threads: usize) {
         debug_assert!(!self.paired, "paired columns are for step 1's solve_columns");
         let (m, rows) = (self.columns(), self.rows);
         for (j, column) in self.u.iter().enumerate() {
@@ -195,14 +173,58 @@ impl LowRank {
             }
         }
         let _ = self.capacitance.solve_mut(&mut self.small);
-        for j in 0..m {
-            let (s0, s1) = (self.small[(j, 0)], self.small[(j, 1)]);
-            let y_j = &self.y[j * rows..(j + 1) * rows];
-            let (z0, z1) = z.split_at_mut(rows);
-            for ((a, b), y) in z0.iter_mut().zip(z1.iter_mut()).zip(y_j) {
-                *a -= s0 * y;
-                *b -= s1 * y;
+        let coefficients: Vec<[f64; 2]> = (0..m).map(|j| [self.small[(j, 0)], self.small[(j, 1)]]).collect();
+        let (z0, z1) = z.split_at_mut(rows);
+        let y = &self.y;
+        let chunks: Vec<_> =
+            row_chunks(z0, rows, threads, BLOCK).into_iter().zip(row_chunks(z1, rows, threads, BLOCK)).collect();
+        run_parts(chunks, |_, ((start, z0), (_, z1))| {
+            for (j, &[s0, s1]) in coefficients.iter().enumerate() {
+                let y_j = &y[j * rows + start..j * rows + start + z0.len()];
+                for ((a, b), y) in z0.iter_mut().zip(z1.iter_mut()).zip(y_j) {
+                    *a -= s0 * y;
+                    *b -= s1 * y;
+                }
             }
+        });
+    }
+}
+
+/// Rows per block of the paired product (a block of `out` and its `J` part stay in L1).
+const BLOCK: usize = 1024;
+
+/// Columns at least this long are shared out to threads (a thread costs
+/// tens of microseconds to start; this many rows take about as long per column).
+const MIN_PARALLEL_ROWS: usize = 50_000;
+
+/// `v` cut into up to `threads` contiguous chunks of whole `align`-row
+/// blocks, each with the index of its first row; one chunk for short columns.
+fn row_chunks(v: &mut [f64], rows: usize, threads: usize, align: usize) -> Vec<(usize, &mut [f64])> {
+    let parts = if rows >= MIN_PARALLEL_ROWS { threads.max(1) } else { 1 };
+    let size = rows.div_ceil(parts).div_ceil(align) * align;
+    v.chunks_mut(size.max(align)).enumerate().map(|(p, chunk)| (p * size.max(align), chunk)).collect()
+}
+
+/// `out = Σ_t c_t0 Y_t + J Σ_t c_t1 Y_t` for the rows `start..start + out.len()`
+/// (`start` even; `Y_t` is stored column `t` of `y`, `rows` long).
+fn paired_product(y: &[f64], rows: usize, start: usize, coefficients: &[[f64; 2]], out: &mut [f64]) {
+    let mut odd = [0.0; BLOCK];
+    for (b, even) in out.chunks_mut(BLOCK).enumerate() {
+        let first = start + b * BLOCK;
+        let odd = &mut odd[..even.len()];
+        even.fill(0.0);
+        odd.fill(0.0);
+        for (t, &[qe, qo]) in coefficients.iter().enumerate() {
+            let y_t = &y[t * rows + first..t * rows + first + even.len()];
+            for ((e, o), y) in even.iter_mut().zip(odd.iter_mut()).zip(y_t) {
+                *e += qe * y;
+                *o += qo * y;
+            }
+        }
+        // (J v)[2k] = -v[2k + 1], (J v)[2k + 1] = v[2k].
+        for (e, o) in even.chunks_exact_mut(2).zip(odd.chunks_exact(2)) {
+            e[0] -= o[1];
+            e[1] += o[0];
         }
     }
 }
@@ -235,7 +257,7 @@ mod tests {
         let g2 = DMatrix::from_row_slice(2, 2, &[0.3, -1.0, 0.0, 0.0]);
         let expected = a.clone().lu().solve(&(&rhs + &u_dense * &g2)).unwrap();
         let mut z = (&b_inv * &rhs).as_slice().to_vec();
-        low.solve_two(&mut z, g2.as_slice());
+        low.solve_two(&mut z, g2.as_slice(), 1);
         for (got, want) in z.iter().zip(expected.as_slice()) {
             assert!((got - want).abs() < 1e-10, "{got} {want}");
         }
@@ -243,7 +265,7 @@ mod tests {
         let g = [0.7, 0.0];
         let expected = a.lu().solve(&(&u_dense * DVector::from_row_slice(&g))).unwrap();
         let mut out = vec![0.0; n];
-        low.solve_columns(&g, &mut out);
+        low.solve_columns(&g, &mut out, 1);
         for (got, want) in out.iter().zip(expected.iter()) {
             assert!((got - want).abs() < 1e-10, "{got} {want}");
         }
@@ -294,12 +316,40 @@ mod tests {
         let mut paired = LowRank::new_paired(half, n, u, signs).unwrap();
         let g = [0.7, -0.2, 0.0, 0.0];
         let (mut want, mut got) = (vec![0.0; n], vec![0.0; n]);
-        full.solve_columns(&g, &mut want);
-        paired.solve_columns(&g, &mut got);
+        full.solve_columns(&g, &mut want, 1);
+        paired.solve_columns(&g, &mut got, 1);
         for (got, want) in got.iter().zip(&want) {
             assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "{got} {want}");
         }
         assert!(want.iter().any(|v| v.abs() > 1e-3), "a non-trivial solution");
+    }
+
+    #[test]
+    fn threads_give_the_same_products_bit_for_bit() {
+        // Columns long enough to be shared out; the values are arbitrary
+        // (C only has to be invertible), the rows do not interact.
+        let rows = 2 * (MIN_PARALLEL_ROWS + 777);
+        let mut rng = crate::sparse::test_util::SplitMix(5);
+        let columns = 4;
+        let y: Vec<f64> = (0..rows * columns).map(|_| rng.unit() - 0.5).collect();
+        let u: Vec<Vec<(usize, f64)>> = (0..columns).map(|j| vec![(17 * j + 3, 1.0 + j as f64)]).collect();
+        let signs = vec![1.0, -1.0, 1.0, -1.0];
+        let mut plain = LowRank::new(y.clone(), rows, u.clone(), signs.clone()).unwrap();
+        let mut paired = LowRank::new_paired(y[..rows * columns / 2].to_vec(), rows, u, signs).unwrap();
+        let g = [0.3, -1.2, 0.8, 2.0];
+        let g2 = [0.3, -1.2, 0.8, 2.0, -0.4, 0.1, 0.0, 1.5];
+        let z: Vec<f64> = (0..2 * rows).map(|_| rng.unit() - 0.5).collect();
+        let (mut one, mut z_one) = (vec![0.0; rows], z.clone());
+        paired.solve_columns(&g, &mut one, 1);
+        plain.solve_two(&mut z_one, &g2, 1);
+        for threads in [2, 3] {
+            let (mut many, mut z_many) = (vec![f64::NAN; rows], z.clone());
+            paired.solve_columns(&g, &mut many, threads);
+            plain.solve_two(&mut z_many, &g2, threads);
+            assert_eq!(many, one, "{threads} threads, paired product");
+            assert_eq!(z_many, z_one, "{threads} threads, two-column correction");
+        }
+        assert!(one.iter().any(|v| v.abs() > 1e-3));
     }
 
     #[test]

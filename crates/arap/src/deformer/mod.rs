@@ -48,9 +48,11 @@ use crate::{Error, Handle, Mesh};
 
 mod assembly;
 mod bowtie;
+mod edge_parts;
 mod low_rank;
 
 use assembly::{PointTerm, scale_matrix, similarity_matrix, similarity_matrix_complex};
+use edge_parts::{EdgeParts, split_edges};
 use low_rank::LowRank;
 
 /// The most handles [`Deformer::set_handles`] accepts.
@@ -81,13 +83,21 @@ pub struct DeformOptions {
     /// per-frame work that grows with the handle count. Above it, each handle
     /// set is factored directly. Default: 48. `0` always factors directly.
     pub max_low_rank_handles: usize,
+    /// Threads a frame may use: `0` (the default) for what the platform
+    /// offers (1 on `wasm32`), at most 8. Only large meshes are shared out
+    /// (from some 20 000 vertices: below that, starting threads costs more
+    /// than it saves); results agree with one thread's to rounding.
+    pub threads: usize,
 }
 
 impl Default for DeformOptions {
     fn default() -> Self {
-        Self { handle_weight: 1000.0, ordering: Ordering::Amd, max_low_rank_handles: 48 }
+        Self { handle_weight: 1000.0, ordering: Ordering::Amd, max_low_rank_handles: 48, threads: 0 }
     }
 }
+
+/// Most threads a frame uses (see [`DeformOptions::threads`]).
+const MAX_THREADS: usize = 8;
 
 /// What happens to a vertex for the current handle set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,6 +213,10 @@ pub struct Deformer {
     solvable_vertices: Vec<u32>,
     /// Per edge: its neighbours' unknown indices.
     local_edges: Vec<[u32; 4]>,
+    /// Threads a frame uses, and how its edges are shared out to them
+    /// (`fits` and `local_edges` are stored in that order).
+    threads: usize,
+    edge_parts: Option<EdgeParts>,
     anchors: Vec<Anchor>,
     /// Step 1 is complex-linear: its base is factored as a Hermitian matrix.
     base1: HermitianFactor,
@@ -239,7 +253,7 @@ impl Deformer {
         let origin = (min + max) * 0.5;
         let rest: Vec<DVec2> = solver_mesh.positions().iter().map(|p| *p - origin).collect();
         let topology = solver_mesh.topology();
-        let fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
+        let mut fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
 
         let mut solvable_index = vec![NOT_SOLVABLE; solver_mesh.vertex_count()];
         for &v in solver_mesh.triangles().iter().flatten() {
@@ -252,7 +266,7 @@ impl Deformer {
                 solvable_vertices.push(v as u32);
             }
         }
-        let local_edges: Vec<[u32; 4]> = topology
+        let mut local_edges: Vec<[u32; 4]> = topology
             .edges()
             .iter()
             // A boundary edge's missing fourth neighbour becomes unknown 0,
@@ -260,13 +274,27 @@ impl Deformer {
             .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
             .collect();
 
-        let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let n = solvable_vertices.len();
+        let threads = if options.threads == 0 {
+            crate::threads::available(MAX_THREADS)
+        } else {
+            options.threads.min(MAX_THREADS)
+        };
+        let ends: Vec<[u32; 2]> = local_edges.iter().map(|l| [l[0], l[1]]).collect();
+        let edge_parts = split_edges(&ends, n, threads).map(|(order, parts)| {
+            fits = order.iter().map(|&e| fits[e]).collect();
+            local_edges = order.iter().map(|&e| local_edges[e]).collect();
+            parts
+        });
+
+        let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = solvable_vertices.iter().map(|&v| rest[v as usize].to_array()).collect();
-        let base1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords)?;
-        let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
+        let mut base1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords)?;
+        let mut base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
+        base1.set_threads(threads);
+        base2.set_threads(threads);
         let mut work = Workspace::default();
         let anchors = anchor_terms
             .into_iter()
@@ -295,6 +323,8 @@ impl Deformer {
             solvable_index,
             solvable_vertices,
             local_edges,
+            threads,
+            edge_parts,
             anchors,
             base1,
             base2,
@@ -328,6 +358,13 @@ impl Deformer {
         let n = self.solvable_vertices.len();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         (similarity_matrix(n, edges(), &terms), scale_matrix(n, edges(), &terms))
+    }
+
+    /// How a frame is shared out: the threads of the edge fits, of the
+    /// step-1 base solves and of the step-2 base solves (1 = not shared), for tests.
+    #[doc(hidden)]
+    pub fn debug_threads(&self) -> [usize; 3] {
+        [self.edge_parts.as_ref().map_or(1, EdgeParts::parts), self.base1.threads(), self.base2.threads()]
     }
 
     /// The step-1 base matrix as [`Deformer::new`] factors it: complex
@@ -526,8 +563,10 @@ impl Deformer {
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         let coords: Vec<[f64; 2]> = self.solvable_vertices.iter().map(|&v| self.rest[v as usize].to_array()).collect();
-        let step1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), self.options.ordering, &coords)?;
-        let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
+        let mut step1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), self.options.ordering, &coords)?;
+        let mut step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
+        step1.set_threads(self.threads);
+        step2.set_threads(self.threads);
         Ok(Method::Direct { step1, step2 })
     }
 
@@ -608,7 +647,7 @@ impl Deformer {
                     work.g[2 * j] = w * target.x;
                     work.g[2 * j + 1] = w * target.y;
                 }
-                step1.solve_columns(&work.g, &mut work.step1);
+                step1.solve_columns(&work.g, &mut work.step1, self.threads);
             }
             Method::Direct { step1, .. } => {
                 work.step1.fill(0.0);
@@ -637,21 +676,27 @@ impl Deformer {
         work.rhs2.clear();
         work.rhs2.resize(2 * n, 0.0);
         let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
-        for (fit, local) in self.fits.iter().zip(&self.local_edges) {
-            let (c, s) = fit.similarity4(|k| {
-                let a = local[k] as usize;
-                DVec2::new(step1_result[2 * a], step1_result[2 * a + 1])
-            });
-            let norm = (c * c + s * s).sqrt();
-            // A collapsed neighbourhood has no rotation; keep the rest edge.
-            let (c, s) = if norm > 0.0 { (c / norm, s / norm) } else { (1.0, 0.0) };
-            let e = fit.rest_edge;
-            let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
-            let (i, j) = (local[0] as usize, local[1] as usize);
-            rhs_x[j] += rotated.x;
-            rhs_y[j] += rotated.y;
-            rhs_x[i] -= rotated.x;
-            rhs_y[i] -= rotated.y;
+        let (fits, local) = (&self.fits, &self.local_edges);
+        match &self.edge_parts {
+            None => add_rotated_edges(fits, local, step1_result, rhs_x, rhs_y, 0),
+            Some(parts) => {
+                // Each part's rows are its own: cut both halves at the bounds.
+                let mut chunks = Vec::with_capacity(parts.parts());
+                let (mut rest_x, mut rest_y) = (&mut *rhs_x, &mut *rhs_y);
+                for p in 0..parts.parts() {
+                    let len = parts.bounds[p + 1] - parts.bounds[p];
+                    let (x, tail_x) = rest_x.split_at_mut(len);
+                    let (y, tail_y) = rest_y.split_at_mut(len);
+                    (rest_x, rest_y) = (tail_x, tail_y);
+                    chunks.push((x, y));
+                }
+                crate::threads::run_parts(chunks, |p, (x, y)| {
+                    let edges = parts.part(p);
+                    add_rotated_edges(&fits[edges.clone()], &local[edges], step1_result, x, y, parts.bounds[p]);
+                });
+                let crossing = parts.crossing(fits.len());
+                add_rotated_edges(&fits[crossing.clone()], &local[crossing], step1_result, rhs_x, rhs_y, 0);
+            }
         }
         match &mut system.method {
             Method::Nothing => {}
@@ -666,7 +711,7 @@ impl Deformer {
                     work.g[m + j] = w * target.y;
                 }
                 self.base2.solve_in_place(&mut work.rhs2, 2, &mut work.scratch);
-                step2.solve_two(&mut work.rhs2, &work.g);
+                step2.solve_two(&mut work.rhs2, &work.g, self.threads);
             }
             Method::Direct { step2, .. } => {
                 for (h, term) in &system.solved {
@@ -684,6 +729,36 @@ impl Deformer {
                 out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + origin;
             }
         }
+    }
+}
+
+/// Step 2's edge terms: rotates each rest edge by its normalised step-1
+/// fit and adds it to the right-hand side at its end `j`, subtracting it at
+/// its start `i`. `rhs_x` and `rhs_y` hold the rows from `first` on (every
+/// edge's ends must lie among them).
+fn add_rotated_edges(
+    fits: &[EdgeFit],
+    local: &[[u32; 4]],
+    step1: &[f64],
+    rhs_x: &mut [f64],
+    rhs_y: &mut [f64],
+    first: usize,
+) {
+    for (fit, local) in fits.iter().zip(local) {
+        let (c, s) = fit.similarity4(|k| {
+            let a = local[k] as usize;
+            DVec2::new(step1[2 * a], step1[2 * a + 1])
+        });
+        let norm = (c * c + s * s).sqrt();
+        // A collapsed neighbourhood has no rotation; keep the rest edge.
+        let (c, s) = if norm > 0.0 { (c / norm, s / norm) } else { (1.0, 0.0) };
+        let e = fit.rest_edge;
+        let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
+        let (i, j) = (local[0] as usize - first, local[1] as usize - first);
+        rhs_x[j] += rotated.x;
+        rhs_y[j] += rotated.y;
+        rhs_x[i] -= rotated.x;
+        rhs_y[i] -= rotated.y;
     }
 }
 

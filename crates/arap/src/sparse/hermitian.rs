@@ -22,6 +22,7 @@ use std::sync::Arc;
 use nalgebra::Complex;
 use nalgebra_sparse::CscMatrix;
 
+use super::parallel::{self, TreeSplit};
 use super::scalar::Scalar as _;
 use super::supernodal::{self, SuperWork};
 use super::symbolic::NONE;
@@ -37,6 +38,8 @@ pub struct HermitianFactor {
     work: SuperWork<Complex<f64>>,
     /// `false` after a failed (re)factorisation.
     valid: bool,
+    /// How the solves share out the tree between threads (`None`: one thread).
+    split: Option<TreeSplit>,
 }
 
 impl HermitianFactor {
@@ -52,7 +55,7 @@ impl HermitianFactor {
         let pattern = real_pattern(a)?;
         let symbolic = Arc::new(SymbolicCholesky::with_permutation(&pattern, perm)?);
         let (n, ns) = (symbolic.n, symbolic.supernodes.len());
-        let mut factor = Self { symbolic, values: Vec::new(), work: SuperWork::new(n, ns), valid: false };
+        let mut factor = Self { symbolic, values: Vec::new(), work: SuperWork::new(n, ns), valid: false, split: None };
         factor.refactor(a)?;
         Ok(factor)
     }
@@ -111,6 +114,20 @@ impl HermitianFactor {
         self.symbolic.nnz_l()
     }
 
+    /// Lets the full solves use up to `threads` threads (the default is 1);
+    /// returns how many they will use. As
+    /// [`CholeskyFactor::set_threads`](super::CholeskyFactor::set_threads).
+    pub fn set_threads(&mut self, threads: usize) -> usize {
+        self.split = TreeSplit::new(&self.symbolic.supernodes, threads);
+        self.threads()
+    }
+
+    /// How many threads the full solves use.
+    #[must_use]
+    pub fn threads(&self) -> usize {
+        self.split.as_ref().map_or(1, TreeSplit::threads)
+    }
+
     /// Solves `A z = b` in place; `rhs` holds `b` as `2n` interleaved reals
     /// and receives `z` the same way. `scratch` is reused between calls.
     ///
@@ -135,17 +152,24 @@ impl HermitianFactor {
         let n = s.n;
         assert_eq!(rhs.len(), 2 * n, "right-hand side has length {} but the factor is {n} x {n} complex", rhs.len());
         assert!(self.valid, "solve with a Hermitian factor whose last factorisation failed");
-        scratch.clear();
-        scratch.extend(s.perm.iter().map(|&old| Complex::new(rhs[2 * old], rhs[2 * old + 1])));
-        let sn = &s.supernodes;
-        match nonzeros {
-            Some(nonzeros) => {
-                let reach = supernodal::reach(sn, nonzeros.iter().map(|&i| s.iperm[i]));
-                supernodal::solve_sparse(sn, &self.values, scratch, &reach);
-            }
-            None => supernodal::solve_one(sn, &self.values, scratch),
+        // The gathered vector, then one vector per extra thread.
+        let split = self.split.as_ref().filter(|_| nonzeros.is_none());
+        let extra = split.map_or(0, |split| split.threads() - 1);
+        scratch.resize(n * (1 + extra), Complex::default());
+        let (y, buffers) = scratch.split_at_mut(n);
+        for (z, &old) in y.iter_mut().zip(&s.perm) {
+            *z = Complex::new(rhs[2 * old], rhs[2 * old + 1]);
         }
-        for (z, &old) in scratch.iter().zip(&s.perm) {
+        let sn = &s.supernodes;
+        match (nonzeros, split) {
+            (Some(nonzeros), _) => {
+                let reach = supernodal::reach(sn, nonzeros.iter().map(|&i| s.iperm[i]));
+                supernodal::solve_sparse(sn, &self.values, y, &reach);
+            }
+            (None, Some(split)) => parallel::solve(sn, &self.values, y, 1, split, buffers),
+            (None, None) => supernodal::solve_one(sn, &self.values, y),
+        }
+        for (z, &old) in y.iter().zip(&s.perm) {
             rhs[2 * old] = z.re;
             rhs[2 * old + 1] = z.im;
         }
@@ -234,6 +258,38 @@ mod tests {
             factor.solve_sparse_in_place(&mut e, &[17, 100], &mut scratch);
             for (a, b) in e.iter().zip(&full) {
                 assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn threaded_complex_solves_match_the_one_thread_solve() {
+        let (a, _) = grid(50, 40, 9);
+        let n = a.ncols();
+        let pattern = real_pattern(&a).expect("pattern");
+        let mut factor = HermitianFactor::with_permutation(&a, &Ordering::Amd.permutation(&pattern)).expect("definite");
+        assert_eq!(factor.set_threads(2), 1, "far below the size that pays for a thread");
+        let mut rng = SplitMix(11);
+        let b: Vec<f64> = (0..2 * n).map(|_| rng.unit() - 0.5).collect();
+        let (mut want, mut scratch) = (b.clone(), Vec::new());
+        factor.solve_in_place(&mut want, &mut scratch);
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for parts in 2..=3 {
+            factor.split = TreeSplit::with_min_values(&factor.symbolic.supernodes, parts, 0);
+            assert!(factor.threads() >= 2);
+            let mut x = b.clone();
+            factor.solve_in_place(&mut x, &mut scratch);
+            for (g, w) in x.iter().zip(&want) {
+                assert!((g - w).abs() <= 1e-12 * scale, "{parts} threads: {g} vs {w}");
+            }
+            // The sparse solve ignores the split and still agrees.
+            let mut e = vec![0.0; 2 * n];
+            e[2 * 33] = 1.0;
+            let mut full = e.clone();
+            factor.solve_in_place(&mut full, &mut scratch);
+            factor.solve_sparse_in_place(&mut e, &[33], &mut scratch);
+            for (a, b) in e.iter().zip(&full) {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
             }
         }
     }

@@ -64,13 +64,14 @@ mod error;
 mod hermitian;
 mod numeric;
 mod ordering;
+mod parallel;
 mod scalar;
 mod solve;
 mod supernodal;
 mod symbolic;
 
 #[cfg(test)]
-mod test_util;
+pub(crate) mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;

@@ -24,6 +24,7 @@ use std::sync::Arc;
 
 use nalgebra_sparse::CscMatrix;
 
+use super::parallel::TreeSplit;
 use super::supernodal::{self, SuperWork};
 use super::symbolic::NONE;
 use super::{CholeskyError, Ordering, SymbolicCholesky};
@@ -63,6 +64,8 @@ pub struct CholeskyFactor {
     pub(super) kind: FactorKind,
     /// `false` after a failed (re)factorisation: the values are garbage.
     pub(super) valid: bool,
+    /// How the solves share out the tree between threads (`None`: one thread).
+    pub(super) split: Option<TreeSplit>,
     work: Workspace,
 }
 
@@ -159,7 +162,7 @@ impl CholeskyFactor {
                 },
             )
         };
-        let mut factor = Self { values, kind, valid: false, work, symbolic };
+        let mut factor = Self { values, kind, valid: false, split: None, work, symbolic };
         factor.refactor(a)?;
         Ok(factor)
     }
@@ -211,6 +214,25 @@ impl CholeskyFactor {
     #[must_use]
     pub fn nnz_l(&self) -> usize {
         self.symbolic.nnz_l()
+    }
+
+    /// Lets the solves use up to `threads` threads (the default is 1), and
+    /// returns how many they will use: more than one only for a supernodal
+    /// factor of at least about a million stored values (a mesh of some
+    /// 20 000 vertices) whose elimination tree branches, and at most 8.
+    /// The solves then work on disjoint subtrees at once (see
+    /// `parallel.rs`); results agree with one thread's to rounding. On
+    /// `wasm32` the work is shared out the same way but runs on one thread.
+    pub fn set_threads(&mut self, threads: usize) -> usize {
+        self.split =
+            if self.kind == FactorKind::Supernodal { TreeSplit::new(&self.symbolic.supernodes, threads) } else { None };
+        self.threads()
+    }
+
+    /// How many threads the solves use (see [`CholeskyFactor::set_threads`]).
+    #[must_use]
+    pub fn threads(&self) -> usize {
+        self.split.as_ref().map_or(1, TreeSplit::threads)
     }
 
     /// Whether this factor is [`FactorKind::Simplicial`] or

@@ -12,7 +12,7 @@ use nalgebra::Complex;
 
 /// A real or complex number as the factorisation kernels need it.
 pub(crate) trait Scalar:
-    Copy + Default + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + AddAssign + SubAssign
+    Copy + Default + Send + Sync + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + AddAssign + SubAssign
 {
     /// The complex conjugate (the identity for reals).
     fn conj(self) -> Self;

@@ -16,15 +16,16 @@
 //! specialised on a compile-time width.
 
 use super::symbolic::tree_reach;
-use super::{CholeskyFactor, FactorKind, supernodal};
+use super::{CholeskyFactor, FactorKind, parallel, supernodal};
 
 impl CholeskyFactor {
     /// Solve `A X = B` in place for `nrhs` right-hand sides.
     ///
     /// `rhs` is column-major `n x nrhs`: right-hand side `j` is
     /// `rhs[j * n..(j + 1) * n]`, and it is overwritten by the solution.
-    /// `scratch` is resized as needed (to `n * nrhs` plus a little) and can
-    /// be kept by the caller, so repeated solves do not allocate.
+    /// `scratch` is resized as needed (to `n * nrhs` plus a little, times
+    /// the [threads](CholeskyFactor::set_threads)) and can be kept by the
+    /// caller, so repeated solves do not allocate.
     ///
     /// # Panics
     ///
@@ -43,9 +44,14 @@ impl CholeskyFactor {
         }
         let s = &*self.symbolic;
         let perm = &s.perm;
-        scratch.clear();
-        scratch.resize(n * nrhs + nrhs, 0.0);
-        let (y, tmp) = scratch.split_at_mut(n * nrhs);
+        let len = n * nrhs;
+        // The gathered vector, a little room for the simplicial kernels, and
+        // one vector per extra thread (whose contents do not matter).
+        let extra = self.threads() - 1;
+        scratch.resize(len + nrhs + extra * len, 0.0);
+        scratch[..len + nrhs].fill(0.0);
+        let (y, rest) = scratch.split_at_mut(len);
+        let (tmp, buffers) = rest.split_at_mut(nrhs);
         for (i, &old) in perm.iter().enumerate() {
             for r in 0..nrhs {
                 y[i * nrhs + r] = rhs[r * n + old];
@@ -53,7 +59,10 @@ impl CholeskyFactor {
         }
         if self.kind == FactorKind::Supernodal {
             let sn = &s.supernodes;
-            supernodal::solve(sn, &self.values, y, nrhs);
+            match &self.split {
+                Some(split) => parallel::solve(sn, &self.values, y, nrhs, split, buffers),
+                None => supernodal::solve(sn, &self.values, y, nrhs),
+            }
         } else {
             let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
             match nrhs {

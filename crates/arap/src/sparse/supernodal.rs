@@ -450,39 +450,14 @@ fn block_update<T: Scalar>(left: &[T], block: &mut [T], m: usize, jb: usize, w: 
 /// processed in groups of up to 4 with kernels specialised on the group
 /// size; every right-hand side goes through exactly the same operations
 /// whatever the group, so results do not depend on `nrhs`.
-pub(super) fn solve(sn: &Supernodes, values: &[f64], y: &mut [f64], nrhs: usize) {
-    // The common counts with literal strides, so that the row offsets are
-    // shifts (the kernels are inlined into each arm).
-    match nrhs {
-        1 => return solve_group::<f64, 1>(sn, values, y, 1, 0),
-        2 => return solve_group::<f64, 2>(sn, values, y, 2, 0),
-        3 => return solve_group::<f64, 3>(sn, values, y, 3, 0),
-        4 => return solve_group::<f64, 4>(sn, values, y, 4, 0),
-        _ => {}
-    }
-    let mut off = 0;
-    while off < nrhs {
-        match nrhs - off {
-            1 => solve_group::<f64, 1>(sn, values, y, nrhs, off),
-            2 => solve_group::<f64, 2>(sn, values, y, nrhs, off),
-            3 => solve_group::<f64, 3>(sn, values, y, nrhs, off),
-            _ => solve_group::<f64, 4>(sn, values, y, nrhs, off),
-        }
-        off += 4;
-    }
-}
-
-/// One group of `R` right-hand sides at lanes `off..off + R` of rows of
-/// width `stride`.
-#[inline(always)]
-fn solve_group<T: Scalar, const R: usize>(sn: &Supernodes, values: &[T], y: &mut [T], stride: usize, off: usize) {
-    forward_group::<T, R>(sn, values, y, stride, off, 0..sn.len());
-    backward_group::<T, R>(sn, values, y, stride, off);
+pub(super) fn solve<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T], nrhs: usize) {
+    forward(sn, values, y, nrhs, 0..sn.len());
+    backward(sn, values, y, nrhs, (0..sn.len()).rev());
 }
 
 /// Forward and backward substitution on one right-hand side (any field).
 pub(super) fn solve_one<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T]) {
-    solve_group::<T, 1>(sn, values, y, 1, 0);
+    solve(sn, values, y, 1);
 }
 
 /// Forward then backward substitution on one right-hand side that is zero
@@ -490,8 +465,67 @@ pub(super) fn solve_one<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T]) {
 /// forward substitution only changes those (they are closed under taking
 /// the parent), so it skips every other panel.
 pub(super) fn solve_sparse<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T], reach: &[usize]) {
-    forward_group::<T, 1>(sn, values, y, 1, 0, reach.iter().copied());
-    backward_group::<T, 1>(sn, values, y, 1, 0);
+    forward(sn, values, y, 1, reach.iter().copied());
+    backward(sn, values, y, 1, (0..sn.len()).rev());
+}
+
+/// `L z = y` over the given supernodes (increasing; each after all of its
+/// descendants that the right-hand side reaches), on `nrhs` interleaved
+/// right-hand sides.
+pub(super) fn forward<T: Scalar>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    // The common counts with literal strides, so that the row offsets are
+    // shifts (the kernels are inlined into each arm).
+    match nrhs {
+        1 => forward_group::<T, 1>(sn, values, y, 1, 0, supernodes),
+        2 => forward_group::<T, 2>(sn, values, y, 2, 0, supernodes),
+        3 => forward_group::<T, 3>(sn, values, y, 3, 0, supernodes),
+        4 => forward_group::<T, 4>(sn, values, y, 4, 0, supernodes),
+        _ => {
+            for off in (0..nrhs).step_by(4) {
+                let it = supernodes.clone();
+                match nrhs - off {
+                    1 => forward_group::<T, 1>(sn, values, y, nrhs, off, it),
+                    2 => forward_group::<T, 2>(sn, values, y, nrhs, off, it),
+                    3 => forward_group::<T, 3>(sn, values, y, nrhs, off, it),
+                    _ => forward_group::<T, 4>(sn, values, y, nrhs, off, it),
+                }
+            }
+        }
+    }
+}
+
+/// `Lᴴ w = z` over the given supernodes (decreasing; each after all of its
+/// ancestors), on `nrhs` interleaved right-hand sides.
+pub(super) fn backward<T: Scalar>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    match nrhs {
+        1 => backward_group::<T, 1>(sn, values, y, 1, 0, supernodes),
+        2 => backward_group::<T, 2>(sn, values, y, 2, 0, supernodes),
+        3 => backward_group::<T, 3>(sn, values, y, 3, 0, supernodes),
+        4 => backward_group::<T, 4>(sn, values, y, 4, 0, supernodes),
+        _ => {
+            for off in (0..nrhs).step_by(4) {
+                let it = supernodes.clone();
+                match nrhs - off {
+                    1 => backward_group::<T, 1>(sn, values, y, nrhs, off, it),
+                    2 => backward_group::<T, 2>(sn, values, y, nrhs, off, it),
+                    3 => backward_group::<T, 3>(sn, values, y, nrhs, off, it),
+                    _ => backward_group::<T, 4>(sn, values, y, nrhs, off, it),
+                }
+            }
+        }
+    }
 }
 
 /// The supernodes on the elimination-tree paths from the given (permuted)
@@ -565,14 +599,21 @@ fn forward_group<T: Scalar, const R: usize>(
     }
 }
 
-/// `Lᵀ w = z` over all supernodes.
+/// `Lᴴ w = z` over the given supernodes (decreasing).
 #[inline(always)]
-fn backward_group<T: Scalar, const R: usize>(sn: &Supernodes, values: &[T], y: &mut [T], stride: usize, off: usize) {
+fn backward_group<T: Scalar, const R: usize>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    stride: usize,
+    off: usize,
+    supernodes: impl Iterator<Item = usize>,
+) {
     let at = |i: usize| i * stride + off;
     // Per supernode in reverse, in groups of up to 4 columns from the last:
     // the rows below as dot products, then the group's part of the
     // transposed dense triangle.
-    for s in (0..sn.len()).rev() {
+    for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
         let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
@@ -782,7 +823,8 @@ mod profile {
                     best
                 };
                 let fw = time(&mut || super::forward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, 0..sn.len()));
-                let bw = time(&mut || super::backward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0));
+                let bw =
+                    time(&mut || super::backward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, (0..sn.len()).rev()));
                 let whole = time(&mut || super::solve(sn, &f.values, &mut y, 2));
                 let mut scratch = Vec::new();
                 let mut x: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
@@ -817,6 +859,19 @@ mod profile {
                 let t = std::time::Instant::now();
                 f.solve_in_place(&mut x, 2, &mut scratch);
                 best = best.min(t.elapsed());
+            }
+            {
+                let mut ts = Vec::new();
+                f.set_threads(2);
+                for _ in 0..reps {
+                    x.copy_from_slice(&b);
+                    let t = std::time::Instant::now();
+                    f.solve_in_place(&mut x, 2, &mut scratch);
+                    ts.push(t.elapsed());
+                }
+                f.set_threads(1);
+                ts.sort();
+                eprintln!("{name}: 2-rhs solve on 2 threads: min {:?} median {:?}", ts[0], ts[ts.len() / 2]);
             }
             for nrhs in [1usize, 4] {
                 let b: Vec<f64> = (0..nrhs * n).map(|i| (i % 13) as f64).collect();

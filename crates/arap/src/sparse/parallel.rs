@@ -1,0 +1,328 @@
+//! Substitutions on several threads, by subtrees of the elimination tree.
+//!
+//! Forward substitution at a supernode needs only its descendants to be
+//! done, and backward substitution only its ancestors, so disjoint subtrees
+//! of the (supernodal) elimination tree are independent. A [`TreeSplit`]
+//! cuts the tree into a *top* (a few supernodes near the roots: on a mesh,
+//! the first separators) and subtrees hanging below it, dealt into `parts`
+//! groups of about equal work (panel values, which a substitution streams).
+//!
+//! * Forward: the groups run at the same time, then the top alone. Each
+//!   group only writes the rows of its own columns and of their ancestors,
+//!   which lie in its own subtrees or in the top. So the groups other than
+//!   the first run on private copies in which the top's rows start at zero:
+//!   they collect *minus* their contributions there, which are added to the
+//!   shared vector afterwards, and their own rows are copied back.
+//! * Backward: the top alone, then the groups at the same time; each reads
+//!   the top's (final) rows and writes only its own.
+//!
+//! Every column goes through the same operations as in the one-thread
+//! substitution except the top's rows in the forward pass, whose sums are
+//! grouped differently: the results agree to rounding, not bit for bit.
+//!
+//! Postorder numbering (see `symbolic.rs`) makes each subtree a contiguous
+//! range of supernodes, and so of columns and of vector rows.
+
+use std::ops::Range;
+
+use super::scalar::Scalar;
+use super::supernodal::{self, Supernodes};
+use super::symbolic::NONE;
+use crate::threads::run_parts;
+
+/// Below this many stored values a factor is solved on one thread: the
+/// start of a thread (tens of microseconds) would cost more than it saves.
+pub(super) const MIN_PARALLEL_VALUES: usize = 1 << 20;
+
+/// Most threads a substitution uses: beyond that, the top (done by one
+/// thread) and memory bandwidth leave little to gain.
+pub(super) const MAX_THREADS: usize = 8;
+
+/// The supernodes dealt into independent groups (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct TreeSplit {
+    /// Per group, its subtrees as increasing ranges of supernodes.
+    pub(super) groups: Vec<Vec<Range<usize>>>,
+    /// The other supernodes (ancestors of every subtree), increasing.
+    pub(super) top: Vec<usize>,
+}
+
+impl TreeSplit {
+    /// Deals the supernodes of `sn` into `parts` groups, or `None` when
+    /// fewer than two groups would do useful work (a small factor, a path
+    /// of a tree, or `parts < 2`).
+    ///
+    /// The top starts empty with the roots as candidate subtrees; while the
+    /// largest-first deal of the candidates into `parts` groups leaves the
+    /// largest group more than 10 % above the mean, the largest candidate
+    /// moves to the top and its children become candidates. The top never
+    /// takes more than a quarter of the work.
+    pub(super) fn new(sn: &Supernodes, parts: usize) -> Option<Self> {
+        Self::with_min_values(sn, parts, MIN_PARALLEL_VALUES)
+    }
+
+    /// As [`TreeSplit::new`] with another size threshold (tests split small factors).
+    pub(super) fn with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
+        let ns = sn.len();
+        let parts = parts.min(MAX_THREADS);
+        if parts < 2 || sn.values_len() < min_values {
+            return None;
+        }
+        let work: Vec<usize> = (0..ns).map(|s| sn.valptr[s + 1] - sn.valptr[s]).collect();
+        let parent: Vec<usize> = (0..ns).map(|s| supernodal::supernode_parent(sn, s)).collect();
+        // Subtree work and first supernode: children come before parents.
+        let mut subtree = work.clone();
+        let mut first: Vec<usize> = (0..ns).collect();
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
+        let mut roots = Vec::new();
+        for s in 0..ns {
+            match parent[s] {
+                NONE => roots.push(s),
+                p => {
+                    subtree[p] += subtree[s];
+                    first[p] = first[p].min(first[s]);
+                    children[p].push(s);
+                }
+            }
+        }
+        let total: usize = work.iter().sum();
+        let mut candidates = roots;
+        let mut top = Vec::new();
+        let mut top_work = 0;
+        let deal = |candidates: &mut Vec<usize>| {
+            candidates.sort_by_key(|&s| std::cmp::Reverse(subtree[s]));
+            let mut load = vec![0usize; parts];
+            let mut groups = vec![Vec::new(); parts];
+            for &s in candidates.iter() {
+                let g = (0..parts).min_by_key(|&g| load[g]).unwrap_or(0);
+                load[g] += subtree[s];
+                groups[g].push(s);
+            }
+            (load, groups)
+        };
+        loop {
+            let (load, groups) = deal(&mut candidates);
+            let sum: usize = load.iter().sum();
+            let largest = load.iter().copied().max().unwrap_or(0);
+            // largest <= 1.05 * mean, in integers.
+            let balanced = largest * parts * 20 <= sum * 21;
+            let &biggest = candidates.first()?;
+            if balanced || (top_work + work[biggest]) * 4 > total {
+                if load.iter().filter(|&&l| l > 0).count() < 2 {
+                    return None;
+                }
+                let groups = groups
+                    .into_iter()
+                    .filter(|g| !g.is_empty())
+                    .map(|mut g| {
+                        g.sort_unstable();
+                        g.into_iter().map(|s| first[s]..s + 1).collect()
+                    })
+                    .collect();
+                top.sort_unstable();
+                return Some(Self { groups, top });
+            }
+            candidates.remove(0);
+            top.push(biggest);
+            top_work += work[biggest];
+            candidates.extend_from_slice(&children[biggest]);
+        }
+    }
+
+    /// Number of threads the split uses.
+    pub(super) fn threads(&self) -> usize {
+        self.groups.len()
+    }
+}
+
+/// The vector rows of the columns of `supernodes`, `stride` values per column.
+fn rows_of(sn: &Supernodes, supernodes: &Range<usize>, stride: usize) -> Range<usize> {
+    sn.start[supernodes.start] * stride..sn.start[supernodes.end] * stride
+}
+
+/// The vectors of the groups: `y` for the first, then the buffers.
+fn parts<'a, T>(y: &'a mut [T], buffers: &'a mut [T]) -> Vec<&'a mut [T]> {
+    let len = y.len();
+    std::iter::once(y).chain(buffers.chunks_exact_mut(len)).collect()
+}
+
+/// Forward then backward substitution of `nrhs` interleaved right-hand
+/// sides (as [`supernodal::solve`]) on `split.threads()` threads.
+/// `buffers` holds `split.threads() - 1` vectors of `y.len()` values; their
+/// contents on entry do not matter.
+pub(super) fn solve<T: Scalar>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    split: &TreeSplit,
+    buffers: &mut [T],
+) {
+    let len = y.len();
+    debug_assert_eq!(buffers.len(), (split.threads() - 1) * len);
+    let own = |g: usize| split.groups[g].iter().map(|r| rows_of(sn, r, nrhs));
+    let top_rows = || split.top.iter().map(|&s| rows_of(sn, &(s..s + 1), nrhs));
+    let forward = |ranges: &[Range<usize>], y: &mut [T]| {
+        supernodal::forward(sn, values, y, nrhs, ranges.iter().flat_map(Clone::clone));
+    };
+    let backward = |ranges: &[Range<usize>], y: &mut [T]| {
+        supernodal::backward(sn, values, y, nrhs, ranges.iter().rev().flat_map(|r| r.clone().rev()));
+    };
+
+    // Forward: the groups (the others collect minus their top contributions
+    // from zero), then the top.
+    for (g, buffer) in buffers.chunks_exact_mut(len).enumerate() {
+        for rows in own(g + 1) {
+            buffer[rows.clone()].copy_from_slice(&y[rows]);
+        }
+        for rows in top_rows() {
+            buffer[rows].fill(T::default());
+        }
+    }
+    run_parts(parts(y, buffers), |g, y| forward(&split.groups[g], y));
+    for (g, buffer) in buffers.chunks_exact(len).enumerate() {
+        for rows in own(g + 1) {
+            y[rows.clone()].copy_from_slice(&buffer[rows]);
+        }
+        for rows in top_rows() {
+            for (t, &b) in y[rows.clone()].iter_mut().zip(&buffer[rows]) {
+                *t += b;
+            }
+        }
+    }
+    supernodal::forward(sn, values, y, nrhs, split.top.iter().copied());
+
+    // Backward: the top, then the groups, each reading the top's rows.
+    supernodal::backward(sn, values, y, nrhs, split.top.iter().rev().copied());
+    for (g, buffer) in buffers.chunks_exact_mut(len).enumerate() {
+        for rows in own(g + 1).chain(top_rows()) {
+            buffer[rows.clone()].copy_from_slice(&y[rows]);
+        }
+    }
+    run_parts(parts(y, buffers), |g, y| backward(&split.groups[g], y));
+    for (g, buffer) in buffers.chunks_exact(len).enumerate() {
+        for rows in own(g + 1) {
+            y[rows.clone()].copy_from_slice(&buffer[rows]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::test_util::{SplitMix, arap_like_matrices, grid_laplacian};
+    use crate::sparse::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+    use std::sync::Arc;
+
+    /// Supernodal factors of a grid Laplacian (AMD) and of the step-2-like
+    /// matrix of a disk (nested dissection).
+    fn factors() -> Vec<(&'static str, CholeskyFactor)> {
+        let grid = grid_laplacian(45, 40, 0.01);
+        let mesh = crate::shapes::disk(1.0, 24).expect("disk");
+        let (_, disk) = arap_like_matrices(&mesh, 1e-3, 2);
+        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+        let disk_perm = nested_dissection(&disk, &coords, 1);
+        let mut out = Vec::new();
+        for (name, a, perm) in [("grid, AMD", &grid, Ordering::Amd.permutation(&grid)), ("disk, ND", &disk, disk_perm)]
+        {
+            let symbolic = Arc::new(SymbolicCholesky::with_permutation(a, &perm).expect("square"));
+            out.push((name, CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal).expect("SPD")));
+        }
+        out
+    }
+
+    #[test]
+    fn a_split_deals_whole_subtrees_below_the_top() {
+        for (name, factor) in factors() {
+            let sn = &factor.symbolic.supernodes;
+            for parts in 2..=4 {
+                let split = TreeSplit::with_min_values(sn, parts, 0).expect("a branching tree splits");
+                assert!(split.threads() >= 2 && split.threads() <= parts, "{name}");
+                // Every supernode in exactly one group or the top.
+                let mut owner = vec![usize::MAX; sn.len()];
+                for (g, ranges) in split.groups.iter().enumerate() {
+                    for range in ranges {
+                        for s in range.clone() {
+                            assert_eq!(owner[s], usize::MAX, "{name}: supernode {s} twice");
+                            owner[s] = g;
+                        }
+                    }
+                }
+                for &s in &split.top {
+                    assert_eq!(owner[s], usize::MAX, "{name}: top supernode {s} also in a group");
+                    owner[s] = parts;
+                }
+                assert!(owner.iter().all(|&o| o != usize::MAX), "{name}: a supernode is nowhere");
+                // A group's ancestors are its own or the top's; the top's are the top's.
+                for s in 0..sn.len() {
+                    let mut p = supernodal::supernode_parent(sn, s);
+                    while p != NONE {
+                        assert!(owner[p] == owner[s] || owner[p] == parts, "{name}: {s} -> ancestor {p}");
+                        p = supernodal::supernode_parent(sn, p);
+                    }
+                }
+                // The deal is balanced: no group above 1.05 x the mean, or the top is at its limit.
+                let work = |s: usize| sn.valptr[s + 1] - sn.valptr[s];
+                let loads: Vec<usize> =
+                    split.groups.iter().map(|g| g.iter().flat_map(Clone::clone).map(work).sum()).collect();
+                let top: usize = split.top.iter().map(|&s| work(s)).sum();
+                let sum: usize = loads.iter().sum();
+                let largest = *loads.iter().max().expect("groups");
+                assert!(
+                    largest * loads.len() * 20 <= sum * 21 || top * 4 > sn.values_len() / 2,
+                    "{name}, {parts} parts: loads {loads:?}, top {top}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn threaded_solves_match_the_one_thread_solve() {
+        for (name, mut factor) in factors() {
+            let n = factor.n();
+            for nrhs in [1, 2, 5] {
+                let mut rng = SplitMix(nrhs as u64);
+                let b: Vec<f64> = (0..n * nrhs).map(|_| rng.unit() - 0.5).collect();
+                factor.split = None;
+                let want = factor.solve(&b, nrhs);
+                let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for parts in 2..=4 {
+                    factor.split = TreeSplit::with_min_values(&factor.symbolic.supernodes, parts, 0);
+                    assert!(factor.threads() >= 2, "{name}: not split");
+                    let mut x = b.clone();
+                    let mut scratch = vec![f64::NAN; 3]; // stale contents must not matter
+                    factor.solve_in_place(&mut x, nrhs, &mut scratch);
+                    for (k, (g, w)) in x.iter().zip(&want).enumerate() {
+                        assert!(
+                            (g - w).abs() <= 1e-12 * scale,
+                            "{name}, {parts} threads, {nrhs} rhs, entry {k}: {g} vs {w}"
+                        );
+                    }
+                    // Again with the buffers of the first call (garbage now).
+                    let mut again = b.clone();
+                    factor.solve_in_place(&mut again, nrhs, &mut scratch);
+                    assert_eq!(again, x, "{name}: a second threaded solve differs");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn small_factors_and_one_thread_stay_serial() {
+        for (_, mut factor) in factors() {
+            // Both are far below a million stored values.
+            assert_eq!(factor.set_threads(4), 1);
+            assert_eq!(factor.set_threads(1), 1);
+            assert!(TreeSplit::with_min_values(&factor.symbolic.supernodes, 1, 0).is_none());
+        }
+        // A path (tridiagonal matrix) has no two subtrees to share out.
+        let path = grid_laplacian(300, 1, 0.1);
+        let factor = CholeskyFactor::with_kind(
+            Arc::new(SymbolicCholesky::new(&path, Ordering::Natural).expect("square")),
+            &path,
+            FactorKind::Supernodal,
+        )
+        .expect("SPD");
+        assert!(TreeSplit::with_min_values(&factor.symbolic.supernodes, 2, 0).is_none());
+    }
+}
