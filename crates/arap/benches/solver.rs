@@ -114,7 +114,15 @@ struct Row {
     solve_two_threads: f64,
 }
 
-fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> Vec<usize> {
+/// A timed operation kept for the interleaved re-measurement.
+type Timed<'a> = Box<dyn FnMut() + 'a>;
+
+fn ours<'a>(
+    a: &'a CscMatrix<f64>,
+    order: &OrderFn<'_>,
+    reps: usize,
+    row: &mut Row,
+) -> (Vec<usize>, Timed<'a>, Timed<'a>) {
     let ((symbolic, perm), t_sym) = once_ms(|| {
         let perm = order();
         let s = SymbolicCholesky::with_permutation(a, &perm).expect("square");
@@ -150,7 +158,37 @@ fn ours(a: &CscMatrix<f64>, order: &OrderFn<'_>, reps: usize, row: &mut Row) -> 
     row.stream = median_ms(reps * 2, || {
         black_box(stream_sum(floor_bytes));
     });
-    perm
+    let factor = std::rc::Rc::new(std::cell::RefCell::new(factor));
+    let refactor: Timed<'a> = {
+        let factor = std::rc::Rc::clone(&factor);
+        Box::new(move || factor.borrow_mut().refactor(a).expect("SPD"))
+    };
+    let solve: Timed<'a> = Box::new(move || {
+        x.copy_from_slice(&b);
+        factor.borrow().solve_in_place(&mut x, 2, &mut scratch);
+    });
+    (perm, solve, refactor)
+}
+
+/// Median times of `ops` run in turn, `reps` rounds (within the time
+/// budget): on a noisy machine, a change of load then hits all of them
+/// alike instead of whichever was measured at the time.
+fn interleaved_medians(reps: usize, ops: &mut [&mut Timed<'_>]) -> Vec<f64> {
+    let mut times = vec![Vec::new(); ops.len()];
+    let start = Instant::now();
+    while times[0].len() < reps.max(1) && (times[0].is_empty() || start.elapsed().as_secs_f64() * 1e3 < 2.0 * BUDGET_MS)
+    {
+        for (op, t) in ops.iter_mut().zip(&mut times) {
+            t.push(once_ms(&mut **op).1);
+        }
+    }
+    times
+        .iter_mut()
+        .map(|t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect()
 }
 
 /// Reads `bytes` of f64s (a buffer kept between calls) as fast as this core
@@ -189,15 +227,28 @@ fn residual(a: &CscMatrix<f64>, x: &[f64], b: &[f64]) -> f64 {
     r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / b.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-fn faer(a: &CscMatrix<f64>, reps: usize, row: &mut Row) {
+/// faer's measurements; returns its faster solve and factorisation for the
+/// interleaved re-measurement.
+/// `a`'s pattern with faer's `u32` indices: column pointers, row indices.
+fn u32_pattern(a: &CscMatrix<f64>) -> (Vec<u32>, Vec<u32>) {
+    let narrow = |v: &[usize]| v.iter().map(|&x| u32::try_from(x).expect("fits")).collect();
+    (narrow(a.col_offsets()), narrow(a.row_indices()))
+}
+
+fn faer<'a>(
+    a: &'a CscMatrix<f64>,
+    pattern: &'a (Vec<u32>, Vec<u32>),
+    reps: usize,
+    row: &mut Row,
+) -> (Timed<'a>, Timed<'a>) {
     let n = a.ncols();
-    let colptr: Vec<u32> = a.col_offsets().iter().map(|&x| u32::try_from(x).expect("fits")).collect();
-    let rowidx: Vec<u32> = a.row_indices().iter().map(|&x| u32::try_from(x).expect("fits")).collect();
-    let pattern = SymbolicSparseColMatRef::new_checked(n, n, &colptr, None, &rowidx);
+    let pattern = SymbolicSparseColMatRef::new_checked(n, n, &pattern.0, None, &pattern.1);
     let mat = SparseColMatRef::new(pattern, a.values());
     let b = rhs(n, 2);
     let mut best_num = (f64::INFINITY, ' ');
     let mut best_solve = (f64::INFINITY, ' ');
+    let mut kept_solve: Option<Timed<'a>> = None;
+    let mut kept_factor: Option<Timed<'a>> = None;
     let mut best_sym = f64::INFINITY;
     for (threshold, letter) in
         [(SupernodalThreshold::FORCE_SIMPLICIAL, 's'), (SupernodalThreshold::FORCE_SUPERNODAL, 'S')]
@@ -210,49 +261,59 @@ fn faer(a: &CscMatrix<f64>, reps: usize, row: &mut Row) {
         if letter == 's' {
             row.nnz[1] = symbolic.len_val();
         }
-        let mut values = vec![0.0f64; symbolic.len_val()];
-        let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
-        let mut factor_once = || {
-            symbolic
-                .factorize_numeric_llt(
-                    &mut values,
-                    mat,
-                    Side::Lower,
-                    Default::default(),
-                    Par::Seq,
-                    MemStack::new(&mut buf),
-                    Default::default(),
-                )
-                .map(|_| ())
-                .expect("faer SPD");
+        let symbolic = std::rc::Rc::new(symbolic);
+        let values = std::rc::Rc::new(std::cell::RefCell::new(vec![0.0f64; symbolic.len_val()]));
+        let mut factor_once: Timed<'a> = {
+            let (symbolic, values) = (std::rc::Rc::clone(&symbolic), std::rc::Rc::clone(&values));
+            let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
+            Box::new(move || {
+                symbolic
+                    .factorize_numeric_llt(
+                        &mut values.borrow_mut(),
+                        mat,
+                        Side::Lower,
+                        Default::default(),
+                        Par::Seq,
+                        MemStack::new(&mut buf),
+                        Default::default(),
+                    )
+                    .map(|_| ())
+                    .expect("faer SPD");
+            })
         };
         let (_, t_num) = once_ms(&mut factor_once);
         let t_re = median_ms(reps.min(5), &mut factor_once);
-        if t_num.min(t_re) < best_num.0 {
-            best_num = (t_num.min(t_re), letter);
-            row.numeric[1] = t_num;
-            row.refactor[1] = t_re;
-        }
-        let llt = LltRef::<'_, u32, f64>::new(&symbolic, &values);
         let mut sbuf = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(2, Par::Seq));
         let mut x = Mat::<f64>::zeros(n, 2);
-        let t_solve = median_ms(reps * 2, || {
+        let b = b.clone();
+        let mut solve: Timed<'a> = Box::new(move || {
             for c in 0..2 {
                 for i in 0..n {
                     x[(i, c)] = b[c * n + i];
                 }
             }
+            let values = values.borrow();
+            let llt = LltRef::<'_, u32, f64>::new(&symbolic, &values);
             llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut sbuf));
+            black_box(&x);
         });
+        let t_solve = median_ms(reps * 2, &mut solve);
+        if t_num.min(t_re) < best_num.0 {
+            best_num = (t_num.min(t_re), letter);
+            row.numeric[1] = t_num;
+            row.refactor[1] = t_re;
+            kept_factor = Some(factor_once);
+        }
         if t_solve < best_solve.0 {
             best_solve = (t_solve, letter);
+            kept_solve = Some(solve);
         }
-        black_box(&x);
     }
     row.symbolic[1] = best_sym;
     row.solve[1] = best_solve.0;
     row.faer_numeric_variant = best_num.1;
     row.faer_solve_variant = best_solve.1;
+    (kept_solve.expect("a faer solve"), kept_factor.expect("a faer factorisation"))
 }
 
 /// nalgebra-sparse's `CscCholesky` on `P A Pᵀ` (full symmetric storage).
@@ -397,8 +458,16 @@ fn main() {
         let mut faer_step1 = None;
         for (name, a, order) in matrices.into_iter().filter(|_| with_matrices) {
             let mut row = Row::default();
-            let perm = ours(a, order, reps, &mut row);
-            faer(a, reps, &mut row);
+            let faer_pattern = u32_pattern(a);
+            let (perm, mut our_solve, mut our_refactor) = ours(a, order, reps, &mut row);
+            let (mut faer_solve, mut faer_factor) = faer(a, &faer_pattern, reps, &mut row);
+            // The ratios come from runs in turn (see `interleaved_medians`).
+            let solves = interleaved_medians(reps * 4, &mut [&mut our_solve, &mut faer_solve]);
+            let factors = interleaved_medians(reps.min(5), &mut [&mut our_refactor, &mut faer_factor]);
+            (row.solve[0], row.solve[1]) = (solves[0], solves[1]);
+            (row.refactor[0], row.refactor[1]) = (factors[0], factors[1]);
+            row.numeric[1] = row.numeric[1].min(factors[1]);
+            drop((our_solve, our_refactor, faer_solve, faer_factor));
             // nalgebra-sparse's factorisation is simplicial and slow: only
             // where it takes seconds, not minutes.
             if with_nalgebra && row.nnz[0] < if quick { 6_000_000 } else { 12_000_000 } {

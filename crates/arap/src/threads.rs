@@ -20,20 +20,25 @@ pub(crate) fn available(cap: usize) -> usize {
     threads.clamp(1, cap.max(1))
 }
 
-/// Runs `f(p, items[p])` for every part `p`: part 0 on this thread, the
-/// others on scoped threads, all at once; returns when all are done.
+/// Runs `f(p, item)` for the `p`-th item of `items`: part 0 on this
+/// thread, the others on scoped threads, all at once; returns when all are
+/// done. One item runs here without allocating.
 ///
 /// Each item is taken exactly once, by its own thread or, if that thread
 /// cannot be started (or has not started yet when this thread is done with
 /// part 0), by this thread.
-pub(crate) fn run_parts<T: Send>(items: Vec<T>, f: impl Fn(usize, T) + Sync) {
-    if items.len() <= 1 || cfg!(target_arch = "wasm32") {
-        for (p, item) in items.into_iter().enumerate() {
+pub(crate) fn run_parts<T: Send>(items: impl IntoIterator<Item = T>, f: impl Fn(usize, T) + Sync) {
+    let mut items = items.into_iter();
+    let Some(first) = items.next() else { return };
+    let Some(second) = items.next() else { return f(0, first) };
+    let all = [first, second].into_iter().chain(items);
+    if cfg!(target_arch = "wasm32") {
+        for (p, item) in all.enumerate() {
             f(p, item);
         }
         return;
     }
-    let slots: Vec<Mutex<Option<T>>> = items.into_iter().map(|item| Mutex::new(Some(item))).collect();
+    let slots: Vec<Mutex<Option<T>>> = all.map(|item| Mutex::new(Some(item))).collect();
     // No lock is held while `f` runs, so a panic cannot poison one.
     let take = |p: usize| slots[p].lock().unwrap_or_else(PoisonError::into_inner).take();
     std::thread::scope(|scope| {
@@ -64,7 +69,7 @@ mod tests {
         for parts in 1..=5 {
             let mut data = vec![0u64; parts * 1000];
             let calls = AtomicUsize::new(0);
-            run_parts(data.chunks_mut(1000).collect(), |p, chunk: &mut [u64]| {
+            run_parts(data.chunks_mut(1000), |p, chunk: &mut [u64]| {
                 calls.fetch_add(1, Ordering::Relaxed);
                 for (i, v) in chunk.iter_mut().enumerate() {
                     *v += (p * 1000 + i) as u64;

@@ -54,8 +54,9 @@ pub(crate) struct LowRank {
     /// `C`'s rows are stored scaled by these (see `new`); right-hand sides must be too.
     row_scale: Vec<f64>,
     capacitance: LU<f64, Dyn, Dyn>,
-    /// Reused per-frame buffer.
+    /// Reused per-frame buffers.
     small: DMatrix<f64>,
+    coefficients: Vec<[f64; 2]>,
 }
 
 impl LowRank {
@@ -107,7 +108,17 @@ impl LowRank {
         if m > 0 && capacitance.u().diagonal().iter().any(|p| !(p.abs() > 1e-12)) {
             return None;
         }
-        Some(Self { y, rows, paired, u, signs, row_scale, capacitance, small: DMatrix::zeros(m, 2) })
+        Some(Self {
+            y,
+            rows,
+            paired,
+            u,
+            signs,
+            row_scale,
+            capacitance,
+            small: DMatrix::zeros(m, 2),
+            coefficients: Vec::new(),
+        })
     }
 
     /// Number of low-rank columns.
@@ -144,11 +155,11 @@ impl LowRank {
         // while every stored column streams through once; the blocks are
         // independent, so long columns are shared out to threads.
         let pairs = m / 2;
-        let coefficients: Vec<[f64; 2]> =
-            (0..pairs).map(|t| [self.small[(2 * t, 0)], self.small[(2 * t + 1, 0)]]).collect();
-        let y = &self.y;
+        self.coefficients.clear();
+        self.coefficients.extend((0..pairs).map(|t| [self.small[(2 * t, 0)], self.small[(2 * t + 1, 0)]]));
+        let (y, coefficients) = (&self.y, &self.coefficients);
         let chunks = row_chunks(out, rows, threads, 2 * BLOCK);
-        run_parts(chunks, |_, (start, chunk)| paired_product(y, rows, start, &coefficients, chunk));
+        run_parts(chunks, |_, (start, chunk)| paired_product(y, rows, start, coefficients, chunk));
     }
 
     /// Solves `A x = b + U g` for two right-hand sides (column-major
@@ -173,11 +184,11 @@ impl LowRank {
             }
         }
         let _ = self.capacitance.solve_mut(&mut self.small);
-        let coefficients: Vec<[f64; 2]> = (0..m).map(|j| [self.small[(j, 0)], self.small[(j, 1)]]).collect();
+        self.coefficients.clear();
+        self.coefficients.extend((0..m).map(|j| [self.small[(j, 0)], self.small[(j, 1)]]));
         let (z0, z1) = z.split_at_mut(rows);
-        let y = &self.y;
-        let chunks: Vec<_> =
-            row_chunks(z0, rows, threads, BLOCK).into_iter().zip(row_chunks(z1, rows, threads, BLOCK)).collect();
+        let (y, coefficients) = (&self.y, &self.coefficients);
+        let chunks = row_chunks(z0, rows, threads, BLOCK).zip(row_chunks(z1, rows, threads, BLOCK));
         run_parts(chunks, |_, ((start, z0), (_, z1))| {
             for (j, &[s0, s1]) in coefficients.iter().enumerate() {
                 let y_j = &y[j * rows + start..j * rows + start + z0.len()];
@@ -199,10 +210,10 @@ const MIN_PARALLEL_ROWS: usize = 50_000;
 
 /// `v` cut into up to `threads` contiguous chunks of whole `align`-row
 /// blocks, each with the index of its first row; one chunk for short columns.
-fn row_chunks(v: &mut [f64], rows: usize, threads: usize, align: usize) -> Vec<(usize, &mut [f64])> {
+fn row_chunks(v: &mut [f64], rows: usize, threads: usize, align: usize) -> impl Iterator<Item = (usize, &mut [f64])> {
     let parts = if rows >= MIN_PARALLEL_ROWS { threads.max(1) } else { 1 };
-    let size = rows.div_ceil(parts).div_ceil(align) * align;
-    v.chunks_mut(size.max(align)).enumerate().map(|(p, chunk)| (p * size.max(align), chunk)).collect()
+    let size = (rows.div_ceil(parts).div_ceil(align) * align).max(align);
+    v.chunks_mut(size).enumerate().map(move |(p, chunk)| (p * size, chunk))
 }
 
 /// `out = Σ_t c_t0 Y_t + J Σ_t c_t1 Y_t` for the rows `start..start + out.len()`

@@ -192,7 +192,9 @@ impl CholeskyFactor {
         if self.kind == FactorKind::Supernodal {
             let s = &*self.symbolic;
             let sn = &s.supernodes;
-            self.values.fill(0.0);
+            // The last factorisation left the values packed (shorter).
+            self.values.clear();
+            self.values.resize(sn.values_len(), 0.0);
             for (&pos, &v) in sn.c_to_panel.iter().zip(&self.work.c_values) {
                 self.values[pos] += v;
             }

@@ -141,9 +141,9 @@ fn rows_of(sn: &Supernodes, supernodes: &Range<usize>, stride: usize) -> Range<u
 }
 
 /// The vectors of the groups: `y` for the first, then the buffers.
-fn parts<'a, T>(y: &'a mut [T], buffers: &'a mut [T]) -> Vec<&'a mut [T]> {
+fn parts<'a, T>(y: &'a mut [T], buffers: &'a mut [T]) -> impl Iterator<Item = &'a mut [T]> {
     let len = y.len();
-    std::iter::once(y).chain(buffers.chunks_exact_mut(len)).collect()
+    std::iter::once(y).chain(buffers.chunks_exact_mut(len))
 }
 
 /// Forward then backward substitution of `nrhs` interleaved right-hand

@@ -43,6 +43,9 @@ pub(super) struct Supernodes {
     /// `valptr[s]` in the values (the upper part of its diagonal block is
     /// stored but unused).
     pub(super) valptr: Vec<usize>,
+    /// After the factorisation the panels are repacked for the solves (see
+    /// [`pack_for_solves`]): supernode `s` then starts at `packed[s]`.
+    pub(super) packed: Vec<usize>,
     /// Supernode of each column.
     pub(super) of_col: Vec<u32>,
     /// For every slot of the upper triangle of `C` (see the symbolic
@@ -141,6 +144,7 @@ impl Supernodes {
         let mut of_col = vec![0u32; n];
         let mut rowptr = vec![0usize; ns + 1];
         let mut valptr = vec![0usize; ns + 1];
+        let mut packed = vec![0usize; ns + 1];
         for s in 0..ns {
             let (f, l) = (start[s], start[s + 1]);
             #[allow(clippy::cast_possible_truncation)]
@@ -148,6 +152,7 @@ impl Supernodes {
             let m = (l - f) + count(l - 1) - 1;
             rowptr[s + 1] = rowptr[s] + m;
             valptr[s + 1] = valptr[s] + m * (l - f);
+            packed[s + 1] = packed[s] + trapezoid(m, l - f);
         }
         let mut rows = Vec::with_capacity(rowptr[ns]);
         for s in 0..ns {
@@ -177,8 +182,60 @@ impl Supernodes {
                 c_to_panel[slot] = valptr[s] + (i - f) * m + pos;
             }
         }
-        Self { start, rowptr, rows, valptr, of_col, c_to_panel }
+        Self { start, rowptr, rows, valptr, packed, of_col, c_to_panel }
     }
+}
+
+/// Values of an `m x k` panel's lower trapezoid (the diagonal block's lower
+/// triangle and the rows below).
+fn trapezoid(m: usize, k: usize) -> usize {
+    k * m - k * (k.max(1) - 1) / 2
+}
+
+/// Offset, in a supernode's packed values, of its column group starting at
+/// column `j0` (`k` columns, `nb` rows below): the triangle columns of the
+/// groups before it, `Σ_{j < j0} (k - j)`, and their blocks below, `nb j0`.
+#[inline(always)]
+fn group_offset(k: usize, nb: usize, j0: usize) -> usize {
+    j0 * k - j0 * (j0.max(1) - 1) / 2 + nb * j0
+}
+
+/// Repacks factored panels, in place, into the layout of the solves: per
+/// supernode, per group of (up to) 4 columns `j0..j0 + w`, first each
+/// column's part of the diagonal block from the diagonal down (`k - j`
+/// values), then the rows below as `nb` rows of `w` values. The upper
+/// triangles of the diagonal blocks are dropped, and each group's rows
+/// below become one contiguous stream, read front to back by the forward
+/// substitution and back to front by the backward one. `values` shrinks
+/// to `sn.packed[ns]`.
+pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, group: &mut Vec<T>) {
+    for s in 0..sn.len() {
+        let k = sn.start[s + 1] - sn.start[s];
+        let m = sn.rowptr[s + 1] - sn.rowptr[s];
+        let nb = m - k;
+        let (from, to) = (sn.valptr[s], sn.packed[s]);
+        for j0 in (0..k).step_by(4) {
+            let w = (k - j0).min(4);
+            // The group's packed values never reach past its own panel
+            // columns (they are fewer and start no later), so copying the
+            // columns out first makes the move safe.
+            group.clear();
+            group.extend_from_slice(&values[from + j0 * m..from + (j0 + w) * m]);
+            let mut at = to + group_offset(k, nb, j0);
+            for q in 0..w {
+                let j = j0 + q;
+                values[at..at + k - j].copy_from_slice(&group[q * m + j..q * m + k]);
+                at += k - j;
+            }
+            for i in 0..nb {
+                for q in 0..w {
+                    values[at] = group[q * m + k + i];
+                    at += 1;
+                }
+            }
+        }
+    }
+    values.truncate(sn.packed[sn.len()]);
 }
 
 /// Reusable buffers of the supernodal factorisation.
@@ -202,9 +259,22 @@ impl<T> SuperWork<T> {
 }
 
 /// Left-looking supernodal factorisation. `values` holds the assembled
-/// lower triangle of `P A Pᵀ` in the panel layout on entry, `L` on success.
+/// lower triangle of `P A Pᵀ` in the panel layout on entry, and `L` on
+/// success, repacked for the solves (see [`pack_for_solves`]).
 /// `perm` maps a failing pivot back to the original numbering.
 pub(super) fn factorize<T: Scalar>(
+    sn: &Supernodes,
+    values: &mut Vec<T>,
+    work: &mut SuperWork<T>,
+    perm: &[usize],
+) -> Result<(), CholeskyError> {
+    factorize_panels(sn, values, work, perm)?;
+    pack_for_solves(sn, values, &mut work.pack);
+    Ok(())
+}
+
+/// The factorisation itself, in the panel layout.
+fn factorize_panels<T: Scalar>(
     sn: &Supernodes,
     values: &mut [T],
     work: &mut SuperWork<T>,
@@ -545,7 +615,7 @@ pub(super) fn supernode_parent(sn: &Supernodes, s: usize) -> usize {
     if to - from > k { sn.of_col[sn.rows[from + k] as usize] as usize } else { NONE }
 }
 
-/// `L z = y` over the given supernodes (increasing).
+/// `L z = y` over the given supernodes (increasing), on packed values.
 #[inline(always)]
 fn forward_group<T: Scalar, const R: usize>(
     sn: &Supernodes,
@@ -556,50 +626,49 @@ fn forward_group<T: Scalar, const R: usize>(
     supernodes: impl Iterator<Item = usize>,
 ) {
     let at = |i: usize| i * stride + off;
-    // Per supernode, in groups of up to 4 columns (so that the panel is read
-    // front to back): the group's part of the dense triangle, then the rows
-    // below as a matrix-vector product (one pass over the rows' right-hand
-    // sides per group).
+    // Per supernode, in groups of up to 4 columns (the packed order): the
+    // group's part of the dense triangle, then the rows below as a
+    // matrix-vector product (one pass over the rows' right-hand sides per group).
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
-        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
-        let m = rows.len();
-        let below = &rows[k..];
-        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        let below = &sn.rows[sn.rowptr[s] + k..sn.rowptr[s + 1]];
+        let nb = below.len();
+        let packed = &values[sn.packed[s]..sn.packed[s + 1]];
+        let mut p = 0;
         let mut j0 = 0;
         while j0 < k {
             let w = (k - j0).min(4);
             for j in j0..j0 + w {
-                let col = &panel[j * m..j * m + k];
+                let col = &packed[p..p + k - j];
+                p += k - j;
                 // The reciprocal does not wait for y: off the critical path.
-                let inv = 1.0 / col[j].re();
+                let inv = 1.0 / col[0].re();
                 let mut yj = [T::default(); R];
                 for r in 0..R {
                     yj[r] = y[at(f + j) + r].scale(inv);
                     y[at(f + j) + r] = yj[r];
                 }
-                for i in j + 1..k {
-                    let v = col[i];
+                for (i, &v) in col.iter().enumerate().skip(1) {
                     for r in 0..R {
-                        y[at(f + i) + r] -= v * yj[r];
+                        y[at(f + j + i) + r] -= v * yj[r];
                     }
                 }
             }
-            if !below.is_empty() {
-                match w {
-                    4 => forward_below::<T, R, 4>(panel, m, k, j0, f, below, y, stride, off),
-                    3 => forward_below::<T, R, 3>(panel, m, k, j0, f, below, y, stride, off),
-                    2 => forward_below::<T, R, 2>(panel, m, k, j0, f, below, y, stride, off),
-                    _ => forward_below::<T, R, 1>(panel, m, k, j0, f, below, y, stride, off),
-                }
+            let block = &packed[p..p + nb * w];
+            p += nb * w;
+            match w {
+                4 => forward_below::<T, R, 4>(block, f + j0, below, y, stride, off),
+                3 => forward_below::<T, R, 3>(block, f + j0, below, y, stride, off),
+                2 => forward_below::<T, R, 2>(block, f + j0, below, y, stride, off),
+                _ => forward_below::<T, R, 1>(block, f + j0, below, y, stride, off),
             }
             j0 += w;
         }
     }
 }
 
-/// `Lᴴ w = z` over the given supernodes (decreasing).
+/// `Lᴴ w = z` over the given supernodes (decreasing), on packed values.
 #[inline(always)]
 fn backward_group<T: Scalar, const R: usize>(
     sn: &Supernodes,
@@ -616,33 +685,37 @@ fn backward_group<T: Scalar, const R: usize>(
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
-        let rows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
-        let m = rows.len();
-        let below = &rows[k..];
-        let panel = &values[sn.valptr[s]..sn.valptr[s] + m * k];
+        let below = &sn.rows[sn.rowptr[s] + k..sn.rowptr[s + 1]];
+        let nb = below.len();
+        let packed = &values[sn.packed[s]..sn.packed[s + 1]];
         let mut j1 = k;
         while j1 > 0 {
-            let w = j1.min(4);
-            let j0 = j1 - w;
-            if !below.is_empty() {
-                match w {
-                    4 => backward_below::<T, R, 4>(panel, m, k, j0, f, below, y, stride, off),
-                    3 => backward_below::<T, R, 3>(panel, m, k, j0, f, below, y, stride, off),
-                    2 => backward_below::<T, R, 2>(panel, m, k, j0, f, below, y, stride, off),
-                    _ => backward_below::<T, R, 1>(panel, m, k, j0, f, below, y, stride, off),
-                }
+            // Groups start at multiples of 4: the last one may be narrower.
+            let j0 = (j1 - 1) / 4 * 4;
+            let w = j1 - j0;
+            let group = group_offset(k, nb, j0);
+            let triangle = w * k - (2 * j0 + w - 1) * w / 2;
+            let block = &packed[group + triangle..group + triangle + nb * w];
+            match w {
+                4 => backward_below::<T, R, 4>(block, f + j0, below, y, stride, off),
+                3 => backward_below::<T, R, 3>(block, f + j0, below, y, stride, off),
+                2 => backward_below::<T, R, 2>(block, f + j0, below, y, stride, off),
+                _ => backward_below::<T, R, 1>(block, f + j0, below, y, stride, off),
             }
+            // Column j's triangle part starts after those of j0..j.
+            let mut p = group + triangle;
             for j in (j0..j1).rev() {
-                let col = &panel[j * m..j * m + k];
+                p -= k - j;
+                let col = &packed[p..p + k - j];
                 let mut acc = [T::default(); R];
                 acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
-                for i in j + 1..k {
-                    let v = col[i].conj();
+                for (i, &v) in col.iter().enumerate().skip(1) {
+                    let v = v.conj();
                     for r in 0..R {
-                        acc[r] -= v * y[at(f + i) + r];
+                        acc[r] -= v * y[at(f + j + i) + r];
                     }
                 }
-                let inv = 1.0 / col[j].re();
+                let inv = 1.0 / col[0].re();
                 for r in 0..R {
                     y[at(f + j) + r] = acc[r].scale(inv);
                 }
@@ -652,33 +725,27 @@ fn backward_group<T: Scalar, const R: usize>(
     }
 }
 
-/// `y[below] -= L[below, j..j + W] · y[f + j..f + j + W]` for one group of
-/// right-hand sides.
-#[allow(clippy::too_many_arguments)]
+/// `y[below] -= L[below, j..j + W] · y[j..j + W]` for one group of
+/// right-hand sides; `block` holds the rows below, `W` values per row.
 #[inline(always)]
 fn forward_below<T: Scalar, const R: usize, const W: usize>(
-    panel: &[T],
-    m: usize,
-    k: usize,
+    block: &[T],
     j: usize,
-    f: usize,
     below: &[u32],
     y: &mut [T],
     stride: usize,
     off: usize,
 ) {
-    let nb = below.len();
-    let cols: [&[T]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
     let x: [[T; R]; W] = std::array::from_fn(|q| {
-        let base = (f + j + q) * stride + off;
+        let base = (j + q) * stride + off;
         std::array::from_fn(|r| y[base + r])
     });
-    for (i, &row) in below.iter().enumerate() {
+    for (row_values, &row) in block.chunks_exact(W).zip(below) {
         let base = row as usize * stride + off;
         let yi = &mut y[base..base + R];
         let mut t = [T::default(); R];
         for q in 0..W {
-            let v = cols[q][i];
+            let v = row_values[q];
             for r in 0..R {
                 t[r] += v * x[q][r];
             }
@@ -689,51 +756,45 @@ fn forward_below<T: Scalar, const R: usize, const W: usize>(
     }
 }
 
-/// `y[f + j..f + j + W] -= L[below, j..j + W]ᵀ · y[below]` for one group of
-/// right-hand sides (two partial sums per column).
-#[allow(clippy::too_many_arguments)]
+/// `y[j..j + W] -= L[below, j..j + W]ᴴ · y[below]` for one group of
+/// right-hand sides (two partial sums per column); `block` as in
+/// [`forward_below`].
 #[inline(always)]
 fn backward_below<T: Scalar, const R: usize, const W: usize>(
-    panel: &[T],
-    m: usize,
-    k: usize,
+    block: &[T],
     j: usize,
-    f: usize,
     below: &[u32],
     y: &mut [T],
     stride: usize,
     off: usize,
 ) {
-    let nb = below.len();
-    let cols: [&[T]; W] = std::array::from_fn(|q| &panel[(j + q) * m + k..(j + q) * m + k + nb]);
     let mut acc = [[[T::default(); R]; W]; 2];
-    let pairs = nb / 2;
-    for p in 0..pairs {
-        for h in 0..2 {
-            let i = 2 * p + h;
-            let base = below[i] as usize * stride + off;
+    let mut rows = block.chunks_exact(W).zip(below);
+    while let (Some((v0, &r0)), Some((v1, &r1))) = (rows.next(), rows.next()) {
+        for (h, (values, row)) in [(v0, r0), (v1, r1)].into_iter().enumerate() {
+            let base = row as usize * stride + off;
             let yi = &y[base..base + R];
             for q in 0..W {
-                let v = cols[q][i].conj();
+                let v = values[q].conj();
                 for r in 0..R {
                     acc[h][q][r] += v * yi[r];
                 }
             }
         }
     }
-    if nb % 2 == 1 {
-        let i = nb - 1;
-        let base = below[i] as usize * stride + off;
+    if below.len() % 2 == 1 {
+        let values = &block[(below.len() - 1) * W..];
+        let base = below[below.len() - 1] as usize * stride + off;
         let yi = &y[base..base + R];
         for q in 0..W {
-            let v = cols[q][i].conj();
+            let v = values[q].conj();
             for r in 0..R {
                 acc[0][q][r] += v * yi[r];
             }
         }
     }
     for q in 0..W {
-        let base = (f + j + q) * stride + off;
+        let base = (j + q) * stride + off;
         for r in 0..R {
             y[base + r] -= acc[0][q][r] + acc[1][q][r];
         }
@@ -755,13 +816,19 @@ mod profile {
     }
 
     /// Solve-time profile on the 100k disk; run with
-    /// `ARAP_PROFILE=1 cargo test -p arap --release supernodal::profile -- --ignored --nocapture`.
+    /// `ARAP_PROFILE=1 cargo test -p arap --release supernodal::profile -- --ignored --nocapture`
+    /// (`ARAP_REAL=1`: the deformer's own matrices, `ARAP_STEP1=1`: step 1's
+    /// real form, `ARAP_RINGS=57`: the 10k disk).
     #[test]
     #[ignore = "profile, not a test"]
     fn solve_profile() {
         let rings = std::env::var("ARAP_RINGS").ok().and_then(|r| r.parse().ok()).unwrap_or(182);
         let mesh = crate::shapes::disk(1.0, rings).expect("disk");
-        let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
+        let (a1, a2) = if std::env::var("ARAP_REAL").is_ok() {
+            crate::Deformer::new(mesh.clone(), crate::DeformOptions::default()).expect("deformer").debug_matrices()
+        } else {
+            arap_like_matrices(&mesh, 1e-3, 1)
+        };
         let a2 = if std::env::var("ARAP_STEP1").is_ok() { a1 } else { a2 };
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
         let n = a2.ncols();
@@ -872,6 +939,33 @@ mod profile {
                 f.set_threads(1);
                 ts.sort();
                 eprintln!("{name}: 2-rhs solve on 2 threads: min {:?} median {:?}", ts[0], ts[ts.len() / 2]);
+            }
+            {
+                let evict: Vec<f64> = (0..25_000_000).map(|i| i as f64).collect();
+                let flush = || {
+                    let mut acc = 0.0;
+                    for v in evict.iter().step_by(8) {
+                        acc += v;
+                    }
+                    std::hint::black_box(acc);
+                };
+                let mut y: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
+                let (mut tf, mut tb) = (Vec::new(), Vec::new());
+                for _ in 0..15 {
+                    flush();
+                    let t = std::time::Instant::now();
+                    super::forward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, 0..sn.len());
+                    tf.push(t.elapsed());
+                    flush();
+                    let t = std::time::Instant::now();
+                    super::backward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, (0..sn.len()).rev());
+                    tb.push(t.elapsed());
+                    y.iter_mut().enumerate().for_each(|(i, v)| *v = (i % 13) as f64);
+                }
+                tf.sort();
+                tb.sort();
+                // After reading 200 MB elsewhere, as in a frame.
+                eprintln!("{name}: cold forward {:?}, cold backward {:?} (medians)", tf[7], tb[7]);
             }
             for nrhs in [1usize, 4] {
                 let b: Vec<f64> = (0..nrhs * n).map(|i| (i % 13) as f64).collect();
