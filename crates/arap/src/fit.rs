@@ -47,6 +47,8 @@ pub(crate) struct EdgeFit {
     pub rest_edge: DVec2,
     /// Size of `N_k`: 3 on the boundary, 4 inside.
     pub len: usize,
+    /// `α, β, γ` of the module docs (`a_n = α x_n + β`, `b_n = α y_n + γ`).
+    pub alpha_beta_gamma: [f64; 3],
 }
 
 impl EdgeFit {
@@ -55,14 +57,14 @@ impl EdgeFit {
         let neighbourhood = edge.neighbourhood();
         let origin = rest[neighbourhood[0] as usize];
         let local: Vec<DVec2> = neighbourhood.iter().map(|&v| rest[v as usize] - origin).collect();
-        let p = general_fit(&local);
+        let (p, alpha_beta_gamma) = general_fit(&local);
         let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
         for n in 0..local.len() {
             a[n] = p[0][2 * n];
             b[n] = p[0][2 * n + 1];
         }
         let [i, j] = edge.ends();
-        Self { a, b, rest_edge: rest[j as usize] - rest[i as usize], len: local.len() }
+        Self { a, b, rest_edge: rest[j as usize] - rest[i as usize], len: local.len(), alpha_beta_gamma }
     }
 
     /// `P_k` in full: row 0 gives `c`, row 1 gives `s`, from the interleaved
@@ -80,7 +82,7 @@ impl EdgeFit {
 
     /// `(c, s)` of the similarity that best fits the deformed neighbourhood;
     /// `deformed(n)` is the deformed position of neighbour `n` (`0..len`).
-    /// The reference form of [`EdgeFit::similarity4`], which frames use.
+    /// The reference form of [`FrameFit::similarity`], which frames use.
     #[cfg(test)]
     pub fn similarity(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
         let (mut c, mut s) = (0.0, 0.0);
@@ -94,8 +96,8 @@ impl EdgeFit {
 
     /// As [`EdgeFit::similarity`] over all four slots: a boundary edge's
     /// missing fourth neighbour has `a = b = 0`, so `deformed(3)` only has to
-    /// be finite. The fixed trip count lets the per-frame loop unroll.
-    #[inline]
+    /// be finite.
+    #[cfg(test)]
     pub fn similarity4(&self, deformed: impl Fn(usize) -> DVec2) -> (f64, f64) {
         let (mut c, mut s) = (0.0, 0.0);
         for n in 0..4 {
@@ -124,7 +126,8 @@ impl EdgeFit {
 /// least-squares formula, `(Gᵀ G)⁻¹ Gᵀ` with `Gᵀ G` in the closed form of the
 /// module docs, invertible because a valid triangle has three distinct,
 /// non-collinear corners.
-fn general_fit(local: &[DVec2]) -> [[f64; 8]; 2] {
+/// Also returns the first row's `α, β, γ` (see the module docs).
+fn general_fit(local: &[DVec2]) -> ([[f64; 8]; 2], [f64; 3]) {
     let (mut sum_sq, mut sum_x, mut sum_y) = (0.0, 0.0, 0.0);
     for q in local {
         sum_sq += q.length_squared();
@@ -152,7 +155,58 @@ fn general_fit(local: &[DVec2]) -> [[f64; 8]; 2] {
         p[0][2 * n + 1] = py[0];
         p[1][2 * n + 1] = py[1];
     }
-    p
+    (p, [inverse[(0, 0)], inverse[(0, 2)], inverse[(0, 3)]])
+}
+
+/// The per-frame form of an edge's fit: 32 bytes instead of `EdgeFit`'s 88,
+/// since a frame streams one per edge. With the neighbourhood's rest
+/// coordinates `(x_n, y_n)` relative to its first vertex (gathered from the
+/// rest positions, which stay in cache) and its deformed ones `(x'_n, y'_n)`,
+/// the module docs' sums regroup as
+///
+/// ```text
+/// c = α Σ (x_n x'_n + y_n y'_n) + β Σ x'_n + γ Σ y'_n
+/// s = α Σ (y_n x'_n - x_n y'_n) + γ Σ x'_n - β Σ y'_n
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FrameFit {
+    alpha: f64,
+    beta: f64,
+    gamma: f64,
+    /// 1 when the fourth neighbour exists, 0 on the boundary (it then
+    /// must not count: its slot holds some other vertex).
+    fourth: f64,
+}
+
+impl FrameFit {
+    pub fn new(fit: &EdgeFit) -> Self {
+        let [alpha, beta, gamma] = fit.alpha_beta_gamma;
+        Self { alpha, beta, gamma, fourth: if fit.len == 4 { 1.0 } else { 0.0 } }
+    }
+
+    /// `(c, s)` as [`EdgeFit::similarity`], and the rest edge, from the
+    /// rest and deformed positions of the four slots (`rest(0)` is the
+    /// edge's start, `rest(1)` its end; slot 3 only has to be finite on the boundary).
+    #[inline]
+    pub fn similarity(&self, rest: impl Fn(usize) -> DVec2, deformed: impl Fn(usize) -> DVec2) -> (f64, f64, DVec2) {
+        let origin = rest(0);
+        let (mut dot, mut cross, mut sum) = (0.0, 0.0, DVec2::ZERO);
+        let mut edge = DVec2::ZERO;
+        for n in 0..4 {
+            let weight = if n == 3 { self.fourth } else { 1.0 };
+            let r = rest(n) - origin;
+            let d = deformed(n) * weight;
+            if n == 1 {
+                edge = r;
+            }
+            dot += r.x * d.x + r.y * d.y;
+            cross += r.y * d.x - r.x * d.y;
+            sum += d;
+        }
+        let c = self.alpha * dot + self.beta * sum.x + self.gamma * sum.y;
+        let s = self.alpha * cross + self.gamma * sum.x - self.beta * sum.y;
+        (c, s, edge)
+    }
 }
 
 #[cfg(test)]
@@ -196,7 +250,7 @@ mod tests {
             &[DVec2::new(0.0, 0.0), DVec2::new(-40.0, 7.0), DVec2::new(-13.0, 31.0), DVec2::new(-5.0, -22.0)],
         ];
         for local in shapes {
-            let general = general_fit(local);
+            let (general, _) = general_fit(local);
             let neighbours = [0, 1, 2, if local.len() == 4 { 3 } else { crate::topology::NO_VERTEX }];
             let compact = EdgeFit::new(&Edge { neighbours }, local).p();
             let scale = general.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -206,6 +260,30 @@ mod tests {
                     assert!((g - c).abs() <= 1e-12 * scale, "row {row} col {col}: {g} vs {c}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_frame_form_gives_the_same_fit() {
+        let shapes: [&[DVec2]; 3] = [
+            &[DVec2::new(0.3, -0.2), DVec2::new(1.0, 0.1), DVec2::new(0.4, 0.8), DVec2::new(0.6, -0.7)],
+            &[DVec2::new(5.0, 5.0), DVec2::new(5.003, 5.001), DVec2::new(4.999, 5.002)],
+            &[DVec2::new(-2.0, 1.0), DVec2::new(-40.0, 7.0), DVec2::new(-13.0, 31.0), DVec2::new(-5.0, -22.0)],
+        ];
+        for rest in shapes {
+            let neighbours = [0, 1, 2, if rest.len() == 4 { 3 } else { crate::topology::NO_VERTEX }];
+            let fit = EdgeFit::new(&Edge { neighbours }, rest);
+            let frame = FrameFit::new(&fit);
+            // Some deformation that is not a similarity, far from the origin.
+            let deformed: Vec<DVec2> =
+                rest.iter().map(|v| DVec2::new(1.3 * v.x - 0.4 * v.y + 1e3, 0.2 * v.x + 0.9 * v.y - 7.0)).collect();
+            // The boundary's fourth slot holds a stand-in, as in the deformer.
+            let slot = |v: &[DVec2], n: usize| if n < v.len() { v[n] } else { v[0] + DVec2::new(9.0, -9.0) };
+            let want = fit.similarity(|n| deformed[n]);
+            let (c, s, edge) = frame.similarity(|n| slot(rest, n), |n| slot(&deformed, n));
+            let scale = want.0.abs().max(want.1.abs());
+            assert!((c - want.0).abs() <= 1e-9 * scale && (s - want.1).abs() <= 1e-9 * scale, "{c} {s} vs {want:?}");
+            assert_eq!(edge, fit.rest_edge);
         }
     }
 

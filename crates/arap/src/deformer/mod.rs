@@ -41,7 +41,7 @@ use glam::DVec2;
 use nalgebra::Complex;
 use nalgebra_sparse::CscMatrix;
 
-use crate::fit::EdgeFit;
+use crate::fit::{EdgeFit, FrameFit};
 use crate::handle::Weights;
 use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering};
 use crate::{Error, Handle, Mesh};
@@ -207,7 +207,11 @@ pub struct Deformer {
     /// Centre of the bounding box; everything inside is relative to it.
     origin: DVec2,
     rest: Vec<DVec2>,
+    /// Per edge: its fit (for the matrices) and the compact form a frame reads.
     fits: Vec<EdgeFit>,
+    frame_fits: Vec<FrameFit>,
+    /// Rest positions (centred) by unknown index, for the frame fits.
+    rest_unknowns: Vec<DVec2>,
     /// Per vertex: its index among the unknowns, or [`NOT_SOLVABLE`].
     solvable_index: Vec<u32>,
     solvable_vertices: Vec<u32>,
@@ -270,7 +274,7 @@ impl Deformer {
             .edges()
             .iter()
             // A boundary edge's missing fourth neighbour becomes unknown 0,
-            // which its fit weights by 0 (see `EdgeFit::similarity4`).
+            // which its frame fit weights by 0 (see `FrameFit`).
             .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
             .collect();
 
@@ -286,6 +290,9 @@ impl Deformer {
             local_edges = order.iter().map(|&e| local_edges[e]).collect();
             parts
         });
+
+        let frame_fits: Vec<FrameFit> = fits.iter().map(FrameFit::new).collect();
+        let rest_unknowns: Vec<DVec2> = solvable_vertices.iter().map(|&v| rest[v as usize]).collect();
 
         let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
@@ -320,6 +327,8 @@ impl Deformer {
             origin,
             rest,
             fits,
+            frame_fits,
+            rest_unknowns,
             solvable_index,
             solvable_vertices,
             local_edges,
@@ -676,9 +685,9 @@ impl Deformer {
         work.rhs2.clear();
         work.rhs2.resize(2 * n, 0.0);
         let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
-        let (fits, local) = (&self.fits, &self.local_edges);
+        let (fits, local, rest) = (&self.frame_fits, &self.local_edges, &self.rest_unknowns);
         match &self.edge_parts {
-            None => add_rotated_edges(fits, local, step1_result, rhs_x, rhs_y, 0),
+            None => add_rotated_edges(fits, local, rest, step1_result, rhs_x, rhs_y, 0),
             Some(parts) => {
                 // Each part's rows are its own: cut both halves at the bounds.
                 let mut chunks = Vec::with_capacity(parts.parts());
@@ -692,10 +701,11 @@ impl Deformer {
                 }
                 crate::threads::run_parts(chunks, |p, (x, y)| {
                     let edges = parts.part(p);
-                    add_rotated_edges(&fits[edges.clone()], &local[edges], step1_result, x, y, parts.bounds[p]);
+                    let first = parts.bounds[p];
+                    add_rotated_edges(&fits[edges.clone()], &local[edges], rest, step1_result, x, y, first);
                 });
                 let crossing = parts.crossing(fits.len());
-                add_rotated_edges(&fits[crossing.clone()], &local[crossing], step1_result, rhs_x, rhs_y, 0);
+                add_rotated_edges(&fits[crossing.clone()], &local[crossing], rest, step1_result, rhs_x, rhs_y, 0);
             }
         }
         match &mut system.method {
@@ -734,25 +744,28 @@ impl Deformer {
 
 /// Step 2's edge terms: rotates each rest edge by its normalised step-1
 /// fit and adds it to the right-hand side at its end `j`, subtracting it at
-/// its start `i`. `rhs_x` and `rhs_y` hold the rows from `first` on (every
-/// edge's ends must lie among them).
+/// its start `i`. `rest` holds the rest positions by unknown; `rhs_x` and
+/// `rhs_y` hold the rows from `first` on (every edge's ends must lie among them).
 fn add_rotated_edges(
-    fits: &[EdgeFit],
+    fits: &[FrameFit],
     local: &[[u32; 4]],
+    rest: &[DVec2],
     step1: &[f64],
     rhs_x: &mut [f64],
     rhs_y: &mut [f64],
     first: usize,
 ) {
     for (fit, local) in fits.iter().zip(local) {
-        let (c, s) = fit.similarity4(|k| {
-            let a = local[k] as usize;
-            DVec2::new(step1[2 * a], step1[2 * a + 1])
-        });
+        let (c, s, e) = fit.similarity(
+            |k| rest[local[k] as usize],
+            |k| {
+                let a = local[k] as usize;
+                DVec2::new(step1[2 * a], step1[2 * a + 1])
+            },
+        );
         let norm = (c * c + s * s).sqrt();
         // A collapsed neighbourhood has no rotation; keep the rest edge.
         let (c, s) = if norm > 0.0 { (c / norm, s / norm) } else { (1.0, 0.0) };
-        let e = fit.rest_edge;
         let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
         let (i, j) = (local[0] as usize - first, local[1] as usize - first);
         rhs_x[j] += rotated.x;
