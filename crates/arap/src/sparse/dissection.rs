@@ -17,10 +17,10 @@
 
 use nalgebra_sparse::CscMatrix;
 
-use super::ordering::{amd, block_adjacency, expand_blocks};
+use super::ordering::{amd_with_halo, block_adjacency, expand_blocks};
 
 /// Sub-problems this small are ordered by minimum degree.
-const LEAF: usize = 64;
+const LEAF: usize = 16;
 
 /// Nested-dissection ordering of the symmetric matrix whose lower triangle is
 /// stored in `a`, from the coordinates of its graph's vertices.
@@ -48,17 +48,32 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
     assert_eq!(coords.len(), nb, "nested_dissection needs one coordinate pair per {block} unknown(s)");
     let adj = block_adjacency(a, block);
     let coords: Vec<[f64; 2]> = coords.iter().map(|c| c.map(|x| if x.is_finite() { x } else { 0.0 })).collect();
-    let mut nd =
-        Dissection { leaf_size: LEAF, adj: &adj, coords: &coords, side: vec![OUT; nb], order: Vec::with_capacity(nb) };
+    let mut nd = Dissection {
+        leaf_size: LEAF,
+        adj: &adj,
+        coords: &coords,
+        side: vec![OUT; nb],
+        order: Vec::with_capacity(nb),
+        local: vec![NO_LOCAL; nb],
+    };
     nd.dissect((0..nb).collect());
     debug_assert_eq!(nd.order.len(), nb);
     expand_blocks(&nd.order, block, n)
 }
 
+/// Cut directions tried, in degrees: every 30°. On disk meshes of 100k
+/// vertices four directions (every 45°) give 1 % more step-2 fill and 5 %
+/// more step-1 fill; eight give 0.2 % less step-2 fill but 2 % more step-1
+/// fill, for a third more time.
+const DIRECTIONS: [f64; 6] = [0.0, 30.0, 60.0, 90.0, 120.0, 150.0];
+
 /// `side` value of a vertex outside the current sub-problem.
 const OUT: u8 = 0;
 const LEFT: u8 = 1;
 const RIGHT: u8 = 2;
+
+/// `local` value of a vertex outside the current leaf and its halo.
+const NO_LOCAL: usize = usize::MAX;
 
 struct Dissection<'a> {
     leaf_size: usize,
@@ -68,6 +83,8 @@ struct Dissection<'a> {
     side: Vec<u8>,
     /// Vertices in elimination order.
     order: Vec<usize>,
+    /// Local number of a vertex in the current leaf; `NO_LOCAL` between uses.
+    local: Vec<usize>,
 }
 
 impl Dissection<'_> {
@@ -79,7 +96,10 @@ impl Dissection<'_> {
         }
         let m = vertices.len();
         let mid = m / 2;
-        let directions: [[f64; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]];
+        let directions = DIRECTIONS.map(|degrees: f64| {
+            let (sin, cos) = degrees.to_radians().sin_cos();
+            [cos, sin]
+        });
         // (separator, split, direction) of the best cut so far.
         let mut best: Option<(Vec<usize>, Vec<usize>, [f64; 2])> = None;
         for dir in directions {
@@ -163,15 +183,39 @@ impl Dissection<'_> {
         separator
     }
 
-    /// Minimum degree order of the subgraph induced by `vertices`.
+    /// Minimum degree order of `vertices`, with their neighbours outside
+    /// as a halo (see [`amd_with_halo`]): those are all in the separators
+    /// around this part (it is cut off from everything else), ordered later.
     fn leaf(&mut self, vertices: &[usize]) {
-        // Local numbering through `side` would need more than a byte: use a
-        // sorted copy and binary search (leaves are small).
-        let mut sorted = vertices.to_vec();
-        sorted.sort_unstable();
-        let local: Vec<Vec<usize>> =
-            sorted.iter().map(|&v| self.adj[v].iter().filter_map(|u| sorted.binary_search(u).ok()).collect()).collect();
-        self.order.extend(amd(local).into_iter().map(|k| sorted[k]));
+        let interior = vertices.len();
+        let mut nodes = vertices.to_vec();
+        for (k, &v) in nodes.iter().enumerate() {
+            self.local[v] = k;
+        }
+        for k in 0..interior {
+            for &u in &self.adj[nodes[k]] {
+                if self.local[u] == NO_LOCAL {
+                    self.local[u] = nodes.len();
+                    nodes.push(u);
+                }
+            }
+        }
+        // Interior lists in full; halo lists hold their interior neighbours
+        // only (edges inside the halo change no interior degree).
+        let mut lists: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+        for k in 0..interior {
+            for &u in &self.adj[nodes[k]] {
+                let l = self.local[u];
+                lists[k].push(l);
+                if l >= interior {
+                    lists[l].push(k);
+                }
+            }
+        }
+        for &v in &nodes {
+            self.local[v] = NO_LOCAL;
+        }
+        self.order.extend(amd_with_halo(lists, interior).into_iter().map(|k| nodes[k]));
     }
 }
 
@@ -435,6 +479,56 @@ mod fill_report {
                 "disk {rings} rings, n = {}: step 2 AMD {amd2} ({t_amd2:?} with symbolic), ND {nd2} (ordering {t_nd2:?}); \
                  step 1 AMD {amd1}, block AMD {bamd1}, ND {nd1}",
                 mesh.vertex_count()
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod nd_probe {
+    use super::*;
+    use crate::sparse::{Ordering, SymbolicCholesky, real_pattern};
+    use crate::{DeformOptions, Deformer};
+
+    #[test]
+    #[ignore = "probe"]
+    fn nd_probe() {
+        let sizes: Vec<u32> = std::env::var("PROBE_RINGS")
+            .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
+            .unwrap_or_else(|_| vec![57, 182]);
+        let with_amd = std::env::var_os("PROBE_AMD").is_some();
+        for rings in sizes {
+            let mesh = crate::shapes::disk(1.0, rings).expect("disk");
+            let d = Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer");
+            let (_, a2) = d.debug_matrices();
+            let p1 = real_pattern(&d.debug_similarity_complex()).expect("p");
+            let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+            let (mut t1, mut t2) = (std::time::Duration::MAX, std::time::Duration::MAX);
+            let (mut perm1, mut perm2) = (vec![], vec![]);
+            for _ in 0..3 {
+                let t = std::time::Instant::now();
+                perm2 = nested_dissection(&a2, &coords, 1);
+                t2 = t2.min(t.elapsed());
+                let t = std::time::Instant::now();
+                perm1 = nested_dissection(&p1, &coords, 1);
+                t1 = t1.min(t.elapsed());
+            }
+            let t = std::time::Instant::now();
+            let _ = Ordering::Amd.permutation(&a2);
+            let ta = t.elapsed();
+            let nd2 = SymbolicCholesky::with_permutation(&a2, &perm2).expect("valid").nnz_l();
+            let nd1 = SymbolicCholesky::with_permutation(&p1, &perm1).expect("valid").nnz_l();
+            let (amd2, amd1) = if with_amd {
+                (
+                    SymbolicCholesky::new(&a2, Ordering::Amd).unwrap().nnz_l(),
+                    SymbolicCholesky::new(&p1, Ordering::Amd).unwrap().nnz_l(),
+                )
+            } else {
+                (0, 0)
+            };
+            eprintln!(
+                "PROBE rings {rings} n {}: step2 ND {nd2} ({t2:?}) AMD {amd2} ({ta:?}); step1 ND {nd1} ({t1:?}) AMD {amd1}",
+                a2.ncols()
             );
         }
     }

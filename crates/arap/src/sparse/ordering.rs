@@ -207,8 +207,13 @@ enum State {
 /// Working state of the approximate minimum degree algorithm.
 #[derive(Debug)]
 struct Amd {
-    /// Number of variables taking part (dense ones excluded).
+    /// Number of variables to eliminate (dense and halo ones excluded).
     n_active: usize,
+    /// Number of variables in the graph (dense ones excluded, halo included).
+    n_live: usize,
+    /// Variables `n_interior..` are the halo: never eliminated, see
+    /// [`amd_with_halo`].
+    n_interior: usize,
     state: Vec<State>,
     /// Weight of a supervariable (number of original variables in it); for
     /// an element, the number of variables eliminated by its pivot step.
@@ -245,9 +250,29 @@ struct Amd {
 
 /// Approximate minimum degree ordering of the graph given by symmetric
 /// adjacency lists (no self loops, no duplicates). Returns `perm[new] = old`.
-pub(crate) fn amd(mut adj: Vec<Vec<usize>>) -> Vec<usize> {
+pub(crate) fn amd(adj: Vec<Vec<usize>>) -> Vec<usize> {
     let n = adj.len();
-    if n == 0 {
+    amd_with_halo(adj, n)
+}
+
+/// Approximate minimum degree ordering of the nodes `0..n_interior` of the
+/// graph given by symmetric adjacency lists, where the nodes
+/// `n_interior..` (the *halo*) are eliminated after all of them (Pellegrini,
+/// Roman and Amestoy's "halo AMD" for the parts of a nested dissection).
+///
+/// A halo node is never a pivot, is never merged into an interior
+/// supervariable and is never mass eliminated, but it is a neighbour like
+/// any other: it counts in the degrees. That is the point. A part of a
+/// dissection touches the separators around it, which are eliminated later;
+/// ordered alone, its boundary vertices look cheap (few neighbours inside)
+/// and would be eliminated first, connecting the separator vertices they
+/// touch. With the halo their true degree is seen and the part is
+/// eliminated from the inside out. Returns the interior nodes,
+/// `perm[new] = old`.
+pub(crate) fn amd_with_halo(mut adj: Vec<Vec<usize>>, n_interior: usize) -> Vec<usize> {
+    let n = adj.len();
+    debug_assert!(n_interior <= n);
+    if n_interior == 0 {
         return Vec::new();
     }
     // Dense rows: SuiteSparse's rule of thumb, 10 √n but at least 16.
@@ -272,8 +297,11 @@ pub(crate) fn amd(mut adj: Vec<Vec<usize>>) -> Vec<usize> {
         }
     }
     let degree: Vec<usize> = adj.iter().map(Vec::len).collect();
+    let interior_dense = state[..n_interior].iter().filter(|&&s| s == State::Dense).count();
     let mut amd = Amd {
-        n_active: n - n_dense,
+        n_active: n_interior - interior_dense,
+        n_live: n - n_dense,
+        n_interior,
         state,
         nv: vec![1; n],
         adj,
@@ -297,7 +325,7 @@ pub(crate) fn amd(mut adj: Vec<Vec<usize>>) -> Vec<usize> {
     // does. On meshes numbered from the inside out (rings of a disk) this
     // starts at the boundary and gives about 30 % less fill than the
     // opposite tie-break.
-    for i in 0..n {
+    for i in 0..n_interior {
         if amd.state[i] == State::Variable {
             amd.insert(i);
         }
@@ -391,7 +419,9 @@ impl Amd {
         let mut degme = 0;
         for &i in lp.iter() {
             degme += self.nv[i];
-            self.remove(i);
+            if i < self.n_interior {
+                self.remove(i);
+            }
         }
 
         // --- 2. |Lₑ \ Lₚ| for every element e ≠ p adjacent to Lₚ:
@@ -453,7 +483,7 @@ impl Amd {
                 }
                 live
             });
-            if ei.is_empty() && ai.is_empty() {
+            if ei.is_empty() && ai.is_empty() && i < self.n_interior {
                 // Only adjacent to p: eliminate i together with p.
                 self.state[i] = State::Merged;
                 self.representative[i] = p;
@@ -491,6 +521,7 @@ impl Amd {
                 let mut marked = None;
                 for &(_, j) in &keys[s + 1..end] {
                     if self.state[j] != State::Variable
+                        || (i < self.n_interior) != (j < self.n_interior)
                         || self.adj[i].len() != self.adj[j].len()
                         || self.elems[i].len() != self.elems[j].len()
                     {
@@ -524,12 +555,14 @@ impl Amd {
 
         // --- 5. Final approximate degrees; put the variables back into the
         // degree lists and store the element.
-        let remaining = self.n_active - self.nel;
+        let remaining = self.n_live - self.nel;
         for &i in lp.iter() {
             let nvi = self.nv[i];
             let d = (self.degree[i] + degme - nvi).min(remaining - nvi);
             self.degree[i] = d;
-            self.insert(i);
+            if i < self.n_interior {
+                self.insert(i);
+            }
         }
         a_p.clear();
         a_p.extend_from_slice(lp);
@@ -589,8 +622,8 @@ impl Amd {
             perm.push(p);
             perm.extend_from_slice(&members[count[p]..count[p + 1]]);
         }
-        perm.extend((0..n).filter(|&i| self.state[i] == State::Dense));
-        debug_assert_eq!(perm.len(), n);
+        perm.extend((0..self.n_interior).filter(|&i| self.state[i] == State::Dense));
+        debug_assert_eq!(perm.len(), self.n_interior);
         perm
     }
 }
