@@ -43,7 +43,7 @@ use nalgebra_sparse::CscMatrix;
 
 use crate::fit::EdgeFit;
 use crate::handle::Weights;
-use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering};
+use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering, SymbolicCholesky};
 use crate::{Error, Handle, Mesh};
 
 mod assembly;
@@ -74,7 +74,11 @@ pub struct DeformOptions {
     /// exactly (the error shrinks like `1/w²`) at some cost in conditioning.
     pub handle_weight: f64,
     /// Fill-reducing ordering of the sparse factorisations. Default:
-    /// [`Ordering::Amd`]; [`Ordering::Natural`] is only for testing.
+    /// [`Ordering::Amd`], which the deformer takes as "the best ordering it
+    /// has": a geometric nested dissection of the rest positions
+    /// ([`nested_dissection`](crate::sparse::nested_dissection)) for both
+    /// steps, as it gives less fill on mesh matrices. Any other value is used
+    /// as given for both steps; [`Ordering::Natural`] is only for testing.
     pub ordering: Ordering,
     /// Up to this many (distinct) handles, pin changes are low-rank updates
     /// of the per-mesh factorisations: one substitution per new handle, and
@@ -266,7 +270,7 @@ impl Deformer {
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = solvable_vertices.iter().map(|&v| rest[v as usize].to_array()).collect();
         let base1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords)?;
-        let base2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), options.ordering)?;
+        let base2 = factor_step2(&scale_matrix(n, edges(), &terms), options.ordering, &coords)?;
         let mut work = Workspace::default();
         let anchors = anchor_terms
             .into_iter()
@@ -527,7 +531,7 @@ impl Deformer {
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         let coords: Vec<[f64; 2]> = self.solvable_vertices.iter().map(|&v| self.rest[v as usize].to_array()).collect();
         let step1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), self.options.ordering, &coords)?;
-        let step2 = CholeskyFactor::factor(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
+        let step2 = factor_step2(&scale_matrix(n, edges(), &terms), self.options.ordering, &coords)?;
         Ok(Method::Direct { step1, step2 })
     }
 
@@ -690,7 +694,7 @@ impl Deformer {
 /// Factors a step-1 matrix (complex Hermitian, see `sparse/hermitian.rs`).
 /// Its stencil is wide (every edge couples its four neighbourhood
 /// vertices), where a geometric nested dissection of the vertices gives far
-/// less fill than minimum degree (0.74 of AMD's at 100k vertices, see
+/// less fill than minimum degree (0.69 of AMD's at 100k vertices, see
 /// `benches/solver.rs`). Other orderings are used as asked.
 fn factor_step1(
     a: &CscMatrix<Complex<f64>>,
@@ -703,6 +707,19 @@ fn factor_step1(
         other => other.permutation(&pattern),
     };
     Ok(HermitianFactor::with_permutation(a, &permutation)?)
+}
+
+/// Factors a step-2 matrix (the mesh Laplacian plus point terms). For
+/// [`Ordering::Amd`] it uses the geometric nested dissection of the
+/// vertices, which gives a little less fill than minimum degree on it
+/// (0.99 of AMD's at 10k and 100k vertices, see `benches/solver.rs`), and
+/// so less work per solve. Other orderings are used as asked.
+fn factor_step2(a: &CscMatrix<f64>, ordering: Ordering, coords: &[[f64; 2]]) -> Result<CholeskyFactor, Error> {
+    let symbolic = match ordering {
+        Ordering::Amd => SymbolicCholesky::with_permutation(a, &crate::sparse::nested_dissection(a, coords, 1))?,
+        other => SymbolicCholesky::new(a, other)?,
+    };
+    Ok(CholeskyFactor::new(symbolic, a)?)
 }
 
 /// One base solve per step for a point term.

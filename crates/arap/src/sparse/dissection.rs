@@ -9,17 +9,31 @@
 //! recursively. That gives `O(n log n)` entries in `L` on planar meshes.
 //!
 //! Here a sub-problem is split at the median of the vertices' projections on
-//! one of four directions (x, y and the two diagonals); the direction whose
-//! cut needs the smallest separator wins. The separator is the smaller of
-//! the two one-sided boundaries of the cut (every cut edge has an end in
-//! it). Sub-problems of at most [`LEAF`] vertices are ordered by approximate
-//! minimum degree on their induced subgraph.
+//! one of [`DIRECTIONS`] (every 30°); the direction whose cut needs the
+//! smallest separator wins. The separator is a minimum vertex cover of the
+//! edges across the cut (every cut edge has an end in it; König's theorem
+//! gives the smallest such set from a maximum bipartite matching). Only
+//! vertices within one edge length of the cut (in projection) can have such
+//! an edge, so only those are examined.
+//!
+//! Sub-problems of at most [`LEAF`] vertices are ordered by approximate
+//! minimum degree *with a halo* ([`amd_with_halo`]): the separators around
+//! the part count in the degrees, though they are ordered later. Ordered on
+//! its own, a part would start with its boundary vertices (few neighbours
+//! inside) and every one of them would join the separators it touches into
+//! a clique early; with the halo the part is eliminated from the inside out,
+//! and so small leaves pay off. On the step-2 matrix of a disk of 100k
+//! vertices the halo takes the fill from 4.38M to 4.24M entries (leaves of
+//! 64), leaves of 16 to 4.22M and six directions instead of four to 4.17M,
+//! where AMD gives 4.23M (see `fill_report` below).
 
 use nalgebra_sparse::CscMatrix;
 
 use super::ordering::{amd_with_halo, block_adjacency, expand_blocks};
 
-/// Sub-problems this small are ordered by minimum degree.
+/// Sub-problems this small are ordered by minimum degree (with a halo).
+/// On the step-2 matrix of a 100k disk (four directions), 32 gave 0.1 %
+/// more fill, 64 0.4 %, 128 1.2 %.
 const LEAF: usize = 16;
 
 /// Nested-dissection ordering of the symmetric matrix whose lower triangle is
@@ -55,6 +69,14 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
         side: vec![OUT; nb],
         order: Vec::with_capacity(nb),
         local: vec![NO_LOCAL; nb],
+        edge_reach: adj
+            .iter()
+            .enumerate()
+            .map(|(v, list)| {
+                let longest = list.iter().map(|&u| distance(coords[u], coords[v])).fold(0.0, f64::max);
+                longest * (1.0 + 1e-9)
+            })
+            .collect(),
     };
     nd.dissect((0..nb).collect());
     debug_assert_eq!(nd.order.len(), nb);
@@ -67,10 +89,14 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
 /// fill, for a third more time.
 const DIRECTIONS: [f64; 6] = [0.0, 30.0, 60.0, 90.0, 120.0, 150.0];
 
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
 /// `side` value of a vertex outside the current sub-problem.
 const OUT: u8 = 0;
-const LEFT: u8 = 1;
-const RIGHT: u8 = 2;
+/// `side` value of a vertex of the sub-problem being cut.
+const INSIDE: u8 = 1;
 
 /// `local` value of a vertex outside the current leaf and its halo.
 const NO_LOCAL: usize = usize::MAX;
@@ -79,56 +105,74 @@ struct Dissection<'a> {
     leaf_size: usize,
     adj: &'a [Vec<usize>],
     coords: &'a [[f64; 2]],
-    /// Which half of the current cut a vertex is in; `OUT` between uses.
+    /// `INSIDE` for the vertices of the sub-problem being cut, else `OUT`.
     side: Vec<u8>,
     /// Vertices in elimination order.
     order: Vec<usize>,
     /// Local number of a vertex in the current leaf; `NO_LOCAL` between uses.
     local: Vec<usize>,
+    /// Length of the longest edge at each vertex (a hair more, for the
+    /// rounding of projections).
+    edge_reach: Vec<f64>,
 }
 
 impl Dissection<'_> {
     /// Append an elimination order of `vertices` (which are consumed).
-    fn dissect(&mut self, mut vertices: Vec<usize>) {
+    fn dissect(&mut self, vertices: Vec<usize>) {
         if vertices.len() <= self.leaf_size {
             self.leaf(&vertices);
             return;
         }
         let m = vertices.len();
         let mid = m / 2;
+        // Only vertices this close to the cut (in projection) can have a
+        // neighbour across it: the longest edge at a vertex of the part.
+        let mut reach: f64 = 0.0;
+        for &v in &vertices {
+            self.side[v] = INSIDE;
+            reach = reach.max(self.edge_reach[v]);
+        }
         let directions = DIRECTIONS.map(|degrees: f64| {
             let (sin, cos) = degrees.to_radians().sin_cos();
             [cos, sin]
         });
-        // (separator, split, direction) of the best cut so far.
-        let mut best: Option<(Vec<usize>, Vec<usize>, [f64; 2])> = None;
+        // (separator, direction, pivot) of the best cut so far: the left
+        // half is every vertex that sorts before the pivot.
+        let mut best: Option<(Vec<usize>, [f64; 2], usize)> = None;
+        let mut near = Vec::new();
+        let mut keys: Vec<(f64, usize)> = Vec::with_capacity(m);
         for dir in directions {
-            let proj = |v: usize| self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1];
-            vertices.select_nth_unstable_by(mid, |&u, &v| proj(u).total_cmp(&proj(v)).then(u.cmp(&v)));
-            let separator = self.separator(&vertices, mid);
+            keys.clear();
+            keys.extend(vertices.iter().map(|&v| (self.along(v, dir), v)));
+            keys.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let (at, pivot) = keys[mid];
+            near.clear();
+            near.extend(keys.iter().filter(|k| (k.0 - at).abs() <= reach).map(|k| k.1));
+            let separator = self.separator(&near, dir, pivot);
             if best.as_ref().is_none_or(|b| separator.len() < b.0.len()) {
-                best = Some((separator, vertices.clone(), dir));
+                best = Some((separator, dir, pivot));
             }
         }
-        let Some((separator, vertices, dir)) = best else { return };
+        let Some((separator, dir, pivot)) = best else { return };
         if separator.len() * 2 >= m {
             // Not a useful cut (a dense or oddly shaped graph).
+            for &v in &vertices {
+                self.side[v] = OUT;
+            }
             self.leaf(&vertices);
             return;
         }
         // Mark the separator so that it is in neither half.
         for &v in &separator {
-            self.side[v] = RIGHT + 1;
+            self.side[v] = OUT;
         }
         let (mut left, mut right) = (Vec::with_capacity(mid), Vec::with_capacity(m - mid));
-        for (k, &v) in vertices.iter().enumerate() {
-            if self.side[v] == RIGHT + 1 {
+        for &v in &vertices {
+            if self.side[v] == OUT {
                 continue;
             }
-            if k < mid { left.push(v) } else { right.push(v) }
-        }
-        for &v in &separator {
             self.side[v] = OUT;
+            if self.before(v, pivot, dir) { left.push(v) } else { right.push(v) }
         }
         drop(vertices);
         self.dissect(left);
@@ -144,23 +188,26 @@ impl Dissection<'_> {
         self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1]
     }
 
-    /// A small vertex separator for the cut `vertices[..mid]` /
-    /// `vertices[mid..]`: a minimum vertex cover of the cut edges (König's
-    /// theorem on a maximum matching of the bipartite cut graph). `side` is
-    /// `OUT` again on return.
-    fn separator(&mut self, vertices: &[usize], mid: usize) -> Vec<usize> {
-        for (k, &v) in vertices.iter().enumerate() {
-            self.side[v] = if k < mid { LEFT } else { RIGHT };
-        }
+    /// Whether `v` sorts before `pivot` along `dir` (ties by index): the
+    /// order of the median selection, so "before" is the left half.
+    fn before(&self, v: usize, pivot: usize, dir: [f64; 2]) -> bool {
+        self.along(v, dir).total_cmp(&self.along(pivot, dir)).then(v.cmp(&pivot)).is_lt()
+    }
+
+    /// A small vertex separator for the cut at `pivot` along `dir` of the
+    /// part marked `INSIDE` in `side`: a minimum vertex cover of the cut
+    /// edges (König's theorem on a maximum matching of the bipartite cut
+    /// graph). `near` holds every vertex of the part that may have an edge
+    /// across the cut.
+    fn separator(&self, near: &[usize], dir: [f64; 2], pivot: usize) -> Vec<usize> {
         // Boundary vertices of each side, numbered locally; cut edges from
         // the left boundary to local right indices.
         let mut left = Vec::new();
         let mut right = Vec::new();
-        for &v in vertices {
-            let s = self.side[v];
-            let other = if s == LEFT { RIGHT } else { LEFT };
-            if self.adj[v].iter().any(|&u| self.side[u] == other) {
-                if s == LEFT { left.push(v) } else { right.push(v) }
+        for &v in near {
+            let is_left = self.before(v, pivot, dir);
+            if self.adj[v].iter().any(|&u| self.side[u] != OUT && self.before(u, pivot, dir) != is_left) {
+                if is_left { left.push(v) } else { right.push(v) }
             }
         }
         right.sort_unstable();
@@ -169,14 +216,11 @@ impl Dissection<'_> {
             .map(|&v| {
                 self.adj[v]
                     .iter()
-                    .filter(|&&u| self.side[u] == RIGHT)
+                    .filter(|&&u| self.side[u] != OUT && !self.before(u, pivot, dir))
                     .filter_map(|u| right.binary_search(u).ok())
                     .collect()
             })
             .collect();
-        for &v in vertices {
-            self.side[v] = OUT;
-        }
         let cover = min_vertex_cover(&cut, right.len());
         let mut separator: Vec<usize> = cover.0.iter().map(|&l| left[l]).collect();
         separator.extend(cover.1.iter().map(|&r| right[r]));
