@@ -62,22 +62,7 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
     assert_eq!(coords.len(), nb, "nested_dissection needs one coordinate pair per {block} unknown(s)");
     let adj = block_adjacency(a, block);
     let coords: Vec<[f64; 2]> = coords.iter().map(|c| c.map(|x| if x.is_finite() { x } else { 0.0 })).collect();
-    let mut nd = Dissection {
-        leaf_size: LEAF,
-        adj: &adj,
-        coords: &coords,
-        side: vec![OUT; nb],
-        order: Vec::with_capacity(nb),
-        local: vec![NO_LOCAL; nb],
-        edge_reach: adj
-            .iter()
-            .enumerate()
-            .map(|(v, list)| {
-                let longest = list.iter().map(|&u| distance(coords[u], coords[v])).fold(0.0, f64::max);
-                longest * (1.0 + 1e-9)
-            })
-            .collect(),
-    };
+    let mut nd = Dissection::new(&adj, &coords);
     nd.dissect((0..nb).collect());
     debug_assert_eq!(nd.order.len(), nb);
     expand_blocks(&nd.order, block, n)
@@ -116,7 +101,27 @@ struct Dissection<'a> {
     edge_reach: Vec<f64>,
 }
 
-impl Dissection<'_> {
+impl<'a> Dissection<'a> {
+    fn new(adj: &'a [Vec<usize>], coords: &'a [[f64; 2]]) -> Self {
+        let nb = adj.len();
+        Dissection {
+            leaf_size: LEAF,
+            adj,
+            coords,
+            side: vec![OUT; nb],
+            order: Vec::with_capacity(nb),
+            local: vec![NO_LOCAL; nb],
+            edge_reach: adj
+                .iter()
+                .enumerate()
+                .map(|(v, list)| {
+                    let longest = list.iter().map(|&u| distance(coords[u], coords[v])).fold(0.0, f64::max);
+                    longest * (1.0 + 1e-9)
+                })
+                .collect(),
+        }
+    }
+
     /// Append an elimination order of `vertices` (which are consumed).
     fn dissect(&mut self, vertices: Vec<usize>) {
         if vertices.len() <= self.leaf_size {
@@ -125,13 +130,7 @@ impl Dissection<'_> {
         }
         let m = vertices.len();
         let mid = m / 2;
-        // Only vertices this close to the cut (in projection) can have a
-        // neighbour across it: the longest edge at a vertex of the part.
-        let mut reach: f64 = 0.0;
-        for &v in &vertices {
-            self.side[v] = INSIDE;
-            reach = reach.max(self.edge_reach[v]);
-        }
+        let reach = self.mark_inside(&vertices);
         let directions = DIRECTIONS.map(|degrees: f64| {
             let (sin, cos) = degrees.to_radians().sin_cos();
             [cos, sin]
@@ -142,13 +141,7 @@ impl Dissection<'_> {
         let mut near = Vec::new();
         let mut keys: Vec<(f64, usize)> = Vec::with_capacity(m);
         for dir in directions {
-            keys.clear();
-            keys.extend(vertices.iter().map(|&v| (self.along(v, dir), v)));
-            keys.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let (at, pivot) = keys[mid];
-            near.clear();
-            near.extend(keys.iter().filter(|k| (k.0 - at).abs() <= reach).map(|k| k.1));
-            let separator = self.separator(&near, dir, pivot);
+            let (separator, pivot) = self.median_cut(&vertices, dir, mid, reach, &mut keys, &mut near);
             if best.as_ref().is_none_or(|b| separator.len() < b.0.len()) {
                 best = Some((separator, dir, pivot));
             }
@@ -182,6 +175,41 @@ impl Dissection<'_> {
         let along = [-dir[1], dir[0]];
         separator.sort_unstable_by(|&u, &v| self.along(u, along).total_cmp(&self.along(v, along)).then(u.cmp(&v)));
         self.order.extend_from_slice(&separator);
+    }
+
+    /// Marks `vertices` `INSIDE` and returns how far from a cut (in
+    /// projection) a vertex with a neighbour across it can be: the longest
+    /// edge at a vertex of the part.
+    fn mark_inside(&mut self, vertices: &[usize]) -> f64 {
+        let mut reach: f64 = 0.0;
+        for &v in vertices {
+            self.side[v] = INSIDE;
+            reach = reach.max(self.edge_reach[v]);
+        }
+        reach
+    }
+
+    /// The cut of the part `vertices` (marked `INSIDE`) after its `mid`
+    /// smallest projections on `dir`: its separator and the pivot (the
+    /// vertices sorting before it are the left half). `keys` and `near` are
+    /// buffers.
+    fn median_cut(
+        &self,
+        vertices: &[usize],
+        dir: [f64; 2],
+        mid: usize,
+        reach: f64,
+        keys: &mut Vec<(f64, usize)>,
+        near: &mut Vec<usize>,
+    ) -> (Vec<usize>, usize) {
+        keys.clear();
+        keys.extend(vertices.iter().map(|&v| (self.along(v, dir), v)));
+        keys.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (at, pivot) = keys[mid];
+        near.clear();
+        // (NaN from overflowing projections: examine the vertex.)
+        near.extend(keys.iter().filter(|k| (k.0 - at).abs() <= reach || (k.0 - at).is_nan()).map(|k| k.1));
+        (self.separator(near, dir, pivot), pivot)
     }
 
     fn along(&self, v: usize, dir: [f64; 2]) -> f64 {
@@ -336,8 +364,9 @@ fn min_vertex_cover(cut: &[Vec<usize>], n_right: usize) -> (Vec<usize>, Vec<usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, grid_laplacian, mesh_2x2_blocks, symmetric};
+    use crate::sparse::test_util::{SplitMix, arap_like_matrices, grid_laplacian, mesh_2x2_blocks, symmetric};
     use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
+    use glam::DVec2;
 
     fn is_permutation(perm: &[usize], n: usize) -> bool {
         let mut seen = vec![false; n];
@@ -391,7 +420,7 @@ mod tests {
     #[test]
     fn nested_dissection_beats_amd_on_the_step_1_pattern_of_a_disk() {
         let mesh = crate::shapes::disk(1.0, 30).expect("disk");
-        let (a1, _) = crate::sparse::test_util::arap_like_matrices(&mesh, 1e-3, 3);
+        let (a1, _) = arap_like_matrices(&mesh, 1e-3, 3);
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
         let perm = nested_dissection(&a1, &coords, 2);
         let s = SymbolicCholesky::with_permutation(&a1, &perm).expect("valid");
@@ -462,6 +491,117 @@ mod tests {
         }
     }
 
+    /// Several components, two of them with holes (annuli), in one mesh.
+    fn islands() -> crate::Mesh {
+        use crate::shapes::{annulus, bar, disk};
+        let parts = [
+            (annulus(0.3, 1.0, 6, 48).expect("annulus"), DVec2::new(0.0, 0.0)),
+            (disk(0.8, 12).expect("disk"), DVec2::new(2.5, 0.3)),
+            (bar(3.0, 0.5, 40, 6).expect("bar"), DVec2::new(-0.5, 1.6)),
+            (annulus(0.5, 0.7, 3, 30).expect("annulus"), DVec2::new(2.5, 0.3)),
+        ];
+        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+        for (mesh, offset) in parts {
+            let base = u32::try_from(positions.len()).expect("small");
+            positions.extend(mesh.positions().iter().map(|&p| p + offset));
+            triangles.extend(mesh.triangles().iter().map(|t| t.map(|v| v + base)));
+        }
+        crate::Mesh::new(positions, triangles).expect("mesh")
+    }
+
+    fn mesh_coords(mesh: &crate::Mesh) -> Vec<[f64; 2]> {
+        mesh.positions().iter().map(|p| [p.x, p.y]).collect()
+    }
+
+    #[test]
+    fn median_cuts_separate_the_halves_with_a_minimum_cover() {
+        let meshes = [crate::shapes::disk(1.0, 20).expect("disk"), islands()];
+        for mesh in &meshes {
+            let (_, a2) = arap_like_matrices(mesh, 1e-3, 1);
+            let adj = block_adjacency(&a2, 1);
+            let coords = mesh_coords(mesh);
+            let mut nd = Dissection::new(&adj, &coords);
+            // The whole mesh, and a part of it with a straight border.
+            let all: Vec<usize> = (0..adj.len()).collect();
+            let half: Vec<usize> = all.iter().copied().filter(|&v| coords[v][0] < 0.6).collect();
+            for part in [all, half] {
+                let m = part.len();
+                for degrees in [0.0, 30.0, 45.0, 90.0, 137.0, 150.0] {
+                    let (sin, cos) = f64::to_radians(degrees).sin_cos();
+                    let dir = [cos, sin];
+                    for mid in [m / 3, m / 2] {
+                        let reach = nd.mark_inside(&part);
+                        let (mut keys, mut near) = (Vec::new(), Vec::new());
+                        let (separator, pivot) = nd.median_cut(&part, dir, mid, reach, &mut keys, &mut near);
+                        // The same cut with every vertex of the part examined.
+                        let full = nd.separator(&part, dir, pivot);
+                        let mut in_separator = vec![false; adj.len()];
+                        for &v in &separator {
+                            in_separator[v] = true;
+                        }
+                        let left = part.iter().filter(|&&v| !in_separator[v] && nd.before(v, pivot, dir)).count();
+                        for &v in &part {
+                            nd.side[v] = OUT;
+                        }
+                        assert_eq!(separator.len(), full.len(), "{degrees}°, mid {mid} of {m}");
+                        assert_eq!(left + separator.iter().filter(|&&v| nd.before(v, pivot, dir)).count(), mid);
+                        let mut member = vec![false; adj.len()];
+                        for &v in &part {
+                            member[v] = true;
+                        }
+                        for &v in &part {
+                            for &u in &adj[v] {
+                                if member[u] && !in_separator[u] && !in_separator[v] {
+                                    assert_eq!(
+                                        nd.before(u, pivot, dir),
+                                        nd.before(v, pivot, dir),
+                                        "{degrees}°, mid {mid}: edge {u}-{v} crosses the separator"
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nested_dissection_orders_meshes_with_holes_and_components() {
+        let mesh = islands();
+        let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 2);
+        let coords = mesh_coords(&mesh);
+        for (a, block) in [(&a2, 1), (&a1, 2)] {
+            let perm = nested_dissection(a, &coords, block);
+            assert!(is_permutation(&perm, a.ncols()), "block {block}");
+            let s = SymbolicCholesky::with_permutation(a, &perm).expect("valid");
+            let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
+            assert!(s.nnz_l() < amd * 11 / 10, "block {block}: ND {} vs AMD {amd}", s.nnz_l());
+            let f = CholeskyFactor::new(s, a).expect("SPD");
+            let b: Vec<f64> = (0..a.ncols()).map(|i| (i % 5) as f64 - 2.0).collect();
+            let x = f.solve(&b, 1);
+            let res = crate::sparse::test_util::relative_residual(a, &x, &b);
+            assert!(res < 1e-12, "{res:e}");
+        }
+    }
+
+    #[test]
+    fn nested_dissection_beats_amd_on_the_deformer_matrices_of_a_10k_disk() {
+        use crate::{DeformOptions, Deformer};
+        let mesh = crate::shapes::disk(1.0, 57).expect("disk");
+        let coords = mesh_coords(&mesh);
+        let deformer = Deformer::new(mesh, DeformOptions::default()).expect("deformer");
+        let (_, a2) = deformer.debug_matrices();
+        let p1 = crate::sparse::real_pattern(&deformer.debug_similarity_complex()).expect("pattern");
+        for (name, a) in [("step 2", &a2), ("step 1", &p1)] {
+            let perm = nested_dissection(a, &coords, 1);
+            let nd = SymbolicCholesky::with_permutation(a, &perm).expect("valid").nnz_l();
+            let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
+            eprintln!("10k disk, {name}: nnz(L) ND {nd}, AMD {amd}");
+            assert!(nd < amd, "{name}: ND {nd} vs AMD {amd}");
+        }
+    }
+
     #[test]
     fn invalid_permutations_are_rejected() {
         let a = grid_laplacian(3, 3, 1.0);
@@ -478,7 +618,8 @@ mod tests {
 mod fill_report {
     use super::*;
     use crate::sparse::test_util::arap_like_matrices;
-    use crate::sparse::{Ordering, SymbolicCholesky};
+    use crate::sparse::{Ordering, SymbolicCholesky, real_pattern};
+    use crate::{DeformOptions, Deformer};
 
     fn faer_amd_nnz(a: &CscMatrix<f64>) -> usize {
         use faer::sparse::linalg::SupernodalThreshold;
@@ -526,21 +667,19 @@ mod fill_report {
             );
         }
     }
-}
 
-#[cfg(test)]
-mod nd_probe {
-    use super::*;
-    use crate::sparse::{Ordering, SymbolicCholesky, real_pattern};
-    use crate::{DeformOptions, Deformer};
-
+    /// nnz(L) and ordering times of nested dissection on the matrices the
+    /// deformer factors (step 2, and step 1's complex pattern), best of 3;
+    /// `ARAP_RINGS=57,182,408` sets the disks, `ARAP_AMD=1` adds AMD's
+    /// nnz(L). Run with `cargo test -p arap --release fill_report -- --ignored
+    /// --nocapture`.
     #[test]
-    #[ignore = "probe"]
-    fn nd_probe() {
-        let sizes: Vec<u32> = std::env::var("PROBE_RINGS")
+    #[ignore = "fill report, not a test"]
+    fn deformer_matrices_on_disks() {
+        let sizes: Vec<u32> = std::env::var("ARAP_RINGS")
             .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
             .unwrap_or_else(|_| vec![57, 182]);
-        let with_amd = std::env::var_os("PROBE_AMD").is_some();
+        let with_amd = std::env::var_os("ARAP_AMD").is_some();
         for rings in sizes {
             let mesh = crate::shapes::disk(1.0, rings).expect("disk");
             let d = Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer");
@@ -571,7 +710,7 @@ mod nd_probe {
                 (0, 0)
             };
             eprintln!(
-                "PROBE rings {rings} n {}: step2 ND {nd2} ({t2:?}) AMD {amd2} ({ta:?}); step1 ND {nd1} ({t1:?}) AMD {amd1}",
+                "disk {rings} rings {rings} n {}: step2 ND {nd2} ({t2:?}) AMD {amd2} ({ta:?}); step1 ND {nd1} ({t1:?}) AMD {amd1}",
                 a2.ncols()
             );
         }

@@ -707,6 +707,60 @@ mod tests {
         assert!(is_permutation(&perm, 7));
     }
 
+    #[test]
+    fn halo_amd_orders_the_interior_only() {
+        let mut rng = SplitMix(17);
+        for _ in 0..200 {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let n = (rng.unit() * 60.0) as usize;
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let interior = (rng.unit() * (n + 1) as f64) as usize;
+            let density = rng.unit() * 0.3;
+            let mut adj = vec![Vec::new(); n];
+            for i in 0..n {
+                for j in i + 1..n {
+                    if rng.unit() < density {
+                        adj[i].push(j);
+                        adj[j].push(i);
+                    }
+                }
+            }
+            let perm = amd_with_halo(adj, interior);
+            assert!(is_permutation(&perm, interior), "n = {n}, interior = {interior}: {perm:?}");
+        }
+    }
+
+    #[test]
+    fn a_halo_keeps_the_border_of_a_part_from_going_first() {
+        // A 12 x 12 grid patch inside a 16 x 16 grid: the outer ring of
+        // width 2 is the halo, ordered last. Ordering the patch alone starts
+        // at its border (fewest neighbours inside) and joins the halo up.
+        let (k, w) = (16, 2);
+        let a = grid_laplacian(k, k, 1.0);
+        let adj = lower_adjacency(&a);
+        let inside = |v: usize| (w..k - w).contains(&(v % k)) && (w..k - w).contains(&(v / k));
+        let interior: Vec<usize> = (0..k * k).filter(|&v| inside(v)).collect();
+        let halo: Vec<usize> = (0..k * k).filter(|&v| !inside(v)).collect();
+        let nodes: Vec<usize> = interior.iter().chain(&halo).copied().collect();
+        let mut local = vec![0; k * k];
+        for (l, &v) in nodes.iter().enumerate() {
+            local[v] = l;
+        }
+        let local_adj: Vec<Vec<usize>> = nodes.iter().map(|&v| adj[v].iter().map(|&u| local[u]).collect()).collect();
+        let interior_adj: Vec<Vec<usize>> = local_adj[..interior.len()]
+            .iter()
+            .map(|l| l.iter().copied().filter(|&u| u < interior.len()).collect())
+            .collect();
+        let fill = |order: Vec<usize>| {
+            let perm: Vec<usize> = order.into_iter().map(|l| interior[l]).chain(halo.iter().copied()).collect();
+            assert!(is_permutation(&perm, k * k));
+            SymbolicCholesky::with_permutation(&a, &perm).expect("valid").nnz_l()
+        };
+        let with_halo = fill(amd_with_halo(local_adj, interior.len()));
+        let alone = fill(amd(interior_adj));
+        assert!(with_halo < alone, "with halo {with_halo}, alone {alone}");
+    }
+
     fn random_pattern(n: usize, density: f64, seed: u64) -> CscMatrix<f64> {
         let mut rng = SplitMix(seed);
         let mut t: Vec<_> = (0..n).map(|i| (i, i, 1.0)).collect();
