@@ -74,6 +74,9 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
 /// fill, for a third more time.
 const DIRECTIONS: [f64; 6] = [0.0, 30.0, 60.0, 90.0, 120.0, 150.0];
 
+/// A unit direction.
+type Dir = [f64; 2];
+
 fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
@@ -135,18 +138,18 @@ impl<'a> Dissection<'a> {
             let (sin, cos) = degrees.to_radians().sin_cos();
             [cos, sin]
         });
-        // (separator, direction, pivot) of the best cut so far: the left
-        // half is every vertex that sorts before the pivot.
-        let mut best: Option<(Vec<usize>, [f64; 2], usize)> = None;
+        // (separator, cut) of the best cut so far.
+        let mut best: Option<(Vec<usize>, (Dir, f64, usize))> = None;
         let mut near = Vec::new();
         let mut keys: Vec<(f64, usize)> = Vec::with_capacity(m);
         for dir in directions {
-            let (separator, pivot) = self.median_cut(&vertices, dir, mid, reach, &mut keys, &mut near);
+            let (separator, cut) = self.median_cut(&vertices, dir, mid, reach, &mut keys, &mut near);
             if best.as_ref().is_none_or(|b| separator.len() < b.0.len()) {
-                best = Some((separator, dir, pivot));
+                best = Some((separator, cut));
             }
         }
-        let Some((separator, dir, pivot)) = best else { return };
+        let Some((separator, cut)) = best else { return };
+        let dir = cut.0;
         if separator.len() * 2 >= m {
             // Not a useful cut (a dense or oddly shaped graph).
             for &v in &vertices {
@@ -165,7 +168,7 @@ impl<'a> Dissection<'a> {
                 continue;
             }
             self.side[v] = OUT;
-            if self.before(v, pivot, dir) { left.push(v) } else { right.push(v) }
+            if self.before(v, cut) { left.push(v) } else { right.push(v) }
         }
         drop(vertices);
         self.dissect(left);
@@ -190,8 +193,9 @@ impl<'a> Dissection<'a> {
     }
 
     /// The cut of the part `vertices` (marked `INSIDE`) after its `mid`
-    /// smallest projections on `dir`: its separator and the pivot (the
-    /// vertices sorting before it are the left half). `keys` and `near` are
+    /// smallest projections on `dir`: its separator and the cut as
+    /// `(dir, pivot's projection, pivot)` (the vertices sorting before the
+    /// pivot are the left half, see [`Self::before`]). `keys` and `near` are
     /// buffers.
     fn median_cut(
         &self,
@@ -201,7 +205,7 @@ impl<'a> Dissection<'a> {
         reach: f64,
         keys: &mut Vec<(f64, usize)>,
         near: &mut Vec<usize>,
-    ) -> (Vec<usize>, usize) {
+    ) -> (Vec<usize>, (Dir, f64, usize)) {
         keys.clear();
         keys.extend(vertices.iter().map(|&v| (self.along(v, dir), v)));
         keys.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -209,7 +213,8 @@ impl<'a> Dissection<'a> {
         near.clear();
         // (NaN from overflowing projections: examine the vertex.)
         near.extend(keys.iter().filter(|k| (k.0 - at).abs() <= reach || (k.0 - at).is_nan()).map(|k| k.1));
-        (self.separator(near, dir, pivot), pivot)
+        let cut = (dir, at, pivot);
+        (self.separator(near, cut), cut)
     }
 
     fn along(&self, v: usize, dir: [f64; 2]) -> f64 {
@@ -217,39 +222,40 @@ impl<'a> Dissection<'a> {
     }
 
     /// Whether `v` sorts before `pivot` along `dir` (ties by index): the
-    /// order of the median selection, so "before" is the left half.
-    fn before(&self, v: usize, pivot: usize, dir: [f64; 2]) -> bool {
-        self.along(v, dir).total_cmp(&self.along(pivot, dir)).then(v.cmp(&pivot)).is_lt()
+    /// order of the median selection, so "before" is the left half. `at` is
+    /// the pivot's projection.
+    fn before(&self, v: usize, (dir, at, pivot): (Dir, f64, usize)) -> bool {
+        self.along(v, dir).total_cmp(&at).then(v.cmp(&pivot)).is_lt()
     }
 
-    /// A small vertex separator for the cut at `pivot` along `dir` of the
+    /// A small vertex separator for the cut `cut` (see [`Self::before`]) of the
     /// part marked `INSIDE` in `side`: a minimum vertex cover of the cut
     /// edges (König's theorem on a maximum matching of the bipartite cut
     /// graph). `near` holds every vertex of the part that may have an edge
     /// across the cut.
-    fn separator(&self, near: &[usize], dir: [f64; 2], pivot: usize) -> Vec<usize> {
+    fn separator(&self, near: &[usize], cut: (Dir, f64, usize)) -> Vec<usize> {
         // Boundary vertices of each side, numbered locally; cut edges from
         // the left boundary to local right indices.
         let mut left = Vec::new();
         let mut right = Vec::new();
         for &v in near {
-            let is_left = self.before(v, pivot, dir);
-            if self.adj[v].iter().any(|&u| self.side[u] != OUT && self.before(u, pivot, dir) != is_left) {
+            let is_left = self.before(v, cut);
+            if self.adj[v].iter().any(|&u| self.side[u] != OUT && self.before(u, cut) != is_left) {
                 if is_left { left.push(v) } else { right.push(v) }
             }
         }
         right.sort_unstable();
-        let cut: Vec<Vec<usize>> = left
+        let edges: Vec<Vec<usize>> = left
             .iter()
             .map(|&v| {
                 self.adj[v]
                     .iter()
-                    .filter(|&&u| self.side[u] != OUT && !self.before(u, pivot, dir))
+                    .filter(|&&u| self.side[u] != OUT && !self.before(u, cut))
                     .filter_map(|u| right.binary_search(u).ok())
                     .collect()
             })
             .collect();
-        let cover = min_vertex_cover(&cut, right.len());
+        let cover = min_vertex_cover(&edges, right.len());
         let mut separator: Vec<usize> = cover.0.iter().map(|&l| left[l]).collect();
         separator.extend(cover.1.iter().map(|&r| right[r]));
         separator
@@ -532,19 +538,19 @@ mod tests {
                     for mid in [m / 3, m / 2] {
                         let reach = nd.mark_inside(&part);
                         let (mut keys, mut near) = (Vec::new(), Vec::new());
-                        let (separator, pivot) = nd.median_cut(&part, dir, mid, reach, &mut keys, &mut near);
+                        let (separator, cut) = nd.median_cut(&part, dir, mid, reach, &mut keys, &mut near);
                         // The same cut with every vertex of the part examined.
-                        let full = nd.separator(&part, dir, pivot);
+                        let full = nd.separator(&part, cut);
                         let mut in_separator = vec![false; adj.len()];
                         for &v in &separator {
                             in_separator[v] = true;
                         }
-                        let left = part.iter().filter(|&&v| !in_separator[v] && nd.before(v, pivot, dir)).count();
+                        let left = part.iter().filter(|&&v| !in_separator[v] && nd.before(v, cut)).count();
                         for &v in &part {
                             nd.side[v] = OUT;
                         }
                         assert_eq!(separator.len(), full.len(), "{degrees}°, mid {mid} of {m}");
-                        assert_eq!(left + separator.iter().filter(|&&v| nd.before(v, pivot, dir)).count(), mid);
+                        assert_eq!(left + separator.iter().filter(|&&v| nd.before(v, cut)).count(), mid);
                         let mut member = vec![false; adj.len()];
                         for &v in &part {
                             member[v] = true;
@@ -553,8 +559,8 @@ mod tests {
                             for &u in &adj[v] {
                                 if member[u] && !in_separator[u] && !in_separator[v] {
                                     assert_eq!(
-                                        nd.before(u, pivot, dir),
-                                        nd.before(v, pivot, dir),
+                                        nd.before(u, cut),
+                                        nd.before(v, cut),
                                         "{degrees}°, mid {mid}: edge {u}-{v} crosses the separator"
                                     );
                                 }
