@@ -26,6 +26,14 @@
 //! vertices the halo takes the fill from 4.38M to 4.24M entries (leaves of
 //! 64), leaves of 16 to 4.22M and six directions instead of four to 4.17M,
 //! where AMD gives 4.23M (see `fill_report` below).
+//!
+//! Tried on the same meshes and not kept: a minimum vertex cut (maximum
+//! flow) in a band of two or three rows around the cut instead of the cover
+//! (separators hardly smaller, fill the same or worse); split positions off
+//! the median chosen by an estimate of the fill (1 % less step-2 fill for
+//! twice the time); ordering a separator by minimum degree or row by row
+//! instead of along the cut (no change: once both halves are eliminated it
+//! is nearly a clique).
 
 use nalgebra_sparse::CscMatrix;
 
