@@ -712,8 +712,9 @@ fn factor_step1(
 /// Factors a step-2 matrix (the mesh Laplacian plus point terms). For
 /// [`Ordering::Amd`] it uses the geometric nested dissection of the
 /// vertices, which gives a little less fill than minimum degree on it
-/// (0.99 of AMD's at 10k and 100k vertices, see `benches/solver.rs`), and
-/// so less work per solve. Other orderings are used as asked.
+/// (0.98 of AMD's at 10k and 100k vertices, 0.97 at 500k; see
+/// `benches/solver.rs`), and so less work per solve. Other orderings are
+/// used as asked.
 fn factor_step2(a: &CscMatrix<f64>, ordering: Ordering, coords: &[[f64; 2]]) -> Result<CholeskyFactor, Error> {
     let symbolic = match ordering {
         Ordering::Amd => SymbolicCholesky::with_permutation(a, &crate::sparse::nested_dissection(a, coords, 1))?,
