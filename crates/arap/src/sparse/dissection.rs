@@ -9,18 +9,40 @@
 //! recursively. That gives `O(n log n)` entries in `L` on planar meshes.
 //!
 //! Here a sub-problem is split at the median of the vertices' projections on
-//! one of four directions (x, y and the two diagonals); the direction whose
-//! cut needs the smallest separator wins. The separator is the smaller of
-//! the two one-sided boundaries of the cut (every cut edge has an end in
-//! it). Sub-problems of at most [`LEAF`] vertices are ordered by approximate
-//! minimum degree on their induced subgraph.
+//! one of [`DIRECTIONS`] (every 30°); the direction whose cut needs the
+//! smallest separator wins. The separator is a minimum vertex cover of the
+//! edges across the cut (every cut edge has an end in it; König's theorem
+//! gives the smallest such set from a maximum bipartite matching). Only
+//! vertices within one edge length of the cut (in projection) can have such
+//! an edge, so only those are examined.
+//!
+//! Sub-problems of at most [`LEAF`] vertices are ordered by approximate
+//! minimum degree *with a halo* ([`amd_with_halo`]): the separators around
+//! the part count in the degrees, though they are ordered later. Ordered on
+//! its own, a part would start with its boundary vertices (few neighbours
+//! inside) and every one of them would join the separators it touches into
+//! a clique early; with the halo the part is eliminated from the inside out,
+//! and so small leaves pay off. On the step-2 matrix of a disk of 100k
+//! vertices the halo takes the fill from 4.38M to 4.24M entries (leaves of
+//! 64), leaves of 16 to 4.22M and six directions instead of four to 4.17M,
+//! where AMD gives 4.23M (see `fill_report` below).
+//!
+//! Tried on the same meshes and not kept: a minimum vertex cut (maximum
+//! flow) in a band of two or three rows around the cut instead of the cover
+//! (separators hardly smaller, fill the same or worse); split positions off
+//! the median chosen by an estimate of the fill (1 % less step-2 fill for
+//! twice the time); ordering a separator by minimum degree or row by row
+//! instead of along the cut (no change: once both halves are eliminated it
+//! is nearly a clique).
 
 use nalgebra_sparse::CscMatrix;
 
-use super::ordering::{amd, block_adjacency, expand_blocks};
+use super::ordering::{amd_with_halo, block_adjacency, expand_blocks};
 
-/// Sub-problems this small are ordered by minimum degree.
-const LEAF: usize = 64;
+/// Sub-problems this small are ordered by minimum degree (with a halo).
+/// On the step-2 matrix of a 100k disk (four directions), 32 gave 0.1 %
+/// more fill, 64 0.4 %, 128 1.2 %.
+const LEAF: usize = 16;
 
 /// Nested-dissection ordering of the symmetric matrix whose lower triangle is
 /// stored in `a`, from the coordinates of its graph's vertices.
@@ -48,67 +70,113 @@ pub fn nested_dissection(a: &CscMatrix<f64>, coords: &[[f64; 2]], block: usize) 
     assert_eq!(coords.len(), nb, "nested_dissection needs one coordinate pair per {block} unknown(s)");
     let adj = block_adjacency(a, block);
     let coords: Vec<[f64; 2]> = coords.iter().map(|c| c.map(|x| if x.is_finite() { x } else { 0.0 })).collect();
-    let mut nd =
-        Dissection { leaf_size: LEAF, adj: &adj, coords: &coords, side: vec![OUT; nb], order: Vec::with_capacity(nb) };
+    let mut nd = Dissection::new(&adj, &coords);
     nd.dissect((0..nb).collect());
     debug_assert_eq!(nd.order.len(), nb);
     expand_blocks(&nd.order, block, n)
 }
 
+/// Cut directions tried, in degrees: every 30°. On disk meshes of 100k
+/// vertices four directions (every 45°) give 1 % more step-2 fill and 5 %
+/// more step-1 fill; eight give 0.2 % less step-2 fill but 2 % more step-1
+/// fill, for a third more time.
+const DIRECTIONS: [f64; 6] = [0.0, 30.0, 60.0, 90.0, 120.0, 150.0];
+
+/// A unit direction.
+type Dir = [f64; 2];
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
 /// `side` value of a vertex outside the current sub-problem.
 const OUT: u8 = 0;
-const LEFT: u8 = 1;
-const RIGHT: u8 = 2;
+/// `side` value of a vertex of the sub-problem being cut.
+const INSIDE: u8 = 1;
+
+/// `local` value of a vertex outside the current leaf and its halo.
+const NO_LOCAL: usize = usize::MAX;
 
 struct Dissection<'a> {
     leaf_size: usize,
     adj: &'a [Vec<usize>],
     coords: &'a [[f64; 2]],
-    /// Which half of the current cut a vertex is in; `OUT` between uses.
+    /// `INSIDE` for the vertices of the sub-problem being cut, else `OUT`.
     side: Vec<u8>,
     /// Vertices in elimination order.
     order: Vec<usize>,
+    /// Local number of a vertex in the current leaf; `NO_LOCAL` between uses.
+    local: Vec<usize>,
+    /// Length of the longest edge at each vertex (a hair more, for the
+    /// rounding of projections).
+    edge_reach: Vec<f64>,
 }
 
-impl Dissection<'_> {
+impl<'a> Dissection<'a> {
+    fn new(adj: &'a [Vec<usize>], coords: &'a [[f64; 2]]) -> Self {
+        let nb = adj.len();
+        Dissection {
+            leaf_size: LEAF,
+            adj,
+            coords,
+            side: vec![OUT; nb],
+            order: Vec::with_capacity(nb),
+            local: vec![NO_LOCAL; nb],
+            edge_reach: adj
+                .iter()
+                .enumerate()
+                .map(|(v, list)| {
+                    let longest = list.iter().map(|&u| distance(coords[u], coords[v])).fold(0.0, f64::max);
+                    longest * (1.0 + 1e-9)
+                })
+                .collect(),
+        }
+    }
+
     /// Append an elimination order of `vertices` (which are consumed).
-    fn dissect(&mut self, mut vertices: Vec<usize>) {
+    fn dissect(&mut self, vertices: Vec<usize>) {
         if vertices.len() <= self.leaf_size {
             self.leaf(&vertices);
             return;
         }
         let m = vertices.len();
         let mid = m / 2;
-        let directions: [[f64; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]];
-        // (separator, split, direction) of the best cut so far.
-        let mut best: Option<(Vec<usize>, Vec<usize>, [f64; 2])> = None;
+        let reach = self.mark_inside(&vertices);
+        let directions = DIRECTIONS.map(|degrees: f64| {
+            let (sin, cos) = degrees.to_radians().sin_cos();
+            [cos, sin]
+        });
+        // (separator, cut) of the best cut so far.
+        let mut best: Option<(Vec<usize>, (Dir, f64, usize))> = None;
+        let mut near = Vec::new();
+        let mut keys: Vec<(f64, usize)> = Vec::with_capacity(m);
         for dir in directions {
-            let proj = |v: usize| self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1];
-            vertices.select_nth_unstable_by(mid, |&u, &v| proj(u).total_cmp(&proj(v)).then(u.cmp(&v)));
-            let separator = self.separator(&vertices, mid);
+            let (separator, cut) = self.median_cut(&vertices, dir, mid, reach, &mut keys, &mut near);
             if best.as_ref().is_none_or(|b| separator.len() < b.0.len()) {
-                best = Some((separator, vertices.clone(), dir));
+                best = Some((separator, cut));
             }
         }
-        let Some((separator, vertices, dir)) = best else { return };
+        let Some((separator, cut)) = best else { return };
+        let dir = cut.0;
         if separator.len() * 2 >= m {
             // Not a useful cut (a dense or oddly shaped graph).
+            for &v in &vertices {
+                self.side[v] = OUT;
+            }
             self.leaf(&vertices);
             return;
         }
         // Mark the separator so that it is in neither half.
         for &v in &separator {
-            self.side[v] = RIGHT + 1;
+            self.side[v] = OUT;
         }
         let (mut left, mut right) = (Vec::with_capacity(mid), Vec::with_capacity(m - mid));
-        for (k, &v) in vertices.iter().enumerate() {
-            if self.side[v] == RIGHT + 1 {
+        for &v in &vertices {
+            if self.side[v] == OUT {
                 continue;
             }
-            if k < mid { left.push(v) } else { right.push(v) }
-        }
-        for &v in &separator {
             self.side[v] = OUT;
+            if self.before(v, cut) { left.push(v) } else { right.push(v) }
         }
         drop(vertices);
         self.dissect(left);
@@ -120,58 +188,120 @@ impl Dissection<'_> {
         self.order.extend_from_slice(&separator);
     }
 
+    /// Marks `vertices` `INSIDE` and returns how far from a cut (in
+    /// projection) a vertex with a neighbour across it can be: the longest
+    /// edge at a vertex of the part.
+    fn mark_inside(&mut self, vertices: &[usize]) -> f64 {
+        let mut reach: f64 = 0.0;
+        for &v in vertices {
+            self.side[v] = INSIDE;
+            reach = reach.max(self.edge_reach[v]);
+        }
+        reach
+    }
+
+    /// The cut of the part `vertices` (marked `INSIDE`) after its `mid`
+    /// smallest projections on `dir`: its separator and the cut as
+    /// `(dir, pivot's projection, pivot)` (the vertices sorting before the
+    /// pivot are the left half, see [`Self::before`]). `keys` and `near` are
+    /// buffers.
+    fn median_cut(
+        &self,
+        vertices: &[usize],
+        dir: [f64; 2],
+        mid: usize,
+        reach: f64,
+        keys: &mut Vec<(f64, usize)>,
+        near: &mut Vec<usize>,
+    ) -> (Vec<usize>, (Dir, f64, usize)) {
+        keys.clear();
+        keys.extend(vertices.iter().map(|&v| (self.along(v, dir), v)));
+        keys.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (at, pivot) = keys[mid];
+        near.clear();
+        // (NaN from overflowing projections: examine the vertex.)
+        near.extend(keys.iter().filter(|k| (k.0 - at).abs() <= reach || (k.0 - at).is_nan()).map(|k| k.1));
+        let cut = (dir, at, pivot);
+        (self.separator(near, cut), cut)
+    }
+
     fn along(&self, v: usize, dir: [f64; 2]) -> f64 {
         self.coords[v][0] * dir[0] + self.coords[v][1] * dir[1]
     }
 
-    /// A small vertex separator for the cut `vertices[..mid]` /
-    /// `vertices[mid..]`: a minimum vertex cover of the cut edges (König's
-    /// theorem on a maximum matching of the bipartite cut graph). `side` is
-    /// `OUT` again on return.
-    fn separator(&mut self, vertices: &[usize], mid: usize) -> Vec<usize> {
-        for (k, &v) in vertices.iter().enumerate() {
-            self.side[v] = if k < mid { LEFT } else { RIGHT };
-        }
+    /// Whether `v` sorts before `pivot` along `dir` (ties by index): the
+    /// order of the median selection, so "before" is the left half. `at` is
+    /// the pivot's projection.
+    fn before(&self, v: usize, (dir, at, pivot): (Dir, f64, usize)) -> bool {
+        self.along(v, dir).total_cmp(&at).then(v.cmp(&pivot)).is_lt()
+    }
+
+    /// A small vertex separator for the cut `cut` (see [`Self::before`]) of the
+    /// part marked `INSIDE` in `side`: a minimum vertex cover of the cut
+    /// edges (König's theorem on a maximum matching of the bipartite cut
+    /// graph). `near` holds every vertex of the part that may have an edge
+    /// across the cut.
+    fn separator(&self, near: &[usize], cut: (Dir, f64, usize)) -> Vec<usize> {
         // Boundary vertices of each side, numbered locally; cut edges from
         // the left boundary to local right indices.
         let mut left = Vec::new();
         let mut right = Vec::new();
-        for &v in vertices {
-            let s = self.side[v];
-            let other = if s == LEFT { RIGHT } else { LEFT };
-            if self.adj[v].iter().any(|&u| self.side[u] == other) {
-                if s == LEFT { left.push(v) } else { right.push(v) }
+        for &v in near {
+            let is_left = self.before(v, cut);
+            if self.adj[v].iter().any(|&u| self.side[u] != OUT && self.before(u, cut) != is_left) {
+                if is_left { left.push(v) } else { right.push(v) }
             }
         }
         right.sort_unstable();
-        let cut: Vec<Vec<usize>> = left
+        let edges: Vec<Vec<usize>> = left
             .iter()
             .map(|&v| {
                 self.adj[v]
                     .iter()
-                    .filter(|&&u| self.side[u] == RIGHT)
+                    .filter(|&&u| self.side[u] != OUT && !self.before(u, cut))
                     .filter_map(|u| right.binary_search(u).ok())
                     .collect()
             })
             .collect();
-        for &v in vertices {
-            self.side[v] = OUT;
-        }
-        let cover = min_vertex_cover(&cut, right.len());
+        let cover = min_vertex_cover(&edges, right.len());
         let mut separator: Vec<usize> = cover.0.iter().map(|&l| left[l]).collect();
         separator.extend(cover.1.iter().map(|&r| right[r]));
         separator
     }
 
-    /// Minimum degree order of the subgraph induced by `vertices`.
+    /// Minimum degree order of `vertices`, with their neighbours outside
+    /// as a halo (see [`amd_with_halo`]): those are all in the separators
+    /// around this part (it is cut off from everything else), ordered later.
     fn leaf(&mut self, vertices: &[usize]) {
-        // Local numbering through `side` would need more than a byte: use a
-        // sorted copy and binary search (leaves are small).
-        let mut sorted = vertices.to_vec();
-        sorted.sort_unstable();
-        let local: Vec<Vec<usize>> =
-            sorted.iter().map(|&v| self.adj[v].iter().filter_map(|u| sorted.binary_search(u).ok()).collect()).collect();
-        self.order.extend(amd(local).into_iter().map(|k| sorted[k]));
+        let interior = vertices.len();
+        let mut nodes = vertices.to_vec();
+        for (k, &v) in nodes.iter().enumerate() {
+            self.local[v] = k;
+        }
+        for k in 0..interior {
+            for &u in &self.adj[nodes[k]] {
+                if self.local[u] == NO_LOCAL {
+                    self.local[u] = nodes.len();
+                    nodes.push(u);
+                }
+            }
+        }
+        // Interior lists in full; halo lists hold their interior neighbours
+        // only (edges inside the halo change no interior degree).
+        let mut lists: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+        for k in 0..interior {
+            for &u in &self.adj[nodes[k]] {
+                let l = self.local[u];
+                lists[k].push(l);
+                if l >= interior {
+                    lists[l].push(k);
+                }
+            }
+        }
+        for &v in &nodes {
+            self.local[v] = NO_LOCAL;
+        }
+        self.order.extend(amd_with_halo(lists, interior).into_iter().map(|k| nodes[k]));
     }
 }
 
@@ -248,8 +378,9 @@ fn min_vertex_cover(cut: &[Vec<usize>], n_right: usize) -> (Vec<usize>, Vec<usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, grid_laplacian, mesh_2x2_blocks, symmetric};
+    use crate::sparse::test_util::{SplitMix, arap_like_matrices, grid_laplacian, mesh_2x2_blocks, symmetric};
     use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
+    use glam::DVec2;
 
     fn is_permutation(perm: &[usize], n: usize) -> bool {
         let mut seen = vec![false; n];
@@ -303,7 +434,7 @@ mod tests {
     #[test]
     fn nested_dissection_beats_amd_on_the_step_1_pattern_of_a_disk() {
         let mesh = crate::shapes::disk(1.0, 30).expect("disk");
-        let (a1, _) = crate::sparse::test_util::arap_like_matrices(&mesh, 1e-3, 3);
+        let (a1, _) = arap_like_matrices(&mesh, 1e-3, 3);
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
         let perm = nested_dissection(&a1, &coords, 2);
         let s = SymbolicCholesky::with_permutation(&a1, &perm).expect("valid");
@@ -374,6 +505,117 @@ mod tests {
         }
     }
 
+    /// Several components, two of them with holes (annuli), in one mesh.
+    fn islands() -> crate::Mesh {
+        use crate::shapes::{annulus, bar, disk};
+        let parts = [
+            (annulus(0.3, 1.0, 6, 48).expect("annulus"), DVec2::new(0.0, 0.0)),
+            (disk(0.8, 12).expect("disk"), DVec2::new(2.5, 0.3)),
+            (bar(3.0, 0.5, 40, 6).expect("bar"), DVec2::new(-0.5, 1.6)),
+            (annulus(0.5, 0.7, 3, 30).expect("annulus"), DVec2::new(2.5, 0.3)),
+        ];
+        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+        for (mesh, offset) in parts {
+            let base = u32::try_from(positions.len()).expect("small");
+            positions.extend(mesh.positions().iter().map(|&p| p + offset));
+            triangles.extend(mesh.triangles().iter().map(|t| t.map(|v| v + base)));
+        }
+        crate::Mesh::new(positions, triangles).expect("mesh")
+    }
+
+    fn mesh_coords(mesh: &crate::Mesh) -> Vec<[f64; 2]> {
+        mesh.positions().iter().map(|p| [p.x, p.y]).collect()
+    }
+
+    #[test]
+    fn median_cuts_separate_the_halves_with_a_minimum_cover() {
+        let meshes = [crate::shapes::disk(1.0, 20).expect("disk"), islands()];
+        for mesh in &meshes {
+            let (_, a2) = arap_like_matrices(mesh, 1e-3, 1);
+            let adj = block_adjacency(&a2, 1);
+            let coords = mesh_coords(mesh);
+            let mut nd = Dissection::new(&adj, &coords);
+            // The whole mesh, and a part of it with a straight border.
+            let all: Vec<usize> = (0..adj.len()).collect();
+            let half: Vec<usize> = all.iter().copied().filter(|&v| coords[v][0] < 0.6).collect();
+            for part in [all, half] {
+                let m = part.len();
+                for degrees in [0.0, 30.0, 45.0, 90.0, 137.0, 150.0] {
+                    let (sin, cos) = f64::to_radians(degrees).sin_cos();
+                    let dir = [cos, sin];
+                    for mid in [m / 3, m / 2] {
+                        let reach = nd.mark_inside(&part);
+                        let (mut keys, mut near) = (Vec::new(), Vec::new());
+                        let (separator, cut) = nd.median_cut(&part, dir, mid, reach, &mut keys, &mut near);
+                        // The same cut with every vertex of the part examined.
+                        let full = nd.separator(&part, cut);
+                        let mut in_separator = vec![false; adj.len()];
+                        for &v in &separator {
+                            in_separator[v] = true;
+                        }
+                        let left = part.iter().filter(|&&v| !in_separator[v] && nd.before(v, cut)).count();
+                        for &v in &part {
+                            nd.side[v] = OUT;
+                        }
+                        assert_eq!(separator.len(), full.len(), "{degrees}°, mid {mid} of {m}");
+                        assert_eq!(left + separator.iter().filter(|&&v| nd.before(v, cut)).count(), mid);
+                        let mut member = vec![false; adj.len()];
+                        for &v in &part {
+                            member[v] = true;
+                        }
+                        for &v in &part {
+                            for &u in &adj[v] {
+                                if member[u] && !in_separator[u] && !in_separator[v] {
+                                    assert_eq!(
+                                        nd.before(u, cut),
+                                        nd.before(v, cut),
+                                        "{degrees}°, mid {mid}: edge {u}-{v} crosses the separator"
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nested_dissection_orders_meshes_with_holes_and_components() {
+        let mesh = islands();
+        let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 2);
+        let coords = mesh_coords(&mesh);
+        for (a, block) in [(&a2, 1), (&a1, 2)] {
+            let perm = nested_dissection(a, &coords, block);
+            assert!(is_permutation(&perm, a.ncols()), "block {block}");
+            let s = SymbolicCholesky::with_permutation(a, &perm).expect("valid");
+            let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
+            assert!(s.nnz_l() < amd * 11 / 10, "block {block}: ND {} vs AMD {amd}", s.nnz_l());
+            let f = CholeskyFactor::new(s, a).expect("SPD");
+            let b: Vec<f64> = (0..a.ncols()).map(|i| (i % 5) as f64 - 2.0).collect();
+            let x = f.solve(&b, 1);
+            let res = crate::sparse::test_util::relative_residual(a, &x, &b);
+            assert!(res < 1e-12, "{res:e}");
+        }
+    }
+
+    #[test]
+    fn nested_dissection_beats_amd_on_the_deformer_matrices_of_a_10k_disk() {
+        use crate::{DeformOptions, Deformer};
+        let mesh = crate::shapes::disk(1.0, 57).expect("disk");
+        let coords = mesh_coords(&mesh);
+        let deformer = Deformer::new(mesh, DeformOptions::default()).expect("deformer");
+        let (_, a2) = deformer.debug_matrices();
+        let p1 = crate::sparse::real_pattern(&deformer.debug_similarity_complex()).expect("pattern");
+        for (name, a) in [("step 2", &a2), ("step 1", &p1)] {
+            let perm = nested_dissection(a, &coords, 1);
+            let nd = SymbolicCholesky::with_permutation(a, &perm).expect("valid").nnz_l();
+            let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
+            eprintln!("10k disk, {name}: nnz(L) ND {nd}, AMD {amd}");
+            assert!(nd < amd, "{name}: ND {nd} vs AMD {amd}");
+        }
+    }
+
     #[test]
     fn invalid_permutations_are_rejected() {
         let a = grid_laplacian(3, 3, 1.0);
@@ -390,7 +632,8 @@ mod tests {
 mod fill_report {
     use super::*;
     use crate::sparse::test_util::arap_like_matrices;
-    use crate::sparse::{Ordering, SymbolicCholesky};
+    use crate::sparse::{Ordering, SymbolicCholesky, real_pattern};
+    use crate::{DeformOptions, Deformer};
 
     fn faer_amd_nnz(a: &CscMatrix<f64>) -> usize {
         use faer::sparse::linalg::SupernodalThreshold;
@@ -435,6 +678,54 @@ mod fill_report {
                 "disk {rings} rings, n = {}: step 2 AMD {amd2} ({t_amd2:?} with symbolic), ND {nd2} (ordering {t_nd2:?}); \
                  step 1 AMD {amd1}, block AMD {bamd1}, ND {nd1}",
                 mesh.vertex_count()
+            );
+        }
+    }
+
+    /// nnz(L) and ordering times of nested dissection on the matrices the
+    /// deformer factors (step 2, and step 1's complex pattern), best of 3;
+    /// `ARAP_RINGS=57,182,408` sets the disks, `ARAP_AMD=1` adds AMD's
+    /// nnz(L). Run with `cargo test -p arap --release fill_report -- --ignored
+    /// --nocapture`.
+    #[test]
+    #[ignore = "fill report, not a test"]
+    fn deformer_matrices_on_disks() {
+        let sizes: Vec<u32> = std::env::var("ARAP_RINGS")
+            .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
+            .unwrap_or_else(|_| vec![57, 182]);
+        let with_amd = std::env::var_os("ARAP_AMD").is_some();
+        for rings in sizes {
+            let mesh = crate::shapes::disk(1.0, rings).expect("disk");
+            let d = Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer");
+            let (_, a2) = d.debug_matrices();
+            let p1 = real_pattern(&d.debug_similarity_complex()).expect("p");
+            let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
+            let (mut t1, mut t2) = (std::time::Duration::MAX, std::time::Duration::MAX);
+            let (mut perm1, mut perm2) = (vec![], vec![]);
+            for _ in 0..3 {
+                let t = std::time::Instant::now();
+                perm2 = nested_dissection(&a2, &coords, 1);
+                t2 = t2.min(t.elapsed());
+                let t = std::time::Instant::now();
+                perm1 = nested_dissection(&p1, &coords, 1);
+                t1 = t1.min(t.elapsed());
+            }
+            let t = std::time::Instant::now();
+            let _ = Ordering::Amd.permutation(&a2);
+            let ta = t.elapsed();
+            let nd2 = SymbolicCholesky::with_permutation(&a2, &perm2).expect("valid").nnz_l();
+            let nd1 = SymbolicCholesky::with_permutation(&p1, &perm1).expect("valid").nnz_l();
+            let (amd2, amd1) = if with_amd {
+                (
+                    SymbolicCholesky::new(&a2, Ordering::Amd).unwrap().nnz_l(),
+                    SymbolicCholesky::new(&p1, Ordering::Amd).unwrap().nnz_l(),
+                )
+            } else {
+                (0, 0)
+            };
+            eprintln!(
+                "disk {rings} rings {rings} n {}: step2 ND {nd2} ({t2:?}) AMD {amd2} ({ta:?}); step1 ND {nd1} ({t1:?}) AMD {amd1}",
+                a2.ncols()
             );
         }
     }
