@@ -189,16 +189,13 @@ impl FrameFit {
     /// edge's start, `rest(1)` its end; slot 3 only has to be finite on the boundary).
     #[inline]
     pub fn similarity(&self, rest: impl Fn(usize) -> DVec2, deformed: impl Fn(usize) -> DVec2) -> (f64, f64, DVec2) {
+        // Slot 0 is the origin of the rest coordinates: it only counts in the sums.
         let origin = rest(0);
-        let (mut dot, mut cross, mut sum) = (0.0, 0.0, DVec2::ZERO);
-        let mut edge = DVec2::ZERO;
-        for n in 0..4 {
-            let weight = if n == 3 { self.fourth } else { 1.0 };
-            let r = rest(n) - origin;
-            let d = deformed(n) * weight;
-            if n == 1 {
-                edge = r;
-            }
+        let (mut dot, mut cross, mut sum) = (0.0, 0.0, deformed(0));
+        let edge = rest(1) - origin;
+        for n in 1..4 {
+            let r = if n == 1 { edge } else { rest(n) - origin };
+            let d = if n == 3 { deformed(n) * self.fourth } else { deformed(n) };
             dot += r.x * d.x + r.y * d.y;
             cross += r.y * d.x - r.x * d.y;
             sum += d;

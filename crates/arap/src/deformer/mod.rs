@@ -769,7 +769,12 @@ fn add_rotated_edges(
         );
         let norm = (c * c + s * s).sqrt();
         // A collapsed neighbourhood has no rotation; keep the rest edge.
-        let (c, s) = if norm > 0.0 { (c / norm, s / norm) } else { (1.0, 0.0) };
+        let (c, s) = if norm > 0.0 {
+            let inverse = 1.0 / norm;
+            (c * inverse, s * inverse)
+        } else {
+            (1.0, 0.0)
+        };
         let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
         let (i, j) = (local[0] as usize - first, local[1] as usize - first);
         rhs_x[j] += rotated.x;
