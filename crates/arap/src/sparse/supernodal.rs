@@ -950,7 +950,7 @@ mod profile {
                     std::hint::black_box(acc);
                 };
                 let mut y: Vec<f64> = (0..2 * n).map(|i| (i % 13) as f64).collect();
-                let (mut tf, mut tb) = (Vec::new(), Vec::new());
+                let (mut tf, mut tb, mut ts) = (Vec::new(), Vec::new(), Vec::new());
                 for _ in 0..15 {
                     flush();
                     let t = std::time::Instant::now();
@@ -961,11 +961,30 @@ mod profile {
                     super::backward_group::<f64, 2>(sn, &f.values, &mut y, 2, 0, (0..sn.len()).rev());
                     tb.push(t.elapsed());
                     y.iter_mut().enumerate().for_each(|(i, v)| *v = (i % 13) as f64);
+                    // The floor: the same values read once, front to back,
+                    // with independent sums (bandwidth, not add latency).
+                    flush();
+                    let t = std::time::Instant::now();
+                    let mut acc = [0.0f64; 8];
+                    for chunk in f.values.chunks_exact(8) {
+                        for q in 0..8 {
+                            acc[q] += chunk[q];
+                        }
+                    }
+                    std::hint::black_box(acc);
+                    ts.push(t.elapsed());
                 }
                 tf.sort();
                 tb.sort();
+                ts.sort();
                 // After reading 200 MB elsewhere, as in a frame.
-                eprintln!("{name}: cold forward {:?}, cold backward {:?} (medians)", tf[7], tb[7]);
+                eprintln!(
+                    "{name}: cold forward {:?}, cold backward {:?}, cold read of the {} MB of values {:?} (medians)",
+                    tf[7],
+                    tb[7],
+                    f.values.len() * 8 / 1_000_000,
+                    ts[7]
+                );
             }
             for nrhs in [1usize, 4] {
                 let b: Vec<f64> = (0..nrhs * n).map(|i| (i % 13) as f64).collect();
