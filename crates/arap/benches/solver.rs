@@ -9,8 +9,8 @@
 //! For each mesh size and each of the two matrices (step 2: `n x n` edge
 //! Laplacian plus handle terms; step 1: `2n x 2n`, interleaved unknowns) one
 //! row compares nnz(L) and the symbolic, numeric, refactor and 2-rhs solve
-//! times. Ours uses geometric nested dissection on both, as the deformer
-//! does (2x2 blocks on the step-1 matrix), faer its AMD and whichever
+//! times. Ours uses AMD on the step-2 matrix and geometric nested
+//! dissection (2x2 blocks) on the step-1 matrix, as the deformer does, faer its AMD and whichever
 //! of its simplicial or supernodal variants is faster (the letter after the
 //! time says which), nalgebra-sparse (which has no fill-reducing ordering)
 //! gets the matrix permuted by our ordering and is skipped where its factor
@@ -442,17 +442,17 @@ fn main() {
         let (a1, a2) = deformer.debug_matrices();
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
         // As the deformer orders step 2 (see `factor_step2`).
-        let step2_order = || nested_dissection(&a2, &coords, 1);
+        let step2_order = || Ordering::Amd.permutation(&a2);
         let step1_order = || nested_dissection(&a1, &coords, 2);
-        let step2_alt = || Ordering::Amd.permutation(&a2);
+        let step2_alt = || nested_dissection(&a2, &coords, 1);
         let step1_alt = || Ordering::BlockAmd { block: 2 }.permutation(&a1);
         let nnz = |a: &CscMatrix<f64>, perm: Vec<usize>| {
             SymbolicCholesky::with_permutation(a, &perm).expect("square").nnz_l()
         };
         let alt = if with_matrices {
-            [("step2 AMD", nnz(&a2, step2_alt())), ("step1 block AMD", nnz(&a1, step1_alt()))]
+            [("step2 ND", nnz(&a2, step2_alt())), ("step1 block AMD", nnz(&a1, step1_alt()))]
         } else {
-            [("step2 AMD", 0), ("step1 block AMD", 0)]
+            [("step2 ND", 0), ("step1 block AMD", 0)]
         };
         let matrices: [(&str, &CscMatrix<f64>, &OrderFn<'_>); 2] =
             [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];

@@ -43,7 +43,7 @@ use nalgebra_sparse::CscMatrix;
 
 use crate::fit::{EdgeFit, FrameFit};
 use crate::handle::Weights;
-use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering, SymbolicCholesky};
+use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering};
 use crate::{Error, Handle, Mesh};
 
 mod assembly;
@@ -77,10 +77,10 @@ pub struct DeformOptions {
     pub handle_weight: f64,
     /// Fill-reducing ordering of the sparse factorisations. Default:
     /// [`Ordering::Amd`], which the deformer takes as "the best ordering it
-    /// has": a geometric nested dissection of the rest positions
-    /// ([`nested_dissection`](crate::sparse::nested_dissection)) for both
-    /// steps, as it gives less fill on mesh matrices. Any other value is used
-    /// as given for both steps; [`Ordering::Natural`] is only for testing.
+    /// has": minimum degree for step 2, and a geometric nested dissection of
+    /// the rest positions ([`nested_dissection`](crate::sparse::nested_dissection))
+    /// for step 1, whose wide stencil it suits far better. Any other value is
+    /// used as given for both steps; [`Ordering::Natural`] is only for testing.
     pub ordering: Ordering,
     /// Up to this many (distinct) handles, pin changes are low-rank updates
     /// of the per-mesh factorisations: one substitution per new handle, and
@@ -303,7 +303,7 @@ impl Deformer {
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = solvable_vertices.iter().map(|&v| rest[v as usize].to_array()).collect();
         let mut base1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords)?;
-        let mut base2 = factor_step2(&scale_matrix(n, edges(), &terms), options.ordering, &coords)?;
+        let mut base2 = factor_step2(&scale_matrix(n, edges(), &terms), options.ordering)?;
         base1.set_threads(threads);
         base2.set_threads(threads);
         let mut work = Workspace::default();
@@ -577,7 +577,7 @@ impl Deformer {
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         let coords: Vec<[f64; 2]> = self.solvable_vertices.iter().map(|&v| self.rest[v as usize].to_array()).collect();
         let mut step1 = factor_step1(&similarity_matrix_complex(n, edges(), &terms), self.options.ordering, &coords)?;
-        let mut step2 = factor_step2(&scale_matrix(n, edges(), &terms), self.options.ordering, &coords)?;
+        let mut step2 = factor_step2(&scale_matrix(n, edges(), &terms), self.options.ordering)?;
         step1.set_threads(self.threads);
         step2.set_threads(self.threads);
         Ok(Method::Direct { step1, step2 })
@@ -802,18 +802,14 @@ fn factor_step1(
     Ok(HermitianFactor::with_permutation(a, &permutation)?)
 }
 
-/// Factors a step-2 matrix (the mesh Laplacian plus point terms). For
-/// [`Ordering::Amd`] it uses the geometric nested dissection of the
-/// vertices, which gives a little less fill than minimum degree on it
-/// (0.98 of AMD's at 10k and 100k vertices, 0.97 at 500k; see
-/// `benches/solver.rs`), and so less work per solve. Other orderings are
-/// used as asked.
-fn factor_step2(a: &CscMatrix<f64>, ordering: Ordering, coords: &[[f64; 2]]) -> Result<CholeskyFactor, Error> {
-    let symbolic = match ordering {
-        Ordering::Amd => SymbolicCholesky::with_permutation(a, &crate::sparse::nested_dissection(a, coords, 1))?,
-        other => SymbolicCholesky::new(a, other)?,
-    };
-    Ok(CholeskyFactor::new(symbolic, a)?)
+/// Factors a step-2 matrix (the mesh Laplacian plus point terms) with the
+/// ordering asked for. For [`Ordering::Amd`] that stays minimum degree:
+/// nested dissection gives a little less fill on it (0.986 of AMD's at 100k
+/// vertices), but took longer to compute (about 0.5 s more in `Deformer::new`
+/// at 100k) and its two-thread drag frames were slower in `benches/solver.rs`
+/// (medians 18.0 against 14.3 ms, three runs each).
+fn factor_step2(a: &CscMatrix<f64>, ordering: Ordering) -> Result<CholeskyFactor, Error> {
+    Ok(CholeskyFactor::factor(a, ordering)?)
 }
 
 /// One base solve per step for a point term.
