@@ -54,7 +54,7 @@ impl TreeSplit {
     ///
     /// The top starts empty with the roots as candidate subtrees; while the
     /// largest-first deal of the candidates into `parts` groups leaves the
-    /// largest group more than 10 % above the mean, the largest candidate
+    /// largest group more than 5 % above the mean, the largest candidate
     /// moves to the top and its children become candidates. The top never
     /// takes more than a quarter of the work.
     pub(super) fn new(sn: &Supernodes, parts: usize) -> Option<Self> {
@@ -68,7 +68,8 @@ impl TreeSplit {
         if parts < 2 || sn.values_len() < min_values {
             return None;
         }
-        let work: Vec<usize> = (0..ns).map(|s| sn.valptr[s + 1] - sn.valptr[s]).collect();
+        // The values a substitution streams per supernode.
+        let work: Vec<usize> = (0..ns).map(|s| sn.packed[s + 1] - sn.packed[s]).collect();
         let parent: Vec<usize> = (0..ns).map(|s| supernodal::supernode_parent(sn, s)).collect();
         // Subtree work and first supernode: children come before parents.
         let mut subtree = work.clone();
@@ -262,14 +263,14 @@ mod tests {
                     }
                 }
                 // The deal is balanced: no group above 1.05 x the mean, or the top is at its limit.
-                let work = |s: usize| sn.valptr[s + 1] - sn.valptr[s];
+                let work = |s: usize| sn.packed[s + 1] - sn.packed[s];
                 let loads: Vec<usize> =
                     split.groups.iter().map(|g| g.iter().flat_map(Clone::clone).map(work).sum()).collect();
                 let top: usize = split.top.iter().map(|&s| work(s)).sum();
                 let sum: usize = loads.iter().sum();
                 let largest = *loads.iter().max().expect("groups");
                 assert!(
-                    largest * loads.len() * 20 <= sum * 21 || top * 4 > sn.values_len() / 2,
+                    largest * loads.len() * 20 <= sum * 21 || top * 4 > sn.packed[sn.len()] / 2,
                     "{name}, {parts} parts: loads {loads:?}, top {top}"
                 );
             }
