@@ -20,6 +20,7 @@ pub(crate) struct AnimateArgs<'a> {
     pub linear: bool,
     pub weld: bool,
     pub verbose: bool,
+    pub options: &'a arap::DeformOptions,
 }
 
 /// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif]`.
@@ -30,7 +31,7 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     }
     let animation = keyframes::parse_keyframes(&read_text(args.keyframes)?).map_err(|e| fail(args.keyframes, e))?;
     let times = animation.frame_times(args.fps).map_err(|e| fail(args.keyframes, e))?;
-    let mut loaded = LoadedMesh::load(args.mesh, args.weld)?;
+    let mut loaded = LoadedMesh::load(args.mesh, args.weld, args.options)?;
     loaded.set_handles(animation.handles()).map_err(|e| fail(args.keyframes, e))?;
 
     // The texture and its drawing setup, when frames are drawn.

@@ -23,6 +23,10 @@ const MAX_FILE_BYTES: u64 = 1 << 30;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Threads a deformation frame may use (0, the default: as many as the
+    /// machine has; only meshes of some 20 000 vertices and more are shared out).
+    #[arg(long, global = true, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
+    threads: u16,
 }
 
 #[derive(Subcommand)]
@@ -122,9 +126,10 @@ pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let options = DeformOptions { threads: usize::from(cli.threads), ..DeformOptions::default() };
     let result = match cli.command {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
-            deform(&mesh, &handles, &output, !no_weld, verbose)
+            deform(&mesh, &handles, &output, !no_weld, verbose, &options)
         }
         Command::Animate { mesh, keyframes, fps, output, texture, gif, linear, no_weld, verbose } => {
             animate::animate(&animate::AnimateArgs {
@@ -137,6 +142,7 @@ fn main() -> ExitCode {
                 linear,
                 weld: !no_weld,
                 verbose,
+                options: &options,
             })
         }
         Command::MeshImage { image, density, output, verbose } => {
@@ -186,7 +192,7 @@ pub(crate) struct LoadedMesh {
 impl LoadedMesh {
     /// Reads `path`, welds triangle soup unless `weld` is false, and
     /// precomputes the deformer.
-    pub fn load(path: &Path, weld: bool) -> Result<Self, Failure> {
+    pub fn load(path: &Path, weld: bool, options: &DeformOptions) -> Result<Self, Failure> {
         let file = obj::read_obj(&read_file(path)?).map_err(|e| fail(path, e))?;
         let unused = file.mesh.unused_vertex_count();
         if unused > 0 {
@@ -209,7 +215,7 @@ impl LoadedMesh {
                 ),
             );
         }
-        let deformer = Deformer::new(welded.mesh.clone(), DeformOptions::default()).map_err(|e| fail(path, e))?;
+        let deformer = Deformer::new(welded.mesh.clone(), options.clone()).map_err(|e| fail(path, e))?;
         Ok(Self { file, welded, deformer })
     }
 
@@ -229,9 +235,16 @@ impl LoadedMesh {
     }
 }
 
-fn deform(mesh_path: &Path, handles_path: &Path, output: &Path, weld: bool, verbose: bool) -> Result<(), Failure> {
+fn deform(
+    mesh_path: &Path,
+    handles_path: &Path,
+    output: &Path,
+    weld: bool,
+    verbose: bool,
+    options: &DeformOptions,
+) -> Result<(), Failure> {
     let start = Instant::now();
-    let mut mesh = LoadedMesh::load(mesh_path, weld)?;
+    let mut mesh = LoadedMesh::load(mesh_path, weld, options)?;
     let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
     let loaded = start.elapsed();
     let handle_list: Vec<Handle> = targets.iter().map(|t| t.handle).collect();

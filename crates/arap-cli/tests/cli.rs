@@ -32,6 +32,48 @@ fn deforms_every_bundled_asset_and_keeps_the_faces() {
     }
 }
 
+#[test]
+fn threads_change_nothing_but_the_speed() {
+    // A disk of about 30 000 vertices: large enough to be shared out.
+    let dir = temp_dir("threads");
+    let mesh = arap::shapes::disk(1.0, 100).unwrap();
+    let mesh_path = dir.join("disk.obj");
+    let obj = arap::io::obj::ObjMesh::from_mesh(mesh.clone(), None).unwrap();
+    std::fs::write(&mesh_path, arap::io::obj::write_obj(&obj, mesh.positions())).unwrap();
+    let v = |x: f64, y: f64| mesh.nearest_vertex(arap::DVec2::new(x, y));
+    let handles = format!(
+        r#"{{"handles": [{{"vertex": {}, "position": [0.9, 0.4]}}, {{"vertex": {}, "position": [-0.7, 0.0]}}]}}"#,
+        v(0.7, 0.0),
+        v(-0.7, 0.0)
+    );
+    let handles_path = dir.join("handles.json");
+    std::fs::write(&handles_path, handles).unwrap();
+    let mut results = Vec::new();
+    for threads in ["1", "2", "0"] {
+        let out = dir.join(format!("out{threads}.obj"));
+        let run = arap(&[
+            "deform",
+            mesh_path.to_str().unwrap(),
+            "--handles",
+            handles_path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+        ]);
+        assert!(run.status.success(), "--threads {threads}: {}", String::from_utf8_lossy(&run.stderr));
+        results.push(obj_vertices(&std::fs::read_to_string(&out).unwrap()));
+    }
+    for other in &results[1..] {
+        let worst = results[0].iter().zip(other).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        assert!(worst < 1e-8, "threads moved a vertex by {worst:e}");
+    }
+    let moved = results[0].iter().zip(mesh.positions()).filter(|(a, b)| (a[0] - b.x).hypot(a[1] - b.y) > 1e-2).count();
+    assert!(moved > 1000, "a real deformation ({moved} vertices moved)");
+    let bad = arap(&["deform", "m.obj", "--handles", "h.json", "-o", "o.obj", "--threads", "many"]);
+    assert_eq!(bad.status.code(), Some(2), "a bad thread count is a usage error");
+}
+
 /// Each case: file name, mesh text, handles text, and a word the message must contain.
 const BAD_CASES: &[(&str, &str, &str, &str)] = &[
     ("empty.obj", "", r#"{"handles": []}"#, "no triangles"),
