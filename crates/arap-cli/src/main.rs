@@ -24,7 +24,7 @@ struct Cli {
     #[command(subcommand)]
     command: Command,
     /// Threads a deformation frame may use (0, the default: as many as the
-    /// machine has; only meshes of some 20 000 vertices and more are shared out).
+    /// machine has, up to 4; only meshes of some 20 000 vertices and more are shared out).
     #[arg(long, global = true, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
     threads: u16,
 }

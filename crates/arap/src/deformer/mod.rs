@@ -88,9 +88,11 @@ pub struct DeformOptions {
     /// set is factored directly. Default: 48. `0` always factors directly.
     pub max_low_rank_handles: usize,
     /// Threads a frame may use: `0` (the default) for what the platform
-    /// offers (1 on `wasm32`), at most 8. Only large meshes are shared out
-    /// (from some 20 000 vertices: below that, starting threads costs more
-    /// than it saves); results agree with one thread's to rounding.
+    /// offers (1 on `wasm32`) up to 4, or a count up to 8. Only large meshes
+    /// are shared out (from some 20 000 vertices: below that, starting
+    /// threads costs more than it saves), and a frame starts its threads
+    /// four times, so beyond the memory bandwidth of a few cores more only
+    /// add start-up time. Results agree with one thread's to rounding.
     pub threads: usize,
 }
 
@@ -100,8 +102,9 @@ impl Default for DeformOptions {
     }
 }
 
-/// Most threads a frame uses (see [`DeformOptions::threads`]).
+/// Most threads a frame uses, and the most "automatic" picks (see [`DeformOptions::threads`]).
 const MAX_THREADS: usize = 8;
+const MAX_AUTOMATIC_THREADS: usize = 4;
 
 /// What happens to a vertex for the current handle set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -284,7 +287,7 @@ impl Deformer {
 
         let n = solvable_vertices.len();
         let threads = if options.threads == 0 {
-            crate::threads::available(MAX_THREADS)
+            crate::threads::available(MAX_AUTOMATIC_THREADS)
         } else {
             options.threads.min(MAX_THREADS)
         };
