@@ -46,10 +46,11 @@ impl CholeskyFactor {
         let perm = &s.perm;
         let len = n * nrhs;
         // The gathered vector, a little room for the simplicial kernels, and
-        // one vector per extra thread (whose contents do not matter).
+        // one vector per extra thread. Every part is written before it is
+        // read (the gather fills all of the first), so stale contents do
+        // not matter.
         let extra = self.threads() - 1;
         scratch.resize(len + nrhs + extra * len, 0.0);
-        scratch[..len + nrhs].fill(0.0);
         let (y, rest) = scratch.split_at_mut(len);
         let (tmp, buffers) = rest.split_at_mut(nrhs);
         for (i, &old) in perm.iter().enumerate() {
