@@ -539,6 +539,31 @@ pub(super) fn solve_sparse<T: Scalar>(sn: &Supernodes, values: &[T], y: &mut [T]
     backward(sn, values, y, 1, (0..sn.len()).rev());
 }
 
+/// Runs `kernel::<T, R>` over `nrhs` interleaved right-hand sides in lane
+/// groups of up to 4: the common counts with literal strides, so that the
+/// row offsets are shifts (the kernels are inlined into each arm).
+macro_rules! by_lane_groups {
+    ($kernel:ident::<$t:ty>($sn:expr, $values:expr, $y:expr, $nrhs:expr, $supernodes:expr)) => {
+        match $nrhs {
+            1 => $kernel::<$t, 1>($sn, $values, $y, 1, 0, $supernodes),
+            2 => $kernel::<$t, 2>($sn, $values, $y, 2, 0, $supernodes),
+            3 => $kernel::<$t, 3>($sn, $values, $y, 3, 0, $supernodes),
+            4 => $kernel::<$t, 4>($sn, $values, $y, 4, 0, $supernodes),
+            nrhs => {
+                for off in (0..nrhs).step_by(4) {
+                    let it = $supernodes.clone();
+                    match nrhs - off {
+                        1 => $kernel::<$t, 1>($sn, $values, $y, nrhs, off, it),
+                        2 => $kernel::<$t, 2>($sn, $values, $y, nrhs, off, it),
+                        3 => $kernel::<$t, 3>($sn, $values, $y, nrhs, off, it),
+                        _ => $kernel::<$t, 4>($sn, $values, $y, nrhs, off, it),
+                    }
+                }
+            }
+        }
+    };
+}
+
 /// `L z = y` over the given supernodes (increasing; each after all of its
 /// descendants that the right-hand side reaches), on `nrhs` interleaved
 /// right-hand sides.
@@ -549,25 +574,7 @@ pub(super) fn forward<T: Scalar>(
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    // The common counts with literal strides, so that the row offsets are
-    // shifts (the kernels are inlined into each arm).
-    match nrhs {
-        1 => forward_group::<T, 1>(sn, values, y, 1, 0, supernodes),
-        2 => forward_group::<T, 2>(sn, values, y, 2, 0, supernodes),
-        3 => forward_group::<T, 3>(sn, values, y, 3, 0, supernodes),
-        4 => forward_group::<T, 4>(sn, values, y, 4, 0, supernodes),
-        _ => {
-            for off in (0..nrhs).step_by(4) {
-                let it = supernodes.clone();
-                match nrhs - off {
-                    1 => forward_group::<T, 1>(sn, values, y, nrhs, off, it),
-                    2 => forward_group::<T, 2>(sn, values, y, nrhs, off, it),
-                    3 => forward_group::<T, 3>(sn, values, y, nrhs, off, it),
-                    _ => forward_group::<T, 4>(sn, values, y, nrhs, off, it),
-                }
-            }
-        }
-    }
+    by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes));
 }
 
 /// `Lᴴ w = z` over the given supernodes (decreasing; each after all of its
@@ -579,23 +586,7 @@ pub(super) fn backward<T: Scalar>(
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    match nrhs {
-        1 => backward_group::<T, 1>(sn, values, y, 1, 0, supernodes),
-        2 => backward_group::<T, 2>(sn, values, y, 2, 0, supernodes),
-        3 => backward_group::<T, 3>(sn, values, y, 3, 0, supernodes),
-        4 => backward_group::<T, 4>(sn, values, y, 4, 0, supernodes),
-        _ => {
-            for off in (0..nrhs).step_by(4) {
-                let it = supernodes.clone();
-                match nrhs - off {
-                    1 => backward_group::<T, 1>(sn, values, y, nrhs, off, it),
-                    2 => backward_group::<T, 2>(sn, values, y, nrhs, off, it),
-                    3 => backward_group::<T, 3>(sn, values, y, nrhs, off, it),
-                    _ => backward_group::<T, 4>(sn, values, y, nrhs, off, it),
-                }
-            }
-        }
-    }
+    by_lane_groups!(backward_group::<T>(sn, values, y, nrhs, supernodes));
 }
 
 /// The supernodes on the elimination-tree paths from the given (permuted)
