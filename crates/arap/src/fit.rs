@@ -158,7 +158,8 @@ fn general_fit(local: &[DVec2]) -> ([[f64; 8]; 2], [f64; 3]) {
     (p, [inverse[(0, 0)], inverse[(0, 2)], inverse[(0, 3)]])
 }
 
-/// The per-frame form of an edge's fit: 32 bytes instead of `EdgeFit`'s 88,
+/// The per-frame form of an edge's fit: 32 bytes instead of the 88 of
+/// `EdgeFit`'s per-neighbour coefficients and rest edge,
 /// since a frame streams one per edge. With the neighbourhood's rest
 /// coordinates `(x_n, y_n)` relative to its first vertex (gathered from the
 /// rest positions, which stay in cache) and its deformed ones `(x'_n, y'_n)`,

@@ -9,6 +9,11 @@
 
 use std::sync::{Mutex, PoisonError};
 
+/// Most threads any of the solver's work is shared out to: beyond that, the
+/// parts done by one thread (the top of an elimination tree, the edges that
+/// cross a cut) and memory bandwidth leave little to gain.
+pub(crate) const MAX_THREADS: usize = 8;
+
 /// The number of threads "automatic" means: what the platform reports as
 /// available (1 on `wasm32`), at most `cap`.
 #[must_use]

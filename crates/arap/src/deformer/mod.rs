@@ -102,8 +102,7 @@ impl Default for DeformOptions {
     }
 }
 
-/// Most threads a frame uses, and the most "automatic" picks (see [`DeformOptions::threads`]).
-const MAX_THREADS: usize = 8;
+/// Most threads "automatic" picks (see [`DeformOptions::threads`]).
 const MAX_AUTOMATIC_THREADS: usize = 4;
 
 /// What happens to a vertex for the current handle set.
@@ -289,7 +288,7 @@ impl Deformer {
         let threads = if options.threads == 0 {
             crate::threads::available(MAX_AUTOMATIC_THREADS)
         } else {
-            options.threads.min(MAX_THREADS)
+            options.threads.min(crate::threads::MAX_THREADS)
         };
         let ends: Vec<[u32; 2]> = local_edges.iter().map(|l| [l[0], l[1]]).collect();
         let edge_parts = split_edges(&ends, n, threads).map(|(order, parts)| {

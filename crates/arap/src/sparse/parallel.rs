@@ -28,15 +28,11 @@ use std::ops::Range;
 use super::scalar::Scalar;
 use super::supernodal::{self, Supernodes};
 use super::symbolic::NONE;
-use crate::threads::run_parts;
+use crate::threads::{MAX_THREADS, run_parts};
 
 /// Below this many stored values a factor is solved on one thread: the
 /// start of a thread (tens of microseconds) would cost more than it saves.
 pub(super) const MIN_PARALLEL_VALUES: usize = 1 << 20;
-
-/// Most threads a substitution uses: beyond that, the top (done by one
-/// thread) and memory bandwidth leave little to gain.
-pub(super) const MAX_THREADS: usize = 8;
 
 /// The supernodes dealt into independent groups (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
