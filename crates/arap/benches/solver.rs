@@ -135,14 +135,12 @@ fn ours<'a>(
     let (factor, t_num) = once_ms(|| CholeskyFactor::new(Arc::clone(&symbolic), a).expect("SPD"));
     row.numeric[0] = t_num;
     let mut factor = factor;
-    row.refactor[0] = median_ms(reps.min(5), || factor.refactor(a).expect("SPD"));
+    // The refactor and solve times come from the runs in turn with faer's
+    // (see `interleaved_medians`); one solve here gives the residual.
     let b = rhs(a.ncols(), 2);
     let mut x = b.clone();
     let mut scratch = Vec::new();
-    row.solve[0] = median_ms(reps * 2, || {
-        x.copy_from_slice(&b);
-        factor.solve_in_place(&mut x, 2, &mut scratch);
-    });
+    factor.solve_in_place(&mut x, 2, &mut scratch);
     row.residual = residual(a, &x[..a.ncols()], &b[..a.ncols()]);
     // The same solve sharing the elimination tree out to two threads.
     if factor.set_threads(2) > 1 {
