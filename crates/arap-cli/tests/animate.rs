@@ -5,7 +5,7 @@ use std::path::Path;
 
 mod common;
 
-use common::{arap, assets, obj_vertices, ok, temp_dir};
+use common::{arap, assets, deform, obj_vertices, ok, temp_dir};
 
 fn vertices(path: &Path) -> Vec<[f64; 2]> {
     obj_vertices(&std::fs::read_to_string(path).unwrap())
@@ -73,14 +73,7 @@ fn key_frames_match_deform_and_the_gif_has_every_frame() {
         let handles_path = dir.join(format!("key{k}.json"));
         std::fs::write(&handles_path, format!("{{\"handles\": {}}}", handles_json(&handles, positions))).unwrap();
         let deformed = dir.join(format!("key{k}.obj"));
-        let out = arap(&[
-            "deform",
-            mesh.to_str().unwrap(),
-            "--handles",
-            handles_path.to_str().unwrap(),
-            "-o",
-            deformed.to_str().unwrap(),
-        ]);
+        let out = deform(&mesh, &handles_path, &deformed, &[]);
         ok(&out);
         let (a, b) = (vertices(&deformed), vertices(&frames.join(format!("frame_{k:04}.obj"))));
         let error = a.iter().zip(&b).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).fold(0.0, f64::max);

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{arap, assets, obj_vertices, temp_dir};
+use common::{arap, assets, deform, obj_vertices, temp_dir};
 
 #[test]
 fn deforms_every_bundled_asset_and_keeps_the_faces() {
@@ -12,14 +12,7 @@ fn deforms_every_bundled_asset_and_keeps_the_faces() {
         let mesh = assets().join(format!("{name}.obj"));
         let handles = assets().join(format!("{name}.handles.json"));
         let out = dir.join(format!("{name}.obj"));
-        let result = arap(&[
-            "deform",
-            mesh.to_str().unwrap(),
-            "--handles",
-            handles.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
+        let result = deform(&mesh, &handles, &out, &[]);
         assert!(result.status.success(), "{name}: {}", String::from_utf8_lossy(&result.stderr));
         let input = std::fs::read_to_string(&mesh).unwrap();
         let output = std::fs::read_to_string(&out).unwrap();
@@ -51,16 +44,7 @@ fn threads_change_nothing_but_the_speed() {
     let mut results = Vec::new();
     for threads in ["1", "2", "0"] {
         let out = dir.join(format!("out{threads}.obj"));
-        let run = arap(&[
-            "deform",
-            mesh_path.to_str().unwrap(),
-            "--handles",
-            handles_path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--threads",
-            threads,
-        ]);
+        let run = deform(&mesh_path, &handles_path, &out, &["--threads", threads]);
         assert!(run.status.success(), "--threads {threads}: {}", String::from_utf8_lossy(&run.stderr));
         results.push(obj_vertices(&std::fs::read_to_string(&out).unwrap()));
     }
@@ -99,14 +83,7 @@ fn bad_input_exits_non_zero_with_one_line_naming_the_file() {
         std::fs::write(&mesh_path, mesh).unwrap();
         std::fs::write(&handles_path, handles).unwrap();
         let out = dir.join("out.obj");
-        let result = arap(&[
-            "deform",
-            mesh_path.to_str().unwrap(),
-            "--handles",
-            handles_path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
+        let result = deform(&mesh_path, &handles_path, &out, &[]);
         let stderr = String::from_utf8_lossy(&result.stderr);
         assert_eq!(result.status.code(), Some(1), "{name}: {stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: {stderr}");

@@ -9,6 +9,14 @@ pub fn arap(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_arap")).args(args).output().expect("run arap")
 }
 
+/// Runs `arap deform MESH --handles HANDLES -o OUT`, then `extra` arguments.
+pub fn deform(mesh: &Path, handles: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args =
+        vec!["deform", mesh.to_str().unwrap(), "--handles", handles.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    arap(&args)
+}
+
 /// Asserts that a run of `arap` succeeded, showing its stderr if not.
 pub fn ok(output: &Output) {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
