@@ -230,6 +230,22 @@ mod tests {
         (CscMatrix::from(&coo), dense)
     }
 
+    /// Solves for the right-hand side that is `value` at each `(index, value)`
+    /// and zero elsewhere, sparsely and in full, and compares within `tolerance`.
+    fn sparse_solve_matches_full(factor: &HermitianFactor, nonzeros: &[(usize, Complex<f64>)], tolerance: f64) {
+        let mut sparse = vec![0.0; 2 * factor.n()];
+        for &(i, z) in nonzeros {
+            (sparse[2 * i], sparse[2 * i + 1]) = (z.re, z.im);
+        }
+        let (mut full, mut scratch) = (sparse.clone(), Vec::new());
+        factor.solve_in_place(&mut full, &mut scratch);
+        let indices: Vec<usize> = nonzeros.iter().map(|&(i, _)| i).collect();
+        factor.solve_sparse_in_place(&mut sparse, &indices, &mut scratch);
+        for (a, b) in sparse.iter().zip(&full) {
+            assert!((a - b).abs() <= tolerance * (1.0 + b.abs()), "{a} vs {b}");
+        }
+    }
+
     #[test]
     fn solves_match_a_dense_complex_solve() {
         let (a, dense) = grid(14, 11, 3);
@@ -249,16 +265,7 @@ mod tests {
                 assert!((got - w).norm() <= 1e-12 * scale, "{ordering:?} entry {k}: {got} vs {w}");
             }
             // A sparse right-hand side through the reach gives the same.
-            let mut e = vec![0.0; 2 * n];
-            e[2 * 17] = 1.0;
-            e[2 * 17 + 1] = -0.5;
-            e[2 * 100 + 1] = 2.0;
-            let mut full = e.clone();
-            factor.solve_in_place(&mut full, &mut scratch);
-            factor.solve_sparse_in_place(&mut e, &[17, 100], &mut scratch);
-            for (a, b) in e.iter().zip(&full) {
-                assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "{a} vs {b}");
-            }
+            sparse_solve_matches_full(&factor, &[(17, Complex::new(1.0, -0.5)), (100, Complex::new(0.0, 2.0))], 1e-14);
         }
     }
 
@@ -283,14 +290,7 @@ mod tests {
                 assert!((g - w).abs() <= 1e-12 * scale, "{parts} threads: {g} vs {w}");
             }
             // The sparse solve ignores the split and still agrees.
-            let mut e = vec![0.0; 2 * n];
-            e[2 * 33] = 1.0;
-            let mut full = e.clone();
-            factor.solve_in_place(&mut full, &mut scratch);
-            factor.solve_sparse_in_place(&mut e, &[33], &mut scratch);
-            for (a, b) in e.iter().zip(&full) {
-                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
-            }
+            sparse_solve_matches_full(&factor, &[(33, Complex::new(1.0, 0.0))], 1e-12);
         }
     }
 
