@@ -18,6 +18,51 @@
 use super::symbolic::tree_reach;
 use super::{CholeskyFactor, FactorKind, parallel, supernodal};
 
+/// Which way [`permute`] copies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Direction {
+    /// `y = P b`, interleaved: `y[i * R + r] = b_r[perm[i]]`.
+    Gather,
+    /// `b = Pᵀ y`, back to the columns.
+    Scatter,
+}
+
+/// The permutation between `R` column-major right-hand sides and the
+/// interleaved scratch vector, with the column count known at compile time
+/// (on a large factor a generic loop here costs a tenth of the solve).
+#[inline(always)]
+fn permute<const R: usize>(perm: &[usize], rhs: &mut [f64], y: &mut [f64], direction: Direction) {
+    let n = perm.len();
+    let mut parts = rhs.chunks_exact_mut(n);
+    let mut columns: [&mut [f64]; R] = std::array::from_fn(|_| parts.next().unwrap_or_default());
+    let rows = y.chunks_exact_mut(R).zip(perm);
+    match direction {
+        Direction::Gather => rows.for_each(|(row, &old)| {
+            for r in 0..R {
+                row[r] = columns[r][old];
+            }
+        }),
+        Direction::Scatter => rows.for_each(|(row, &old)| {
+            for r in 0..R {
+                columns[r][old] = row[r];
+            }
+        }),
+    }
+}
+
+/// [`permute`] for any number of right-hand sides.
+fn permute_any(perm: &[usize], rhs: &mut [f64], y: &mut [f64], nrhs: usize, direction: Direction) {
+    let n = perm.len();
+    for (i, &old) in perm.iter().enumerate() {
+        for r in 0..nrhs {
+            match direction {
+                Direction::Gather => y[i * nrhs + r] = rhs[r * n + old],
+                Direction::Scatter => rhs[r * n + old] = y[i * nrhs + r],
+            }
+        }
+    }
+}
+
 impl CholeskyFactor {
     /// Solve `A X = B` in place for `nrhs` right-hand sides.
     ///
@@ -53,10 +98,12 @@ impl CholeskyFactor {
         scratch.resize(len + nrhs + extra * len, 0.0);
         let (y, rest) = scratch.split_at_mut(len);
         let (tmp, buffers) = rest.split_at_mut(nrhs);
-        for (i, &old) in perm.iter().enumerate() {
-            for r in 0..nrhs {
-                y[i * nrhs + r] = rhs[r * n + old];
-            }
+        match nrhs {
+            1 => permute::<1>(perm, rhs, y, Direction::Gather),
+            2 => permute::<2>(perm, rhs, y, Direction::Gather),
+            3 => permute::<3>(perm, rhs, y, Direction::Gather),
+            4 => permute::<4>(perm, rhs, y, Direction::Gather),
+            _ => permute_any(perm, rhs, y, nrhs, Direction::Gather),
         }
         if self.kind == FactorKind::Supernodal {
             let sn = &s.supernodes;
@@ -74,10 +121,12 @@ impl CholeskyFactor {
                 _ => l.solve_any(y, nrhs, tmp),
             }
         }
-        for (i, &old) in perm.iter().enumerate() {
-            for r in 0..nrhs {
-                rhs[r * n + old] = y[i * nrhs + r];
-            }
+        match nrhs {
+            1 => permute::<1>(perm, rhs, y, Direction::Scatter),
+            2 => permute::<2>(perm, rhs, y, Direction::Scatter),
+            3 => permute::<3>(perm, rhs, y, Direction::Scatter),
+            4 => permute::<4>(perm, rhs, y, Direction::Scatter),
+            _ => permute_any(perm, rhs, y, nrhs, Direction::Scatter),
         }
     }
 
