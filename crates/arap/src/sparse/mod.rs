@@ -62,9 +62,12 @@
 mod dissection;
 mod error;
 mod hermitian;
+#[cfg(target_arch = "x86_64")]
+mod isa;
 mod numeric;
 mod ordering;
 mod parallel;
+mod prefetch;
 mod scalar;
 mod solve;
 mod supernodal;

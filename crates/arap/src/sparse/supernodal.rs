@@ -26,6 +26,9 @@
 //! them fast: a solve is bound by the memory bandwidth of streaming `L`.
 
 use super::CholeskyError;
+#[cfg(target_arch = "x86_64")]
+use super::isa;
+use super::prefetch::Lookahead;
 use super::scalar::Scalar;
 use super::symbolic::{NONE, tree_reach};
 
@@ -203,8 +206,10 @@ fn group_offset(k: usize, nb: usize, j0: usize) -> usize {
 /// Repacks factored panels, in place, into the layout of the solves: per
 /// supernode, per group of (up to) 4 columns `j0..j0 + w`, first each
 /// column's part of the diagonal block from the diagonal down (`k - j`
-/// values), then the rows below as `nb` rows of `w` values. The upper
-/// triangles of the diagonal blocks are dropped, and each group's rows
+/// values, the diagonal entry replaced by its reciprocal, so that the
+/// solves multiply instead of divide), then the rows below as `nb` rows of
+/// `w` values. The upper triangles of the diagonal blocks are dropped, and
+/// each group's rows
 /// below become one contiguous stream, read front to back by the forward
 /// substitution and back to front by the backward one. `values` shrinks
 /// to `sn.packed[ns]`.
@@ -225,6 +230,8 @@ pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, g
             for q in 0..w {
                 let j = j0 + q;
                 values[at..at + k - j].copy_from_slice(&group[q * m + j..q * m + k]);
+                // The solves divide by the diagonal: store its reciprocal.
+                values[at] = T::from_re(1.0 / values[at].re());
                 at += k - j;
             }
             for i in 0..nb {
@@ -268,12 +275,37 @@ pub(super) fn factorize<T: Scalar>(
     work: &mut SuperWork<T>,
     perm: &[usize],
 ) -> Result<(), CholeskyError> {
+    #[cfg(target_arch = "x86_64")]
+    if isa::wide_vectors() {
+        // SAFETY: the processor has AVX2 and FMA (just checked), all that
+        // `factorize_panels_wide` needs beyond the baseline.
+        #[allow(unsafe_code)]
+        unsafe {
+            factorize_panels_wide(sn, values, work, perm)?;
+        }
+        pack_for_solves(sn, values, &mut work.pack);
+        return Ok(());
+    }
     factorize_panels(sn, values, work, perm)?;
     pack_for_solves(sn, values, &mut work.pack);
     Ok(())
 }
 
-/// The factorisation itself, in the panel layout.
+/// [`factorize_panels`] compiled for AVX2 and FMA (see [`isa`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn factorize_panels_wide<T: Scalar>(
+    sn: &Supernodes,
+    values: &mut [T],
+    work: &mut SuperWork<T>,
+    perm: &[usize],
+) -> Result<(), CholeskyError> {
+    factorize_panels(sn, values, work, perm)
+}
+
+/// The factorisation itself, in the panel layout (inlined into both
+/// builds, with its kernels).
+#[inline(always)]
 fn factorize_panels<T: Scalar>(
     sn: &Supernodes,
     values: &mut [T],
@@ -334,6 +366,7 @@ fn factorize_panels<T: Scalar>(
 /// (`pack[(t * kd + p) * 4 + ii] = L_d[p0 + 4 t + ii, p]`, zero padded), so
 /// that the 4 x 4 register tiles of the product read two contiguous streams.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn update<T: Scalar>(
     dpanel: &[T],
     md: usize,
@@ -436,6 +469,7 @@ fn update<T: Scalar>(
 /// of all columns left of it (4 x 4 register tiles, every loaded value used
 /// 4 times), then is factored column by column. On a non-positive pivot
 /// returns its column in the panel.
+#[inline(always)]
 fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize) -> Result<(), usize> {
     let mut jb = 0;
     while jb < k {
@@ -478,6 +512,7 @@ fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize) -> Result<(), usi
 /// `block[i, q] -= Σ_{p < jb} left[i, p] · left[jb + q, p]` for the rows
 /// `i >= jb + q` of the `w <= 4` block columns (column-major, leading
 /// dimension `m`; `left` holds the `jb` columns before the block).
+#[inline(always)]
 fn block_update<T: Scalar>(left: &[T], block: &mut [T], m: usize, jb: usize, w: usize) {
     let mut i = jb;
     while i < m {
@@ -574,12 +609,58 @@ pub(super) fn forward<T: Scalar>(
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if isa::wide_vectors() {
+        // SAFETY: the processor has AVX2 and FMA (just checked), all that
+        // `forward_wide` needs beyond the baseline.
+        #[allow(unsafe_code)]
+        unsafe {
+            forward_wide(sn, values, y, nrhs, supernodes);
+        }
+        return;
+    }
+    by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes));
+}
+
+/// [`forward`] compiled for AVX2 and FMA (see [`isa`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn forward_wide<T: Scalar>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
     by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes));
 }
 
 /// `Lᴴ w = z` over the given supernodes (decreasing; each after all of its
 /// ancestors), on `nrhs` interleaved right-hand sides.
 pub(super) fn backward<T: Scalar>(
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if isa::wide_vectors() {
+        // SAFETY: the processor has AVX2 and FMA (just checked), all that
+        // `backward_wide` needs beyond the baseline.
+        #[allow(unsafe_code)]
+        unsafe {
+            backward_wide(sn, values, y, nrhs, supernodes);
+        }
+        return;
+    }
+    by_lane_groups!(backward_group::<T>(sn, values, y, nrhs, supernodes));
+}
+
+/// [`backward`] compiled for AVX2 and FMA (see [`isa`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn backward_wide<T: Scalar>(
     sn: &Supernodes,
     values: &[T],
     y: &mut [T],
@@ -614,9 +695,10 @@ fn forward_group<T: Scalar, const R: usize>(
     y: &mut [T],
     stride: usize,
     off: usize,
-    supernodes: impl Iterator<Item = usize>,
+    supernodes: impl Iterator<Item = usize> + Clone,
 ) {
     let at = |i: usize| i * stride + off;
+    let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode, in groups of up to 4 columns (the packed order): the
     // group's part of the dense triangle, then the rows below as a
     // matrix-vector product (one pass over the rows' right-hand sides per group).
@@ -630,11 +712,11 @@ fn forward_group<T: Scalar, const R: usize>(
         let mut j0 = 0;
         while j0 < k {
             let w = (k - j0).min(4);
+            ahead.advance_on(sn, values, w * (k - j0) - w * (w - 1) / 2 + nb * w);
             for j in j0..j0 + w {
                 let col = &packed[p..p + k - j];
                 p += k - j;
-                // The reciprocal does not wait for y: off the critical path.
-                let inv = 1.0 / col[0].re();
+                let inv = col[0].re();
                 let mut yj = [T::default(); R];
                 for r in 0..R {
                     yj[r] = y[at(f + j) + r].scale(inv);
@@ -667,9 +749,10 @@ fn backward_group<T: Scalar, const R: usize>(
     y: &mut [T],
     stride: usize,
     off: usize,
-    supernodes: impl Iterator<Item = usize>,
+    supernodes: impl Iterator<Item = usize> + Clone,
 ) {
     let at = |i: usize| i * stride + off;
+    let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode in reverse, in groups of up to 4 columns from the last:
     // the rows below as dot products, then the group's part of the
     // transposed dense triangle.
@@ -686,6 +769,7 @@ fn backward_group<T: Scalar, const R: usize>(
             let w = j1 - j0;
             let group = group_offset(k, nb, j0);
             let triangle = w * k - (2 * j0 + w - 1) * w / 2;
+            ahead.advance_on(sn, values, triangle + nb * w);
             let block = &packed[group + triangle..group + triangle + nb * w];
             match w {
                 4 => backward_below::<T, R, 4>(block, f + j0, below, y, stride, off),
@@ -706,7 +790,7 @@ fn backward_group<T: Scalar, const R: usize>(
                         acc[r] -= v * y[at(f + j + i) + r];
                     }
                 }
-                let inv = 1.0 / col[0].re();
+                let inv = col[0].re();
                 for r in 0..R {
                     y[at(f + j) + r] = acc[r].scale(inv);
                 }
@@ -843,6 +927,9 @@ mod profile {
             ("AMD", Ordering::Amd.permutation(&a2)),
             ("ND", nested_dissection(&a2, &coords, a2.ncols() / coords.len())),
         ] {
+            if name == "ND" && std::env::var("ARAP_AMD_ONLY").is_ok() {
+                continue;
+            }
             let s = Arc::new(SymbolicCholesky::with_permutation(&a2, &perm).expect("valid"));
             let sn = &s.supernodes;
             let mut widths = [0usize; 6];
