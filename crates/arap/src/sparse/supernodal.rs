@@ -209,9 +209,8 @@ fn group_offset(k: usize, nb: usize, j0: usize) -> usize {
 /// values, the diagonal entry replaced by its reciprocal, so that the
 /// solves multiply instead of divide), then the rows below as `nb` rows of
 /// `w` values. The upper triangles of the diagonal blocks are dropped, and
-/// each group's rows
-/// below become one contiguous stream, read front to back by the forward
-/// substitution and back to front by the backward one. `values` shrinks
+/// each group's rows below become one contiguous stream, read front to back
+/// by the forward substitution and back to front by the backward one. `values` shrinks
 /// to `sn.packed[ns]`.
 pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, group: &mut Vec<T>) {
     for s in 0..sn.len() {
@@ -230,7 +229,7 @@ pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, g
             for q in 0..w {
                 let j = j0 + q;
                 values[at..at + k - j].copy_from_slice(&group[q * m + j..q * m + k]);
-                // The solves divide by the diagonal: store its reciprocal.
+                // The solves multiply by the diagonal's reciprocal.
                 values[at] = T::from_re(1.0 / values[at].re());
                 at += k - j;
             }
@@ -893,7 +892,8 @@ mod profile {
     /// Solve-time profile on the 100k disk; run with
     /// `ARAP_PROFILE=1 cargo test -p arap --release supernodal::profile -- --ignored --nocapture`
     /// (`ARAP_REAL=1`: the deformer's own matrices, `ARAP_STEP1=1`: step 1's
-    /// real form, `ARAP_RINGS=57`: the 10k disk).
+    /// real form, `ARAP_RINGS=57`: the 10k disk, `ARAP_AMD_ONLY=1`: skip the
+    /// nested dissection ordering).
     #[test]
     #[ignore = "profile, not a test"]
     fn solve_profile() {
