@@ -65,9 +65,18 @@ test('Open... opens a file chooser on the web; the chosen picture opens', async 
   // The toolbar's Open... button (top left of the 1280 x 800 page). Ctrl+O
   // does the same, but headless Chromium sometimes keeps that key for its
   // own Open File, which made this test flaky.
-  const chooser = h.page.waitForEvent('filechooser', { timeout: 30_000 });
-  await h.page.mouse.click(84, 12);
-  await (await chooser).setFiles(path.join(root, 'assets', 'character.png'));
+  // The click is held for 80 ms, as a person's is: a press and release
+  // that reach the page between two frames were once seen to open nothing
+  // (one CI run in many). If no chooser appears, click once more and say so.
+  let chooser = null;
+  for (let attempt = 1; attempt <= 2 && chooser === null; attempt++) {
+    const waiting = h.page.waitForEvent('filechooser', { timeout: 15_000 }).catch(() => null);
+    await h.page.mouse.click(84, 12, { delay: 80 });
+    chooser = await waiting;
+    if (chooser === null) console.log(`# Open... click ${attempt} opened no file chooser`);
+  }
+  assert.ok(chooser, 'the Open... button opens a file chooser');
+  await chooser.setFiles(path.join(root, 'assets', 'character.png'));
   const s = await h.waitState((s) => s.picture !== null && !s.busy && s.handles.length === 0, 'the chosen picture');
   assert.equal(s.picture.density, 40);
   assert.notEqual(s.vertices.length, s0.vertices.length);
