@@ -27,11 +27,22 @@ enum Direction {
     Scatter,
 }
 
-/// The permutation between `R` column-major right-hand sides and the
-/// interleaved scratch vector, with the column count known at compile time
-/// (on a large factor a generic loop here costs a tenth of the solve).
+/// The permutation between `nrhs` column-major right-hand sides and the
+/// interleaved scratch vector.
+fn permute(perm: &[usize], rhs: &mut [f64], y: &mut [f64], nrhs: usize, direction: Direction) {
+    match nrhs {
+        1 => permute_fixed::<1>(perm, rhs, y, direction),
+        2 => permute_fixed::<2>(perm, rhs, y, direction),
+        3 => permute_fixed::<3>(perm, rhs, y, direction),
+        4 => permute_fixed::<4>(perm, rhs, y, direction),
+        _ => permute_any(perm, rhs, y, nrhs, direction),
+    }
+}
+
+/// [`permute`] with the column count known at compile time (on a large
+/// factor a generic loop here costs a tenth of the solve).
 #[inline(always)]
-fn permute<const R: usize>(perm: &[usize], rhs: &mut [f64], y: &mut [f64], direction: Direction) {
+fn permute_fixed<const R: usize>(perm: &[usize], rhs: &mut [f64], y: &mut [f64], direction: Direction) {
     let n = perm.len();
     let mut parts = rhs.chunks_exact_mut(n);
     let mut columns: [&mut [f64]; R] = std::array::from_fn(|_| parts.next().unwrap_or_default());
@@ -98,13 +109,7 @@ impl CholeskyFactor {
         scratch.resize(len + nrhs + extra * len, 0.0);
         let (y, rest) = scratch.split_at_mut(len);
         let (tmp, buffers) = rest.split_at_mut(nrhs);
-        match nrhs {
-            1 => permute::<1>(perm, rhs, y, Direction::Gather),
-            2 => permute::<2>(perm, rhs, y, Direction::Gather),
-            3 => permute::<3>(perm, rhs, y, Direction::Gather),
-            4 => permute::<4>(perm, rhs, y, Direction::Gather),
-            _ => permute_any(perm, rhs, y, nrhs, Direction::Gather),
-        }
+        permute(perm, rhs, y, nrhs, Direction::Gather);
         if self.kind == FactorKind::Supernodal {
             let sn = &s.supernodes;
             match &self.split {
@@ -121,13 +126,7 @@ impl CholeskyFactor {
                 _ => l.solve_any(y, nrhs, tmp),
             }
         }
-        match nrhs {
-            1 => permute::<1>(perm, rhs, y, Direction::Scatter),
-            2 => permute::<2>(perm, rhs, y, Direction::Scatter),
-            3 => permute::<3>(perm, rhs, y, Direction::Scatter),
-            4 => permute::<4>(perm, rhs, y, Direction::Scatter),
-            _ => permute_any(perm, rhs, y, nrhs, Direction::Scatter),
-        }
+        permute(perm, rhs, y, nrhs, Direction::Scatter);
     }
 
     /// Solve `A x = b` in place for one right-hand side `b` that is zero
@@ -155,11 +154,9 @@ impl CholeskyFactor {
             return;
         }
         let s = &*self.symbolic;
-        scratch.clear();
+        // The gather writes all of it: stale contents do not matter.
         scratch.resize(n, 0.0);
-        for (i, &old) in s.perm.iter().enumerate() {
-            scratch[i] = rhs[old];
-        }
+        permute(&s.perm, rhs, scratch, 1, Direction::Gather);
         // Only the elimination-tree paths from the non-zeros (permuted).
         let starts = nonzeros.iter().map(|&i| s.iperm[i]);
         if self.kind == FactorKind::Supernodal {
@@ -171,9 +168,7 @@ impl CholeskyFactor {
             l.forward_fixed::<1>(scratch, reach.iter().copied());
             l.backward_fixed::<1>(scratch);
         }
-        for (i, &old) in s.perm.iter().enumerate() {
-            rhs[old] = scratch[i];
-        }
+        permute(&s.perm, rhs, scratch, 1, Direction::Scatter);
     }
 
     /// Solve `A X = B` for `nrhs` right-hand sides and return `X` (same
