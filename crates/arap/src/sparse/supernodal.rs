@@ -275,17 +275,19 @@ pub(super) fn factorize<T: Scalar>(
     perm: &[usize],
 ) -> Result<(), CholeskyError> {
     #[cfg(target_arch = "x86_64")]
-    if isa::wide_vectors() {
+    let factored = if isa::wide_vectors() {
         // SAFETY: the processor has AVX2 and FMA (just checked), all that
         // `factorize_panels_wide` needs beyond the baseline.
         #[allow(unsafe_code)]
         unsafe {
-            factorize_panels_wide(sn, values, work, perm)?;
+            factorize_panels_wide(sn, values, work, perm)
         }
-        pack_for_solves(sn, values, &mut work.pack);
-        return Ok(());
-    }
-    factorize_panels(sn, values, work, perm)?;
+    } else {
+        factorize_panels(sn, values, work, perm)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let factored = factorize_panels(sn, values, work, perm);
+    factored?;
     pack_for_solves(sn, values, &mut work.pack);
     Ok(())
 }
@@ -608,30 +610,7 @@ pub(super) fn forward<T: Scalar>(
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if isa::wide_vectors() {
-        // SAFETY: the processor has AVX2 and FMA (just checked), all that
-        // `forward_wide` needs beyond the baseline.
-        #[allow(unsafe_code)]
-        unsafe {
-            forward_wide(sn, values, y, nrhs, supernodes);
-        }
-        return;
-    }
-    by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes));
-}
-
-/// [`forward`] compiled for AVX2 and FMA (see [`isa`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn forward_wide<T: Scalar>(
-    sn: &Supernodes,
-    values: &[T],
-    y: &mut [T],
-    nrhs: usize,
-    supernodes: impl Iterator<Item = usize> + Clone,
-) {
-    by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes));
+    substitute(Pass::Forward, sn, values, y, nrhs, supernodes);
 }
 
 /// `Lᴴ w = z` over the given supernodes (decreasing; each after all of its
@@ -643,30 +622,66 @@ pub(super) fn backward<T: Scalar>(
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if isa::wide_vectors() {
-        // SAFETY: the processor has AVX2 and FMA (just checked), all that
-        // `backward_wide` needs beyond the baseline.
-        #[allow(unsafe_code)]
-        unsafe {
-            backward_wide(sn, values, y, nrhs, supernodes);
-        }
-        return;
-    }
-    by_lane_groups!(backward_group::<T>(sn, values, y, nrhs, supernodes));
+    substitute(Pass::Backward, sn, values, y, nrhs, supernodes);
 }
 
-/// [`backward`] compiled for AVX2 and FMA (see [`isa`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn backward_wide<T: Scalar>(
+/// Which substitution [`substitute`] runs.
+#[derive(Debug, Clone, Copy)]
+enum Pass {
+    Forward,
+    Backward,
+}
+
+/// One substitution, in the build the processor runs best (see [`isa`]).
+fn substitute<T: Scalar>(
+    pass: Pass,
     sn: &Supernodes,
     values: &[T],
     y: &mut [T],
     nrhs: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    by_lane_groups!(backward_group::<T>(sn, values, y, nrhs, supernodes));
+    #[cfg(target_arch = "x86_64")]
+    if isa::wide_vectors() {
+        // SAFETY: the processor has AVX2 and FMA (just checked), all that
+        // `substitute_wide` needs beyond the baseline.
+        #[allow(unsafe_code)]
+        unsafe {
+            substitute_wide(pass, sn, values, y, nrhs, supernodes);
+        }
+        return;
+    }
+    substitute_baseline(pass, sn, values, y, nrhs, supernodes);
+}
+
+/// The substitution kernels, inlined into each build.
+#[inline(always)]
+fn substitute_baseline<T: Scalar>(
+    pass: Pass,
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    match pass {
+        Pass::Forward => by_lane_groups!(forward_group::<T>(sn, values, y, nrhs, supernodes)),
+        Pass::Backward => by_lane_groups!(backward_group::<T>(sn, values, y, nrhs, supernodes)),
+    }
+}
+
+/// [`substitute_baseline`] compiled for AVX2 and FMA (see [`isa`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn substitute_wide<T: Scalar>(
+    pass: Pass,
+    sn: &Supernodes,
+    values: &[T],
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    substitute_baseline(pass, sn, values, y, nrhs, supernodes);
 }
 
 /// The supernodes on the elimination-tree paths from the given (permuted)
