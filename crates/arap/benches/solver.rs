@@ -396,12 +396,14 @@ fn main() {
         &[(18, "1k"), (57, "10k"), (182, "100k"), (408, "500k")]
     };
     // Development filters: `--size 100k` (repeatable) runs only those sizes,
-    // `--no-deformer`, `--no-nalgebra` and `--deformer-only` skip those parts.
+    // `--no-deformer`, `--no-nalgebra` and `--deformer-only` skip those parts,
+    // `--matrix step2` (repeatable) measures only those matrices.
     let only: Vec<&str> = args.windows(2).filter(|w| w[0] == "--size").map(|w| w[1].as_str()).collect();
     let sizes: Vec<(u32, &str)> = sizes.iter().copied().filter(|(_, l)| only.is_empty() || only.contains(l)).collect();
     let with_deformer = !args.iter().any(|a| a == "--no-deformer");
     let with_nalgebra = !args.iter().any(|a| a == "--no-nalgebra");
     let with_matrices = !args.iter().any(|a| a == "--deformer-only");
+    let only_matrices: Vec<&str> = args.windows(2).filter(|w| w[0] == "--matrix").map(|w| w[1].as_str()).collect();
     println!(
         "arap solver benchmark: disk meshes, times in ms (median); ours / faer / nalgebra-sparse, each on one thread (the deformer: the default threads)"
     );
@@ -455,7 +457,10 @@ fn main() {
         let matrices: [(&str, &CscMatrix<f64>, &OrderFn<'_>); 2] =
             [("step2", &a2, &step2_order), ("step1", &a1, &step1_order)];
         let mut faer_step1 = None;
-        for (name, a, order) in matrices.into_iter().filter(|_| with_matrices) {
+        for (name, a, order) in matrices
+            .into_iter()
+            .filter(|(name, ..)| with_matrices && (only_matrices.is_empty() || only_matrices.contains(name)))
+        {
             let mut row = Row::default();
             let faer_pattern = u32_pattern(a);
             let (perm, mut our_solve, mut our_refactor) = ours(a, order, reps, &mut row);
