@@ -796,17 +796,31 @@ fn backward_group<T: Scalar, const R: usize>(
             for j in (j0..j1).rev() {
                 p -= k - j;
                 let col = &packed[p..p + k - j];
-                let mut acc = [T::default(); R];
-                acc.copy_from_slice(&y[at(f + j)..at(f + j) + R]);
-                for (i, &v) in col.iter().enumerate().skip(1) {
+                // A dot product down the column, in four partial sums: one
+                // chain of additions would wait on each add's latency, and
+                // the triangles of the wide separators are long.
+                let mut part = [[T::default(); R]; 4];
+                let mut rest = col[1..].chunks_exact(4);
+                let mut i = j + 1;
+                for chunk in &mut rest {
+                    for (h, &v) in chunk.iter().enumerate() {
+                        let v = v.conj();
+                        for r in 0..R {
+                            part[h][r] += v * y[at(f + i + h) + r];
+                        }
+                    }
+                    i += 4;
+                }
+                for (h, &v) in rest.remainder().iter().enumerate() {
                     let v = v.conj();
                     for r in 0..R {
-                        acc[r] -= v * y[at(f + j + i) + r];
+                        part[h][r] += v * y[at(f + i + h) + r];
                     }
                 }
                 let inv = col[0].re();
                 for r in 0..R {
-                    y[at(f + j) + r] = acc[r].scale(inv);
+                    let sum = (part[0][r] + part[1][r]) + (part[2][r] + part[3][r]);
+                    y[at(f + j) + r] = (y[at(f + j) + r] - sum).scale(inv);
                 }
             }
             j1 = j0;
