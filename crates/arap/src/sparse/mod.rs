@@ -66,6 +66,7 @@ mod hermitian;
 mod isa;
 mod numeric;
 mod ordering;
+mod pages;
 mod parallel;
 mod prefetch;
 mod scalar;

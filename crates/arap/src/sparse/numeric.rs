@@ -141,7 +141,7 @@ impl CholeskyFactor {
         };
         let (values, work) = if kind == FactorKind::Supernodal {
             (
-                vec![0.0; symbolic.supernodes.values_len()],
+                super::pages::values_vec(symbolic.supernodes.values_len()),
                 Workspace {
                     c_values: vec![0.0; symbolic.c_rowidx.len()],
                     sup: SuperWork::new(n, ns),
@@ -150,7 +150,7 @@ impl CholeskyFactor {
             )
         } else {
             (
-                vec![0.0; symbolic.nnz_l()],
+                super::pages::values_vec(symbolic.nnz_l()),
                 Workspace {
                     c_values: vec![0.0; symbolic.c_rowidx.len()],
                     x: vec![0.0; n],

@@ -1,0 +1,115 @@
+//! Huge pages for the values of large factors.
+//!
+//! A substitution streams every value of `L`, and a large factor does not
+//! stay in cache between frames. In 4 KiB pages the 38 MB step-2 factor of
+//! the 100k disk spans 9,500 pages, more than the second-level TLB maps, so
+//! the stream pays a page walk every 4 KiB, and so do the prefetch requests
+//! running ahead of it (see [`prefetch`](super::prefetch)). Backed by 2 MiB
+//! pages it spans 19. Measured in the profile of `supernodal.rs` (100k
+//! disk, after evicting the caches, twelve runs in turn on a noisy
+//! machine): the forward pass took 10 to 20 % less time (5.4 against 5.9
+//! ms, 6.3 against 8.7 ms, ...), the backward pass as much.
+//!
+//! On Linux the buffer is marked with `madvise(MADV_HUGEPAGE)` before its
+//! pages are first touched; the kernel honours it when transparent huge
+//! pages are enabled (`/sys/kernel/mm/transparent_hugepage/enabled` says
+//! `always` or `madvise`, the usual defaults) and ignores it otherwise.
+//! Elsewhere, and for small factors (which stay in cache), it is a plain
+//! allocation.
+
+use super::prefetch::MIN_FACTOR_BYTES;
+
+/// A vector of `len` default values, in huge pages where the system offers
+/// them and the vector is large (see the module docs). Its capacity is
+/// exactly `len`, so a later `clear` and `resize` up to `len` keeps the
+/// pages.
+pub(super) fn values_vec<T: Copy + Default>(len: usize) -> Vec<T> {
+    let mut values = Vec::with_capacity(len);
+    if len.saturating_mul(size_of::<T>()) >= MIN_FACTOR_BYTES {
+        advise_huge_pages(&values);
+    }
+    values.resize(len, T::default());
+    values
+}
+
+/// Asks the kernel to back the whole pages inside `values`' allocation with
+/// huge pages when they are first touched.
+#[cfg(target_os = "linux")]
+fn advise_huge_pages<T>(values: &Vec<T>) {
+    // SAFETY: `sysconf` only reads a system constant.
+    #[allow(unsafe_code)]
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    let Ok(page) = usize::try_from(page) else { return };
+    if page == 0 {
+        return;
+    }
+    let start = values.as_ptr() as usize;
+    let bytes = values.capacity() * size_of::<T>();
+    // Whole pages only: `madvise` needs a page-aligned start, and the pages
+    // the allocation shares with its neighbours are left as they are.
+    let (from, to) = (start.next_multiple_of(page), (start + bytes) / page * page);
+    if to <= from {
+        return;
+    }
+    let first_page = values.as_ptr().cast::<u8>().wrapping_add(from - start).cast_mut();
+    // SAFETY: `MADV_HUGEPAGE` is advice on how to back memory: it changes
+    // neither the contents, the protection nor the lifetime of any byte. The
+    // range is whole pages inside the live allocation of `values` (rounded
+    // inward above), so it touches no memory of anyone else, and nothing is
+    // read or written through the pointer. A failure (a kernel without
+    // transparent huge pages says EINVAL) leaves ordinary pages, which is
+    // fine, so the result is ignored.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::madvise(first_page.cast(), to - from, libc::MADV_HUGEPAGE);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages<T>(_values: &Vec<T>) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_vec_is_zeroed_with_exact_capacity() {
+        for len in [0, 1, 1000, MIN_FACTOR_BYTES / 8 + 4097] {
+            let v: Vec<f64> = values_vec(len);
+            assert_eq!(v.len(), len);
+            assert_eq!(v.capacity(), len);
+            assert!(v.iter().all(|&x| x == 0.0));
+        }
+    }
+
+    /// The advice reaches the kernel for a large buffer: its pages are in a
+    /// mapping marked `hg` (huge pages advised) in `/proc/self/smaps`.
+    /// Skipped on kernels built without transparent huge pages.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn large_values_are_advised() {
+        if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
+            return;
+        }
+        let v: Vec<f64> = values_vec(3 * MIN_FACTOR_BYTES / 8);
+        let Ok(smaps) = std::fs::read_to_string("/proc/self/smaps") else { return };
+        let middle = v.as_ptr() as usize + v.len() * 4;
+        let mut inside = false;
+        let mut flags = None;
+        for line in smaps.lines() {
+            let range = line
+                .split_whitespace()
+                .next()
+                .and_then(|r| r.split_once('-'))
+                .and_then(|(a, b)| Some((usize::from_str_radix(a, 16).ok()?, usize::from_str_radix(b, 16).ok()?)));
+            if let Some((a, b)) = range {
+                inside = (a..b).contains(&middle);
+            } else if inside && line.starts_with("VmFlags:") {
+                flags = Some(line.to_owned());
+                break;
+            }
+        }
+        let flags = flags.expect("the buffer's mapping is in smaps");
+        assert!(flags.split_whitespace().any(|f| f == "hg"), "not advised: {flags}");
+    }
+}
