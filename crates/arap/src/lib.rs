@@ -54,8 +54,9 @@
 //! assert!((out[8] - DVec2::new(3.0, 2.0)).length() < 1e-4);
 //! # Ok::<(), arap::Error>(())
 //! ```
-// Two measured exceptions say `#[allow(unsafe_code)]` (see ARCHITECTURE.md):
-// the solves' prefetch hint and the AVX2 + FMA build of the sparse kernels.
+// Three measured exceptions say `#[allow(unsafe_code)]` (see ARCHITECTURE.md):
+// the solves' prefetch hint, the AVX2 + FMA build of the sparse kernels and
+// the huge-page advice for large factors (Linux).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

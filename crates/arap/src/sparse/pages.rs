@@ -6,9 +6,13 @@
 //! the stream pays a page walk every 4 KiB, and so do the prefetch requests
 //! running ahead of it (see [`prefetch`](super::prefetch)). Backed by 2 MiB
 //! pages it spans 19. Measured in the profile of `supernodal.rs` (100k
-//! disk, after evicting the caches, twelve runs in turn on a noisy
-//! machine): the forward pass took 10 to 20 % less time (5.4 against 5.9
-//! ms, 6.3 against 8.7 ms, ...), the backward pass as much.
+//! disk, after evicting the caches; builds with and without, run in turn on
+//! a noisy machine): the cold forward pass took 5.4 against 5.9 ms when the
+//! machine was quiet and 6.6–7.0 against 8.0–9.9 ms under load, the
+//! backward pass alike, and a plain read of the values 2.3–4.0 against
+//! 4.7–6.2 ms. In `cargo xtask bench`, whose 2-rhs solves run in turn with
+//! faer's and find part of the factor still cached, the gain is smaller
+//! (solve ratio 0.71–0.78 against 0.74–0.82).
 //!
 //! On Linux the buffer is marked with `madvise(MADV_HUGEPAGE)` before its
 //! pages are first touched; the kernel honours it when transparent huge
