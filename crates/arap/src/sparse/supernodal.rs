@@ -701,6 +701,18 @@ pub(super) fn supernode_parent(sn: &Supernodes, s: usize) -> usize {
     if to - from > k { sn.of_col[sn.rows[from + k] as usize] as usize } else { NONE }
 }
 
+/// Calls a kernel with its group width `W` (1 to 4) as a constant.
+macro_rules! by_group_width {
+    ($w:expr, $kernel:ident::<$t:ty, $r:ident>($($arg:expr),*)) => {
+        match $w {
+            4 => $kernel::<$t, $r, 4>($($arg),*),
+            3 => $kernel::<$t, $r, 3>($($arg),*),
+            2 => $kernel::<$t, $r, 2>($($arg),*),
+            _ => $kernel::<$t, $r, 1>($($arg),*),
+        }
+    };
+}
+
 /// `L z = y` over the given supernodes (increasing), on packed values.
 #[inline(always)]
 fn forward_group<T: Scalar, const R: usize>(
@@ -711,11 +723,11 @@ fn forward_group<T: Scalar, const R: usize>(
     off: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    let at = |i: usize| i * stride + off;
     let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode, in groups of up to 4 columns (the packed order): the
-    // group's part of the dense triangle, then the rows below as a
-    // matrix-vector product (one pass over the rows' right-hand sides per group).
+    // group's part of the diagonal block (one pass for all its columns),
+    // then the rows below as a matrix-vector product (one pass over the
+    // rows' right-hand sides per group).
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -726,30 +738,13 @@ fn forward_group<T: Scalar, const R: usize>(
         let mut j0 = 0;
         while j0 < k {
             let w = (k - j0).min(4);
-            ahead.advance_on(sn, values, w * (k - j0) - w * (w - 1) / 2 + nb * w);
-            for j in j0..j0 + w {
-                let col = &packed[p..p + k - j];
-                p += k - j;
-                let inv = col[0].re();
-                let mut yj = [T::default(); R];
-                for r in 0..R {
-                    yj[r] = y[at(f + j) + r].scale(inv);
-                    y[at(f + j) + r] = yj[r];
-                }
-                for (i, &v) in col.iter().enumerate().skip(1) {
-                    for r in 0..R {
-                        y[at(f + j + i) + r] -= v * yj[r];
-                    }
-                }
-            }
+            let triangle = w * (k - j0) - w * (w - 1) / 2;
+            ahead.advance_on(sn, values, triangle + nb * w);
+            by_group_width!(w, forward_triangle::<T, R>(&packed[p..p + triangle], k - j0, f + j0, y, stride, off));
+            p += triangle;
             let block = &packed[p..p + nb * w];
             p += nb * w;
-            match w {
-                4 => forward_below::<T, R, 4>(block, f + j0, below, y, stride, off),
-                3 => forward_below::<T, R, 3>(block, f + j0, below, y, stride, off),
-                2 => forward_below::<T, R, 2>(block, f + j0, below, y, stride, off),
-                _ => forward_below::<T, R, 1>(block, f + j0, below, y, stride, off),
-            }
+            by_group_width!(w, forward_below::<T, R>(block, f + j0, below, y, stride, off));
             j0 += w;
         }
     }
@@ -765,7 +760,6 @@ fn backward_group<T: Scalar, const R: usize>(
     off: usize,
     supernodes: impl Iterator<Item = usize> + Clone,
 ) {
-    let at = |i: usize| i * stride + off;
     let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode in reverse, in groups of up to 4 columns from the last:
     // the rows below as dot products, then the group's part of the
@@ -785,45 +779,120 @@ fn backward_group<T: Scalar, const R: usize>(
             let triangle = w * k - (2 * j0 + w - 1) * w / 2;
             ahead.advance_on(sn, values, triangle + nb * w);
             let block = &packed[group + triangle..group + triangle + nb * w];
-            match w {
-                4 => backward_below::<T, R, 4>(block, f + j0, below, y, stride, off),
-                3 => backward_below::<T, R, 3>(block, f + j0, below, y, stride, off),
-                2 => backward_below::<T, R, 2>(block, f + j0, below, y, stride, off),
-                _ => backward_below::<T, R, 1>(block, f + j0, below, y, stride, off),
-            }
-            // Column j's triangle part starts after those of j0..j.
-            let mut p = group + triangle;
-            for j in (j0..j1).rev() {
-                p -= k - j;
-                let col = &packed[p..p + k - j];
-                // A dot product down the column, in four partial sums: one
-                // chain of additions would wait on each add's latency, and
-                // the triangles of the wide separators are long.
-                let mut part = [[T::default(); R]; 4];
-                let mut rest = col[1..].chunks_exact(4);
-                let mut i = j + 1;
-                for chunk in &mut rest {
-                    for (h, &v) in chunk.iter().enumerate() {
-                        let v = v.conj();
-                        for r in 0..R {
-                            part[h][r] += v * y[at(f + i + h) + r];
-                        }
-                    }
-                    i += 4;
-                }
-                for (h, &v) in rest.remainder().iter().enumerate() {
-                    let v = v.conj();
-                    for r in 0..R {
-                        part[h][r] += v * y[at(f + i + h) + r];
-                    }
-                }
-                let inv = col[0].re();
-                for r in 0..R {
-                    let sum = (part[0][r] + part[1][r]) + (part[2][r] + part[3][r]);
-                    y[at(f + j) + r] = (y[at(f + j) + r] - sum).scale(inv);
-                }
-            }
+            by_group_width!(w, backward_below::<T, R>(block, f + j0, below, y, stride, off));
+            by_group_width!(
+                w,
+                backward_triangle::<T, R>(&packed[group..group + triangle], k - j0, f + j0, y, stride, off)
+            );
             j1 = j0;
+        }
+    }
+}
+
+/// Where column `q` of a group's triangle part starts: the group's columns
+/// hold `height`, `height - 1`, ... values from their diagonals down.
+#[inline(always)]
+fn triangle_starts<const W: usize>(height: usize) -> [usize; W] {
+    std::array::from_fn(|q| q * height - q * (q.max(1) - 1) / 2)
+}
+
+/// The diagonal-block part of `L z = y` for one group of `W` columns from
+/// column `j` (`tri`: the group's triangle part, `height` rows from `j` to
+/// the supernode's last column): the `W x W` triangle first, then the rows
+/// below it in one pass that reads the `W` columns side by side. One loop
+/// per group instead of one per column: the end of each loop of varying
+/// length costs a mispredicted branch, and narrow groups are many.
+#[inline(always)]
+fn forward_triangle<T: Scalar, const R: usize, const W: usize>(
+    tri: &[T],
+    height: usize,
+    j: usize,
+    y: &mut [T],
+    stride: usize,
+    off: usize,
+) {
+    let at = |i: usize| i * stride + off;
+    let starts = triangle_starts::<W>(height);
+    let mut x = [[T::default(); R]; W];
+    for q in 0..W {
+        let col = &tri[starts[q]..starts[q] + W - q];
+        let inv = col[0].re();
+        for r in 0..R {
+            x[q][r] = y[at(j + q) + r].scale(inv);
+            y[at(j + q) + r] = x[q][r];
+        }
+        for q2 in q + 1..W {
+            let v = col[q2 - q];
+            for r in 0..R {
+                y[at(j + q2) + r] -= v * x[q][r];
+            }
+        }
+    }
+    let rest = height - W;
+    let columns: [&[T]; W] = std::array::from_fn(|q| &tri[starts[q] + W - q..starts[q] + W - q + rest]);
+    // Empty when the group ends the last supernode (`at(j + W)` may be past the end).
+    let ys = if rest > 0 { &mut y[at(j + W)..] } else { &mut [] };
+    for i in 0..rest {
+        let mut t = [T::default(); R];
+        for q in 0..W {
+            let v = columns[q][i];
+            for r in 0..R {
+                t[r] += v * x[q][r];
+            }
+        }
+        for r in 0..R {
+            ys[i * stride + r] -= t[r];
+        }
+    }
+}
+
+/// The diagonal-block part of `Lᴴ w = z` for one group (as in
+/// [`forward_triangle`]): the rows below the group's `W x W` triangle as
+/// dot products in one pass (two partial sums per column), then the
+/// triangle, last column first.
+#[inline(always)]
+fn backward_triangle<T: Scalar, const R: usize, const W: usize>(
+    tri: &[T],
+    height: usize,
+    j: usize,
+    y: &mut [T],
+    stride: usize,
+    off: usize,
+) {
+    let at = |i: usize| i * stride + off;
+    let starts = triangle_starts::<W>(height);
+    let rest = height - W;
+    let columns: [&[T]; W] = std::array::from_fn(|q| &tri[starts[q] + W - q..starts[q] + W - q + rest]);
+    let ys = if rest > 0 { &y[at(j + W)..] } else { &[] };
+    let mut acc = [[[T::default(); R]; W]; 2];
+    for i in (0..rest - rest % 2).step_by(2) {
+        for h in 0..2 {
+            for q in 0..W {
+                let v = columns[q][i + h].conj();
+                for r in 0..R {
+                    acc[h][q][r] += v * ys[(i + h) * stride + r];
+                }
+            }
+        }
+    }
+    if rest % 2 == 1 {
+        let i = rest - 1;
+        for q in 0..W {
+            let v = columns[q][i].conj();
+            for r in 0..R {
+                acc[0][q][r] += v * ys[i * stride + r];
+            }
+        }
+    }
+    for q in (0..W).rev() {
+        let col = &tri[starts[q]..starts[q] + W - q];
+        let inv = col[0].re();
+        for r in 0..R {
+            let mut sum = y[at(j + q) + r] - (acc[0][q][r] + acc[1][q][r]);
+            for q2 in q + 1..W {
+                sum -= col[q2 - q].conj() * y[at(j + q2) + r];
+            }
+            y[at(j + q) + r] = sum.scale(inv);
         }
     }
 }
