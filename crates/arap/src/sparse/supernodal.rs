@@ -204,14 +204,15 @@ fn group_offset(k: usize, nb: usize, j0: usize) -> usize {
 }
 
 /// Repacks factored panels, in place, into the layout of the solves: per
-/// supernode, per group of (up to) 4 columns `j0..j0 + w`, first each
-/// column's part of the diagonal block from the diagonal down (`k - j`
-/// values, the diagonal entry replaced by its reciprocal, so that the
-/// solves multiply instead of divide), then the rows below as `nb` rows of
-/// `w` values. The upper triangles of the diagonal blocks are dropped, and
-/// each group's rows below become one contiguous stream, read front to back
-/// by the forward substitution and back to front by the backward one. `values` shrinks
-/// to `sn.packed[ns]`.
+/// supernode, per group of (up to) 4 columns `j0..j0 + w`, first the
+/// group's `w x w` lower triangle column by column (the diagonal entries
+/// replaced by their reciprocals, so that the solves multiply instead of
+/// divide), then every row after it, `j0 + w..m` (the rest of the diagonal
+/// block and the rows below alike), as rows of `w` values. The upper
+/// triangles of the diagonal blocks are dropped, and each group's rows
+/// become one contiguous stream with one list of row indices (the tail of
+/// the supernode's pattern), so that a substitution passes over them in a
+/// single loop per group. `values` shrinks to `sn.packed[ns]`.
 pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, group: &mut Vec<T>) {
     for s in 0..sn.len() {
         let k = sn.start[s + 1] - sn.start[s];
@@ -228,14 +229,14 @@ pub(super) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, g
             let mut at = to + group_offset(k, nb, j0);
             for q in 0..w {
                 let j = j0 + q;
-                values[at..at + k - j].copy_from_slice(&group[q * m + j..q * m + k]);
+                values[at..at + w - q].copy_from_slice(&group[q * m + j..q * m + j0 + w]);
                 // The solves multiply by the diagonal's reciprocal.
                 values[at] = T::from_re(1.0 / values[at].re());
-                at += k - j;
+                at += w - q;
             }
-            for i in 0..nb {
+            for i in j0 + w..m {
                 for q in 0..w {
-                    values[at] = group[q * m + k + i];
+                    values[at] = group[q * m + i];
                     at += 1;
                 }
             }
@@ -725,26 +726,26 @@ fn forward_group<T: Scalar, const R: usize>(
 ) {
     let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode, in groups of up to 4 columns (the packed order): the
-    // group's part of the diagonal block (one pass for all its columns),
-    // then the rows below as a matrix-vector product (one pass over the
-    // rows' right-hand sides per group).
+    // group's small triangle, then all rows after it (the rest of the
+    // diagonal block and the rows below, one list of row indices) as a
+    // matrix-vector product: one loop per group, whose end is the one
+    // branch the processor mispredicts (one per column before cost 25 %).
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
-        let below = &sn.rows[sn.rowptr[s] + k..sn.rowptr[s + 1]];
-        let nb = below.len();
+        let pattern = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
         let packed = &values[sn.packed[s]..sn.packed[s + 1]];
         let mut p = 0;
         let mut j0 = 0;
         while j0 < k {
             let w = (k - j0).min(4);
-            let triangle = w * (k - j0) - w * (w - 1) / 2;
-            ahead.advance_on(sn, values, triangle + nb * w);
-            by_group_width!(w, forward_triangle::<T, R>(&packed[p..p + triangle], k - j0, f + j0, y, stride, off));
+            let after = &pattern[j0 + w..];
+            let (triangle, rows) = (w * (w + 1) / 2, after.len() * w);
+            ahead.advance_on(sn, values, triangle + rows);
+            by_group_width!(w, forward_diagonal::<T, R>(&packed[p..p + triangle], f + j0, y, stride, off));
             p += triangle;
-            let block = &packed[p..p + nb * w];
-            p += nb * w;
-            by_group_width!(w, forward_below::<T, R>(block, f + j0, below, y, stride, off));
+            by_group_width!(w, forward_below::<T, R>(&packed[p..p + rows], f + j0, after, y, stride, off));
+            p += rows;
             j0 += w;
         }
     }
@@ -762,133 +763,80 @@ fn backward_group<T: Scalar, const R: usize>(
 ) {
     let mut ahead = Lookahead::new(supernodes.clone(), values.len(), size_of::<T>());
     // Per supernode in reverse, in groups of up to 4 columns from the last:
-    // the rows below as dot products, then the group's part of the
-    // transposed dense triangle.
+    // all rows after the group's small triangle as dot products (one loop),
+    // then the transposed triangle.
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
-        let below = &sn.rows[sn.rowptr[s] + k..sn.rowptr[s + 1]];
-        let nb = below.len();
+        let pattern = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
+        let nb = pattern.len() - k;
         let packed = &values[sn.packed[s]..sn.packed[s + 1]];
         let mut j1 = k;
         while j1 > 0 {
             // Groups start at multiples of 4: the last one may be narrower.
             let j0 = (j1 - 1) / 4 * 4;
             let w = j1 - j0;
+            let after = &pattern[j1..];
             let group = group_offset(k, nb, j0);
-            let triangle = w * k - (2 * j0 + w - 1) * w / 2;
-            ahead.advance_on(sn, values, triangle + nb * w);
-            let block = &packed[group + triangle..group + triangle + nb * w];
-            by_group_width!(w, backward_below::<T, R>(block, f + j0, below, y, stride, off));
-            by_group_width!(
-                w,
-                backward_triangle::<T, R>(&packed[group..group + triangle], k - j0, f + j0, y, stride, off)
-            );
+            let (triangle, rows) = (w * (w + 1) / 2, after.len() * w);
+            ahead.advance_on(sn, values, triangle + rows);
+            let block = &packed[group + triangle..group + triangle + rows];
+            by_group_width!(w, backward_below::<T, R>(block, f + j0, after, y, stride, off));
+            by_group_width!(w, backward_diagonal::<T, R>(&packed[group..group + triangle], f + j0, y, stride, off));
             j1 = j0;
         }
     }
 }
 
-/// Where column `q` of a group's triangle part starts: the group's columns
-/// hold `height`, `height - 1`, ... values from their diagonals down.
+/// `L z = y` on a group's `W x W` diagonal triangle at column `j` (`tri`
+/// holds it column by column, reciprocal diagonals first). Fixed-size
+/// loops: the compiler unrolls them, so they end without a mispredicted
+/// branch.
 #[inline(always)]
-fn triangle_starts<const W: usize>(height: usize) -> [usize; W] {
-    std::array::from_fn(|q| q * height - q * (q.max(1) - 1) / 2)
-}
-
-/// The diagonal-block part of `L z = y` for one group of `W` columns from
-/// column `j` (`tri`: the group's triangle part, `height` rows from `j` to
-/// the supernode's last column): the `W x W` triangle first, then the rows
-/// below it in one pass that reads the `W` columns side by side. One loop
-/// per group instead of one per column: the end of each loop of varying
-/// length costs a mispredicted branch, and narrow groups are many.
-#[inline(always)]
-fn forward_triangle<T: Scalar, const R: usize, const W: usize>(
+fn forward_diagonal<T: Scalar, const R: usize, const W: usize>(
     tri: &[T],
-    height: usize,
     j: usize,
     y: &mut [T],
     stride: usize,
     off: usize,
 ) {
     let at = |i: usize| i * stride + off;
-    let starts = triangle_starts::<W>(height);
-    let mut x = [[T::default(); R]; W];
+    let mut start = 0;
     for q in 0..W {
-        let col = &tri[starts[q]..starts[q] + W - q];
+        let col = &tri[start..start + W - q];
+        start += W - q;
         let inv = col[0].re();
+        let mut x = [T::default(); R];
         for r in 0..R {
-            x[q][r] = y[at(j + q) + r].scale(inv);
-            y[at(j + q) + r] = x[q][r];
+            x[r] = y[at(j + q) + r].scale(inv);
+            y[at(j + q) + r] = x[r];
         }
         for q2 in q + 1..W {
             let v = col[q2 - q];
             for r in 0..R {
-                y[at(j + q2) + r] -= v * x[q][r];
+                y[at(j + q2) + r] -= v * x[r];
             }
-        }
-    }
-    let rest = height - W;
-    let columns: [&[T]; W] = std::array::from_fn(|q| &tri[starts[q] + W - q..starts[q] + W - q + rest]);
-    // Empty when the group ends the last supernode (`at(j + W)` may be past the end).
-    let ys = if rest > 0 { &mut y[at(j + W)..] } else { &mut [] };
-    for i in 0..rest {
-        let mut t = [T::default(); R];
-        for q in 0..W {
-            let v = columns[q][i];
-            for r in 0..R {
-                t[r] += v * x[q][r];
-            }
-        }
-        for r in 0..R {
-            ys[i * stride + r] -= t[r];
         }
     }
 }
 
-/// The diagonal-block part of `Lᴴ w = z` for one group (as in
-/// [`forward_triangle`]): the rows below the group's `W x W` triangle as
-/// dot products in one pass (two partial sums per column), then the
-/// triangle, last column first.
+/// `Lᴴ w = z` on a group's diagonal triangle (as in [`forward_diagonal`]),
+/// last column first.
 #[inline(always)]
-fn backward_triangle<T: Scalar, const R: usize, const W: usize>(
+fn backward_diagonal<T: Scalar, const R: usize, const W: usize>(
     tri: &[T],
-    height: usize,
     j: usize,
     y: &mut [T],
     stride: usize,
     off: usize,
 ) {
     let at = |i: usize| i * stride + off;
-    let starts = triangle_starts::<W>(height);
-    let rest = height - W;
-    let columns: [&[T]; W] = std::array::from_fn(|q| &tri[starts[q] + W - q..starts[q] + W - q + rest]);
-    let ys = if rest > 0 { &y[at(j + W)..] } else { &[] };
-    let mut acc = [[[T::default(); R]; W]; 2];
-    for i in (0..rest - rest % 2).step_by(2) {
-        for h in 0..2 {
-            for q in 0..W {
-                let v = columns[q][i + h].conj();
-                for r in 0..R {
-                    acc[h][q][r] += v * ys[(i + h) * stride + r];
-                }
-            }
-        }
-    }
-    if rest % 2 == 1 {
-        let i = rest - 1;
-        for q in 0..W {
-            let v = columns[q][i].conj();
-            for r in 0..R {
-                acc[0][q][r] += v * ys[i * stride + r];
-            }
-        }
-    }
     for q in (0..W).rev() {
-        let col = &tri[starts[q]..starts[q] + W - q];
+        let start = q * W - q * (q.max(1) - 1) / 2;
+        let col = &tri[start..start + W - q];
         let inv = col[0].re();
         for r in 0..R {
-            let mut sum = y[at(j + q) + r] - (acc[0][q][r] + acc[1][q][r]);
+            let mut sum = y[at(j + q) + r];
             for q2 in q + 1..W {
                 sum -= col[q2 - q].conj() * y[at(j + q2) + r];
             }
