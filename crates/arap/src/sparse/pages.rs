@@ -14,6 +14,13 @@
 //! faer's and find part of the factor still cached, the gain is smaller
 //! (solve ratio 0.71–0.78 against 0.74–0.82).
 //!
+//! The price is paid once per factor, on its first factorisation: the
+//! kernel compacts memory to find free 2 MiB pages. On the 100k disk the
+//! step-2 numeric factorisation went from 107–110 to 215–218 ms (its
+//! refactorisations reuse the pages: 94–97 ms either way) and
+//! `Deformer::new` from 2.0–2.2 to 2.1–2.45 s, while a pin change went from
+//! 42 to 37–38 ms.
+//!
 //! On Linux the buffer is marked with `madvise(MADV_HUGEPAGE)` before its
 //! pages are first touched; the kernel honours it when transparent huge
 //! pages are enabled (`/sys/kernel/mm/transparent_hugepage/enabled` says
