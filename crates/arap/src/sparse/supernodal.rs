@@ -729,7 +729,8 @@ fn forward_group<T: Scalar, const R: usize>(
     // group's small triangle, then all rows after it (the rest of the
     // diagonal block and the rows below, one list of row indices) as a
     // matrix-vector product: one loop per group, whose end is the one
-    // branch the processor mispredicts (one per column before cost 25 %).
+    // branch here the processor mispredicts (a loop per column, as before,
+    // made the passes a fifth slower).
     for s in supernodes {
         let (f, l) = (sn.start[s], sn.start[s + 1]);
         let k = l - f;
@@ -846,7 +847,8 @@ fn backward_diagonal<T: Scalar, const R: usize, const W: usize>(
 }
 
 /// `y[below] -= L[below, j..j + W] · y[j..j + W]` for one group of
-/// right-hand sides; `block` holds the rows below, `W` values per row.
+/// right-hand sides; `below` lists the rows after the group's triangle (in
+/// the supernode's own columns first), `block` holds them, `W` values per row.
 #[inline(always)]
 fn forward_below<T: Scalar, const R: usize, const W: usize>(
     block: &[T],
