@@ -833,7 +833,8 @@ fn backward_diagonal<T: Scalar, const R: usize, const W: usize>(
 ) {
     let at = |i: usize| i * stride + off;
     for q in (0..W).rev() {
-        let start = q * W - q * (q.max(1) - 1) / 2;
+        // Column q starts where a group from q would in a W-column panel.
+        let start = group_offset(W, 0, q);
         let col = &tri[start..start + W - q];
         let inv = col[0].re();
         for r in 0..R {
