@@ -55,7 +55,8 @@ impl HermitianFactor {
         let pattern = real_pattern(a)?;
         let symbolic = Arc::new(SymbolicCholesky::with_permutation(&pattern, perm)?);
         let (n, ns) = (symbolic.n, symbolic.supernodes.len());
-        let values = super::pages::values_vec(symbolic.supernodes.values_len());
+        // Filled by `refactor`, which fills the panels each time.
+        let values = super::pages::values_buffer(symbolic.supernodes.values_len());
         let mut factor = Self { symbolic, values, work: SuperWork::new(n, ns), valid: false, split: None };
         factor.refactor(a)?;
         Ok(factor)

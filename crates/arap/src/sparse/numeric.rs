@@ -141,7 +141,8 @@ impl CholeskyFactor {
         };
         let (values, work) = if kind == FactorKind::Supernodal {
             (
-                super::pages::values_vec(symbolic.supernodes.values_len()),
+                // Filled by `refactor`, which fills the panels each time.
+                super::pages::values_buffer(symbolic.supernodes.values_len()),
                 Workspace {
                     c_values: vec![0.0; symbolic.c_rowidx.len()],
                     sup: SuperWork::new(n, ns),
@@ -150,7 +151,11 @@ impl CholeskyFactor {
             )
         } else {
             (
-                super::pages::values_vec(symbolic.nnz_l()),
+                {
+                    let mut values = super::pages::values_buffer(symbolic.nnz_l());
+                    values.resize(symbolic.nnz_l(), 0.0);
+                    values
+                },
                 Workspace {
                     c_values: vec![0.0; symbolic.c_rowidx.len()],
                     x: vec![0.0; n],

@@ -30,16 +30,15 @@
 
 use super::prefetch::MIN_FACTOR_BYTES;
 
-/// A vector of `len` default values, in huge pages where the system offers
-/// them and the vector is large (see the module docs). Its capacity is
-/// exactly `len`, so a later `clear` and `resize` up to `len` keeps the
-/// pages.
-pub(super) fn values_vec<T: Copy + Default>(len: usize) -> Vec<T> {
-    let mut values = Vec::with_capacity(len);
-    if len.saturating_mul(size_of::<T>()) >= MIN_FACTOR_BYTES {
+/// An empty vector with room for exactly `capacity` values, in huge pages
+/// where the system offers them and the vector is large (see the module
+/// docs). Nothing is written: the pages are touched, and so backed, by the
+/// caller's first fill, and `clear` and `resize` up to `capacity` keep them.
+pub(super) fn values_buffer<T>(capacity: usize) -> Vec<T> {
+    let values = Vec::with_capacity(capacity);
+    if capacity.saturating_mul(size_of::<T>()) >= MIN_FACTOR_BYTES {
         advise_huge_pages(&values);
     }
-    values.resize(len, T::default());
     values
 }
 
@@ -84,12 +83,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn values_vec_is_zeroed_with_exact_capacity() {
+    fn values_buffer_is_empty_with_exact_capacity() {
         for len in [0, 1, 1000, MIN_FACTOR_BYTES / 8 + 4097] {
-            let v: Vec<f64> = values_vec(len);
-            assert_eq!(v.len(), len);
+            let mut v: Vec<f64> = values_buffer(len);
+            assert!(v.is_empty());
             assert_eq!(v.capacity(), len);
-            assert!(v.iter().all(|&x| x == 0.0));
+            v.resize(len, 0.0);
+            assert_eq!(v.capacity(), len, "filling it does not reallocate");
         }
     }
 
@@ -102,7 +102,8 @@ mod tests {
         if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
             return;
         }
-        let v: Vec<f64> = values_vec(3 * MIN_FACTOR_BYTES / 8);
+        let mut v: Vec<f64> = values_buffer(3 * MIN_FACTOR_BYTES / 8);
+        v.resize(v.capacity(), 0.0);
         let Ok(smaps) = std::fs::read_to_string("/proc/self/smaps") else { return };
         let middle = v.as_ptr() as usize + v.len() * 4;
         let mut inside = false;
