@@ -54,10 +54,8 @@
 //! assert!((out[8] - DVec2::new(3.0, 2.0)).length() < 1e-4);
 //! # Ok::<(), arap::Error>(())
 //! ```
-// Three measured exceptions say `#[allow(unsafe_code)]` (see ARCHITECTURE.md):
-// the solves' prefetch hint, the AVX2 + FMA build of the sparse kernels and
-// the huge-page advice for large factors (Linux).
-#![deny(unsafe_code)]
+// The measured `unsafe` of the sparse kernels lives in `arap-sparse`.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod animation;
@@ -72,8 +70,10 @@ mod mesh;
 pub mod picture;
 pub mod repair;
 pub mod shapes;
-pub mod sparse;
-mod threads;
+/// The sparse Cholesky the deformer factors its matrices with (the
+/// `arap-sparse` crate).
+pub use arap_sparse as sparse;
+use arap_sparse::threads;
 pub mod topology;
 
 pub use deformer::{DeformOptions, Deformer, MAX_HANDLES};

@@ -340,7 +340,7 @@ mod tests {
         // Columns long enough to be shared out; the values are arbitrary
         // (C only has to be invertible), the rows do not interact.
         let rows = 2 * (MIN_PARALLEL_ROWS + 777);
-        let mut rng = crate::sparse::test_util::SplitMix(5);
+        let mut rng = arap_sparse::bench_support::SplitMix(5);
         let columns = 4;
         let y: Vec<f64> = (0..rows * columns).map(|_| rng.unit() - 0.5).collect();
         let u: Vec<Vec<(usize, f64)>> = (0..columns).map(|j| vec![(17 * j + 3, 1.0 + j as f64)]).collect();

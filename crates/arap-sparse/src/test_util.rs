@@ -5,6 +5,8 @@ use nalgebra::DMatrix;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 use proptest::prelude::*;
 
+pub(crate) use crate::bench_support::{SplitMix, TestMesh, arap_like_complex, arap_like_matrices};
+
 /// Build a CSC matrix from triplets (duplicates are summed by the COO
 /// conversion).
 pub(crate) fn from_triplets(n: usize, triplets: &[(usize, usize, f64)]) -> CscMatrix<f64> {
@@ -199,58 +201,4 @@ pub(crate) fn spd_lower(max_n: usize) -> impl Strategy<Value = (usize, Vec<(usiz
             (n, t)
         }
     })
-}
-
-/// Tiny deterministic generator so the strategies shrink on the seed.
-#[derive(Debug, Clone)]
-pub(crate) struct SplitMix(pub(crate) u64);
-
-impl SplitMix {
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub(crate) fn unit(&mut self) -> f64 {
-        #[allow(clippy::cast_precision_loss)]
-        let v = (self.next_u64() >> 11) as f64;
-        v / (1u64 << 53) as f64
-    }
-}
-
-/// The patterns of the two ARAP system matrices of a mesh, with SPD values
-/// of the right shape: the step-2 (scale) matrix, an edge Laplacian plus
-/// `shift` on the diagonal, `n x n`; and the step-1 (similarity) matrix,
-/// `2n x 2n` with interleaved unknowns, whose 2x2 blocks couple every pair
-/// of vertices of an edge's neighbourhood (`Σ_k h_kᵀ h_k` for a random
-/// `2 x 2|N_k|` row block `h_k`), plus `shift` on the diagonal.
-pub(crate) fn arap_like_matrices(mesh: &crate::Mesh, shift: f64, seed: u64) -> (CscMatrix<f64>, CscMatrix<f64>) {
-    let n = mesh.vertex_count();
-    let mut rng = SplitMix(seed);
-    let mut t2 = Vec::new();
-    let mut t1 = Vec::new();
-    for v in 0..n {
-        t2.push((v, v, shift));
-        t1.push((2 * v, 2 * v, shift));
-        t1.push((2 * v + 1, 2 * v + 1, shift));
-    }
-    for edge in mesh.topology().edges() {
-        let [i, j] = edge.ends().map(|v| v as usize);
-        t2.extend([(i, i, 1.0), (j, j, 1.0), (i.max(j), i.min(j), -1.0)]);
-        let nb: Vec<usize> = edge.neighbourhood().iter().map(|&v| v as usize).collect();
-        let unknowns: Vec<usize> = nb.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
-        let h: Vec<[f64; 2]> = unknowns.iter().map(|_| [2.0 * rng.unit() - 1.0, 2.0 * rng.unit() - 1.0]).collect();
-        for (p, &up) in unknowns.iter().enumerate() {
-            for (q, &uq) in unknowns.iter().enumerate() {
-                if up >= uq {
-                    t1.push((up, uq, h[p][0] * h[q][0] + h[p][1] * h[q][1]));
-                }
-            }
-        }
-    }
-    (symmetric(2 * n, &t1, true), symmetric(n, &t2, true))
 }

@@ -38,7 +38,7 @@
 //! * Right-hand sides are column-major `n x nrhs` slices.
 //!
 //! ```
-//! use arap::sparse::{CholeskyFactor, Ordering};
+//! use arap_sparse::{CholeskyFactor, Ordering};
 //! use nalgebra_sparse::{CooMatrix, CscMatrix};
 //!
 //! // The 1D Laplacian with a unit shift: tridiagonal (-1, 3, -1).
@@ -56,9 +56,17 @@
 //! let x = factor.solve(&b, 1);
 //! // Check row 2: -x1 + 3 x2 - x3 = 1.
 //! assert!((-x[1] + 3.0 * x[2] - x[3] - 1.0).abs() < 1e-12);
-//! # Ok::<(), arap::sparse::CholeskyError>(())
+//! # Ok::<(), arap_sparse::CholeskyError>(())
 //! ```
 
+// Three measured exceptions say `#[allow(unsafe_code)]`: the solves'
+// prefetch hint, the AVX2 + FMA build of the supernodal kernels and the
+// huge-page advice for large factors (Linux).
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(any(test, feature = "bench-support"))]
+pub mod bench_support;
 mod dissection;
 mod error;
 mod hermitian;
@@ -73,9 +81,10 @@ mod scalar;
 mod solve;
 mod supernodal;
 mod symbolic;
+pub mod threads;
 
 #[cfg(test)]
-pub(crate) mod test_util;
+mod test_util;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;

@@ -454,7 +454,7 @@ fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[usize]) -> (
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, grid_laplacian, symmetric};
+    use crate::test_util::{SplitMix, grid_laplacian, symmetric};
     use proptest::prelude::*;
 
     /// Boolean dense Gaussian elimination of the pattern of `P A Pᵀ`: the

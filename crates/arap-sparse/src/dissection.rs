@@ -378,9 +378,8 @@ fn min_vertex_cover(cut: &[Vec<usize>], n_right: usize) -> (Vec<usize>, Vec<usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, arap_like_matrices, grid_laplacian, mesh_2x2_blocks, symmetric};
-    use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
-    use glam::DVec2;
+    use crate::test_util::{SplitMix, TestMesh, arap_like_matrices, grid_laplacian, mesh_2x2_blocks, symmetric};
+    use crate::{CholeskyFactor, Ordering, SymbolicCholesky};
 
     fn is_permutation(perm: &[usize], n: usize) -> bool {
         let mut seen = vec![false; n];
@@ -406,7 +405,7 @@ mod tests {
         let f = CholeskyFactor::new(SymbolicCholesky::with_permutation(&a, &perm).expect("valid"), &a).expect("SPD");
         let b = vec![1.0; k * k];
         let x = f.solve(&b, 1);
-        let res = crate::sparse::test_util::relative_residual(&a, &x, &b);
+        let res = crate::test_util::relative_residual(&a, &x, &b);
         assert!(res < 1e-13, "{res:e}");
     }
 
@@ -433,17 +432,16 @@ mod tests {
 
     #[test]
     fn nested_dissection_beats_amd_on_the_step_1_pattern_of_a_disk() {
-        let mesh = crate::shapes::disk(1.0, 30).expect("disk");
+        let mesh = TestMesh::disk(1.0, 30);
         let (a1, _) = arap_like_matrices(&mesh, 1e-3, 3);
-        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-        let perm = nested_dissection(&a1, &coords, 2);
+        let perm = nested_dissection(&a1, &mesh.coords, 2);
         let s = SymbolicCholesky::with_permutation(&a1, &perm).expect("valid");
         let amd = SymbolicCholesky::new(&a1, Ordering::BlockAmd { block: 2 }).expect("square").nnz_l();
         assert!(s.nnz_l() < amd, "ND {} vs block AMD {amd}", s.nnz_l());
         let f = CholeskyFactor::new(s, &a1).expect("SPD");
         let b: Vec<f64> = (0..a1.ncols()).map(|i| (i % 7) as f64 - 3.0).collect();
         let x = f.solve(&b, 1);
-        let res = crate::sparse::test_util::relative_residual(&a1, &x, &b);
+        let res = crate::test_util::relative_residual(&a1, &x, &b);
         assert!(res < 1e-12, "{res:e}");
     }
 
@@ -506,35 +504,23 @@ mod tests {
     }
 
     /// Several components, two of them with holes (annuli), in one mesh.
-    fn islands() -> crate::Mesh {
-        use crate::shapes::{annulus, bar, disk};
-        let parts = [
-            (annulus(0.3, 1.0, 6, 48).expect("annulus"), DVec2::new(0.0, 0.0)),
-            (disk(0.8, 12).expect("disk"), DVec2::new(2.5, 0.3)),
-            (bar(3.0, 0.5, 40, 6).expect("bar"), DVec2::new(-0.5, 1.6)),
-            (annulus(0.5, 0.7, 3, 30).expect("annulus"), DVec2::new(2.5, 0.3)),
-        ];
-        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-        for (mesh, offset) in parts {
-            let base = u32::try_from(positions.len()).expect("small");
-            positions.extend(mesh.positions().iter().map(|&p| p + offset));
-            triangles.extend(mesh.triangles().iter().map(|t| t.map(|v| v + base)));
-        }
-        crate::Mesh::new(positions, triangles).expect("mesh")
-    }
-
-    fn mesh_coords(mesh: &crate::Mesh) -> Vec<[f64; 2]> {
-        mesh.positions().iter().map(|p| [p.x, p.y]).collect()
+    fn islands() -> TestMesh {
+        TestMesh::union(&[
+            (TestMesh::annulus(0.3, 1.0, 6, 48), [0.0, 0.0]),
+            (TestMesh::disk(0.8, 12), [2.5, 0.3]),
+            (TestMesh::bar(3.0, 0.5, 40, 6), [-0.5, 1.6]),
+            (TestMesh::annulus(0.5, 0.7, 3, 30), [2.5, 0.3]),
+        ])
     }
 
     #[test]
     fn median_cuts_separate_the_halves_with_a_minimum_cover() {
-        let meshes = [crate::shapes::disk(1.0, 20).expect("disk"), islands()];
+        let meshes = [TestMesh::disk(1.0, 20), islands()];
         for mesh in &meshes {
             let (_, a2) = arap_like_matrices(mesh, 1e-3, 1);
             let adj = block_adjacency(&a2, 1);
-            let coords = mesh_coords(mesh);
-            let mut nd = Dissection::new(&adj, &coords);
+            let coords = &mesh.coords;
+            let mut nd = Dissection::new(&adj, coords);
             // The whole mesh, and a part of it with a straight border.
             let all: Vec<usize> = (0..adj.len()).collect();
             let half: Vec<usize> = all.iter().copied().filter(|&v| coords[v][0] < 0.6).collect();
@@ -584,9 +570,8 @@ mod tests {
     fn nested_dissection_orders_meshes_with_holes_and_components() {
         let mesh = islands();
         let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 2);
-        let coords = mesh_coords(&mesh);
         for (a, block) in [(&a2, 1), (&a1, 2)] {
-            let perm = nested_dissection(a, &coords, block);
+            let perm = nested_dissection(a, &mesh.coords, block);
             assert!(is_permutation(&perm, a.ncols()), "block {block}");
             let s = SymbolicCholesky::with_permutation(a, &perm).expect("valid");
             let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
@@ -594,25 +579,8 @@ mod tests {
             let f = CholeskyFactor::new(s, a).expect("SPD");
             let b: Vec<f64> = (0..a.ncols()).map(|i| (i % 5) as f64 - 2.0).collect();
             let x = f.solve(&b, 1);
-            let res = crate::sparse::test_util::relative_residual(a, &x, &b);
+            let res = crate::test_util::relative_residual(a, &x, &b);
             assert!(res < 1e-12, "{res:e}");
-        }
-    }
-
-    #[test]
-    fn nested_dissection_beats_amd_on_the_deformer_matrices_of_a_10k_disk() {
-        use crate::{DeformOptions, Deformer};
-        let mesh = crate::shapes::disk(1.0, 57).expect("disk");
-        let coords = mesh_coords(&mesh);
-        let deformer = Deformer::new(mesh, DeformOptions::default()).expect("deformer");
-        let (_, a2) = deformer.debug_matrices();
-        let p1 = crate::sparse::real_pattern(&deformer.debug_similarity_complex()).expect("pattern");
-        for (name, a) in [("step 2", &a2), ("step 1", &p1)] {
-            let perm = nested_dissection(a, &coords, 1);
-            let nd = SymbolicCholesky::with_permutation(a, &perm).expect("valid").nnz_l();
-            let amd = SymbolicCholesky::new(a, Ordering::Amd).expect("square").nnz_l();
-            eprintln!("10k disk, {name}: nnz(L) ND {nd}, AMD {amd}");
-            assert!(nd < amd, "{name}: ND {nd} vs AMD {amd}");
         }
     }
 
@@ -621,112 +589,9 @@ mod tests {
         let a = grid_laplacian(3, 3, 1.0);
         for perm in [vec![0, 1, 2], vec![0, 1, 2, 3, 4, 5, 6, 7, 7], vec![0, 1, 2, 3, 4, 5, 6, 7, 9]] {
             let err = SymbolicCholesky::with_permutation(&a, &perm).expect_err("invalid");
-            assert_eq!(err, crate::sparse::CholeskyError::InvalidPermutation { len: perm.len(), n: 9 });
+            assert_eq!(err, crate::CholeskyError::InvalidPermutation { len: perm.len(), n: 9 });
         }
         let s = SymbolicCholesky::with_permutation(&a, &(0..9).rev().collect::<Vec<_>>()).expect("valid");
         assert_eq!(s.n(), 9);
-    }
-}
-
-#[cfg(test)]
-mod fill_report {
-    use super::*;
-    use crate::sparse::test_util::arap_like_matrices;
-    use crate::sparse::{Ordering, SymbolicCholesky, real_pattern};
-    use crate::{DeformOptions, Deformer};
-
-    fn faer_amd_nnz(a: &CscMatrix<f64>) -> usize {
-        use faer::sparse::linalg::SupernodalThreshold;
-        use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky};
-        let lower = a.lower_triangle();
-        let colptr: Vec<u32> = lower.col_offsets().iter().map(|&x| x as u32).collect();
-        let rowidx: Vec<u32> = lower.row_indices().iter().map(|&x| x as u32).collect();
-        let n = a.ncols();
-        let pattern = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &colptr, None, &rowidx);
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-            ..Default::default()
-        };
-        factorize_symbolic_cholesky(pattern, faer::Side::Lower, SymmetricOrdering::Amd, params).expect("faer").len_val()
-    }
-
-    /// nnz(L) of the orderings on disk meshes; run with
-    /// `cargo test -p arap --release fill_report -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "fill report, not a test"]
-    fn fill_on_disks() {
-        let sizes: &[u32] = if std::env::var_os("ARAP_500K").is_some() { &[18, 57, 182, 408] } else { &[18, 57, 182] };
-        for &rings in sizes {
-            let mesh = crate::shapes::disk(1.0, rings).expect("disk");
-            let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
-            let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-            let t = std::time::Instant::now();
-            let nd2 = nested_dissection(&a2, &coords, 1);
-            let t_nd2 = t.elapsed();
-            let nd2 = SymbolicCholesky::with_permutation(&a2, &nd2).expect("valid").nnz_l();
-            let t = std::time::Instant::now();
-            let amd2 = SymbolicCholesky::new(&a2, Ordering::Amd).expect("square").nnz_l();
-            let t_amd2 = t.elapsed();
-            let amd1 = SymbolicCholesky::new(&a1, Ordering::Amd).expect("square").nnz_l();
-            let bamd1 = SymbolicCholesky::new(&a1, Ordering::BlockAmd { block: 2 }).expect("square").nnz_l();
-            let nd1 = nested_dissection(&a1, &coords, 2);
-            let nd1 = SymbolicCholesky::with_permutation(&a1, &nd1).expect("valid").nnz_l();
-            let faer2 = faer_amd_nnz(&a2);
-            let faer1 = faer_amd_nnz(&a1);
-            eprintln!("  faer AMD: step 2 {faer2}, step 1 {faer1}");
-            eprintln!(
-                "disk {rings} rings, n = {}: step 2 AMD {amd2} ({t_amd2:?} with symbolic), ND {nd2} (ordering {t_nd2:?}); \
-                 step 1 AMD {amd1}, block AMD {bamd1}, ND {nd1}",
-                mesh.vertex_count()
-            );
-        }
-    }
-
-    /// nnz(L) and ordering times of nested dissection on the matrices the
-    /// deformer factors (step 2, and step 1's complex pattern), best of 3;
-    /// `ARAP_RINGS=57,182,408` sets the disks, `ARAP_AMD=1` adds AMD's
-    /// nnz(L). Run with `cargo test -p arap --release fill_report -- --ignored
-    /// --nocapture`.
-    #[test]
-    #[ignore = "fill report, not a test"]
-    fn deformer_matrices_on_disks() {
-        let sizes: Vec<u32> = std::env::var("ARAP_RINGS")
-            .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
-            .unwrap_or_else(|_| vec![57, 182]);
-        let with_amd = std::env::var_os("ARAP_AMD").is_some();
-        for rings in sizes {
-            let mesh = crate::shapes::disk(1.0, rings).expect("disk");
-            let d = Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer");
-            let (_, a2) = d.debug_matrices();
-            let p1 = real_pattern(&d.debug_similarity_complex()).expect("p");
-            let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-            let (mut t1, mut t2) = (std::time::Duration::MAX, std::time::Duration::MAX);
-            let (mut perm1, mut perm2) = (vec![], vec![]);
-            for _ in 0..3 {
-                let t = std::time::Instant::now();
-                perm2 = nested_dissection(&a2, &coords, 1);
-                t2 = t2.min(t.elapsed());
-                let t = std::time::Instant::now();
-                perm1 = nested_dissection(&p1, &coords, 1);
-                t1 = t1.min(t.elapsed());
-            }
-            let t = std::time::Instant::now();
-            let _ = Ordering::Amd.permutation(&a2);
-            let ta = t.elapsed();
-            let nd2 = SymbolicCholesky::with_permutation(&a2, &perm2).expect("valid").nnz_l();
-            let nd1 = SymbolicCholesky::with_permutation(&p1, &perm1).expect("valid").nnz_l();
-            let (amd2, amd1) = if with_amd {
-                (
-                    SymbolicCholesky::new(&a2, Ordering::Amd).unwrap().nnz_l(),
-                    SymbolicCholesky::new(&p1, Ordering::Amd).unwrap().nnz_l(),
-                )
-            } else {
-                (0, 0)
-            };
-            eprintln!(
-                "disk {rings} rings {rings} n {}: step2 ND {nd2} ({t2:?}) AMD {amd2} ({ta:?}); step1 ND {nd1} ({t1:?}) AMD {amd1}",
-                a2.ncols()
-            );
-        }
     }
 }

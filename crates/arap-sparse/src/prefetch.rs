@@ -152,8 +152,8 @@ fn prefetch<T>(values: &[T], at: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::arap_like_matrices;
-    use crate::sparse::{Ordering, SymbolicCholesky};
+    use crate::test_util::{TestMesh, arap_like_matrices};
+    use crate::{Ordering, SymbolicCholesky};
 
     /// Runs a cursor over `order` as a substitution does (announcing each
     /// supernode's values as it starts on them) and returns each request's
@@ -181,7 +181,7 @@ mod tests {
 
     #[test]
     fn lookahead_requests_the_visited_panels_ahead_of_the_kernels() {
-        let mesh = crate::shapes::disk(1.0, 12).expect("disk");
+        let mesh = TestMesh::disk(1.0, 12);
         let (_, a) = arap_like_matrices(&mesh, 1e-3, 1);
         let s = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
         let sn = &s.supernodes;

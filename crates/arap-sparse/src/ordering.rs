@@ -631,8 +631,8 @@ impl Amd {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::SymbolicCholesky;
-    use crate::sparse::test_util::{SplitMix, grid_laplacian, symmetric};
+    use crate::SymbolicCholesky;
+    use crate::test_util::{SplitMix, grid_laplacian, symmetric};
     use proptest::prelude::*;
 
     fn is_permutation(perm: &[usize], n: usize) -> bool {

@@ -376,7 +376,7 @@ impl CholeskyFactor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, dense_from_lower, from_triplets, grid_laplacian, spd_lower, symmetric};
+    use crate::test_util::{SplitMix, dense_from_lower, from_triplets, grid_laplacian, spd_lower, symmetric};
     use nalgebra::DMatrix;
     use proptest::prelude::*;
 
@@ -757,11 +757,11 @@ mod tests {
         // of columns: the 4 x 4 update tiles and the panel kernels all run.
         let grid = grid_laplacian(40, 35, 1e-2);
         let coords: Vec<[f64; 2]> = (0..40 * 35).map(|i| [(i % 40) as f64, (i / 40) as f64]).collect();
-        let mesh = crate::sparse::test_util::mesh_2x2_blocks(30, 25, 1e-3);
+        let mesh = crate::test_util::mesh_2x2_blocks(30, 25, 1e-3);
         let mesh_coords: Vec<[f64; 2]> = (0..30 * 25).map(|i| [(i % 30) as f64, (i / 30) as f64]).collect();
         let cases = [
-            (grid.clone(), crate::sparse::nested_dissection(&grid, &coords, 1)),
-            (mesh.clone(), crate::sparse::nested_dissection(&mesh, &mesh_coords, 2)),
+            (grid.clone(), crate::nested_dissection(&grid, &coords, 1)),
+            (mesh.clone(), crate::nested_dissection(&mesh, &mesh_coords, 2)),
             (mesh.clone(), Ordering::BlockAmd { block: 2 }.compute(&mesh)),
         ];
         for (a, perm) in cases {
@@ -780,7 +780,7 @@ mod tests {
                 assert!(distance(&x, &simp.solve(&b, nrhs)) < 1e-11);
                 for r in 0..nrhs {
                     let res =
-                        crate::sparse::test_util::relative_residual(&a, &x[r * n..(r + 1) * n], &b[r * n..(r + 1) * n]);
+                        crate::test_util::relative_residual(&a, &x[r * n..(r + 1) * n], &b[r * n..(r + 1) * n]);
                     assert!(res < 1e-14, "nrhs {nrhs}, rhs {r}: {res:e}");
                 }
             }
@@ -799,7 +799,7 @@ mod tests {
         }
         // A grid made indefinite at one vertex: the supernodal and the
         // simplicial factorisation fail at the same pivot.
-        let mut lower = crate::sparse::test_util::grid_laplacian_lower(12, 11, 0.1);
+        let mut lower = crate::test_util::grid_laplacian_lower(12, 11, 0.1);
         for (i, j, v) in &mut lower {
             if *i == 57 && *j == 57 {
                 *v = -3.0;
@@ -820,7 +820,7 @@ mod tests {
         assert!(f.refactor(&a).is_err());
         f.refactor(&good).expect("SPD again");
         let x = f.solve(&vec![1.0; 132], 1);
-        assert!(crate::sparse::test_util::relative_residual(&good, &x, &vec![1.0; 132]) < 1e-14);
+        assert!(crate::test_util::relative_residual(&good, &x, &vec![1.0; 132]) < 1e-14);
     }
 
     #[test]

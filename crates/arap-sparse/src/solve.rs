@@ -278,10 +278,10 @@ impl Lower<'_> {
 
 #[cfg(test)]
 mod tests {
-    use crate::sparse::test_util::{
+    use crate::test_util::{
         SplitMix, grid_laplacian, mesh_2x2_blocks, relative_residual, spd_lower, symmetric,
     };
-    use crate::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
+    use crate::{CholeskyFactor, Ordering, SymbolicCholesky};
     use proptest::prelude::*;
 
     fn random_rhs(n: usize, nrhs: usize, seed: u64) -> Vec<f64> {
@@ -291,7 +291,7 @@ mod tests {
 
     #[test]
     fn a_sparse_right_hand_side_gives_the_full_solve() {
-        use crate::sparse::FactorKind;
+        use crate::FactorKind;
         let meshes = [grid_laplacian(40, 30, 1e-3), mesh_2x2_blocks(25, 20, 1e-3)];
         for a in &meshes {
             let n = a.ncols();
@@ -400,73 +400,5 @@ mod tests {
         let a = grid_laplacian(3, 3, 1.0);
         let factor = CholeskyFactor::factor(&a, Ordering::Amd).expect("SPD");
         let _ = factor.solve(&[0.0; 8], 1);
-    }
-
-    /// Timings on a ~100k-unknown grid; run with
-    /// `cargo test -p arap --release sparse::solve::tests::timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing report, not a test"]
-    fn timing_100k_grid() {
-        use std::time::Instant;
-        for (k, label) in [(316, "316x316 grid Laplacian"), (224, "224x224 mesh, 2x2 blocks")] {
-            let a = if k == 316 { grid_laplacian(k, k, 1e-3) } else { mesh_2x2_blocks(k, k, 1e-3) };
-            let n = a.ncols();
-            let t = Instant::now();
-            let perm = Ordering::Amd.compute(&a);
-            let t_amd = t.elapsed();
-            assert_eq!(perm.len(), n);
-            let t = Instant::now();
-            let symbolic = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
-            let t_sym = t.elapsed();
-            let nnz_l = symbolic.nnz_l();
-            // Multiply-adds of the factorisation: sum over columns of c².
-            #[allow(clippy::cast_precision_loss)]
-            let flops = (0..n).map(|j| symbolic.column_count(j).pow(2)).sum::<usize>() as f64;
-            let symbolic = std::sync::Arc::new(symbolic);
-            let t = Instant::now();
-            let simplicial =
-                CholeskyFactor::with_kind(symbolic.clone(), &a, crate::sparse::FactorKind::Simplicial).expect("SPD");
-            let t_simplicial = t.elapsed();
-            let t = Instant::now();
-            let mut factor =
-                CholeskyFactor::with_kind(symbolic.clone(), &a, crate::sparse::FactorKind::Supernodal).expect("SPD");
-            let t_num = t.elapsed();
-            eprintln!(
-                "  simplicial numeric {t_simplicial:?}; {} supernodes, {} panel values",
-                symbolic.supernode_count(),
-                symbolic.supernodal_values()
-            );
-            let mut rhs = random_rhs(n, 2, 1);
-            let mut scratch = Vec::new();
-            let t = Instant::now();
-            for _ in 0..10 {
-                simplicial.solve_in_place(&mut rhs, 2, &mut scratch);
-            }
-            eprintln!("  simplicial 2-rhs solve {:?}", t.elapsed() / 10);
-            let t = Instant::now();
-            factor.refactor(&a).expect("SPD");
-            let t_re = t.elapsed();
-            let mut rhs = random_rhs(n, 2, 1);
-            let b = rhs.clone();
-            let mut scratch = Vec::new();
-            factor.solve_in_place(&mut rhs, 2, &mut scratch);
-            rhs.copy_from_slice(&b);
-            let t = Instant::now();
-            let reps = 10;
-            for _ in 0..reps {
-                rhs.copy_from_slice(&b);
-                factor.solve_in_place(&mut rhs, 2, &mut scratch);
-            }
-            let t_solve = t.elapsed() / reps;
-            let res = relative_residual(&a, &rhs[..n], &b[..n]);
-            eprintln!(
-                "{label}: n = {n}, nnz(A) = {}, nnz(L) = {nnz_l}, \
-                 flops ~ {:.2e}\n  AMD alone {t_amd:?}, \
-                 AMD + symbolic {t_sym:?}, supernodal numeric {t_num:?}, refactor {t_re:?}, \
-                 2-rhs solve {t_solve:?}, residual {res:e}",
-                a.nnz(),
-                flops
-            );
-        }
     }
 }

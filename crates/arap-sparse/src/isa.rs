@@ -42,8 +42,8 @@ pub(super) fn on_baseline<R>(f: impl FnOnce() -> R) -> R {
 
 #[cfg(test)]
 mod tests {
-    use crate::sparse::test_util::arap_like_matrices;
-    use crate::sparse::{CholeskyFactor, FactorKind, HermitianFactor, Ordering, SymbolicCholesky};
+    use crate::test_util::{TestMesh, arap_like_complex, arap_like_matrices};
+    use crate::{CholeskyFactor, FactorKind, HermitianFactor, Ordering, SymbolicCholesky};
     use std::sync::Arc;
 
     #[test]
@@ -52,7 +52,7 @@ mod tests {
             eprintln!("no AVX2 + FMA here: only the baseline build runs");
             return;
         }
-        let mesh = crate::shapes::disk(1.0, 20).expect("disk");
+        let mesh = TestMesh::disk(1.0, 20);
         let (a1, a2) = arap_like_matrices(&mesh, 1e-3, 1);
         for a in [&a1, &a2] {
             let s = Arc::new(SymbolicCholesky::new(a, Ordering::Amd).expect("square"));
@@ -70,8 +70,7 @@ mod tests {
             }
         }
         // The complex factor of step 1 goes through the same kernels.
-        let deformer = crate::Deformer::new(mesh, crate::DeformOptions::default()).expect("deformer");
-        let a = deformer.debug_similarity_complex();
+        let a = arap_like_complex(&mesh, 1e-3, 1);
         let perm: Vec<usize> = (0..a.ncols()).collect();
         let wide = HermitianFactor::with_permutation(&a, &perm).expect("HPD");
         let base = super::on_baseline(|| HermitianFactor::with_permutation(&a, &perm).expect("HPD"));

@@ -192,8 +192,8 @@ pub fn real_pattern(a: &CscMatrix<Complex<f64>>) -> Result<CscMatrix<f64>, Chole
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::Ordering;
-    use crate::sparse::test_util::SplitMix;
+    use crate::Ordering;
+    use crate::test_util::SplitMix;
     use nalgebra::DMatrix;
     use nalgebra_sparse::CooMatrix;
 

@@ -207,18 +207,17 @@ pub(super) fn solve<T: Scalar>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::test_util::{SplitMix, arap_like_matrices, grid_laplacian};
-    use crate::sparse::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+    use crate::test_util::{SplitMix, TestMesh, arap_like_matrices, grid_laplacian};
+    use crate::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
     use std::sync::Arc;
 
     /// Supernodal factors of a grid Laplacian (AMD) and of the step-2-like
     /// matrix of a disk (nested dissection).
     fn factors() -> Vec<(&'static str, CholeskyFactor)> {
         let grid = grid_laplacian(45, 40, 0.01);
-        let mesh = crate::shapes::disk(1.0, 24).expect("disk");
+        let mesh = TestMesh::disk(1.0, 24);
         let (_, disk) = arap_like_matrices(&mesh, 1e-3, 2);
-        let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-        let disk_perm = nested_dissection(&disk, &coords, 1);
+        let disk_perm = nested_dissection(&disk, &mesh.coords, 1);
         let mut out = Vec::new();
         for (name, a, perm) in [("grid, AMD", &grid, Ordering::Amd.permutation(&grid)), ("disk, ND", &disk, disk_perm)]
         {
