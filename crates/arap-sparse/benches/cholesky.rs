@@ -1,17 +1,15 @@
-//! Criterion benchmark of the sparse Cholesky on one size: the step-2
-//! matrix of a 10k-vertex disk (refactor and 2-rhs solve).
-//! Run with `cargo bench -p arap --bench cholesky`.
+//! Criterion benchmark of the sparse Cholesky on one size: the step-2-like
+//! matrix (edge Laplacian) of a 10k-vertex disk, refactor and 2-rhs solve.
+//! Run with `cargo bench -p arap-sparse --features bench-support --bench cholesky`.
 
 use std::hint::black_box;
 
-use arap::sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
-use arap::{DeformOptions, Deformer};
+use arap_sparse::bench_support::{TestMesh, arap_like_matrices};
+use arap_sparse::{CholeskyFactor, Ordering, SymbolicCholesky};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn cholesky_10k(c: &mut Criterion) {
-    let mesh = arap::shapes::disk(1.0, 57).expect("disk");
-    let deformer = Deformer::new(mesh, DeformOptions::default()).expect("deformer");
-    let (_, a) = deformer.debug_matrices();
+    let (_, a) = arap_like_matrices(&TestMesh::disk(1.0, 57), 1e-3, 1);
     let n = a.ncols();
     let symbolic = SymbolicCholesky::new(&a, Ordering::Amd).expect("square");
     let mut factor = CholeskyFactor::new(symbolic, &a).expect("SPD");

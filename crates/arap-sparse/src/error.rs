@@ -8,7 +8,8 @@ use std::fmt;
 /// All indices are in the *original* numbering of the matrix the caller
 /// passed in, never in the internal fill-reducing permuted numbering, so they
 /// can be mapped straight back to mesh vertices or unknowns.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CholeskyError {
     /// The matrix is not square, so it cannot be symmetric positive definite.
     NotSquare {
@@ -18,7 +19,7 @@ pub enum CholeskyError {
         cols: usize,
     },
     /// The matrix handed to a numeric factorisation does not have the
-    /// dimension the [`SymbolicCholesky`](super::SymbolicCholesky) was
+    /// dimension the [`SymbolicCholesky`](crate::SymbolicCholesky) was
     /// computed for.
     DimensionMismatch {
         /// Dimension of the analysed pattern.
@@ -33,7 +34,8 @@ pub enum CholeskyError {
         /// Original row/column index of the failed pivot.
         index: usize,
     },
-    /// An entry of the lower triangle is NaN or infinite.
+    /// An entry of the lower triangle is NaN or infinite (in either part,
+    /// for a complex matrix).
     NonFinite {
         /// Original row of the entry.
         row: usize,
@@ -49,7 +51,7 @@ pub enum CholeskyError {
         col: usize,
     },
     /// A permutation passed to
-    /// [`SymbolicCholesky::with_permutation`](super::SymbolicCholesky::with_permutation)
+    /// [`SymbolicCholesky::with_permutation`](crate::SymbolicCholesky::with_permutation)
     /// is not a permutation of `0..n`.
     InvalidPermutation {
         /// Length of the slice that was passed.

@@ -2,24 +2,13 @@
 //!
 //! A substitution streams every value of `L`, and a large factor does not
 //! stay in cache between frames. In 4 KiB pages the 38 MB step-2 factor of
-//! the 100k disk spans 9,500 pages, more than the second-level TLB maps, so
-//! the stream pays a page walk every 4 KiB, and so do the prefetch requests
-//! running ahead of it (see [`prefetch`](super::prefetch)). Backed by 2 MiB
-//! pages it spans 19. Measured in the profile of `supernodal.rs` (100k
-//! disk, after evicting the caches; builds with and without, run in turn on
-//! a noisy machine): the cold forward pass took 5.4 against 5.9 ms when the
-//! machine was quiet and 6.6–7.0 against 8.0–9.9 ms under load, the
-//! backward pass alike, and a plain read of the values 2.3–4.0 against
-//! 4.7–6.2 ms. In `cargo xtask bench`, whose 2-rhs solves run in turn with
-//! faer's and find part of the factor still cached, the gain is smaller
-//! (solve ratio 0.71–0.78 against 0.74–0.82).
-//!
-//! The price is paid once per factor, on its first factorisation: the
-//! kernel compacts memory to find free 2 MiB pages. On the 100k disk the
-//! step-2 numeric factorisation went from 107–110 to 215–218 ms (its
-//! refactorisations reuse the pages: 94–97 ms either way) and
-//! `Deformer::new` from 2.0–2.2 to 2.1–2.45 s, while a pin change went from
-//! 42 to 37–38 ms.
+//! a 100k-vertex ARAP mesh spans 9,500 pages, more than the second-level TLB
+//! maps, so the stream (and the prefetch requests running ahead of it, see
+//! [`prefetch`](crate::prefetch)) pays a page walk every 4 KiB; in 2 MiB
+//! pages it spans 19. The price is paid once per factor, when the kernel
+//! compacts memory to find free 2 MiB pages on the first factorisation;
+//! refactorisations reuse the pages. The measurements are in
+//! `docs/performance.md`.
 //!
 //! On Linux the buffer is marked with `madvise(MADV_HUGEPAGE)` before its
 //! pages are first touched; the kernel honours it when transparent huge
@@ -28,15 +17,15 @@
 //! Elsewhere, and for small factors (which stay in cache), it is a plain
 //! allocation.
 
-use super::prefetch::MIN_FACTOR_BYTES;
+use crate::sizes::LARGE_FACTOR_BYTES;
 
 /// An empty vector with room for exactly `capacity` values, in huge pages
 /// where the system offers them and the vector is large (see the module
 /// docs). Nothing is written: the pages are touched, and so backed, by the
 /// caller's first fill, and `clear` and `resize` up to `capacity` keep them.
-pub(super) fn values_buffer<T>(capacity: usize) -> Vec<T> {
+pub(crate) fn values_buffer<T>(capacity: usize) -> Vec<T> {
     let values = Vec::with_capacity(capacity);
-    if capacity.saturating_mul(size_of::<T>()) >= MIN_FACTOR_BYTES {
+    if capacity.saturating_mul(size_of::<T>()) >= LARGE_FACTOR_BYTES {
         advise_huge_pages(&values);
     }
     values
@@ -84,7 +73,7 @@ mod tests {
 
     #[test]
     fn values_buffer_is_empty_with_exact_capacity() {
-        for len in [0, 1, 1000, MIN_FACTOR_BYTES / 8 + 4097] {
+        for len in [0, 1, 1000, LARGE_FACTOR_BYTES / 8 + 4097] {
             let mut v: Vec<f64> = values_buffer(len);
             assert!(v.is_empty());
             assert_eq!(v.capacity(), len);
@@ -102,7 +91,7 @@ mod tests {
         if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
             return;
         }
-        let mut v: Vec<f64> = values_buffer(3 * MIN_FACTOR_BYTES / 8);
+        let mut v: Vec<f64> = values_buffer(3 * LARGE_FACTOR_BYTES / 8);
         v.resize(v.capacity(), 0.0);
         let Ok(smaps) = std::fs::read_to_string("/proc/self/smaps") else { return };
         let middle = v.as_ptr() as usize + v.len() * 4;

@@ -20,27 +20,28 @@
 //! substitution except the top's rows in the forward pass, whose sums are
 //! grouped differently: the results agree to rounding, not bit for bit.
 //!
-//! Postorder numbering (see `symbolic.rs`) makes each subtree a contiguous
+//! Postorder numbering (see `symbolic`) makes each subtree a contiguous
 //! range of supernodes, and so of columns and of vector rows.
 
 use std::ops::Range;
 
-use super::scalar::Scalar;
-use super::supernodal::{self, Supernodes};
-use super::symbolic::NONE;
+use crate::scalar::Scalar;
+use crate::supernodal::solve::{backward, forward};
+use crate::symbolic::supernodes::Supernodes;
+use crate::symbolic::tree::NONE;
 use crate::threads::{MAX_THREADS, run_parts};
 
 /// Below this many stored values a factor is solved on one thread: the
 /// start of a thread (tens of microseconds) would cost more than it saves.
-pub(super) const MIN_PARALLEL_VALUES: usize = 1 << 20;
+pub(crate) const MIN_PARALLEL_VALUES: usize = 1 << 20;
 
 /// The supernodes dealt into independent groups (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
-pub(super) struct TreeSplit {
+pub(crate) struct TreeSplit {
     /// Per group, its subtrees as increasing ranges of supernodes.
-    pub(super) groups: Vec<Vec<Range<usize>>>,
+    pub(crate) groups: Vec<Vec<Range<usize>>>,
     /// The other supernodes (ancestors of every subtree), increasing.
-    pub(super) top: Vec<usize>,
+    pub(crate) top: Vec<usize>,
 }
 
 impl TreeSplit {
@@ -53,12 +54,12 @@ impl TreeSplit {
     /// largest group more than 5 % above the mean, the largest candidate
     /// moves to the top and its children become candidates. The top never
     /// takes more than a quarter of the work.
-    pub(super) fn new(sn: &Supernodes, parts: usize) -> Option<Self> {
+    pub(crate) fn new(sn: &Supernodes, parts: usize) -> Option<Self> {
         Self::with_min_values(sn, parts, MIN_PARALLEL_VALUES)
     }
 
     /// As [`TreeSplit::new`] with another size threshold (tests split small factors).
-    pub(super) fn with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
+    pub(crate) fn with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
         let ns = sn.len();
         let parts = parts.min(MAX_THREADS);
         if parts < 2 || sn.values_len() < min_values {
@@ -66,7 +67,7 @@ impl TreeSplit {
         }
         // The values a substitution streams per supernode.
         let work: Vec<usize> = (0..ns).map(|s| sn.packed[s + 1] - sn.packed[s]).collect();
-        let parent: Vec<usize> = (0..ns).map(|s| supernodal::supernode_parent(sn, s)).collect();
+        let parent: Vec<usize> = (0..ns).map(|s| sn.parent(s)).collect();
         // Subtree work and first supernode: children come before parents.
         let mut subtree = work.clone();
         let mut first: Vec<usize> = (0..ns).collect();
@@ -127,7 +128,7 @@ impl TreeSplit {
     }
 
     /// Number of threads the split uses.
-    pub(super) fn threads(&self) -> usize {
+    pub(crate) fn threads(&self) -> usize {
         self.groups.len()
     }
 }
@@ -144,10 +145,10 @@ fn parts<'a, T>(y: &'a mut [T], buffers: &'a mut [T]) -> impl Iterator<Item = &'
 }
 
 /// Forward then backward substitution of `nrhs` interleaved right-hand
-/// sides (as [`supernodal::solve`]) on `split.threads()` threads.
+/// sides (as `supernodal::solve::solve`) on `split.threads()` threads.
 /// `buffers` holds `split.threads() - 1` vectors of `y.len()` values; their
 /// contents on entry do not matter.
-pub(super) fn solve<T: Scalar>(
+pub(crate) fn solve<T: Scalar>(
     sn: &Supernodes,
     values: &[T],
     y: &mut [T],
@@ -159,11 +160,11 @@ pub(super) fn solve<T: Scalar>(
     debug_assert_eq!(buffers.len(), (split.threads() - 1) * len);
     let own = |g: usize| split.groups[g].iter().map(|r| rows_of(sn, r, nrhs));
     let top_rows = || split.top.iter().map(|&s| rows_of(sn, &(s..s + 1), nrhs));
-    let forward = |ranges: &[Range<usize>], y: &mut [T]| {
-        supernodal::forward(sn, values, y, nrhs, ranges.iter().flat_map(Clone::clone));
+    let forward_group = |ranges: &[Range<usize>], y: &mut [T]| {
+        forward(sn, values, y, nrhs, ranges.iter().flat_map(Clone::clone));
     };
-    let backward = |ranges: &[Range<usize>], y: &mut [T]| {
-        supernodal::backward(sn, values, y, nrhs, ranges.iter().rev().flat_map(|r| r.clone().rev()));
+    let backward_group = |ranges: &[Range<usize>], y: &mut [T]| {
+        backward(sn, values, y, nrhs, ranges.iter().rev().flat_map(|r| r.clone().rev()));
     };
 
     // Forward: the groups (the others collect minus their top contributions
@@ -176,7 +177,7 @@ pub(super) fn solve<T: Scalar>(
             buffer[rows].fill(T::default());
         }
     }
-    run_parts(parts(y, buffers), |g, y| forward(&split.groups[g], y));
+    run_parts(parts(y, buffers), |g, y| forward_group(&split.groups[g], y));
     for (g, buffer) in buffers.chunks_exact(len).enumerate() {
         for rows in own(g + 1) {
             y[rows.clone()].copy_from_slice(&buffer[rows]);
@@ -187,16 +188,16 @@ pub(super) fn solve<T: Scalar>(
             }
         }
     }
-    supernodal::forward(sn, values, y, nrhs, split.top.iter().copied());
+    forward(sn, values, y, nrhs, split.top.iter().copied());
 
     // Backward: the top, then the groups, each reading the top's rows.
-    supernodal::backward(sn, values, y, nrhs, split.top.iter().rev().copied());
+    backward(sn, values, y, nrhs, split.top.iter().rev().copied());
     for (g, buffer) in buffers.chunks_exact_mut(len).enumerate() {
         for rows in own(g + 1).chain(top_rows()) {
             buffer[rows.clone()].copy_from_slice(&y[rows]);
         }
     }
-    run_parts(parts(y, buffers), |g, y| backward(&split.groups[g], y));
+    run_parts(parts(y, buffers), |g, y| backward_group(&split.groups[g], y));
     for (g, buffer) in buffers.chunks_exact(len).enumerate() {
         for rows in own(g + 1) {
             y[rows.clone()].copy_from_slice(&buffer[rows]);
@@ -207,8 +208,9 @@ pub(super) fn solve<T: Scalar>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_util::{SplitMix, TestMesh, arap_like_matrices, grid_laplacian};
+    use crate::test_util::{SplitMix, TestMesh, TestScalar, arap_like_complex, arap_like_matrices, grid_laplacian};
     use crate::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+    use nalgebra::Complex;
     use std::sync::Arc;
 
     /// Supernodal factors of a grid Laplacian (AMD) and of the step-2-like
@@ -251,10 +253,10 @@ mod tests {
                 assert!(owner.iter().all(|&o| o != usize::MAX), "{name}: a supernode is nowhere");
                 // A group's ancestors are its own or the top's; the top's are the top's.
                 for s in 0..sn.len() {
-                    let mut p = supernodal::supernode_parent(sn, s);
+                    let mut p = sn.parent(s);
                     while p != NONE {
                         assert!(owner[p] == owner[s] || owner[p] == parts, "{name}: {s} -> ancestor {p}");
-                        p = supernodal::supernode_parent(sn, p);
+                        p = sn.parent(p);
                     }
                 }
                 // The deal is balanced: no group above 1.05 x the mean, or the top is at its limit.
@@ -272,35 +274,55 @@ mod tests {
         }
     }
 
-    #[test]
-    fn threaded_solves_match_the_one_thread_solve() {
-        for (name, mut factor) in factors() {
-            let n = factor.n();
-            for nrhs in [1, 2, 5] {
-                let mut rng = SplitMix(nrhs as u64);
-                let b: Vec<f64> = (0..n * nrhs).map(|_| rng.unit() - 0.5).collect();
-                factor.split = None;
-                let want = factor.solve(&b, nrhs);
-                let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                for parts in 2..=4 {
-                    factor.split = TreeSplit::with_min_values(&factor.symbolic.supernodes, parts, 0);
-                    assert!(factor.threads() >= 2, "{name}: not split");
-                    let mut x = b.clone();
-                    let mut scratch = vec![f64::NAN; 3]; // stale contents must not matter
-                    factor.solve_in_place(&mut x, nrhs, &mut scratch);
-                    for (k, (g, w)) in x.iter().zip(&want).enumerate() {
-                        assert!(
-                            (g - w).abs() <= 1e-12 * scale,
-                            "{name}, {parts} threads, {nrhs} rhs, entry {k}: {g} vs {w}"
-                        );
-                    }
-                    // Again with the buffers of the first call (garbage now).
-                    let mut again = b.clone();
-                    factor.solve_in_place(&mut again, nrhs, &mut scratch);
-                    assert_eq!(again, x, "{name}: a second threaded solve differs");
+    /// A threaded solve of `factor` agrees with the one-thread solve to
+    /// rounding, with any stale scratch, and again on a second call.
+    fn threaded_matches_serial<T: TestScalar>(name: &str, mut factor: CholeskyFactor<T>) {
+        let n = factor.n();
+        for nrhs in [1, 2, 5] {
+            let mut rng = SplitMix(nrhs as u64);
+            let b: Vec<T> = (0..n * nrhs).map(|_| T::random(&mut rng)).collect();
+            factor.split = None;
+            let want = factor.solve(&b, nrhs);
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.modulus_f64()));
+            for parts in 2..=4 {
+                factor.split = TreeSplit::with_min_values(&factor.symbolic.supernodes, parts, 0);
+                assert!(factor.threads() >= 2, "{name}: not split");
+                let mut x = b.clone();
+                let mut scratch = vec![T::default(); 3];
+                factor.solve_in_place(&mut x, nrhs, &mut scratch);
+                for (k, (&g, &w)) in x.iter().zip(&want).enumerate() {
+                    assert!(
+                        (g - w).modulus_f64() <= 1e-12 * scale,
+                        "{name}, {parts} threads, {nrhs} rhs, entry {k}: {g:?} vs {w:?}"
+                    );
                 }
+                // Again with the buffers of the first call (garbage now).
+                let mut again = b.clone();
+                factor.solve_in_place(&mut again, nrhs, &mut scratch);
+                assert_eq!(again, x, "{name}: a second threaded solve differs");
+                // The sparse solve stays on one thread and still agrees.
+                let mut e = vec![T::default(); n];
+                e[n / 3] = T::from_re(1.0);
+                let mut full = e.clone();
+                factor.solve_in_place(&mut full, 1, &mut scratch);
+                factor.solve_sparse_in_place(&mut e, &[n / 3], &mut scratch);
+                let tol = 1e-12 * full.iter().fold(0.0f64, |m, v| m.max(v.modulus_f64()));
+                assert!(e.iter().zip(&full).all(|(&u, &v)| (u - v).modulus_f64() <= tol), "{name}: sparse");
             }
         }
+    }
+
+    #[test]
+    fn threaded_solves_match_the_one_thread_solve() {
+        for (name, factor) in factors() {
+            threaded_matches_serial(name, factor);
+        }
+        let a = arap_like_complex(&TestMesh::disk(1.0, 24), 1e-3, 3);
+        let symbolic = Arc::new(SymbolicCholesky::new(&a, Ordering::Amd).expect("square"));
+        let mut factor = CholeskyFactor::<Complex<f64>>::new(symbolic, &a).expect("HPD");
+        assert_eq!(factor.kind(), FactorKind::Supernodal);
+        assert_eq!(factor.set_threads(2), 1, "far below the size that pays for a thread");
+        threaded_matches_serial("complex disk, AMD", factor);
     }
 
     #[test]

@@ -6,38 +6,28 @@
 //! panels, and the kernels' dependent arithmetic (the triangles, the
 //! updates of `y`) keeps too few misses in flight to cover the memory
 //! latency. Asking for the values [`DISTANCE_BYTES`] ahead of the kernels
-//! keeps the memory busy. Measured on the 100k disk's step-2 factor (38 MB)
-//! after evicting the caches (the profile in `supernodal.rs`): the forward
-//! pass went from 7.2 to 5.4–5.8 ms and the backward pass from 8.0 to
-//! 5.8–6.2 ms (reading the values once takes 3.6 ms); in `cargo xtask
-//! bench` the 2-rhs solve went from 1.08–1.16 to 0.77–0.79 of faer's time
-//! and the one-thread drag frame from 23 to 19.5 ms. When the factor is
-//! already in the last-level cache the requests cost about 1 ms per pass.
+//! keeps the memory busy (the gain is measured in `docs/performance.md`).
 //!
 //! [`Lookahead`] walks a second copy of the substitution's supernode
 //! iterator, so it follows any order (forward, backward, the subtrees of a
 //! threaded solve, the reach of a sparse right-hand side) and never asks
-//! for values the substitution will not read.
+//! for values the substitution will not read. It only knows where each
+//! supernode's values start (`packed[s]..packed[s + 1]`).
 
-use super::supernodal::Supernodes;
+use crate::sizes::LARGE_FACTOR_BYTES;
 
 /// How far ahead of the kernels the values are requested: enough to cover
 /// the memory latency at full bandwidth (about 100 ns × 12 GB/s) several
-/// times over. The lines go to L2 (`_MM_HINT_T1`), which measured a little
-/// better than L1 and much better than non-temporal; 16 to 64 KiB measured
-/// alike, and one request per 128 bytes lost most of the gain.
-pub(super) const DISTANCE_BYTES: usize = 32 << 10;
-
-/// Factors below this size are left to the hardware: they stay in cache
-/// between solves, where prefetching only adds instructions.
-pub(super) const MIN_FACTOR_BYTES: usize = 8 << 20;
+/// times over. The lines go to L2 (`_MM_HINT_T1`), which measured best
+/// (see `docs/performance.md`).
+pub(crate) const DISTANCE_BYTES: usize = 32 << 10;
 
 const LINE_BYTES: usize = 64;
 
 /// The prefetch cursor of one substitution: which supernode's values it has
 /// requested up to where, and how far that is ahead of the kernels.
 #[derive(Debug)]
-pub(super) struct Lookahead<I> {
+pub(crate) struct Lookahead<I> {
     /// The supernodes still to be requested, in the substitution's order.
     supernodes: I,
     /// The part of the front supernode's values not requested yet.
@@ -52,9 +42,10 @@ pub(super) struct Lookahead<I> {
 impl<I: Iterator<Item = usize>> Lookahead<I> {
     /// A cursor over `supernodes` (the order the substitution visits them)
     /// for a factor of `values_len` values of `value_bytes` bytes each;
-    /// it stays idle when the factor is small.
-    pub(super) fn new(supernodes: I, values_len: usize, value_bytes: usize) -> Self {
-        let enabled = cfg!(target_arch = "x86_64") && values_len.saturating_mul(value_bytes) >= MIN_FACTOR_BYTES;
+    /// it stays idle when the factor is small (it stays in cache, where
+    /// requests only add instructions).
+    pub(crate) fn new(supernodes: I, values_len: usize, value_bytes: usize) -> Self {
+        let enabled = cfg!(target_arch = "x86_64") && values_len.saturating_mul(value_bytes) >= LARGE_FACTOR_BYTES;
         let distance = if enabled { DISTANCE_BYTES / value_bytes.max(1) } else { 0 };
         Self { supernodes, next: 0, end: 0, lead: 0, distance }
     }
@@ -64,9 +55,9 @@ impl<I: Iterator<Item = usize>> Lookahead<I> {
     /// cursor is `distance` values ahead of them again or the supernodes
     /// run out. Values the kernels have overtaken are skipped, not fetched.
     #[inline]
-    pub(super) fn advance(
+    pub(crate) fn advance(
         &mut self,
-        sn: &Supernodes,
+        packed: &[usize],
         consumed: usize,
         line_values: usize,
         mut fetch: impl FnMut(usize),
@@ -77,7 +68,7 @@ impl<I: Iterator<Item = usize>> Lookahead<I> {
             let mut behind = consumed - self.lead;
             self.lead = 0;
             while behind > 0 {
-                if self.next == self.end && !self.next_supernode(sn) {
+                if self.next == self.end && !self.next_supernode(packed) {
                     return;
                 }
                 let step = behind.min(self.end - self.next);
@@ -86,7 +77,7 @@ impl<I: Iterator<Item = usize>> Lookahead<I> {
             }
         }
         while self.lead < self.distance {
-            if self.next == self.end && !self.next_supernode(sn) {
+            if self.next == self.end && !self.next_supernode(packed) {
                 return;
             }
             // Within a panel the values are contiguous: one request per
@@ -104,25 +95,25 @@ impl<I: Iterator<Item = usize>> Lookahead<I> {
     /// Moves the cursor to the next non-empty supernode; `false`, and idle
     /// from then on, when they have run out.
     #[inline]
-    fn next_supernode(&mut self, sn: &Supernodes) -> bool {
+    fn next_supernode(&mut self, packed: &[usize]) -> bool {
         while self.next == self.end {
             let Some(s) = self.supernodes.next() else {
                 self.distance = 0;
                 return false;
             };
-            (self.next, self.end) = (sn.packed[s], sn.packed[s + 1]);
+            (self.next, self.end) = (packed[s], packed[s + 1]);
         }
         true
     }
 
     /// [`Self::advance`] with the machine's prefetch instruction.
     #[inline]
-    pub(super) fn advance_on<T>(&mut self, sn: &Supernodes, values: &[T], consumed: usize) {
+    pub(crate) fn advance_on<T>(&mut self, packed: &[usize], values: &[T], consumed: usize) {
         if self.distance == 0 {
             return;
         }
         let line_values = (LINE_BYTES / size_of::<T>()).max(1);
-        self.advance(sn, consumed, line_values, |at| prefetch(values, at));
+        self.advance(packed, consumed, line_values, |at| prefetch(values, at));
     }
 }
 
@@ -137,8 +128,8 @@ fn prefetch<T>(values: &[T], at: usize) {
         // baseline, and the `target_arch` gate keeps this to x86-64). The
         // instruction is a hint: it reads nothing architecturally and cannot
         // fault, and the address is inside `values` (the `if`), so no
-        // invalid pointer is even formed. The benchmark that shows the need is
-        // in the module docs.
+        // invalid pointer is even formed. The measurements that show the need
+        // are in `docs/performance.md`.
         #[allow(unsafe_code)]
         unsafe {
             use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
@@ -152,6 +143,7 @@ fn prefetch<T>(values: &[T], at: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::symbolic::supernodes::Supernodes;
     use crate::test_util::{TestMesh, arap_like_matrices};
     use crate::{Ordering, SymbolicCholesky};
 
@@ -174,7 +166,7 @@ mod tests {
         for &s in order {
             let len = sn.packed[s + 1] - sn.packed[s];
             announced += len;
-            cursor.advance(sn, len, line, |at| got.push((stream_position[&at], announced)));
+            cursor.advance(&sn.packed, len, line, |at| got.push((stream_position[&at], announced)));
         }
         got
     }
@@ -230,9 +222,9 @@ mod tests {
 
     #[test]
     fn small_factors_are_left_to_the_hardware() {
-        let small = Lookahead::new(0..10, MIN_FACTOR_BYTES / 8 - 1, 8);
+        let small = Lookahead::new(0..10, LARGE_FACTOR_BYTES / 8 - 1, 8);
         assert_eq!(small.distance, 0);
-        let large = Lookahead::new(0..10, MIN_FACTOR_BYTES / 8, 8);
+        let large = Lookahead::new(0..10, LARGE_FACTOR_BYTES / 8, 8);
         assert_eq!(large.distance, if cfg!(target_arch = "x86_64") { DISTANCE_BYTES / 8 } else { 0 });
     }
 }

@@ -1,23 +1,24 @@
 //! Running the parts of one computation on threads of their own.
 //!
-//! The solver's parallel work is a few large, equal parts per call (two
-//! halves of the edges, two subtrees of a factor), so a scoped thread per
-//! part is enough; no pool is kept between calls. Starting a thread takes
-//! some tens of microseconds, which is why the callers only split work of
-//! milliseconds. On `wasm32` (no threads) and wherever a thread cannot be
-//! started, the parts run on the calling thread, with the same results.
+//! The parallel work of the solves (and of `arap`'s deformer, which uses
+//! this module too) is a few large, equal parts per call (subtrees of a
+//! factor, ranges of edges), so a scoped thread per part is enough; no pool
+//! is kept between calls. Starting a thread takes some tens of
+//! microseconds, which is why the callers only split work of milliseconds.
+//! On `wasm32` (no threads) and wherever a thread cannot be started, the
+//! parts run on the calling thread, with the same results.
 
 use std::sync::{Mutex, PoisonError};
 
-/// Most threads any of the solver's work is shared out to: beyond that, the
-/// parts done by one thread (the top of an elimination tree, the edges that
-/// cross a cut) and memory bandwidth leave little to gain.
-pub(crate) const MAX_THREADS: usize = 8;
+/// Most threads any of the work is shared out to: beyond that, the parts
+/// done by one thread (the top of an elimination tree, the edges that cross
+/// a cut) and memory bandwidth leave little to gain.
+pub const MAX_THREADS: usize = 8;
 
 /// The number of threads "automatic" means: what the platform reports as
 /// available (1 on `wasm32`), at most `cap`.
 #[must_use]
-pub(crate) fn available(cap: usize) -> usize {
+pub fn available(cap: usize) -> usize {
     #[cfg(target_arch = "wasm32")]
     let threads = 1;
     #[cfg(not(target_arch = "wasm32"))]
@@ -32,7 +33,12 @@ pub(crate) fn available(cap: usize) -> usize {
 /// Each item is taken exactly once, by its own thread or, if that thread
 /// cannot be started (or has not started yet when this thread is done with
 /// part 0), by this thread.
-pub(crate) fn run_parts<T: Send>(items: impl IntoIterator<Item = T>, f: impl Fn(usize, T) + Sync) {
+///
+/// # Panics
+///
+/// If `f` panics on any part: the panic reaches the caller once every
+/// started part has returned.
+pub fn run_parts<T: Send>(items: impl IntoIterator<Item = T>, f: impl Fn(usize, T) + Sync) {
     let mut items = items.into_iter();
     let Some(first) = items.next() else { return };
     let Some(second) = items.next() else { return f(0, first) };

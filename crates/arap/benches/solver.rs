@@ -23,8 +23,13 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
-use arap::sparse::{CholeskyFactor, HermitianFactor, Ordering, SymbolicCholesky, nested_dissection, real_pattern};
+use arap::sparse::{CholeskyFactor, Complex, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+// The CPU time from /proc, shared with the benches of arap-sparse through
+// its `bench-support` feature (enabled for this dev-dependency): one copy of
+// the parsing, which a file included by path from the other crate would
+// also give, but `cargo package` would not carry.
 use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh};
+use arap_sparse::bench_support::process_cpu_ms;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
@@ -50,19 +55,6 @@ fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
     }
     times.sort_by(f64::total_cmp);
     times[times.len() / 2]
-}
-
-/// CPU time of this process (all its threads, the finished ones too) in
-/// milliseconds, from /proc (Linux); `None` elsewhere. On a loaded machine
-/// it leaves out the time spent waiting for a core, which wall time includes.
-fn process_cpu_ms() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // After the command name (which may contain spaces): fields 14 and 15
-    // of the whole line, utime and stime, are the 12th and 13th here.
-    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
-    let ticks: f64 = fields.get(11..13)?.iter().map(|f| f.parse::<f64>().ok()).sum::<Option<f64>>()?;
-    // The kernel's USER_HZ is 100 on Linux.
-    Some(ticks * 10.0)
 }
 
 /// Mean process CPU time of `reps` runs of `f` (NaN where not available;
@@ -535,19 +527,23 @@ fn main() {
             // What the deformer factors for step 1: the same problem as a
             // complex Hermitian n x n matrix.
             let h = deformer.debug_similarity_complex();
-            let pattern = real_pattern(&h).expect("pattern");
-            let perm = nested_dissection(&pattern, &coords, 1);
-            let (factor, t_new) = once_ms(|| HermitianFactor::with_permutation(&h, &perm).expect("definite"));
+            let perm = nested_dissection(&h, &coords, 1);
+            let (factor, t_new) = once_ms(|| {
+                let symbolic = SymbolicCholesky::with_permutation(&h, &perm).expect("valid");
+                CholeskyFactor::with_kind(symbolic, &h, FactorKind::Supernodal).expect("definite")
+            });
             let mut factor = factor;
             let t_re = median_ms(reps.min(5), || factor.refactor(&h).expect("definite"));
-            let b = rhs(2 * h.ncols(), 2);
+            // Two real right-hand sides of the real form are two complex ones.
+            let b: Vec<Complex<f64>> =
+                rhs(2 * h.ncols(), 2).chunks_exact(2).map(|p| Complex::new(p[0], p[1])).collect();
             let (mut x, mut scratch) = (b.clone(), Vec::new());
             let t_solve = median_ms(reps * 2, || {
                 x.copy_from_slice(&b);
-                // Two real right-hand sides of the real form are two complex ones.
-                let (x0, x1) = x.split_at_mut(2 * h.ncols());
-                factor.solve_in_place(x0, &mut scratch);
-                factor.solve_in_place(x1, &mut scratch);
+                // One at a time, as the deformer solves step 1.
+                let (x0, x1) = x.split_at_mut(h.ncols());
+                factor.solve_in_place(x0, 1, &mut scratch);
+                factor.solve_in_place(x1, 1, &mut scratch);
             });
             println!(
                 "{label:>5} step1 as Hermitian (ours, ND): nnz(L) {} complex = {} reals (faer, real form: {faer_nnz}), analyse + factor {t_new:.1} ms, refactor {t_re:.1} ms (faer {faer_factor:.1}), 2 solves {t_solve:.2} ms (faer {faer_solve:.2})",

@@ -272,11 +272,14 @@ mod tests {
         assert_eq!((a1.nrows(), a2.nrows()), (2 * n, n));
         for a in [&a1, &a2] {
             let dense = nalgebra::DMatrix::from(a);
-            assert!((&dense - dense.transpose()).abs().max() < 1e-15);
+            // Equal up to the order in which the conversion sums duplicates.
+            assert!((&dense - dense.transpose()).abs().max() < 1e-13 * dense.abs().max());
             assert!(dense.clone().cholesky().is_some(), "positive definite");
         }
         // Step 2 couples the ends of an edge only, step 1 the whole neighbourhood.
-        let stored = |a: &CscMatrix<f64>, i: usize, j: usize| a.row_indices()[a.col_offsets()[j]..a.col_offsets()[j + 1]].contains(&i);
+        let stored = |a: &CscMatrix<f64>, i: usize, j: usize| {
+            a.row_indices()[a.col_offsets()[j]..a.col_offsets()[j + 1]].contains(&i)
+        };
         let edges = mesh.edge_neighbourhoods();
         let interior = edges.iter().find(|e| e.len() == 4).expect("an interior edge");
         let (l, r) = (interior[2], interior[3]);

@@ -2,13 +2,69 @@
 //! off by default; not part of the stable API).
 //!
 //! One copy of what the benchmarks of `arap-sparse` and of `arap` share: the
-//! CPU time from `/proc`, and matrices shaped like the ARAP systems on plain
-//! coordinate and triangle arrays ([`TestMesh`]), which the unit tests of
-//! this crate use as well.
+//! CPU time from `/proc`; matrices on grids and matrices shaped like the
+//! ARAP systems on plain coordinate and triangle arrays ([`TestMesh`]),
+//! which the unit tests of this crate use as well; and the hooks of the solve profile
+//! (`benches/profile.rs`) into the substitutions.
 
+mod grids;
 mod meshes;
 
+pub use grids::{grid_laplacian, grid_laplacian_lower, mesh_2x2_blocks};
 pub use meshes::{TestMesh, arap_like_complex, arap_like_matrices};
+
+use crate::factor::CholeskyFactor;
+use crate::scalar::Scalar;
+use crate::supernodal::solve::{backward, forward};
+use crate::symbolic::SymbolicCholesky;
+
+/// The number of columns of each supernode of the analysis.
+#[must_use]
+pub fn supernode_widths(symbolic: &SymbolicCholesky) -> Vec<usize> {
+    symbolic.supernodes.start.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+/// The values each supernode of `symbolic` stores in the packed layout the
+/// solves read (its lower trapezoid).
+#[must_use]
+pub fn supernode_values(symbolic: &SymbolicCholesky) -> Vec<usize> {
+    symbolic.supernodes.packed.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+/// The values of `L` as the substitutions stream them.
+#[must_use]
+pub fn factor_values<T: Scalar>(factor: &CholeskyFactor<T>) -> &[T] {
+    &factor.values
+}
+
+/// The forward substitution `L z = y` alone, over the given supernodes
+/// (increasing), on `nrhs` right-hand sides already permuted and
+/// interleaved (`y[i * nrhs + r]`).
+///
+/// # Panics
+///
+/// If the factor is not supernodal or `y` is too short.
+pub fn forward_substitution<T: Scalar>(
+    factor: &CholeskyFactor<T>,
+    y: &mut [T],
+    nrhs: usize,
+    supernodes: impl Iterator<Item = usize> + Clone,
+) {
+    assert_eq!(factor.kind(), crate::FactorKind::Supernodal, "a supernodal factor");
+    forward(&factor.symbolic.supernodes, &factor.values, y, nrhs, supernodes);
+}
+
+/// The backward substitution `Lᴴ w = z` alone, over all supernodes, as
+/// [`forward_substitution`].
+///
+/// # Panics
+///
+/// As [`forward_substitution`].
+pub fn backward_substitution<T: Scalar>(factor: &CholeskyFactor<T>, y: &mut [T], nrhs: usize) {
+    assert_eq!(factor.kind(), crate::FactorKind::Supernodal, "a supernodal factor");
+    let sn = &factor.symbolic.supernodes;
+    backward(sn, &factor.values, y, nrhs, (0..sn.len()).rev());
+}
 
 /// CPU time of this process (all its threads, the finished ones too) in
 /// milliseconds, from `/proc/self/stat` (Linux); `None` elsewhere. On a

@@ -29,7 +29,7 @@
 //! Step 1 is complex-linear (with `z = x + i y`, every residual is a complex
 //! multiple of the unknowns, see `fit.rs`), so its matrix is assembled and
 //! factored as a complex Hermitian `n x n` matrix
-//! ([`HermitianFactor`]): half the entries and half the work of the real
+//! ([`CholeskyFactor<Complex<f64>>`]): half the entries and half the work of the real
 //! `2n x 2n` form, whose vectors have the same interleaved `(x, y)` layout.
 //!
 //! The problem is solved in coordinates centred on the mesh's bounding box,
@@ -43,7 +43,7 @@ use nalgebra_sparse::CscMatrix;
 
 use crate::fit::{EdgeFit, FrameFit};
 use crate::handle::Weights;
-use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering};
+use crate::sparse::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky};
 use crate::{Error, Handle, Mesh};
 
 mod assembly;
@@ -161,7 +161,7 @@ enum Method {
     /// Low-rank corrections of the base factorisations.
     LowRank { step1: LowRank, step2: LowRank },
     /// Factorisations of the handle set's own matrices.
-    Direct { step1: HermitianFactor, step2: CholeskyFactor },
+    Direct { step1: CholeskyFactor<Complex<f64>>, step2: CholeskyFactor },
 }
 
 /// Everything that depends on the handle set.
@@ -229,7 +229,7 @@ pub struct Deformer {
     edge_parts: Option<EdgeParts>,
     anchors: Vec<Anchor>,
     /// Step 1 is complex-linear: its base is factored as a Hermitian matrix.
-    base1: HermitianFactor,
+    base1: CholeskyFactor<Complex<f64>>,
     base2: CholeskyFactor,
     cache: HashMap<TermKey, TermColumns>,
     handles: Vec<Handle>,
@@ -673,7 +673,7 @@ impl Deformer {
                         work.step1[2 * a + 1] += w * u * target.y;
                     }
                 }
-                step1.solve_in_place(&mut work.step1, &mut work.complex_scratch);
+                step1.solve_in_place(as_complex(&mut work.step1), 1, &mut work.complex_scratch);
             }
         }
         let step1_result = &work.step1;
@@ -786,7 +786,7 @@ fn add_rotated_edges(
     }
 }
 
-/// Factors a step-1 matrix (complex Hermitian, see `sparse/hermitian.rs`).
+/// Factors a step-1 matrix (complex Hermitian).
 /// Its stencil is wide (every edge couples its four neighbourhood
 /// vertices), where a geometric nested dissection of the vertices gives far
 /// less fill than minimum degree (0.69 of AMD's at 100k vertices, see
@@ -795,13 +795,13 @@ fn factor_step1(
     a: &CscMatrix<Complex<f64>>,
     ordering: Ordering,
     coords: &[[f64; 2]],
-) -> Result<HermitianFactor, Error> {
-    let pattern = crate::sparse::real_pattern(a)?;
+) -> Result<CholeskyFactor<Complex<f64>>, Error> {
     let permutation = match ordering {
-        Ordering::Amd => crate::sparse::nested_dissection(&pattern, coords, 1),
-        other => other.permutation(&pattern),
+        Ordering::Amd => crate::sparse::nested_dissection(a, coords, 1),
+        other => other.permutation(a),
     };
-    Ok(HermitianFactor::with_permutation(a, &permutation)?)
+    let symbolic = SymbolicCholesky::with_permutation(a, &permutation)?;
+    Ok(CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal)?)
 }
 
 /// Factors a step-2 matrix (the mesh Laplacian plus point terms) with the
@@ -814,9 +814,15 @@ fn factor_step2(a: &CscMatrix<f64>, ordering: Ordering) -> Result<CholeskyFactor
     Ok(CholeskyFactor::factor(a, ordering)?)
 }
 
+/// Step 1's interleaved `(x, y)` reals as the complex unknowns `x + i y`
+/// of its factor, in place (`Complex<f64>` is two `f64`s, `repr(C)`).
+fn as_complex(interleaved: &mut [f64]) -> &mut [Complex<f64>] {
+    bytemuck::cast_slice_mut(interleaved)
+}
+
 /// One base solve per step for a point term.
 fn base_columns(
-    base1: &HermitianFactor,
+    base1: &CholeskyFactor<Complex<f64>>,
     base2: &CholeskyFactor,
     term: &PointTerm,
     n: usize,
@@ -832,7 +838,7 @@ fn base_columns(
         rows.push(v);
     }
     // The columns are point constraints: a few non-zeros.
-    base1.solve_sparse_in_place(&mut y1, &rows, &mut work.complex_scratch);
+    base1.solve_sparse_in_place(as_complex(&mut y1), &rows, &mut work.complex_scratch);
     base2.solve_sparse_in_place(&mut y2, &rows, &mut work.scratch);
     TermColumns { y1, y2 }
 }

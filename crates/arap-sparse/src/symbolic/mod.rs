@@ -2,32 +2,25 @@
 //! sparsity pattern of `A`.
 //!
 //! With the fill-reducing permutation `P` (see [`Ordering`]) we factor
-//! `C = P A Pᵀ = L Lᵀ`. The structure of `L` is described by the
-//! *elimination tree* (Liu, 1990): `parent(j)` is the row index of the first
-//! off-diagonal non-zero of column `j` of `L`. Two facts make it useful:
+//! `C = P A Pᵀ = L Lᵀ` (`L Lᴴ` for a Hermitian `A`). The analysis orders
+//! the unknowns, computes the elimination tree and the exact pattern of `L`
+//! ([`tree`]) and lays `L` out in supernodes ([`supernodes`]).
 //!
-//! * The non-zeros of **row** `k` of `L` are exactly the nodes of the
-//!   *row subtree* of `k`: the union of the tree paths from every `i` with
-//!   `C(i, k) ≠ 0, i < k` up to `k`. Walking those paths, stopping at nodes
-//!   already visited for this `k`, visits each entry of row `k` once, so the
-//!   column counts and the row indices of `L` cost `O(nnz(L))`.
-//! * The tree can be computed from the pattern of `C` alone in nearly
-//!   linear time with path compression: for each `k`, every `i < k` with
-//!   `C(i, k) ≠ 0` climbs from `i` towards its current root, and that root
-//!   becomes a child of `k`.
-//!
-//! The analysis also keeps the pattern of the upper triangle of `C` together
-//! with, for every stored entry of `A`, the slot it goes to in `C`. A
-//! numeric factorisation of a matrix with exactly the analysed pattern then
+//! It also keeps the pattern of the upper triangle of `C` together with,
+//! for every stored entry of `A`, the slot it goes to in `C`. A numeric
+//! factorisation of a matrix with exactly the analysed pattern then
 //! assembles `C` with one indexed pass and no searching.
 
+pub(crate) mod supernodes;
+pub(crate) mod tree;
+
 use nalgebra_sparse::CscMatrix;
+use nalgebra_sparse::pattern::SparsityPattern;
 
-use super::supernodal::Supernodes;
-use super::{CholeskyError, Ordering};
-
-/// Marker for "no node": roots of the elimination tree, ignored entries.
-pub(super) const NONE: usize = usize::MAX;
+use self::supernodes::Supernodes;
+use self::tree::{NONE, etree, factor_pattern, invert, postorder};
+use crate::error::CholeskyError;
+use crate::ordering::Ordering;
 
 /// The pattern-only part of a sparse Cholesky factorisation
 /// `A = Pᵀ L Lᵀ P`: the fill-reducing permutation, the elimination tree, the
@@ -35,33 +28,33 @@ pub(super) const NONE: usize = usize::MAX;
 ///
 /// One analysis can be shared (it is usually wrapped in an
 /// [`Arc`](std::sync::Arc)) by any number of
-/// [`CholeskyFactor`](super::CholeskyFactor)s of matrices with the same
-/// pattern, or a subset of it.
+/// [`CholeskyFactor`](crate::CholeskyFactor)s of matrices with the same
+/// pattern, or a subset of it, real or complex.
 #[derive(Clone)]
 pub struct SymbolicCholesky {
-    pub(super) n: usize,
+    pub(crate) n: usize,
     /// `perm[new] = old`.
-    pub(super) perm: Vec<usize>,
+    pub(crate) perm: Vec<usize>,
     /// `iperm[old] = new`.
-    pub(super) iperm: Vec<usize>,
+    pub(crate) iperm: Vec<usize>,
     /// Elimination tree of `C`, `NONE` for roots.
-    pub(super) parent: Vec<usize>,
+    pub(crate) parent: Vec<usize>,
     /// Column pointers of `L` (length `n + 1`).
-    pub(super) l_colptr: Vec<usize>,
+    pub(crate) l_colptr: Vec<usize>,
     /// Row indices of `L`, per column: the diagonal first, then increasing.
-    pub(super) l_rowidx: Vec<usize>,
+    pub(crate) l_rowidx: Vec<usize>,
     /// Upper triangle of `C = P A Pᵀ`, rows sorted, the diagonal always
     /// present (and last in its column).
-    pub(super) c_colptr: Vec<usize>,
-    pub(super) c_rowidx: Vec<usize>,
+    pub(crate) c_colptr: Vec<usize>,
+    pub(crate) c_rowidx: Vec<usize>,
     /// The pattern of `A` as analysed, to recognise it on refactorisation.
-    pub(super) a_colptr: Vec<usize>,
-    pub(super) a_rowidx: Vec<usize>,
+    pub(crate) a_colptr: Vec<usize>,
+    pub(crate) a_rowidx: Vec<usize>,
     /// For every stored entry of `A`, its slot in `C` (`NONE` for the
     /// ignored upper-triangle entries).
-    pub(super) a_to_c: Vec<usize>,
+    pub(crate) a_to_c: Vec<usize>,
     /// The supernodal layout of `L` (relaxed supernodes).
-    pub(super) supernodes: Supernodes,
+    pub(crate) supernodes: Supernodes,
 }
 
 impl std::fmt::Debug for SymbolicCholesky {
@@ -78,30 +71,28 @@ impl std::fmt::Debug for SymbolicCholesky {
 impl SymbolicCholesky {
     /// Analyse the pattern of the square matrix `a` with the given ordering.
     ///
-    /// Only the entries with `row >= col` are looked at; values are ignored
-    /// (an explicitly stored zero counts as a non-zero). A missing diagonal
-    /// entry is allowed here, the numeric factorisation will then report a
-    /// non-positive pivot.
+    /// Only the positions of the entries with `row >= col` are looked at; the
+    /// values (of any type: the pattern of a complex matrix is analysed the
+    /// same way) are ignored, and an explicitly stored zero counts as a
+    /// non-zero. A missing diagonal entry is allowed here, the numeric
+    /// factorisation will then report a non-positive pivot.
     ///
     /// # Errors
     ///
     /// [`CholeskyError::NotSquare`] if `a` is not square.
-    pub fn new(a: &CscMatrix<f64>, ordering: Ordering) -> Result<Self, CholeskyError> {
-        let n = a.ncols();
-        if a.nrows() != n {
-            return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: n });
-        }
-        let perm = ordering.compute(a);
+    pub fn new<T>(a: &CscMatrix<T>, ordering: Ordering) -> Result<Self, CholeskyError> {
+        let pattern = square_pattern(a)?;
+        let perm = ordering.compute(pattern);
         if ordering == Ordering::Natural {
-            Ok(Self::analyse(a, perm))
+            Ok(Self::analyse(pattern, perm))
         } else {
-            Ok(Self::analyse(a, postordered(a, perm)))
+            Ok(Self::analyse(pattern, postordered(pattern, perm)))
         }
     }
 
     /// Analyse the pattern of the square matrix `a` with a fill-reducing
     /// permutation computed elsewhere (`perm[new] = old`), for example by
-    /// [`nested_dissection`](super::nested_dissection) or one shared between
+    /// [`nested_dissection`](crate::nested_dissection) or one shared between
     /// several matrices.
     ///
     /// The permutation is refined by a post-order of its elimination tree,
@@ -116,22 +107,20 @@ impl SymbolicCholesky {
     /// [`CholeskyError::NotSquare`] if `a` is not square,
     /// [`CholeskyError::InvalidPermutation`] if `perm` is not a permutation
     /// of `0..n`.
-    pub fn with_permutation(a: &CscMatrix<f64>, perm: &[usize]) -> Result<Self, CholeskyError> {
-        let n = a.ncols();
-        if a.nrows() != n {
-            return Err(CholeskyError::NotSquare { rows: a.nrows(), cols: n });
-        }
+    pub fn with_permutation<T>(a: &CscMatrix<T>, perm: &[usize]) -> Result<Self, CholeskyError> {
+        let pattern = square_pattern(a)?;
+        let n = pattern.major_dim();
         let mut seen = vec![false; n];
         let valid = perm.len() == n && perm.iter().all(|&p| p < n && !std::mem::replace(&mut seen[p], true));
         if !valid {
             return Err(CholeskyError::InvalidPermutation { len: perm.len(), n });
         }
-        Ok(Self::analyse(a, postordered(a, perm.to_vec())))
+        Ok(Self::analyse(pattern, postordered(pattern, perm.to_vec())))
     }
 
     /// The analysis for the final permutation `perm`.
-    fn analyse(a: &CscMatrix<f64>, perm: Vec<usize>) -> Self {
-        let n = a.ncols();
+    fn analyse(a: &SparsityPattern, perm: Vec<usize>) -> Self {
+        let n = a.major_dim();
         let iperm = invert(&perm);
         let (c_colptr, c_rowidx, a_to_c) = permuted_upper(a, &iperm);
         let parent = etree(&c_colptr, &c_rowidx);
@@ -146,8 +135,8 @@ impl SymbolicCholesky {
             l_rowidx,
             c_colptr,
             c_rowidx,
-            a_colptr: a.col_offsets().to_vec(),
-            a_rowidx: a.row_indices().to_vec(),
+            a_colptr: a.major_offsets().to_vec(),
+            a_rowidx: a.minor_indices().to_vec(),
             a_to_c,
             supernodes,
         }
@@ -228,52 +217,29 @@ impl SymbolicCholesky {
 
     /// Whether `a` has exactly the pattern this analysis was computed from
     /// (so the precomputed scatter map applies).
-    pub(super) fn same_pattern(&self, a: &CscMatrix<f64>) -> bool {
+    pub(crate) fn same_pattern<T>(&self, a: &CscMatrix<T>) -> bool {
         a.col_offsets() == self.a_colptr.as_slice() && a.row_indices() == self.a_rowidx.as_slice()
+    }
+}
+
+/// The pattern of `a`, which must be square.
+fn square_pattern<T>(a: &CscMatrix<T>) -> Result<&SparsityPattern, CholeskyError> {
+    if a.nrows() == a.ncols() {
+        Ok(a.pattern())
+    } else {
+        Err(CholeskyError::NotSquare { rows: a.nrows(), cols: a.ncols() })
     }
 }
 
 /// `perm` refined by a post-order of the elimination tree of `P A Pᵀ`:
 /// same fill, but every subtree becomes a contiguous range of columns, which
 /// keeps the factor and solves cache friendly (and is what supernodes need).
-fn postordered(a: &CscMatrix<f64>, perm: Vec<usize>) -> Vec<usize> {
+fn postordered(a: &SparsityPattern, perm: Vec<usize>) -> Vec<usize> {
     let iperm = invert(&perm);
     let (c_colptr, c_rowidx, _) = permuted_upper(a, &iperm);
     let parent = etree(&c_colptr, &c_rowidx);
     let post = postorder(&parent);
     post.iter().map(|&k| perm[k]).collect()
-}
-
-/// The nodes on the tree paths from `starts` to their roots (`parent` gives
-/// [`NONE`] at a root), each once, increasing: where `L z = y` can be
-/// non-zero when `y` is zero outside `starts` (Gilbert & Peierls), for the
-/// elimination tree of columns or of supernodes.
-pub(super) fn tree_reach(
-    nodes: usize,
-    starts: impl Iterator<Item = usize>,
-    parent: impl Fn(usize) -> usize,
-) -> Vec<usize> {
-    let mut seen = vec![false; nodes];
-    let mut reach = Vec::new();
-    for start in starts {
-        let mut k = start;
-        while k != NONE && !seen[k] {
-            seen[k] = true;
-            reach.push(k);
-            k = parent(k);
-        }
-    }
-    reach.sort_unstable();
-    reach
-}
-
-/// Inverse of a permutation.
-pub(super) fn invert(perm: &[usize]) -> Vec<usize> {
-    let mut inv = vec![0; perm.len()];
-    for (new, &old) in perm.iter().enumerate() {
-        inv[old] = new;
-    }
-    inv
 }
 
 /// The upper triangle of `C = P A Pᵀ` from the lower triangle of `A`, with
@@ -283,10 +249,10 @@ pub(super) fn invert(perm: &[usize]) -> Vec<usize> {
 /// Sorting is done by two counting sorts: the off-diagonal entries are first
 /// bucketed by their row in `C`, then distributed to their columns in that
 /// row order, which leaves every column sorted. `O(nnz(A) + n)`.
-fn permuted_upper(a: &CscMatrix<f64>, iperm: &[usize]) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-    let n = a.ncols();
-    let offsets = a.col_offsets();
-    let rows = a.row_indices();
+fn permuted_upper(a: &SparsityPattern, iperm: &[usize]) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let n = a.major_dim();
+    let offsets = a.major_offsets();
+    let rows = a.minor_indices();
     let mut a_to_c = vec![NONE; rows.len()];
     // Pass 1: count off-diagonals per row and per column of C.
     let mut row_count = vec![0usize; n + 1];
@@ -346,109 +312,6 @@ fn permuted_upper(a: &CscMatrix<f64>, iperm: &[usize]) -> (Vec<usize>, Vec<usize
 
 fn min_max(a: usize, b: usize) -> (usize, usize) {
     if a < b { (a, b) } else { (b, a) }
-}
-
-/// Elimination tree of the symmetric matrix whose upper triangle is given
-/// (column `k` holds rows `i <= k`). `ancestor` is a path-compressed
-/// shortcut to the current root of the subtree containing a node.
-pub(super) fn etree(c_colptr: &[usize], c_rowidx: &[usize]) -> Vec<usize> {
-    let n = c_colptr.len() - 1;
-    let mut parent = vec![NONE; n];
-    let mut ancestor = vec![NONE; n];
-    for k in 0..n {
-        for &row in &c_rowidx[c_colptr[k]..c_colptr[k + 1]] {
-            let mut i = row;
-            while i != NONE && i < k {
-                let up = ancestor[i];
-                ancestor[i] = k;
-                if up == NONE {
-                    parent[i] = k;
-                }
-                i = up;
-            }
-        }
-    }
-    parent
-}
-
-/// A post-order of the forest `parent` (children before parents, each
-/// subtree contiguous, children visited in increasing order); `post[new] =
-/// old`.
-pub(super) fn postorder(parent: &[usize]) -> Vec<usize> {
-    let n = parent.len();
-    // Child lists; inserting in decreasing order makes them increasing.
-    let mut head = vec![NONE; n];
-    let mut sibling = vec![NONE; n];
-    for j in (0..n).rev() {
-        let p = parent[j];
-        if p != NONE {
-            sibling[j] = head[p];
-            head[p] = j;
-        }
-    }
-    let mut post = Vec::with_capacity(n);
-    let mut stack = Vec::new();
-    for root in 0..n {
-        if parent[root] != NONE {
-            continue;
-        }
-        stack.push(root);
-        while let Some(&top) = stack.last() {
-            let child = head[top];
-            if child == NONE {
-                stack.pop();
-                post.push(top);
-            } else {
-                head[top] = sibling[child];
-                stack.push(child);
-            }
-        }
-    }
-    post
-}
-
-/// Column pointers and row indices of `L` by row-subtree traversal: row `k`
-/// of `L` is the set of nodes on the tree paths from each `i < k` with
-/// `C(i, k) ≠ 0` up to `k`. One pass counts, a second one fills; the rows of
-/// each column come out in increasing order after the diagonal.
-fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let n = parent.len();
-    let mut mark = vec![NONE; n];
-    let mut count = vec![1usize; n];
-    for k in 0..n {
-        mark[k] = k;
-        for &i in &c_rowidx[c_colptr[k]..c_colptr[k + 1]] {
-            let mut j = i;
-            while mark[j] != k {
-                mark[j] = k;
-                count[j] += 1;
-                j = parent[j];
-            }
-        }
-    }
-    let mut l_colptr = vec![0usize; n + 1];
-    for j in 0..n {
-        l_colptr[j + 1] = l_colptr[j] + count[j];
-    }
-    let mut l_rowidx = vec![0usize; l_colptr[n]];
-    let mut next: Vec<usize> = l_colptr[..n].to_vec();
-    mark.fill(NONE);
-    for k in 0..n {
-        mark[k] = k;
-        for &i in &c_rowidx[c_colptr[k]..c_colptr[k + 1]] {
-            let mut j = i;
-            while mark[j] != k {
-                mark[j] = k;
-                l_rowidx[next[j]] = k;
-                next[j] += 1;
-                j = parent[j];
-            }
-        }
-        // The diagonal is the first entry of its column.
-        l_rowidx[next[k]] = k;
-        next[k] += 1;
-    }
-    (l_colptr, l_rowidx)
 }
 
 #[cfg(test)]
@@ -589,23 +452,5 @@ mod tests {
             assert_eq!(a.l_colptr, b.l_colptr);
             assert_eq!(a.l_rowidx, b.l_rowidx);
         }
-    }
-
-    #[test]
-    fn etree_and_postorder_of_a_small_example() {
-        // Arrow pointing down: column k of the upper triangle has rows 0..k
-        // only for k = 4, so every node is a child of 4.
-        let colptr = vec![0, 1, 2, 3, 4, 9];
-        let rowidx = vec![0, 1, 2, 3, 0, 1, 2, 3, 4];
-        let parent = etree(&colptr, &rowidx);
-        assert_eq!(parent, vec![4, 4, 4, 4, NONE]);
-        assert_eq!(postorder(&parent), vec![0, 1, 2, 3, 4]);
-        // A chain 0 - 2 - 1 in upper-triangle form.
-        let colptr = vec![0, 1, 2, 5];
-        let rowidx = vec![0, 1, 0, 1, 2];
-        let parent = etree(&colptr, &rowidx);
-        assert_eq!(parent, vec![2, 2, NONE]);
-        let parent = vec![2, NONE, 1];
-        assert_eq!(postorder(&parent), vec![0, 2, 1]);
     }
 }
