@@ -1,4 +1,4 @@
-//! The invariants of `shared/METHOD.md`, on several meshes.
+//! The invariants of the method (`docs/method.md`), on several meshes.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 mod common;
@@ -216,15 +216,15 @@ fn no_handles_and_bad_targets() {
     // A bad handle set is refused and the previous one stays in force.
     assert!(matches!(
         deformer.set_handles(&[Handle::Vertex(99)]),
-        Err(arap::Error::HandleVertexOutOfRange { handle: 0, vertex: 99, .. })
+        Err(arap::Error::HandleVertexOutOfRange { handle: Some(0), vertex: 99, .. })
     ));
     assert!(matches!(
         deformer.set_handles(&[Handle::Point { triangle: 0, bary: [0.5, 0.6, 0.1] }]),
-        Err(arap::Error::BadBarycentric { handle: 0, .. })
+        Err(arap::Error::BadBarycentric { handle: Some(0), .. })
     ));
     assert!(matches!(
         deformer.set_handles(&[Handle::Point { triangle: 1000, bary: [1.0, 0.0, 0.0] }]),
-        Err(arap::Error::HandleTriangleOutOfRange { handle: 0, triangle: 1000, .. })
+        Err(arap::Error::HandleTriangleOutOfRange { handle: Some(0), triangle: 1000, .. })
     ));
     assert_eq!(deformer.handles().len(), 2);
     assert!(deformer.solve(&[DVec2::ZERO, DVec2::new(4.0, 0.0)]).is_ok());

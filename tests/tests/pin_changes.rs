@@ -8,7 +8,7 @@ use arap::{DVec2, DeformOptions, Deformer, Handle, Mesh, shapes};
 use common::*;
 
 fn direct() -> DeformOptions {
-    DeformOptions { max_low_rank_handles: 0, ..DeformOptions::default() }
+    DeformOptions::default().with_max_low_rank_handles(0)
 }
 
 /// Two meshes side by side, so that components with 0, 1 and 2+ handles occur.
@@ -74,8 +74,7 @@ fn many_handles_switch_to_direct_factorisation_with_the_same_result() {
     let mut small_limit = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
     small_limit.set_handles(&handles).unwrap();
     assert!(!small_limit.uses_low_rank_updates());
-    let mut large_limit =
-        Deformer::new(mesh.clone(), DeformOptions { max_low_rank_handles: 100, ..DeformOptions::default() }).unwrap();
+    let mut large_limit = Deformer::new(mesh.clone(), DeformOptions::default().with_max_low_rank_handles(100)).unwrap();
     large_limit.set_handles(&handles).unwrap();
     assert!(large_limit.uses_low_rank_updates());
     let error = max_distance(&small_limit.solve(&targets).unwrap(), &large_limit.solve(&targets).unwrap());
@@ -103,18 +102,18 @@ fn far_from_the_origin_the_low_rank_path_stays_exact() {
 #[test]
 fn a_10k_vertex_mesh_stays_on_the_low_rank_path_and_matches_direct() {
     // Handle rows of the capacitance matrix are of the order of w² B⁻¹, anchor
-    // rows of 1: a pivot test that mixed the two sent big meshes (and stiff
+    // rows of 1: a pivot test that mixes the two would send big meshes (and stiff
     // handles) to the slow path.
     let mesh = shapes::disk(1.0, 57).unwrap();
     assert!(mesh.vertex_count() > 9_900);
     let handles = spread_handles(&mesh);
     let targets: Vec<DVec2> =
         handle_points(&mesh, &handles).iter().enumerate().map(|(i, p)| *p + DVec2::new(0.3 * i as f64, -0.2)).collect();
-    let stiff = DeformOptions { handle_weight: 1e5, ..DeformOptions::default() };
+    let stiff = DeformOptions::default().with_handle_weight(1e5);
     let mut low = Deformer::new(mesh.clone(), stiff.clone()).unwrap();
     low.set_handles(&handles).unwrap();
     assert!(low.uses_low_rank_updates());
-    let mut fresh = Deformer::new(mesh.clone(), DeformOptions { max_low_rank_handles: 0, ..stiff }).unwrap();
+    let mut fresh = Deformer::new(mesh.clone(), stiff.with_max_low_rank_handles(0)).unwrap();
     fresh.set_handles(&handles).unwrap();
     let error = max_distance(&low.solve(&targets).unwrap(), &fresh.solve(&targets).unwrap());
     assert!(error < 1e-8 * mesh.diagonal(), "{error}");

@@ -1,7 +1,9 @@
 //! A frame shared out to threads gives what one thread gives.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use arap::{DVec2, DeformOptions, Deformer, Handle, shapes};
+use std::num::NonZeroUsize;
+
+use arap::{DVec2, DeformOptions, Deformer, Handle, Threads, shapes};
 
 #[test]
 fn threaded_frames_match_one_thread() {
@@ -15,10 +17,10 @@ fn threaded_frames_match_one_thread() {
     let rest: Vec<DVec2> = handles.iter().map(|h| h.position(&mesh, mesh.positions()).unwrap()).collect();
     let targets = vec![rest[0] + DVec2::new(0.4, 0.3), rest[1] + DVec2::new(-0.2, 0.1), rest[2]];
     for low_rank in [true, false] {
-        let options = |threads| DeformOptions {
-            threads,
-            max_low_rank_handles: if low_rank { 48 } else { 0 },
-            ..DeformOptions::default()
+        let options = |threads: usize| {
+            DeformOptions::default()
+                .with_threads(Threads::Count(NonZeroUsize::new(threads).unwrap()))
+                .with_max_low_rank_handles(if low_rank { 48 } else { 0 })
         };
         let mut one = Deformer::new(mesh.clone(), options(1)).unwrap();
         assert_eq!(one.debug_threads(), [1, 1, 1]);

@@ -86,10 +86,8 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     }
     if let Some((path, writer)) = gif {
         use std::io::Write as _;
-        writer
-            .finish()
-            .and_then(|mut out| out.flush().map_err(|e| arap::Error::Image { message: e.to_string() }))
-            .map_err(|e| fail(path, e))?;
+        let mut out = writer.finish().map_err(|e| fail(path, e))?;
+        out.flush().map_err(|e| fail(path, e))?;
     }
     if args.verbose {
         eprintln!(

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use arap::io::{handles, obj};
-use arap::{DVec2, DeformOptions, Deformer, Handle, repair};
+use arap::{DVec2, DeformOptions, Deformer, Handle, Threads, repair};
 use clap::{Parser, Subcommand};
 
 mod animate;
@@ -126,7 +126,8 @@ pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let options = DeformOptions { threads: usize::from(cli.threads), ..DeformOptions::default() };
+    let threads = std::num::NonZeroUsize::new(usize::from(cli.threads)).map_or(Threads::Automatic, Threads::Count);
+    let options = DeformOptions::default().with_threads(threads);
     let result = match cli.command {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
             deform(&mesh, &handles, &output, !no_weld, verbose, &options)

@@ -178,7 +178,7 @@ fn a_16k_picture_is_refused_from_its_header() {
         input: path.clone(),
         extra: None,
         exit: Some(1),
-        text: "too many pixels: 268435456 (the limit is 100000000)".into(),
+        text: "the picture has 16384 x 16384 pixels, more than the limit of 100000000 pixels".into(),
     };
     let result = run_case(&case, &dir);
     std::fs::remove_file(&path).unwrap();

@@ -88,7 +88,7 @@ pub fn mesh_picture_file(
         return Err(fail(arap::Error::Cancelled));
     }
     let rgba = arap::picture::decode_image(&file.bytes).map_err(fail)?;
-    let options = PictureMeshOptions { density, ..Default::default() };
+    let options = PictureMeshOptions::default().with_density(density);
     let picture = arap::picture::mesh_from_rgba(rgba.width(), rgba.height(), rgba.as_raw(), &options, &mut |f| {
         progress(0.1 + 0.8 * f)
     })

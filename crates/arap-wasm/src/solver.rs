@@ -1,5 +1,5 @@
 //! The JavaScript API of the solver: `Deformer` and friends, for any web page
-//! or Node script (see `shared/FORMATS.md` and the package README written by
+//! or Node script (see `docs/formats.md` and the package README written by
 //! `cargo xtask pkg`).
 //!
 //! Every failure is a thrown JavaScript `Error` whose message is the Rust

@@ -441,7 +441,7 @@ fn main() {
             once_ms(|| Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer"));
         let (a1, a2) = deformer.debug_matrices();
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-        // As the deformer orders step 2 (see `factor_step2`).
+        // As the deformer orders step 2 (see `Step2Factor::new` in `deformer/factor.rs`).
         let step2_order = || Ordering::Amd.permutation(&a2);
         let step1_order = || nested_dissection(&a1, &coords, 2);
         let step2_alt = || nested_dissection(&a2, &coords, 1);
@@ -572,7 +572,7 @@ fn main() {
         let used = deformer.debug_threads();
         // The same frame on one thread, where the default shares it out.
         let one_thread = if used.iter().any(|&t| t > 1) {
-            let options = DeformOptions { threads: 1, ..DeformOptions::default() };
+            let options = DeformOptions::default().with_threads(arap::Threads::ONE);
             let mut single = Deformer::new(mesh.clone(), options).expect("deformer");
             let (drag1, cpu1, _, _) = deformer_times(&mut single, reps);
             if label == "100k" {

@@ -12,9 +12,6 @@ use glam::DVec2;
 
 use crate::{Error, Handle};
 
-/// Format name for errors.
-const FORMAT: &str = "key frames";
-
 /// The most key frames an animation accepts.
 pub const MAX_KEYFRAMES: usize = 100_000;
 
@@ -52,38 +49,29 @@ impl Animation {
     /// Builds an animation from key frames sorted by strictly increasing time.
     ///
     /// # Errors
-    /// [`Error::Parse`] when there is no key frame, a time is not finite or
-    /// does not increase, a key has the wrong number of targets, or a target
-    /// is not finite; [`Error::TooLarge`] above [`MAX_KEYFRAMES`].
+    /// [`Error::NoKeyFrames`]; [`Error::BadKeyFrame`] when a time is not
+    /// finite or does not increase, a key has the wrong number of targets,
+    /// or a target is not finite; [`Error::TooLarge`] above [`MAX_KEYFRAMES`].
     pub fn new(handles: Vec<Handle>, keys: Vec<KeyFrame>) -> Result<Self, Error> {
-        let bad = |message: String| Error::Parse { format: FORMAT, line: None, message };
         if keys.is_empty() {
-            return Err(bad("there are no key frames".into()));
+            return Err(Error::NoKeyFrames);
         }
         if keys.len() > MAX_KEYFRAMES {
             return Err(Error::TooLarge { what: "key frames", count: keys.len(), limit: MAX_KEYFRAMES });
         }
         for (k, key) in keys.iter().enumerate() {
+            let bad = |message: String| Err(Error::BadKeyFrame { key: k, message });
             if !key.time.is_finite() {
-                return Err(bad(format!("key frame {k} has a time that is not a finite number")));
+                return bad("its time is not a finite number".into());
             }
             if k > 0 && key.time <= keys[k - 1].time {
-                return Err(bad(format!(
-                    "key frame {k} is at time {} which is not after key frame {} at {}",
-                    key.time,
-                    k - 1,
-                    keys[k - 1].time
-                )));
+                return bad(format!("its time {} is not after key frame {} at {}", key.time, k - 1, keys[k - 1].time));
             }
             if key.targets.len() != handles.len() {
-                return Err(bad(format!(
-                    "key frame {k} has {} targets for {} handles",
-                    key.targets.len(),
-                    handles.len()
-                )));
+                return bad(format!("it has {} targets for {} handles", key.targets.len(), handles.len()));
             }
             if let Some(h) = key.targets.iter().position(|t| !t.is_finite()) {
-                return Err(bad(format!("key frame {k}: the target of handle {h} is not finite")));
+                return bad(format!("the target of handle {h} is not finite"));
             }
         }
         Ok(Self { handles, keys })
@@ -156,15 +144,11 @@ impl Animation {
     /// it falls on a frame.
     ///
     /// # Errors
-    /// [`Error::Parse`] for a frame rate that is not positive and finite;
+    /// [`Error::BadOption`] for a frame rate that is not positive and finite;
     /// [`Error::TooLarge`] above [`MAX_FRAMES`] frames.
     pub fn frame_times(&self, fps: f64) -> Result<Vec<f64>, Error> {
         if !(fps.is_finite() && fps > 0.0) {
-            return Err(Error::Parse {
-                format: FORMAT,
-                line: None,
-                message: format!("the frame rate must be a positive number, not {fps}"),
-            });
+            return Err(Error::BadOption { option: "fps", message: format!("must be a positive number, not {fps}") });
         }
         let (start, end) = self.time_range();
         // A tiny slack so that a last key at exactly k/fps is a frame despite rounding.
@@ -235,7 +219,7 @@ mod tests {
         assert_eq!(times.len(), 10);
         assert_eq!(times[0], 0.0);
         assert!((times[9] - 2.25).abs() < 1e-12);
-        assert!(a.frame_times(0.0).is_err());
+        assert!(matches!(a.frame_times(0.0), Err(Error::BadOption { option: "fps", .. })));
         assert!(matches!(a.frame_times(1e9), Err(Error::TooLarge { .. })));
         let mut out = Vec::new();
         a.targets_at(-5.0, Interpolation::CatmullRom, &mut out);
@@ -248,14 +232,15 @@ mod tests {
     fn bad_key_frames_are_refused() {
         let key = |t: f64, n: usize| KeyFrame { time: t, targets: vec![DVec2::ZERO; n] };
         let h = vec![Handle::Vertex(0)];
-        assert!(Animation::new(h.clone(), vec![]).is_err());
-        assert!(
-            Animation::new(h.clone(), vec![key(1.0, 1), key(1.0, 1)]).unwrap_err().to_string().contains("not after")
-        );
-        assert!(Animation::new(h.clone(), vec![key(0.0, 2)]).unwrap_err().to_string().contains("2 targets"));
-        assert!(Animation::new(h.clone(), vec![key(f64::NAN, 1)]).is_err());
+        assert_eq!(Animation::new(h.clone(), vec![]), Err(Error::NoKeyFrames));
+        let repeated = Animation::new(h.clone(), vec![key(1.0, 1), key(1.0, 1)]).unwrap_err();
+        assert!(matches!(repeated, Error::BadKeyFrame { key: 1, .. }), "{repeated:?}");
+        assert!(repeated.to_string().contains("not after"));
+        let count = Animation::new(h.clone(), vec![key(0.0, 2)]).unwrap_err();
+        assert!(matches!(count, Error::BadKeyFrame { key: 0, .. }) && count.to_string().contains("2 targets"));
+        assert!(matches!(Animation::new(h.clone(), vec![key(f64::NAN, 1)]), Err(Error::BadKeyFrame { key: 0, .. })));
         let mut nan = key(0.0, 1);
         nan.targets[0].x = f64::INFINITY;
-        assert!(Animation::new(h, vec![nan]).is_err());
+        assert!(matches!(Animation::new(h, vec![key(-1.0, 1), nan]), Err(Error::BadKeyFrame { key: 1, .. })));
     }
 }

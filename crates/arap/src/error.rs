@@ -64,8 +64,9 @@ pub enum Error {
     },
     /// A handle names a vertex that does not exist.
     HandleVertexOutOfRange {
-        /// 0-based position of the handle in the list.
-        handle: usize,
+        /// 0-based position of the handle in the list (`None` for a handle
+        /// checked on its own, as by [`Handle::position`](crate::Handle::position)).
+        handle: Option<usize>,
         /// The vertex it names.
         vertex: u64,
         /// Number of vertices in the mesh.
@@ -73,8 +74,8 @@ pub enum Error {
     },
     /// A handle names a triangle that does not exist.
     HandleTriangleOutOfRange {
-        /// 0-based position of the handle in the list.
-        handle: usize,
+        /// 0-based position of the handle in the list, if in one.
+        handle: Option<usize>,
         /// The triangle it names.
         triangle: u64,
         /// Number of triangles in the mesh.
@@ -82,8 +83,8 @@ pub enum Error {
     },
     /// A handle's barycentric weights are not finite, negative, or do not sum to 1.
     BadBarycentric {
-        /// 0-based position of the handle in the list.
-        handle: usize,
+        /// 0-based position of the handle in the list, if in one.
+        handle: Option<usize>,
         /// The weights as given.
         bary: [f64; 3],
     },
@@ -102,16 +103,58 @@ pub enum Error {
     /// The sparse factorisation failed. With a valid mesh this indicates a bug;
     /// it is reported rather than panicking.
     Factorization(CholeskyError),
-    /// A picture could not be read or meshed: not a picture, corrupt,
-    /// truncated, or of the wrong size (picture feature).
+    /// A picture could not be read, meshed or encoded: not a picture,
+    /// corrupt, truncated, of the wrong size, or the encoder failed
+    /// (picture feature).
     Image {
         /// What is wrong, in words.
         message: String,
+    },
+    /// A picture has more pixels than [`MAX_PICTURE_PIXELS`](crate::picture::MAX_PICTURE_PIXELS)
+    /// (picture feature; checked from the file's header, before decoding).
+    PictureTooLarge {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// The most pixels accepted.
+        limit: u64,
     },
     /// A picture has no opaque pixels (alpha > 0.5), so there is nothing to mesh.
     EmptyPicture,
     /// The work was cancelled by its progress callback.
     Cancelled,
+    /// Data given alongside a mesh has the wrong number of entries, for
+    /// example texture coordinates that are not one per vertex.
+    CountMismatch {
+        /// What was given ("texture coordinates", "positions", ...).
+        what: &'static str,
+        /// How many were given.
+        got: usize,
+        /// What they are counted against ("vertices", "triangles").
+        per: &'static str,
+        /// How many of those there are.
+        expected: usize,
+    },
+    /// A triangle's texture coordinates refer to one that does not exist.
+    TexcoordOutOfRange {
+        /// 0-based triangle index.
+        triangle: usize,
+        /// The offending texture coordinate index.
+        index: u64,
+        /// Number of texture coordinates.
+        texcoord_count: usize,
+    },
+    /// An animation has no key frames.
+    NoKeyFrames,
+    /// A key frame of an animation is invalid: its time is not finite or not
+    /// after the previous key's, or its targets do not fit the handles.
+    BadKeyFrame {
+        /// 0-based index of the key frame.
+        key: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
     /// An option is out of its range.
     BadOption {
         /// The option's name.
@@ -156,15 +199,20 @@ impl fmt::Display for Error {
                 f,
                 "the edge between vertices {a} and {b} is shared by {triangles} triangles (at most 2 allowed)"
             ),
-            Self::HandleVertexOutOfRange { handle, vertex, vertex_count } => {
-                write!(f, "handle {handle} is on vertex {vertex}, but the mesh has only {vertex_count} vertices")
-            }
-            Self::HandleTriangleOutOfRange { handle, triangle, triangle_count } => {
-                write!(f, "handle {handle} is in triangle {triangle}, but the mesh has only {triangle_count} triangles")
-            }
+            Self::HandleVertexOutOfRange { handle, vertex, vertex_count } => write!(
+                f,
+                "{} is on vertex {vertex}, but the mesh has only {vertex_count} vertices",
+                HandleName(*handle)
+            ),
+            Self::HandleTriangleOutOfRange { handle, triangle, triangle_count } => write!(
+                f,
+                "{} is in triangle {triangle}, but the mesh has only {triangle_count} triangles",
+                HandleName(*handle)
+            ),
             Self::BadBarycentric { handle, bary } => write!(
                 f,
-                "handle {handle} has barycentric weights {bary:?}; they must be finite, non-negative and sum to 1"
+                "{} has barycentric weights {bary:?}; they must be finite, non-negative and sum to 1",
+                HandleName(*handle)
             ),
             Self::TargetCount { expected, got } => {
                 write!(f, "got {got} handle targets, but {expected} handles are set (one target per handle)")
@@ -174,15 +222,37 @@ impl fmt::Display for Error {
             }
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
             Self::Image { message } => write!(f, "{message}"),
+            Self::PictureTooLarge { width, height, limit } => {
+                write!(f, "the picture has {width} x {height} pixels, more than the limit of {limit} pixels")
+            }
             Self::EmptyPicture => {
                 write!(f, "the picture has no opaque pixels (alpha > 0.5), so there is nothing to mesh")
             }
             Self::Cancelled => write!(f, "cancelled"),
+            Self::CountMismatch { what, got, per, expected } => write!(f, "{got} {what} for {expected} {per}"),
+            Self::TexcoordOutOfRange { triangle, index, texcoord_count } => write!(
+                f,
+                "triangle {triangle} refers to texture coordinate {index}, but there are only {texcoord_count}"
+            ),
+            Self::NoKeyFrames => write!(f, "there are no key frames"),
+            Self::BadKeyFrame { key, message } => write!(f, "key frame {key}: {message}"),
             Self::BadOption { option, message } => write!(f, "option {option}: {message}"),
             Self::Parse { format, line: Some(line), message } => {
                 write!(f, "{format} line {line}: {message}")
             }
             Self::Parse { format, line: None, message } => write!(f, "{format}: {message}"),
+        }
+    }
+}
+
+/// "handle 3", or "the handle" for one that is not in a list.
+struct HandleName(Option<usize>);
+
+impl fmt::Display for HandleName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(index) => write!(f, "handle {index}"),
+            None => write!(f, "the handle"),
         }
     }
 }

@@ -69,6 +69,7 @@ impl EdgeFit {
 
     /// `P_k` in full: row 0 gives `c`, row 1 gives `s`, from the interleaved
     /// coordinates `(x_0, y_0, x_1, y_1, ...)` of the deformed neighbourhood.
+    #[cfg(any(test, feature = "internals"))]
     pub fn p(&self) -> [[f64; 8]; 2] {
         let mut p = [[0.0; 8]; 2];
         for n in 0..self.len {
@@ -109,7 +110,9 @@ impl EdgeFit {
     }
 
     /// `E_k P_k` as a 2 x 2len matrix: the fitted transform applied to the
-    /// rest edge, `T_k e_k = E_k (c, s)ᵀ` with `E_k = [[e_x, e_y], [e_y, -e_x]]`.
+    /// rest edge, `T_k e_k = E_k (c, s)ᵀ` with `E_k = [[e_x, e_y], [e_y, -e_x]]`
+    /// (for the real form of the step-1 matrix).
+    #[cfg(any(test, feature = "internals"))]
     pub fn edge_map(&self) -> [[f64; 8]; 2] {
         let e = self.rest_edge;
         let p = self.p();

@@ -62,7 +62,7 @@ impl Handle {
     /// # Panics
     /// If `positions` is shorter than the mesh's vertex count.
     pub fn position(&self, mesh: &Mesh, positions: &[DVec2]) -> Result<DVec2, Error> {
-        Ok(self.weights(0, mesh)?.apply(positions))
+        Ok(self.weights(None, mesh)?.apply(positions))
     }
 
     /// Checks that the handle fits `mesh`; `index` is its place in the
@@ -72,12 +72,12 @@ impl Handle {
     /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
     /// or [`Error::BadBarycentric`].
     pub fn validate(&self, index: usize, mesh: &Mesh) -> Result<(), Error> {
-        self.weights(index, mesh).map(|_| ())
+        self.weights(Some(index), mesh).map(|_| ())
     }
 
     /// Validates the handle against `mesh`; `index` is its place in the
-    /// caller's list, for the error message.
-    pub(crate) fn weights(&self, index: usize, mesh: &Mesh) -> Result<Weights, Error> {
+    /// caller's list, if any, for the error message.
+    pub(crate) fn weights(&self, index: Option<usize>, mesh: &Mesh) -> Result<Weights, Error> {
         match *self {
             Self::Vertex(vertex) => {
                 if vertex as usize >= mesh.vertex_count() {

@@ -1,20 +1,20 @@
 //! Edge topology: each undirected edge with its neighbourhood, and the
-//! connected components.
+//! connected components. Built once by [`Mesh::new`](crate::Mesh::new).
 
 use crate::Error;
 
 /// Marks the missing fourth neighbour of a boundary edge.
-pub const NO_VERTEX: u32 = u32::MAX;
+pub(crate) const NO_VERTEX: u32 = u32::MAX;
 
 /// An undirected edge `k = (i, j)` with its neighbourhood
 /// `N_k = [i, j, l, r]`: the two ends and the vertex opposite the edge in each
-/// triangle that shares it (`r` is [`NO_VERTEX`] on the boundary).
+/// triangle that shares it (a boundary edge has no `r`).
 ///
 /// Orientation: `i < j`, and the rest edge vector is `e_k = v_j - v_i`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Edge {
-    /// `[i, j, l, r]`.
-    pub neighbours: [u32; 4],
+    /// `[i, j, l, r]`, `r` being [`NO_VERTEX`] on the boundary.
+    pub(crate) neighbours: [u32; 4],
 }
 
 impl Edge {
@@ -35,7 +35,7 @@ impl Edge {
     }
 }
 
-/// The edges of a mesh and its connected components.
+/// The edges of a mesh and its connected components ([`Mesh::topology`](crate::Mesh::topology)).
 #[derive(Debug, Clone)]
 pub struct Topology {
     edges: Vec<Edge>,

@@ -152,22 +152,12 @@ fn the_hole_of_the_ring_stays_empty() {
 #[test]
 fn density_sets_the_triangle_size() {
     let source = picture::decode_image(&asset("two_parts.png")).unwrap();
-    let coarse = mesh_from_rgba(
-        512,
-        512,
-        source.as_raw(),
-        &PictureMeshOptions { density: 20, ..Default::default() },
-        &mut |_| true,
-    )
-    .unwrap();
-    let fine = mesh_from_rgba(
-        512,
-        512,
-        source.as_raw(),
-        &PictureMeshOptions { density: 80, ..Default::default() },
-        &mut |_| true,
-    )
-    .unwrap();
+    let coarse =
+        mesh_from_rgba(512, 512, source.as_raw(), &PictureMeshOptions::default().with_density(20), &mut |_| true)
+            .unwrap();
+    let fine =
+        mesh_from_rgba(512, 512, source.as_raw(), &PictureMeshOptions::default().with_density(80), &mut |_| true)
+            .unwrap();
     assert!(
         fine.mesh.vertex_count() > 4 * coarse.mesh.vertex_count() / 2,
         "{} vs {}",
@@ -286,14 +276,9 @@ fn png_header(width: u32, height: u32) -> Vec<u8> {
 #[test]
 fn an_oversized_header_is_refused_before_decoding() {
     let err = mesh_from_png_bytes(&png_header(16385, 16384), &PictureMeshOptions::default()).unwrap_err();
-    match err {
-        Error::TooLarge { what: "pixels", count, limit } => {
-            assert_eq!(count, 16385 * 16384);
-            assert_eq!(limit as u64, MAX_PICTURE_PIXELS);
-        }
-        other => panic!("expected TooLarge, got {other:?}"),
-    }
-    assert!(matches!(picture::decode_image(&png_header(16384, 16384)), Err(Error::TooLarge { .. })));
+    assert_eq!(err, Error::PictureTooLarge { width: 16385, height: 16384, limit: MAX_PICTURE_PIXELS });
+    assert_eq!(err.to_string(), "the picture has 16385 x 16384 pixels, more than the limit of 100000000 pixels");
+    assert!(matches!(picture::decode_image(&png_header(16384, 16384)), Err(Error::PictureTooLarge { .. })));
     // The same header at an accepted size fails on the missing pixels instead.
     let err = picture::decode_image(&png_header(8000, 8000)).unwrap_err().to_string();
     assert!(err.contains("truncated") || err.contains("corrupt"), "{err}");
@@ -330,9 +315,9 @@ fn bad_pictures_give_clear_errors() {
     assert!(wrong_size.contains("400 expected"), "{wrong_size}");
     let empty = mesh_from_rgba(0, 10, &[], &options, &mut |_| true).unwrap_err().to_string();
     assert!(empty.contains("empty"), "{empty}");
-    let bad_density = PictureMeshOptions { density: 0, ..Default::default() };
+    let bad_density = PictureMeshOptions::default().with_density(0);
     assert!(matches!(mesh_from_png_bytes(&good, &bad_density), Err(Error::BadOption { option: "density", .. })));
-    let nan_margin = PictureMeshOptions { margin_px: f64::NAN, ..Default::default() };
+    let nan_margin = PictureMeshOptions::default().with_margin_px(f64::NAN);
     assert!(matches!(mesh_from_png_bytes(&good, &nan_margin), Err(Error::BadOption { option: "margin_px", .. })));
 }
 
@@ -346,7 +331,7 @@ fn damaged_pictures_never_panic() {
         state ^= state << 17;
         state
     };
-    let options = PictureMeshOptions { density: 10, ..Default::default() };
+    let options = PictureMeshOptions::default().with_density(10);
     for _ in 0..40 {
         let mut bytes = good.clone();
         for _ in 0..1 + next() % 8 {
@@ -415,7 +400,7 @@ fn timing_report() {
     }
     let source = picture::decode_image(&asset("character.png")).unwrap();
     for density in [40, 160] {
-        let options = PictureMeshOptions { density, ..Default::default() };
+        let options = PictureMeshOptions::default().with_density(density);
         let start = Instant::now();
         let mesh = mesh_from_rgba(512, 512, source.as_raw(), &options, &mut |_| true).unwrap();
         let meshed = start.elapsed();

@@ -32,7 +32,7 @@ fuzz_target!(|data: &[u8]| {
         })
         .collect();
     let low_rank = next() % 2 == 0;
-    let options = DeformOptions { max_low_rank_handles: if low_rank { 48 } else { 0 }, ..DeformOptions::default() };
+    let options = DeformOptions::default().with_max_low_rank_handles(if low_rank { 48 } else { 0 });
     let mut deformer = Deformer::new(mesh.clone(), options).expect("a valid mesh always gives a deformer");
     deformer.set_handles(&handles).expect("valid handles are always accepted");
     let targets: Vec<DVec2> = handles

@@ -28,9 +28,12 @@ impl PointTerm {
 /// An edge of the solvable part: its fit and its neighbours' solvable indices.
 pub(crate) type LocalEdge<'a> = (&'a EdgeFit, &'a [u32; 4]);
 
-/// The step-1 matrix `Σ_k h_kᵀ h_k + Σ_terms u uᵀ ⊗ I₂` over interleaved
-/// unknowns `(x_0, y_0, x_1, y_1, ...)`, with `h_k = D_k - E_k P_k`
-/// (`D_k` picks `v'_j - v'_i`).
+/// The step-1 matrix in real form, `Σ_k h_kᵀ h_k + Σ_terms u uᵀ ⊗ I₂`
+/// over interleaved unknowns `(x_0, y_0, x_1, y_1, ...)`, with
+/// `h_k = D_k - E_k P_k` (`D_k` picks `v'_j - v'_i`). The deformer factors
+/// [`similarity_matrix_complex`]; this form is the reference the tests and
+/// benchmarks compare it with.
+#[cfg(any(test, feature = "internals"))]
 pub(crate) fn similarity_matrix<'a>(
     n: usize,
     edges: impl Iterator<Item = LocalEdge<'a>>,

@@ -59,7 +59,11 @@ pub fn parse_keyframes(json: &str) -> Result<Animation, Error> {
         }
         keys.push(KeyFrame { time: key.time, targets: targets.iter().map(|t| t.position).collect() });
     }
-    Animation::new(handles, keys)
+    // In a file, a bad key frame is a parse error of that file.
+    Animation::new(handles, keys).map_err(|e| match e {
+        Error::NoKeyFrames | Error::BadKeyFrame { .. } => bad(e.to_string()),
+        other => other,
+    })
 }
 
 /// Writes an animation in the file format above.

@@ -1,5 +1,5 @@
 //! Reading and writing the project's file formats (see the repository's
-//! `shared/FORMATS.md`): Wavefront OBJ meshes and the JSON handles and key
+//! `docs/formats.md`): Wavefront OBJ meshes and the JSON handles and key
 //! frames files; and a minimal ZIP writer for bundles of frames.
 
 #[cfg(feature = "json")]

@@ -43,13 +43,14 @@ impl ObjMesh {
     /// written as OBJ, with per-vertex texture coordinates if given.
     ///
     /// # Errors
-    /// [`Error::Parse`] when `texcoords` is given but not one per vertex.
+    /// [`Error::CountMismatch`] when `texcoords` is given but not one per vertex.
     pub fn from_mesh(mesh: Mesh, texcoords: Option<Vec<DVec2>>) -> Result<Self, Error> {
         if let Some(uv) = texcoords.as_ref().filter(|uv| uv.len() != mesh.vertex_count()) {
-            return Err(Error::Parse {
-                format: FORMAT,
-                line: None,
-                message: format!("{} texture coordinates for {} vertices", uv.len(), mesh.vertex_count()),
+            return Err(Error::CountMismatch {
+                what: "texture coordinates",
+                got: uv.len(),
+                per: "vertices",
+                expected: mesh.vertex_count(),
             });
         }
         let with_uv = texcoords.is_some();

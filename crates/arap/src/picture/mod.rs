@@ -44,7 +44,7 @@
 //! });
 //! // Mesh it (on a worker thread for big pictures: the callback gets the
 //! // progress and returns false to cancel).
-//! let options = PictureMeshOptions { density: 20, ..Default::default() };
+//! let options = PictureMeshOptions::default().with_density(20);
 //! let meshed = picture::mesh_from_rgba(w, h, texture.as_raw(), &options, &mut |_done| true)?;
 //! // Draw frames: prepare once, then draw the deformed positions.
 //! let textured = TexturedMesh::from_picture(&meshed);
@@ -52,6 +52,11 @@
 //! assert_eq!(frame.get_pixel(32, 24), texture.get_pixel(32, 24));
 //! # Ok::<(), arap::Error>(())
 //! ```
+//!
+//! # The `image` crate
+//! Pictures cross this module's API as the [`image`] crate's [`RgbaImage`]
+//! (8-bit RGBA, rows from the top), re-exported here so that callers use
+//! the version this crate was built with.
 //!
 //! # Big pictures
 //! The pixel count is checked from the file's header before the pixels are
@@ -71,6 +76,8 @@ use glam::DVec2;
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
 pub use frames::{GifWriter, encode_png};
+pub use image;
+pub use image::RgbaImage;
 pub use mask::MAX_GRID_SIDE;
 pub use render::{TexturedMesh, View, render_textured};
 
@@ -85,30 +92,41 @@ pub const MAX_PICTURE_PIXELS: u64 = 100_000_000;
 pub const MAX_DENSITY: u32 = 500;
 
 /// How a picture is meshed. Every field has a documented default
-/// ([`PictureMeshOptions::default`]).
+/// ([`PictureMeshOptions::default`]); change them with the `with_*` setters
+/// (the struct may gain options in later versions):
+///
+/// ```
+/// use arap::picture::PictureMeshOptions;
+///
+/// let options = PictureMeshOptions::default().with_density(80).with_margin_px(2.0);
+/// assert_eq!((options.density, options.margin_px), (80, 2.0));
+/// assert!(options.validate().is_ok());
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PictureMeshOptions {
     /// About this many triangle edges across the picture's longer side: the
     /// target edge length is `longer side / density` pixels (but at least 1
     /// pixel). Between 1 and [`MAX_DENSITY`]. Default 40.
     pub density: u32,
     /// How far the mesh reaches beyond the opaque mask, in pixels, so that it
-    /// covers the anti-aliased edge. Default 1.0. Pictures reduced before
-    /// tracing (see [`MAX_GRID_SIDE`]) get at least half a cell more.
+    /// covers the anti-aliased edge. Between 0 and 10 000; default 1.0.
+    /// Pictures reduced before tracing (see [`MAX_GRID_SIDE`]) get at least
+    /// half a cell more.
     pub margin_px: f64,
     /// The largest distance, in pixels, between the (smoothed) traced outline
-    /// and its simplified polygon. Default 0.5. Pictures reduced before
-    /// tracing use at least half a cell.
+    /// and its simplified polygon. Between 0 and 10 000; default 0.5.
+    /// Pictures reduced before tracing use at least half a cell.
     pub simplify_px: f64,
     /// Parts and holes enclosing fewer square pixels than this are dropped
     /// (but never the largest part, so a tiny picture still gets a mesh).
-    /// Default 16.0.
+    /// Between 0 and 10 000; default 16.0.
     pub min_area_px: f64,
     /// A pixel is opaque when its alpha is at least this (of 255). Default
     /// 128, i.e. alpha > 0.5.
     pub alpha_threshold: u8,
-    /// The smallest angle, in degrees, that refinement aims for; at most 33
-    /// (beyond that refinement may not terminate). Default 28.
+    /// The smallest angle, in degrees, that refinement aims for: between 0
+    /// and 33 (beyond that refinement may not terminate). Default 28.
     pub min_angle_deg: f64,
 }
 
@@ -126,7 +144,54 @@ impl Default for PictureMeshOptions {
 }
 
 impl PictureMeshOptions {
-    fn validate(&self) -> Result<(), Error> {
+    /// Sets [`PictureMeshOptions::density`].
+    #[must_use]
+    pub fn with_density(mut self, density: u32) -> Self {
+        self.density = density;
+        self
+    }
+
+    /// Sets [`PictureMeshOptions::margin_px`].
+    #[must_use]
+    pub fn with_margin_px(mut self, margin_px: f64) -> Self {
+        self.margin_px = margin_px;
+        self
+    }
+
+    /// Sets [`PictureMeshOptions::simplify_px`].
+    #[must_use]
+    pub fn with_simplify_px(mut self, simplify_px: f64) -> Self {
+        self.simplify_px = simplify_px;
+        self
+    }
+
+    /// Sets [`PictureMeshOptions::min_area_px`].
+    #[must_use]
+    pub fn with_min_area_px(mut self, min_area_px: f64) -> Self {
+        self.min_area_px = min_area_px;
+        self
+    }
+
+    /// Sets [`PictureMeshOptions::alpha_threshold`].
+    #[must_use]
+    pub fn with_alpha_threshold(mut self, alpha_threshold: u8) -> Self {
+        self.alpha_threshold = alpha_threshold;
+        self
+    }
+
+    /// Sets [`PictureMeshOptions::min_angle_deg`].
+    #[must_use]
+    pub fn with_min_angle_deg(mut self, min_angle_deg: f64) -> Self {
+        self.min_angle_deg = min_angle_deg;
+        self
+    }
+
+    /// Checks that every option is in its range (the meshing functions do
+    /// it too).
+    ///
+    /// # Errors
+    /// [`Error::BadOption`] naming the first option out of range.
+    pub fn validate(&self) -> Result<(), Error> {
         let bad = |option: &'static str, message: String| Err(Error::BadOption { option, message });
         if !(1..=MAX_DENSITY).contains(&self.density) {
             return bad("density", format!("{} is not between 1 and {MAX_DENSITY}", self.density));
@@ -163,10 +228,10 @@ pub struct PictureMesh {
 /// first frame of an animation) to RGBA.
 ///
 /// # Errors
-/// [`Error::TooLarge`] above [`MAX_PICTURE_PIXELS`] (from the header, before
+/// [`Error::PictureTooLarge`] above [`MAX_PICTURE_PIXELS`] (from the header, before
 /// decoding the pixels); [`Error::Image`] for a file that is not a picture,
 /// is corrupt or is truncated.
-pub fn decode_image(bytes: &[u8]) -> Result<image::RgbaImage, Error> {
+pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, Error> {
     Ok(decode(bytes)?.into_rgba8())
 }
 
@@ -246,7 +311,7 @@ pub fn mesh_from_image_bytes(
 ///
 /// # Errors
 /// [`Error::Image`] when `rgba` does not hold `4 × width × height` bytes or
-/// the size is 0; [`Error::TooLarge`] above [`MAX_PICTURE_PIXELS`];
+/// the size is 0; [`Error::PictureTooLarge`] above [`MAX_PICTURE_PIXELS`];
 /// [`Error::BadOption`] for options out of range; [`Error::EmptyPicture`]
 /// when no pixel is opaque; [`Error::Cancelled`].
 pub fn mesh_from_rgba(
@@ -300,9 +365,7 @@ fn check_size(width: u32, height: u32) -> Result<(), Error> {
         return Err(Error::Image { message: format!("the picture is empty ({width} x {height} pixels)") });
     }
     if pixels > MAX_PICTURE_PIXELS {
-        // (Saturating: a u32 x u32 count may not fit a 32-bit usize.)
-        let count = usize::try_from(pixels).unwrap_or(usize::MAX);
-        return Err(Error::TooLarge { what: "pixels", count, limit: MAX_PICTURE_PIXELS as usize });
+        return Err(Error::PictureTooLarge { width, height, limit: MAX_PICTURE_PIXELS });
     }
     Ok(())
 }

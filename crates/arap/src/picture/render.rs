@@ -90,7 +90,9 @@ impl TexturedMesh {
     /// triangle `t` (as OBJ faces `f v/vt` have them).
     ///
     /// # Errors
-    /// [`Error::Image`] when an index is out of range or the counts disagree.
+    /// [`Error::IndexOutOfRange`] or [`Error::TexcoordOutOfRange`] for an
+    /// index out of range, [`Error::CountMismatch`] when `texcoord_triangles`
+    /// does not have one entry per triangle.
     pub fn new(
         vertex_count: usize,
         triangles: &[[u32; 3]],
@@ -99,24 +101,25 @@ impl TexturedMesh {
     ) -> Result<Self, Error> {
         let corners = texcoord_triangles.unwrap_or(triangles);
         if corners.len() != triangles.len() {
-            return Err(Error::Image {
-                message: format!(
-                    "{} triangles of texture coordinates for {} triangles",
-                    corners.len(),
-                    triangles.len()
-                ),
+            return Err(Error::CountMismatch {
+                what: "triangles of texture coordinates",
+                got: corners.len(),
+                per: "triangles",
+                expected: triangles.len(),
             });
         }
-        if let Some((t, _)) =
-            triangles.iter().enumerate().find(|(_, tri)| tri.iter().any(|&v| v as usize >= vertex_count))
-        {
-            return Err(Error::Image { message: format!("triangle {t} refers to a vertex that does not exist") });
+        for (t, tri) in triangles.iter().enumerate() {
+            if let Some(&v) = tri.iter().find(|&&v| v as usize >= vertex_count) {
+                return Err(Error::IndexOutOfRange { triangle: t, index: u64::from(v), vertex_count });
+            }
         }
         let mut uv = Vec::with_capacity(triangles.len());
         for (t, c) in corners.iter().enumerate() {
-            if c.iter().any(|&i| i as usize >= texcoords.len()) {
-                return Err(Error::Image {
-                    message: format!("triangle {t} refers to a texture coordinate that does not exist"),
+            if let Some(&i) = c.iter().find(|&&i| i as usize >= texcoords.len()) {
+                return Err(Error::TexcoordOutOfRange {
+                    triangle: t,
+                    index: u64::from(i),
+                    texcoord_count: texcoords.len(),
                 });
             }
             uv.push(c.map(|i| texcoords[i as usize]));
@@ -139,7 +142,7 @@ impl TexturedMesh {
     /// `view`, textured with `texture`.
     ///
     /// # Errors
-    /// [`Error::Image`] when `positions` does not have one entry per vertex.
+    /// [`Error::CountMismatch`] when `positions` does not have one entry per vertex.
     pub fn draw(
         &self,
         positions: &[DVec2],
@@ -148,8 +151,11 @@ impl TexturedMesh {
         out: &mut RgbaImage,
     ) -> Result<(), Error> {
         if positions.len() != self.vertex_count {
-            return Err(Error::Image {
-                message: format!("{} positions for a mesh of {} vertices", positions.len(), self.vertex_count),
+            return Err(Error::CountMismatch {
+                what: "positions",
+                got: positions.len(),
+                per: "vertices",
+                expected: self.vertex_count,
             });
         }
         if texture.width() == 0 || texture.height() == 0 || out.width() == 0 || out.height() == 0 {

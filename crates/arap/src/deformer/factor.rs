@@ -1,0 +1,159 @@
+//! The deformer's factorisations: every call into the sparse Cholesky is here.
+//!
+//! Step 1 is complex-linear (with `z = x + i y` every residual is a complex
+//! multiple of the unknowns, see `fit.rs`), so its matrix is a complex
+//! Hermitian `n x n` matrix, factored as `L Lᴴ`; its vectors are
+//! interleaved reals `(x_0, y_0, x_1, y_1, ...)`. Step 2 is a real `n x n`
+//! matrix solved for the x and y columns at once.
+
+use nalgebra::Complex;
+use nalgebra_sparse::CscMatrix;
+
+use super::assembly::PointTerm;
+use super::options::FactorOrdering;
+use crate::Error;
+use crate::sparse::{CholeskyFactor, HermitianFactor, Ordering, SymbolicCholesky, nested_dissection, real_pattern};
+
+/// A factored step-1 matrix (complex Hermitian).
+#[derive(Debug)]
+pub(super) struct Step1Factor(HermitianFactor);
+
+/// A factored step-2 matrix (real symmetric).
+#[derive(Debug)]
+pub(super) struct Step2Factor(CholeskyFactor);
+
+/// Scratch space of the substitutions, reused between calls.
+#[derive(Debug, Default)]
+pub(super) struct FactorScratch {
+    real: Vec<f64>,
+    complex: Vec<Complex<f64>>,
+}
+
+impl Step1Factor {
+    /// Factors a step-1 matrix (lower triangle) and shares its solves out
+    /// to up to `threads` threads; `coords` are the rest positions of the
+    /// unknowns, for nested dissection. [`FactorOrdering::Automatic`] is nested
+    /// dissection: the wide stencil (an edge couples its four
+    /// neighbourhood vertices) gets far less fill from it than from
+    /// minimum degree.
+    ///
+    /// # Errors
+    /// [`Error::Factorization`] when the matrix is not positive definite.
+    pub(super) fn new(
+        a: &CscMatrix<Complex<f64>>,
+        ordering: FactorOrdering,
+        coords: &[[f64; 2]],
+        threads: usize,
+    ) -> Result<Self, Error> {
+        let pattern = real_pattern(a)?;
+        let perm = match ordering {
+            FactorOrdering::Automatic | FactorOrdering::NestedDissection => nested_dissection(&pattern, coords, 1),
+            FactorOrdering::MinimumDegree => Ordering::Amd.permutation(&pattern),
+            FactorOrdering::Natural => Ordering::Natural.permutation(&pattern),
+        };
+        let mut factor = HermitianFactor::with_permutation(a, &perm)?;
+        factor.set_threads(threads);
+        Ok(Self(factor))
+    }
+
+    /// Solves in place for one right-hand side of `2n` interleaved reals.
+    #[inline]
+    pub(super) fn solve_in_place(&self, rhs: &mut [f64], scratch: &mut FactorScratch) {
+        self.0.solve_in_place(rhs, &mut scratch.complex);
+    }
+
+    /// As [`Step1Factor::solve_in_place`] for a right-hand side that is
+    /// zero except at the unknowns `nonzeros` (vertex indices).
+    #[inline]
+    pub(super) fn solve_sparse_in_place(&self, rhs: &mut [f64], nonzeros: &[usize], scratch: &mut FactorScratch) {
+        self.0.solve_sparse_in_place(rhs, nonzeros, &mut scratch.complex);
+    }
+
+    /// The threads a solve uses.
+    #[cfg(feature = "internals")]
+    pub(super) fn threads(&self) -> usize {
+        self.0.threads()
+    }
+}
+
+impl Step2Factor {
+    /// Factors a step-2 matrix (lower triangle) and shares its solves out
+    /// to up to `threads` threads (`coords` as for [`Step1Factor::new`]).
+    /// [`FactorOrdering::Automatic`] is minimum
+    /// degree: nested dissection gives a little less fill on this Laplacian
+    /// but costs more to compute than it saves.
+    ///
+    /// # Errors
+    /// [`Error::Factorization`] when the matrix is not positive definite.
+    pub(super) fn new(
+        a: &CscMatrix<f64>,
+        ordering: FactorOrdering,
+        coords: &[[f64; 2]],
+        threads: usize,
+    ) -> Result<Self, Error> {
+        let mut factor = match ordering {
+            FactorOrdering::Automatic | FactorOrdering::MinimumDegree => CholeskyFactor::factor(a, Ordering::Amd)?,
+            FactorOrdering::Natural => CholeskyFactor::factor(a, Ordering::Natural)?,
+            FactorOrdering::NestedDissection => {
+                let perm = nested_dissection(a, coords, 1);
+                CholeskyFactor::new(SymbolicCholesky::with_permutation(a, &perm)?, a)?
+            }
+        };
+        factor.set_threads(threads);
+        Ok(Self(factor))
+    }
+
+    /// Solves in place for `nrhs` column-major right-hand sides of length `n`.
+    #[inline]
+    pub(super) fn solve_in_place(&self, rhs: &mut [f64], nrhs: usize, scratch: &mut FactorScratch) {
+        self.0.solve_in_place(rhs, nrhs, &mut scratch.real);
+    }
+
+    /// As [`Step2Factor::solve_in_place`] for one right-hand side that is
+    /// zero except at the rows `nonzeros`.
+    #[inline]
+    pub(super) fn solve_sparse_in_place(&self, rhs: &mut [f64], nonzeros: &[usize], scratch: &mut FactorScratch) {
+        self.0.solve_sparse_in_place(rhs, nonzeros, &mut scratch.real);
+    }
+
+    /// The threads a solve uses.
+    #[cfg(feature = "internals")]
+    pub(super) fn threads(&self) -> usize {
+        self.0.threads()
+    }
+}
+
+/// A point term's solves with the two base factors: `B₁⁻¹ u_x` (`B₁⁻¹ u_y`
+/// is `J` of it, see `low_rank.rs`) and `B₂⁻¹ u`, the columns of `Y` in the
+/// Woodbury form.
+#[derive(Debug, Clone)]
+pub(super) struct TermColumns {
+    /// One column of length `2n`.
+    pub(super) y1: Vec<f64>,
+    /// One column of length `n`.
+    pub(super) y2: Vec<f64>,
+}
+
+impl TermColumns {
+    /// One sparse substitution per base factor for `term` (a few non-zeros).
+    pub(super) fn new(
+        base1: &Step1Factor,
+        base2: &Step2Factor,
+        term: &PointTerm,
+        n: usize,
+        scratch: &mut FactorScratch,
+    ) -> Self {
+        let mut y1 = vec![0.0; 2 * n];
+        let mut y2 = vec![0.0; n];
+        let mut rows = Vec::with_capacity(3);
+        for (v, u) in term.entries() {
+            // Real parts: u_x, interleaved as the complex unknowns.
+            y1[2 * v] += u;
+            y2[v] += u;
+            rows.push(v);
+        }
+        base1.solve_sparse_in_place(&mut y1, &rows, scratch);
+        base2.solve_sparse_in_place(&mut y2, &rows, scratch);
+        Self { y1, y2 }
+    }
+}
