@@ -23,7 +23,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
 
-use arap::sparse::{CholeskyFactor, Complex, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+use arap_sparse::{CholeskyFactor, Complex, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
 // The CPU time from /proc, shared with the benches of arap-sparse through
 // its `bench-support` feature (enabled for this dev-dependency): one copy of
 // the parsing, which a file included by path from the other crate would
@@ -433,7 +433,7 @@ fn main() {
             once_ms(|| Deformer::new(mesh.clone(), DeformOptions::default()).expect("deformer"));
         let (a1, a2) = deformer.debug_matrices();
         let coords: Vec<[f64; 2]> = mesh.positions().iter().map(|p| [p.x, p.y]).collect();
-        // As the deformer orders step 2 (see `factor_step2`).
+        // As the deformer orders step 2 (see `Step2Factor::new` in `deformer/factor.rs`).
         let step2_order = || Ordering::Amd.permutation(&a2);
         let step1_order = || nested_dissection(&a1, &coords, 2);
         let step2_alt = || nested_dissection(&a2, &coords, 1);
@@ -568,7 +568,7 @@ fn main() {
         let used = deformer.debug_threads();
         // The same frame on one thread, where the default shares it out.
         let one_thread = if used.iter().any(|&t| t > 1) {
-            let options = DeformOptions { threads: 1, ..DeformOptions::default() };
+            let options = DeformOptions::default().with_threads(arap::Threads::ONE);
             let mut single = Deformer::new(mesh.clone(), options).expect("deformer");
             let (drag1, cpu1, _, _) = deformer_times(&mut single, reps);
             if label == "100k" {

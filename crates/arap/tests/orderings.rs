@@ -2,8 +2,8 @@
 //! factors (its own tests use matrices of the same stencils with random
 //! values).
 
-use arap::sparse::{Ordering, SymbolicCholesky, nested_dissection};
 use arap::{DeformOptions, Deformer, shapes};
+use arap_sparse::{Ordering, SymbolicCholesky, nested_dissection};
 
 #[test]
 fn nested_dissection_beats_amd_on_the_deformer_matrices_of_a_10k_disk() {
