@@ -1,16 +1,20 @@
 //! Exporting the animation: every frame from the first key to the last is
 //! solved and written into one file: an animated GIF, or a ZIP of PNG or
-//! OBJ frames. The work is done a few frames at a time
-//! ([`Export::step`]) so that the UI stays live, shows progress and can
-//! cancel, on the web too (no threads). No egui here.
+//! OBJ frames (the `zip` crate's writer; OBJ text is deflated, PNGs are
+//! stored as they are, already compressed). The work is done a few frames
+//! at a time ([`Export::step`]) so that the UI stays live, shows progress
+//! and can cancel, on the web too (no threads). No egui here.
+
+use std::io::{Cursor, Write as _};
 
 use arap::animation::{Animation, Interpolation};
 use arap::io::obj::{ObjMesh, write_obj};
-use arap::io::zip::ZipWriter;
 use arap::picture::{GifWriter, TexturedMesh, View, encode_png};
 use arap::{DVec2, Handle};
 use image::RgbaImage;
 use web_time::{Duration, Instant};
+use zip::CompressionMethod;
+use zip::write::{SimpleFileOptions, ZipWriter};
 
 /// What to export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,7 +112,18 @@ impl Drawing {
 
 enum Output {
     Gif(GifWriter<Vec<u8>>),
-    Zip(ZipWriter),
+    /// Boxed: the zip crate's writer is some hundred bytes.
+    Zip(Box<ZipWriter<Cursor<Vec<u8>>>>),
+}
+
+/// Adds `bytes` to `zip` as `name`, deflated or stored.
+fn add_to_zip(zip: &mut ZipWriter<Cursor<Vec<u8>>>, name: &str, bytes: &[u8], deflate: bool) -> Result<(), String> {
+    let method = if deflate { CompressionMethod::Deflated } else { CompressionMethod::Stored };
+    // No `time` feature: every entry is dated 1980-01-01, so the same
+    // animation gives the same archive.
+    let options = SimpleFileOptions::default().compression_method(method);
+    zip.start_file(name, options).map_err(|e| format!("ZIP: {e}"))?;
+    zip.write_all(bytes).map_err(|e| format!("ZIP: {e}"))
 }
 
 /// An export under way.
@@ -152,7 +167,7 @@ impl Export {
     ///
     /// # Errors
     /// A readable message: no drawing or mesh for the kind, a bad frame rate,
-    /// or too many frames (more than a ZIP holds, or [`arap::animation::MAX_FRAMES`]).
+    /// or more than [`arap::animation::MAX_FRAMES`] frames.
     pub fn new(
         kind: ExportKind,
         stem: &str,
@@ -169,16 +184,9 @@ impl Export {
         if kind == ExportKind::ObjFrames && obj.is_none() {
             return Err("OBJ frames need the mesh".into());
         }
-        if kind != ExportKind::Gif && times.len() > arap::io::zip::MAX_ZIP_FILES {
-            return Err(format!(
-                "{} frames are more than a ZIP holds ({}): lower the frame rate",
-                times.len(),
-                arap::io::zip::MAX_ZIP_FILES
-            ));
-        }
         let output = match kind {
             ExportKind::Gif => Output::Gif(GifWriter::new(Vec::new(), fps).map_err(|e| e.to_string())?),
-            ExportKind::PngFrames | ExportKind::ObjFrames => Output::Zip(ZipWriter::new()),
+            ExportKind::PngFrames | ExportKind::ObjFrames => Output::Zip(Box::new(ZipWriter::new(Cursor::new(Vec::new())))),
         };
         let stem = if stem.is_empty() { "animation" } else { stem };
         Ok(Self {
@@ -234,7 +242,7 @@ impl Export {
         }
         let bytes = match self.output.take() {
             Some(Output::Gif(gif)) => gif.finish().map_err(|e| e.to_string())?,
-            Some(Output::Zip(zip)) => zip.finish(),
+            Some(Output::Zip(zip)) => zip.finish().map_err(|e| format!("ZIP: {e}"))?.into_inner(),
             None => return Err("the export has already finished".into()),
         };
         Ok(Step::Done {
@@ -254,11 +262,11 @@ impl Export {
             }
             (ExportKind::PngFrames, Some(Output::Zip(zip))) => {
                 let frame = self.drawing.as_ref().ok_or("no drawing")?.draw(&self.positions)?;
-                zip.add_file(&format!("frame_{k:04}.png"), &encode_png(&frame).map_err(error)?).map_err(error)
+                add_to_zip(zip, &format!("frame_{k:04}.png"), &encode_png(&frame).map_err(error)?, false)
             }
             (ExportKind::ObjFrames, Some(Output::Zip(zip))) => {
                 let obj = self.obj.as_ref().ok_or("no mesh")?;
-                zip.add_file(&format!("frame_{k:04}.obj"), write_obj(obj, &self.positions).as_bytes()).map_err(error)
+                add_to_zip(zip, &format!("frame_{k:04}.obj"), write_obj(obj, &self.positions).as_bytes(), true)
             }
             _ => Err("the export has already finished".into()),
         }
@@ -303,22 +311,76 @@ mod tests {
         }
     }
 
+    /// The archive's files in order: name, compression and contents.
+    fn unzip(bytes: &[u8]) -> Vec<(String, CompressionMethod, Vec<u8>)> {
+        use std::io::Read as _;
+        let mut archive = zip::ZipArchive::new(Cursor::new(bytes)).expect("a readable ZIP");
+        (0..archive.len())
+            .map(|i| {
+                let mut file = archive.by_index(i).unwrap();
+                let mut contents = Vec::new();
+                file.read_to_end(&mut contents).unwrap();
+                (file.name().unwrap().into_owned(), file.compression(), contents)
+            })
+            .collect()
+    }
+
     #[test]
     fn obj_frames_are_the_solved_poses() {
         let (obj, mut deformer, animation) = setup();
-        let mut export =
-            Export::new(ExportKind::ObjFrames, "bar", animation.clone(), Interpolation::Linear, 10.0, None, Some(obj))
-                .unwrap();
+        let mut export = Export::new(
+            ExportKind::ObjFrames,
+            "bar",
+            animation.clone(),
+            Interpolation::Linear,
+            10.0,
+            None,
+            Some(obj.clone()),
+        )
+        .unwrap();
         assert_eq!(export.progress(), (0, 11));
         let (name, zip, frames) = run(&mut export, &mut deformer);
         assert_eq!(name, "bar-obj-frames.zip");
         assert_eq!(frames, 11);
-        // The last frame in the archive is the last key's pose.
-        let text = String::from_utf8_lossy(&zip);
-        assert!(text.contains("frame_0010.obj") && !text.contains("frame_0011.obj"));
-        let want = deformer.solve(&animation.keys()[1].targets).unwrap();
-        let last = want.last().unwrap();
-        assert!(text.contains(&format!("v {} {} 0", last.x, last.y)));
+        let files = unzip(&zip);
+        let names: Vec<&str> = files.iter().map(|(n, _, _)| n.as_str()).collect();
+        let want: Vec<String> = (0..11).map(|k| format!("frame_{k:04}.obj")).collect();
+        assert_eq!(names, want);
+        assert!(files.iter().all(|(_, method, _)| *method == CompressionMethod::Deflated));
+        // Each frame is the pose at its time: the first and last keys' poses
+        // at the ends, written as the mesh's OBJ.
+        for (k, key) in [(0, 0), (10, 1)] {
+            let pose = deformer.solve(&animation.keys()[key].targets).unwrap();
+            assert_eq!(files[k].2, write_obj(&obj, &pose).into_bytes(), "frame {k}");
+        }
+        // The same export again gives the very same archive (entries are dated 1980).
+        let mut again =
+            Export::new(ExportKind::ObjFrames, "bar", animation, Interpolation::Linear, 10.0, None, Some(obj)).unwrap();
+        assert_eq!(run(&mut again, &mut deformer).1, zip);
+    }
+
+    #[test]
+    fn png_frames_are_stored_pictures_of_the_frame_size() {
+        let (_, mut deformer, animation) = setup();
+        let view = View::fit(DVec2::new(-0.5, -0.5), DVec2::new(2.5, 2.5), 40, 30);
+        let tris = deformer.mesh().triangles().to_vec();
+        let drawing =
+            Drawing::flat(deformer.mesh().vertex_count(), &tris, [200, 100, 50, 255], view, [40, 30]).unwrap();
+        let mut export =
+            Export::new(ExportKind::PngFrames, "bar", animation, Interpolation::Linear, 4.0, Some(drawing), None)
+                .unwrap();
+        let (name, zip, frames) = run(&mut export, &mut deformer);
+        assert_eq!((name.as_str(), frames), ("bar-png-frames.zip", 5));
+        let files = unzip(&zip);
+        assert_eq!(files.len(), 5);
+        for (k, (name, method, png)) in files.iter().enumerate() {
+            assert_eq!(name, &format!("frame_{k:04}.png"));
+            assert_eq!(*method, CompressionMethod::Stored);
+            let picture = image::load_from_memory(png).unwrap().into_rgba8();
+            assert_eq!(picture.dimensions(), (40, 30));
+            assert!(picture.pixels().filter(|p| p[3] > 128).count() > 50, "frame {k} shows the bar");
+        }
+        assert_ne!(files[0].2, files[4].2, "the bar moves");
     }
 
     #[test]
@@ -334,7 +396,7 @@ mod tests {
         let (name, gif, frames) = run(&mut export, &mut deformer);
         assert_eq!((name.as_str(), frames), ("bar.gif", 9));
         use image::AnimationDecoder as _;
-        let decoded: Vec<_> = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(gif))
+        let decoded: Vec<_> = image::codecs::gif::GifDecoder::new(Cursor::new(gif))
             .unwrap()
             .into_frames()
             .collect::<Result<_, _>>()
@@ -361,8 +423,8 @@ mod tests {
         assert!(Export::new(ExportKind::Gif, "x", a(), i, 10.0, None, None).unwrap_err().contains("picture"));
         assert!(Export::new(ExportKind::ObjFrames, "x", a(), i, 10.0, None, None).is_err());
         assert!(Export::new(ExportKind::ObjFrames, "x", a(), i, 0.0, None, Some(obj.clone())).is_err());
-        // 1 s at 100 000 fps is more frames than a ZIP holds.
-        let e = Export::new(ExportKind::ObjFrames, "x", a(), i, 100_000.0, None, Some(obj)).unwrap_err();
-        assert!(e.contains("ZIP"), "{e}");
+        // 1 s at 300 000 fps is more frames than an animation may have.
+        let e = Export::new(ExportKind::ObjFrames, "x", a(), i, 300_000.0, None, Some(obj)).unwrap_err();
+        assert!(e.contains("frames"), "{e}");
     }
 }

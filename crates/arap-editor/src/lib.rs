@@ -9,16 +9,10 @@
 //! trait, so this crate knows nothing of `wasm-bindgen`.
 //!
 //! # Controls
-//! - click on the mesh: add a pin there (on a vertex when the click is within
-//!   a few pixels of one), and keep the button down to drag it;
-//! - drag a pin: move it (and every other selected pin with it);
-//! - shift-click a pin: add it to / remove it from the selection;
-//!   shift-drag on empty space: box selection;
-//! - Alt-click or right-click a pin: remove it;
-//! - drag empty space or the middle button: pan; wheel or pinch: zoom;
-//! - Ctrl+Z / Ctrl+Shift+Z (or Ctrl+Y): undo / redo; Delete: remove the
-//!   selected pins; F: fit to view; W: wireframe; Ctrl+O / Ctrl+S: open /
-//!   export.
+//! Every key and mouse binding is in one table, `src/keys.rs`: the shortcuts
+//! are dispatched from it, the editor lists it in its help window (`?` or
+//! F1, or the toolbar's `?`), and README.md's list of controls is checked
+//! against it by a test.
 //!
 //! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it.
 //! Dropping a picture meshes its opaque region (as `arap mesh-image` does)
@@ -32,8 +26,9 @@
 //! picture's size and framing, as `arap render` draws it.
 //!
 //! # Automation hook
-//! Besides the fields of `FORMATS.md`, the [`Snapshot`] JSON has `"frames"`,
+//! Besides the fields of `docs/formats.md`, the [`Snapshot`] JSON has `"frames"`,
 //! `"busy"`, `"frame_ms"`, `"welcome"` (the first-visit hint is shown),
+//! `"help"` (the list of controls is shown),
 //! `"picture"` (`{"width", "height", "density", "mesh_ms"}` for a picture
 //! document, else `null`) and `"progress"` (`{"label", "fraction"}` while a
 //! picture is meshed, else `null`).
@@ -41,10 +36,16 @@
 mod app;
 mod document;
 mod export;
-mod files;
 mod geometry;
+mod input;
+mod keys;
+mod model;
+#[cfg(not(target_arch = "wasm32"))]
+mod native;
 mod picture;
 mod picture_ui;
+mod pin;
+mod platform;
 mod recorder;
 mod restore;
 mod scene;
@@ -54,13 +55,13 @@ mod view;
 mod welcome;
 
 pub use app::{App, EditorOptions};
-pub use files::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform, SavedKind};
+pub use input::InputFile;
+#[cfg(not(target_arch = "wasm32"))]
+pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
+pub use platform::{Cancel, Message, Messenger, PictureRequest, Platform, SavedKind};
 pub use restore::Restore;
 pub use state::{PictureState, SharedState, Snapshot};
-
-#[cfg(not(target_arch = "wasm32"))]
-pub use files::NativePlatform;
 
 /// The egui/eframe version the editor is built with, re-exported so the web
 /// entry point uses the very same one.

@@ -11,8 +11,8 @@ use arap::picture::{PictureMesh, PictureMeshOptions, TexturedMesh, View};
 use arap::{Handle, Mesh};
 use glam::DVec2;
 
-use crate::document::Pin;
-use crate::files::InputFile;
+use crate::input::{InputFile, base_name};
+use crate::pin::Pin;
 
 /// The density a dropped picture is meshed at first
 /// ([`PictureMeshOptions::default`]'s).
@@ -76,7 +76,7 @@ pub fn mesh_picture_file(
     density: u32,
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<MeshedPicture, String> {
-    let name = crate::files::base_name(&file.name).to_string();
+    let name = base_name(&file.name).to_string();
     let fail = |e: arap::Error| format!("{name}: {e}");
     // Never report less than before (the stages' ends are rounded floats).
     let mut done = 0.0f32;
@@ -149,7 +149,7 @@ fn nearest_vertex(positions: &[DVec2], point: DVec2) -> Option<u32> {
 
 /// The file name to suggest for a PNG export of `source`.
 pub fn export_png_name(source: &PictureSource) -> String {
-    let base = crate::files::base_name(&source.file.name);
+    let base = base_name(&source.file.name);
     let stem = base.rsplit_once('.').map_or(base, |(stem, _)| stem);
     format!("{}-deformed.png", if stem.is_empty() { "picture" } else { stem })
 }
@@ -171,7 +171,7 @@ pub fn export_png(
     texcoord_triangles: Option<&[[u32; 3]]>,
     positions: &[DVec2],
 ) -> Result<Vec<u8>, String> {
-    let name = crate::files::base_name(&source.file.name);
+    let name = base_name(&source.file.name);
     let fail = |e: arap::Error| format!("{name}: {e}");
     let texture = arap::picture::decode_image(&source.file.bytes).map_err(fail)?;
     let textured =
@@ -190,7 +190,8 @@ pub fn export_png(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::document::{Document, model_from_picture};
+    use crate::document::Document;
+    use crate::model::model_from_picture;
 
     fn character() -> InputFile {
         let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();

@@ -5,9 +5,12 @@
 use eframe::egui::{self, Align2, Color32, Rect};
 use web_time::Instant;
 
-use crate::document::{Document, Model};
-use crate::files::{Cancel, InputFile, Messenger, PictureRequest, Platform};
+use crate::document::Document;
+use crate::input::{InputFile, base_name};
+use crate::keys;
+use crate::model::{Model, model_from_picture};
 use crate::picture::{DENSITY_RANGE, MeshedPicture, stage_label};
+use crate::platform::{Cancel, Messenger, PictureRequest, Platform};
 
 /// Why a picture is being meshed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,7 +65,7 @@ impl PictureUi {
         let id = self.next_id;
         let request = PictureRequest { id, file: file.clone(), density };
         let cancel = platform.mesh_picture(request, messenger.clone());
-        let name = crate::files::base_name(&file.name).to_string();
+        let name = base_name(&file.name).to_string();
         self.running =
             Some(Running { id, name, file, density, purpose, fraction: 0.0, started: Instant::now(), cancel });
     }
@@ -101,8 +104,7 @@ impl PictureUi {
     ) -> Option<(Purpose, Result<Model, String>)> {
         let running = self.running.take_if(|r| r.id == id)?;
         self.last_mesh_ms = Some(running.started.elapsed().as_secs_f64() * 1e3);
-        let model =
-            result.and_then(|meshed| crate::document::model_from_picture(running.file, running.density, *meshed));
+        let model = result.and_then(|meshed| model_from_picture(running.file, running.density, *meshed));
         Some((running.purpose, model))
     }
 
@@ -114,16 +116,22 @@ impl PictureUi {
 
     /// The toolbar controls for a picture document: a density slider
     /// (remeshing when released, not while dragged) and Export PNG.
-    pub fn toolbar(&mut self, ui: &mut egui::Ui, doc: Option<&Document>) -> Option<Action> {
+    /// `mac`: name macOS's keys in the tooltips.
+    pub fn toolbar(&mut self, ui: &mut egui::Ui, doc: Option<&Document>, mac: bool) -> Option<Action> {
         let doc = doc?;
         let current = doc.picture.as_ref()?.density;
         let mut density = self.shown_density(doc).unwrap_or(current);
         let mut action = None;
         ui.separator();
-        let response =
-            ui.add(egui::Slider::new(&mut density, DENSITY_RANGE).logarithmic(true).text("density")).on_hover_text(
-                "About this many triangle edges across the picture: remeshes when released, keeping the pins ([ / ])",
-            );
+        let key = |action| keys::binding(action).map(|b| keys::keys_label(b, mac)).unwrap_or_default();
+        let hint = format!(
+            "About this many triangle edges across the picture: remeshes when released, keeping the pins ({} / {})",
+            key(keys::Action::DensityDown),
+            key(keys::Action::DensityUp)
+        );
+        let response = ui
+            .add(egui::Slider::new(&mut density, DENSITY_RANGE).logarithmic(true).text("density"))
+            .on_hover_text(hint);
         if response.dragged() {
             self.editing = Some(density);
         } else if response.drag_stopped() || response.changed() {
@@ -133,7 +141,7 @@ impl PictureUi {
                 action = Some(Action::Remesh(density));
             }
         }
-        if ui.button("Export PNG").on_hover_text("Save the deformed picture at its size - Ctrl+E").clicked() {
+        if ui.button("Export PNG").on_hover_text(keys::tooltip(keys::Action::ExportPng, mac)).clicked() {
             action = Some(Action::ExportPng);
         }
         action

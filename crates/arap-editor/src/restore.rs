@@ -35,7 +35,7 @@ pub(crate) fn apply(doc: &mut Document, restore: &Restore) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::document::default_model;
+    use crate::model::default_model;
 
     #[test]
     fn pins_that_fit_come_back_and_others_are_dropped() {

@@ -11,8 +11,9 @@ use arap::{DVec2, Handle};
 use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 
-use crate::document::{self, Model, Pin};
-use crate::files::InputFile;
+use crate::input::{InputFile, base_name};
+use crate::model::{Model, decode_image, load_model};
+use crate::pin::Pin;
 use crate::timeline::{FPS_RANGE, Timeline};
 
 /// The `format` field of every scene file.
@@ -283,7 +284,7 @@ impl Scene {
 /// # Errors
 /// A message naming the file and the problem.
 pub(crate) fn open(file: &InputFile) -> Result<(Model, Scene), String> {
-    let name = crate::files::base_name(&file.name).to_string();
+    let name = base_name(&file.name).to_string();
     let text = std::str::from_utf8(&file.bytes).map_err(|_| format!("{name}: not a scene file (not UTF-8 text)"))?;
     let scene = Scene::from_json(text).map_err(|e| format!("{name}: {e}"))?;
     let model = model_of(&scene).map_err(|e| format!("{name}: {e}"))?;
@@ -299,7 +300,7 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
     let obj = InputFile::new(scene.mesh_name.clone(), scene.obj.as_bytes().to_vec());
     let companions: Vec<InputFile> =
         scene.texture_png.iter().map(|png| InputFile::new("texture.png", png.clone())).collect();
-    let mut model = document::load_model(&obj, &companions)?;
+    let mut model = load_model(&obj, &companions)?;
     if let Some(png) = &scene.texture_png {
         if let Some(note) = model.texture_note.take() {
             return Err(format!("bad scene texture: {note}"));
@@ -307,8 +308,7 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
         // A mesh without texture coordinates does not use it, but a broken
         // texture is still a broken scene.
         if model.texture.is_none() {
-            document::decode_image(&InputFile::new("texture.png", png.clone()))
-                .map_err(|e| format!("bad scene texture: {e}"))?;
+            decode_image(&InputFile::new("texture.png", png.clone())).map_err(|e| format!("bad scene texture: {e}"))?;
         }
     }
     for (i, pin) in scene.pins.iter().enumerate() {
@@ -324,7 +324,7 @@ mod tests {
 
     /// The default figure with two pins, one moved, and three keys.
     fn scene_of_work() -> (Document, Scene) {
-        let mut doc = Document::new(document::default_model().unwrap());
+        let mut doc = Document::new(crate::model::default_model().unwrap());
         let (a, b) = (doc.rest()[0], doc.rest()[40]);
         doc.add_pin(Handle::Vertex(0), a);
         doc.add_pin(Handle::Point { triangle: 7, bary: [0.2, 0.3, 0.5] }, b + DVec2::new(0.3, -0.1));
@@ -394,7 +394,7 @@ mod tests {
     #[test]
     fn the_texture_travels_as_png() {
         let png = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();
-        let picture = document::picture_model(&InputFile::new("character.png", png.clone())).unwrap();
+        let picture = crate::model::picture_model(&InputFile::new("character.png", png.clone())).unwrap();
         let scene = Scene {
             mesh_name: picture.name.clone(),
             obj: arap::io::obj::write_obj(&picture.obj, picture.deformer.mesh().positions()),

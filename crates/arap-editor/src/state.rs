@@ -1,5 +1,5 @@
 //! The automation snapshot behind `globalThis.arapState()` (see
-//! `FORMATS.md`): the app refreshes it every frame, the host serialises it
+//! `docs/formats.md`): the app refreshes it every frame, the host serialises it
 //! only when asked.
 
 use std::fmt::Write as _;
@@ -41,13 +41,15 @@ pub struct Snapshot {
     pub progress: Option<(String, f32)>,
     /// Whether the first-visit hint is shown.
     pub welcome: bool,
+    /// Whether the list of controls (`?` or F1) is shown.
+    pub help: bool,
     /// `(mesh_version, JSON of rest and triangles)` from the last call.
     static_json: Option<(u64, String)>,
     /// The animation: time cursor, key frames, playback, recording, export.
     pub animation: AnimationSnapshot,
 }
 
-/// The animation part of a [`Snapshot`] (fields added after FORMATS.md's).
+/// The animation part of a [`Snapshot`] (fields after those of `docs/formats.md`).
 #[derive(Clone, Debug, Default)]
 pub struct AnimationSnapshot {
     /// The timeline cursor, in seconds.
@@ -111,7 +113,7 @@ fn push_list<T>(out: &mut String, items: &[T], mut each: impl FnMut(&mut String,
 }
 
 impl Snapshot {
-    /// The JSON of `FORMATS.md`, with the screen positions shifted by
+    /// The JSON of `docs/formats.md`, with the screen positions shifted by
     /// `offset` (the canvas's position on the page).
     ///
     /// Takes `&mut self` to cache the JSON of the rest mesh between calls.
@@ -200,7 +202,11 @@ impl Snapshot {
             }
             None => out.push_str("null"),
         }
-        let _ = write!(out, ",\"welcome\":{},\"frames\":{},\"busy\":{}", self.welcome, self.frames, self.busy);
+        let _ = write!(
+            out,
+            ",\"welcome\":{},\"help\":{},\"frames\":{},\"busy\":{}",
+            self.welcome, self.help, self.frames, self.busy
+        );
         let a = &self.animation;
         out.push_str(",\"time\":");
         push_f64(&mut out, a.time);
@@ -244,6 +250,7 @@ mod tests {
             picture: Some(PictureState { width: 64, height: 48, density: 40, mesh_ms: Some(12.5) }),
             progress: Some(("Meshing \"a\"".into(), 0.25)),
             welcome: true,
+            help: true,
             static_json: None,
             animation: AnimationSnapshot {
                 time: 1.5,
@@ -268,6 +275,7 @@ mod tests {
         assert_eq!(v["progress"]["label"], "Meshing \"a\"");
         assert_eq!(v["progress"]["fraction"], 0.25);
         assert_eq!(v["welcome"], true);
+        assert_eq!(v["help"], true);
         assert_eq!(v["time"], 1.5);
         assert_eq!(v["keyframes"], 2);
         assert_eq!(v["key_times"][1], 2.0);
@@ -280,6 +288,7 @@ mod tests {
         assert_eq!(v["rest"][0][1], 6.0);
         let empty: serde_json::Value = serde_json::from_str(&Snapshot::default().to_json([0.0; 2])).unwrap();
         assert!(empty["error"].is_null());
+        assert_eq!(empty["help"], false);
         assert!(empty["picture"].is_null() && empty["progress"].is_null());
     }
 }

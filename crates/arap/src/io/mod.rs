@@ -1,6 +1,5 @@
-//! Reading and writing the project's file formats (see the repository's
-//! `shared/FORMATS.md`): Wavefront OBJ meshes and the JSON handles and key
-//! frames files; and a minimal ZIP writer for bundles of frames.
+//! Reading and writing the project's file formats (see `docs/formats.md`):
+//! Wavefront OBJ meshes and the JSON handles and key frames files.
 
 #[cfg(feature = "json")]
 pub mod handles;
@@ -8,4 +7,3 @@ pub mod handles;
 pub mod keyframes;
 #[cfg(feature = "obj")]
 pub mod obj;
-pub mod zip;

@@ -1,0 +1,157 @@
+//! Key frames wired to the app: the timeline follows the pins, record mode
+//! samples drags into keys, playback advances the time, and the pins are
+//! posed from the timeline. The rules live in egui-free modules
+//! ([`crate::timeline`], [`crate::recorder`]); this file runs them each frame.
+
+use arap::{DVec2, Handle};
+use eframe::egui;
+
+use super::App;
+use super::gestures::Gesture;
+use crate::recorder::{Recorder, Sample};
+use crate::timeline::Timeline;
+
+/// Playback and recording state.
+#[derive(Debug, Default)]
+pub(super) struct Animator {
+    pub timeline: Timeline,
+    pub recorder: Option<Recorder>,
+    /// `(timeline revision, time)` the pins were last posed for.
+    pub posed: Option<(u64, f64)>,
+    last_tick: Option<f64>,
+    scratch: Vec<DVec2>,
+}
+
+impl Animator {
+    /// A new mesh is open: its animation starts empty.
+    pub fn mesh_opened(&mut self) {
+        self.timeline = Timeline::default();
+        self.recorder = None;
+        self.posed = None;
+    }
+
+    fn store(&mut self, sample: Sample, handles: &[Handle]) -> Result<(), String> {
+        if let Some(after) = sample.replaces_after {
+            self.timeline.clear_between(after, sample.time);
+        }
+        self.timeline.add_key(sample.time, handles, &sample.targets).map(|_| ())
+    }
+}
+
+impl App {
+    pub(super) fn add_key(&mut self) {
+        let Some(doc) = &self.doc else { return };
+        if doc.pins.is_empty() {
+            self.error = Some("pin the mesh first: a key frame holds the pins' positions".into());
+            return;
+        }
+        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+        let timeline = &mut self.anim.timeline;
+        match timeline.add_key(timeline.time(), &handles, &targets) {
+            // The pins are at this key already: nothing to pose.
+            Ok(_) => self.anim.posed = Some((timeline.revision(), timeline.time())),
+            Err(e) => self.error = Some(format!("cannot add a key frame: {e}")),
+        }
+    }
+
+    pub(super) fn toggle_record(&mut self, ctx: &egui::Context) {
+        if let Some(mut recorder) = self.anim.recorder.take() {
+            let handles: Vec<Handle> = self.anim.timeline.handles().to_vec();
+            for sample in recorder.stop() {
+                if let Err(e) = self.anim.store(sample, &handles) {
+                    self.error = Some(format!("recording: {e}"));
+                }
+            }
+            self.info = Some((format!("recorded {} key frames", recorder.samples()), ctx.input(|i| i.time)));
+            self.anim.posed = None;
+        } else {
+            self.anim.timeline.playing = false;
+            self.anim.recorder = Some(Recorder::new(self.anim.timeline.fps(), self.anim.timeline.time()));
+        }
+    }
+
+    /// Brings the key frames in line with the pins (see [`Timeline::sync_handles`]).
+    fn sync_keys(&mut self) {
+        let Some(doc) = self.doc.as_mut() else { return };
+        if self.anim.timeline.handles().len() == doc.pins.len()
+            && self.anim.timeline.handles().iter().zip(&doc.pins).all(|(h, p)| *h == p.handle)
+        {
+            return;
+        }
+        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        let current: Vec<(Handle, DVec2)> = doc.pins.iter().map(|p| (p.handle, p.target)).collect();
+        let old = self.anim.timeline.handles().to_vec();
+        let mut pose = Vec::new();
+        let mut failure = None;
+        self.anim.timeline.sync_handles(&handles, |key, handle| {
+            let fallback = current.iter().find(|(h, _)| *h == handle).map_or(DVec2::ZERO, |(_, t)| *t);
+            match doc.solve_pose(&old, &key.targets, &mut pose) {
+                Ok(()) => handle.position(doc.mesh(), &pose).unwrap_or(fallback),
+                Err(e) => {
+                    failure = Some(e);
+                    fallback
+                }
+            }
+        });
+        if let Some(e) = failure {
+            self.error = Some(format!("the new pin's key positions: {e}"));
+        }
+    }
+
+    /// Every frame, before the solve: keys follow the pins, recording,
+    /// playback, posing from the timeline, the export and the autosave.
+    pub(super) fn animation_frame(&mut self, ctx: &egui::Context) {
+        let now = ctx.input(|i| i.time);
+        // Long gaps (a hidden tab) do not jump the playback.
+        let dt = self.anim.last_tick.map_or(0.0, |t| (now - t).clamp(0.0, 0.25));
+        self.anim.last_tick = Some(now);
+        if ctx
+            .input(|i| i.pointer.primary_pressed() && i.pointer.press_origin().is_some_and(|p| self.canvas.contains(p)))
+        {
+            self.anim.timeline.selected = None;
+        }
+        self.sync_keys();
+        let dragging = matches!(self.gesture, Gesture::DragPins { .. });
+        let Some(doc) = self.doc.as_mut() else { return };
+
+        if let Some(recorder) = &mut self.anim.recorder {
+            let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+            let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+            let samples = recorder.tick(now, dragging, &targets);
+            let time = recorder.time(now);
+            for sample in samples {
+                if let Err(e) = self.anim.store(sample, &handles) {
+                    self.error = Some(format!("recording: {e}"));
+                }
+            }
+            if let Some(t) = time {
+                self.anim.timeline.set_time(t);
+            }
+            ctx.request_repaint();
+        } else if self.anim.timeline.playing {
+            self.anim.timeline.advance(dt);
+            ctx.request_repaint();
+        }
+
+        // Pose the pins from the timeline when the cursor or the keys changed
+        // (not under a drag or a recording: the user is posing then).
+        let state = (self.anim.timeline.revision(), self.anim.timeline.time());
+        if self.anim.posed != Some(state) {
+            if !dragging
+                && self.anim.recorder.is_none()
+                && self.anim.timeline.targets_now(&mut self.anim.scratch)
+                && self.anim.scratch.len() == doc.pins.len()
+            {
+                for (pin, target) in doc.pins.iter_mut().zip(&self.anim.scratch) {
+                    pin.target = *target;
+                }
+                doc.targets_changed();
+            }
+            self.anim.posed = Some(state);
+        }
+
+        self.export_tick(ctx, now);
+        self.autosave_tick(ctx, now, dragging);
+    }
+}

@@ -1,0 +1,63 @@
+//! The automation snapshot ([`crate::Snapshot`], served on the web as
+//! `globalThis.arapState()`): refreshed at the end of every frame.
+
+use super::App;
+use crate::export::Export;
+use crate::state::{AnimationSnapshot, PictureState};
+
+impl App {
+    /// Publishes what the editor shows (each frame, when hosted with a [`crate::SharedState`]).
+    pub(super) fn publish(&self, frame_ms: Option<f64>) {
+        let Some(state) = &self.state else { return };
+        let mut s = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        s.frames = self.frames;
+        s.frame_ms = frame_ms;
+        s.error.clone_from(&self.error);
+        s.busy = self.jobs.running > 0 || self.factorise_next_frame || self.pictures.is_running();
+        s.progress = self.pictures.status();
+        s.picture = self.doc.as_ref().and_then(|doc| {
+            let p = doc.picture.as_ref()?;
+            Some(PictureState {
+                width: p.width,
+                height: p.height,
+                density: p.density,
+                mesh_ms: self.pictures.last_mesh_ms,
+            })
+        });
+        s.welcome = self.welcome;
+        s.help = self.show_help;
+        let Some(doc) = &self.doc else { return };
+        s.vertices.clone_from(&doc.positions);
+        if s.mesh_version != self.loads {
+            s.mesh_version = self.loads;
+            s.rest.clear();
+            s.rest.extend_from_slice(doc.rest());
+            s.triangles.clear();
+            s.triangles.extend_from_slice(doc.triangles());
+        }
+        s.handles.clear();
+        s.handles.extend(doc.pins.iter().map(|p| (p.handle, p.target)));
+        s.screen_vertices.clear();
+        s.screen_vertices.extend(doc.positions.iter().map(|&p| {
+            let q = self.view.to_screen(self.canvas, p);
+            [q.x, q.y]
+        }));
+        s.solve_ms = doc.solve_ms;
+    }
+
+    /// Publishes the animation part of the automation snapshot.
+    pub(super) fn publish_animation(&self) {
+        let Some(state) = &self.state else { return };
+        let mut s = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let t = &self.anim.timeline;
+        s.animation = AnimationSnapshot {
+            time: t.time(),
+            key_times: t.keys().iter().map(|k| k.time).collect(),
+            fps: t.fps(),
+            playing: t.playing,
+            recording: self.anim.recorder.is_some(),
+            export_progress: self.exporter.export.as_ref().map(Export::progress),
+            autosaves: self.scenes.autosaves,
+        };
+    }
+}

@@ -1,0 +1,91 @@
+//! The actions of the key table ([`crate::keys`]): the shortcuts pressed in
+//! a frame are read from the table and performed here, and the buttons that
+//! do the same call [`App::perform`] too.
+
+use eframe::egui;
+
+use super::App;
+use crate::export::ExportKind;
+use crate::keys::{self, Action};
+use crate::picture_ui;
+
+impl App {
+    /// Performs the shortcuts pressed this frame, each action at most once,
+    /// unless a text field has the keyboard.
+    pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let mut performed: Vec<Action> = Vec::new();
+        for (action, shortcut) in keys::dispatch_order() {
+            if !performed.contains(action) && ctx.input_mut(|i| i.consume_shortcut(shortcut)) {
+                performed.push(*action);
+                self.perform(ctx, *action);
+            }
+        }
+    }
+
+    /// Does what `action` does (see its description in [`keys::BINDINGS`]).
+    pub(super) fn perform(&mut self, ctx: &egui::Context, action: Action) {
+        match action {
+            Action::Open => self.open_dialog(),
+            Action::ExportObj => {
+                if let Some(doc) = &self.doc {
+                    self.platform.save_file(doc.export_name(), doc.export_obj().into_bytes(), self.messenger.clone());
+                }
+            }
+            Action::SaveScene => self.save_scene(),
+            Action::ExportPng => self.picture_action(ctx, picture_ui::Action::ExportPng),
+            Action::Undo => {
+                if let Some(doc) = &mut self.doc {
+                    doc.undo();
+                }
+            }
+            Action::Redo => {
+                if let Some(doc) = &mut self.doc {
+                    doc.redo();
+                }
+            }
+            Action::SelectAll => {
+                if let Some(doc) = &mut self.doc {
+                    doc.selected = (0..doc.pins.len()).collect();
+                }
+            }
+            Action::DeleteSelection => {
+                if let Some(k) = self.anim.timeline.selected {
+                    self.anim.timeline.delete_key(k);
+                } else if let Some(doc) = &mut self.doc
+                    && !doc.selected.is_empty()
+                {
+                    let selected = std::mem::take(&mut doc.selected);
+                    doc.checkpoint();
+                    doc.remove_pins(&selected);
+                }
+            }
+            Action::Escape => {
+                if self.pictures.is_running() {
+                    self.pictures.cancel();
+                } else if let Some(doc) = &mut self.doc {
+                    doc.selected.clear();
+                }
+            }
+            Action::Fit => self.fit(),
+            Action::ToggleWireframe => self.show_wireframe = !self.show_wireframe,
+            Action::ToggleHelp => self.show_help = !self.show_help,
+            Action::DensityDown | Action::DensityUp => {
+                let up = action == Action::DensityUp;
+                if let Some(density) = self.doc.as_ref().and_then(|doc| self.pictures.stepped_density(doc, up)) {
+                    self.picture_action(ctx, picture_ui::Action::Remesh(density));
+                }
+            }
+            Action::PlayPause => self.anim.timeline.toggle_play(),
+            Action::Record => self.toggle_record(ctx),
+            Action::AddKey => self.add_key(),
+            Action::Rewind => {
+                let start = self.anim.timeline.range().map_or(0.0, |(s, _)| s);
+                self.anim.timeline.set_time(start);
+            }
+            Action::ExportGif => self.start_export(ExportKind::Gif),
+        }
+    }
+}

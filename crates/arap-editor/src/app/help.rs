@@ -1,0 +1,47 @@
+//! The list of controls (`?` or F1, or the toolbar's `?`), written from the
+//! key table so that it cannot drift from what the keys do.
+
+use eframe::egui::{self, RichText};
+
+use crate::keys::{self, BINDINGS, Group, POINTER};
+
+/// Shows the window while `open`; its close button clears `open`.
+pub(super) fn window(ctx: &egui::Context, open: &mut bool, mac: bool) {
+    if !*open {
+        return;
+    }
+    let max_height = (ctx.content_rect().height() - 120.0).max(200.0);
+    egui::Window::new("Controls")
+        .id(egui::Id::unique("arap-help"))
+        .open(open)
+        .collapsible(false)
+        .resizable(false)
+        .default_width(620.0)
+        .max_height(max_height)
+        .vscroll(true)
+        .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+        .show(ctx, |ui| {
+            for group in Group::ALL {
+                ui.add_space(4.0);
+                ui.label(RichText::new(group.title()).strong().size(15.0));
+                egui::Grid::new(("arap-help", group)).num_columns(2).striped(true).spacing([16.0, 4.0]).show(
+                    ui,
+                    |ui| {
+                        for p in POINTER.iter().filter(|p| p.group == group) {
+                            ui.label(p.input);
+                            ui.label(p.description);
+                            ui.end_row();
+                        }
+                        for b in BINDINGS.iter().filter(|b| b.group == group) {
+                            ui.label(RichText::new(keys::keys_label(b, mac)).monospace());
+                            ui.label(b.description);
+                            ui.end_row();
+                        }
+                    },
+                );
+                for note in keys::notes(group) {
+                    ui.label(RichText::new(*note).weak());
+                }
+            }
+        });
+}

@@ -1,0 +1,192 @@
+//! What reaches the app from outside a frame: the platform's messages, files
+//! opened or dropped (sorted into meshes, pictures, textures and scenes and
+//! handed to jobs or the picture worker), and the jobs' results, which open
+//! documents.
+
+use std::sync::Arc;
+
+use eframe::egui::{self, TextureOptions};
+
+use super::App;
+use super::gestures::Gesture;
+use super::jobs::{Job, JobOutput};
+use crate::document::Document;
+use crate::input::{InputFile, base_name};
+use crate::model::Model;
+use crate::picture_ui::{self, Purpose};
+use crate::platform::Message;
+
+/// Companion files (`.mtl`, textures) remembered for a later `.obj`.
+const COMPANION_LIMIT: usize = 16;
+
+impl App {
+    pub(super) fn receive(&mut self, ctx: &egui::Context, message: Message) {
+        match message {
+            Message::Error(e) => self.error = Some(e),
+            Message::Info(text) => self.info = Some((text, ctx.input(|i| i.time))),
+            Message::Files(files) => self.receive_files(ctx, files),
+            Message::PictureProgress { id, fraction } => self.pictures.progress(id, fraction),
+            Message::Picture { id, result } => match self.pictures.finish(id, result) {
+                Some((Purpose::Open, Ok(model))) => self.open_model(ctx, model),
+                Some((Purpose::Remesh, Ok(model))) => self.remeshed(ctx, model),
+                Some((_, Err(e))) => self.error = Some(e),
+                None => {}
+            },
+            Message::Restore(restore) => self.restore = Some(restore),
+            Message::Panic(text) => panic!("{text}"),
+        }
+    }
+
+    /// A batch of files: a scene opens, else an `.obj` (with the companions
+    /// seen so far), else a picture (as the mesh's texture, or meshed).
+    fn receive_files(&mut self, ctx: &egui::Context, files: Vec<InputFile>) {
+        let mut obj = None;
+        let mut scene = None;
+        let mut images = Vec::new();
+        for file in files {
+            match file.extension().as_str() {
+                "obj" => obj = obj.or(Some(file)),
+                "json" => scene = scene.or(Some(file)),
+                "mtl" | "png" | "jpg" | "jpeg" | "gif" => {
+                    if file.is_image() {
+                        images.push(file.clone());
+                    }
+                    self.companions.retain(|c| c.base_name() != file.base_name());
+                    self.companions.push(file);
+                    if self.companions.len() > COMPANION_LIMIT {
+                        self.companions.remove(0);
+                    }
+                }
+                _ => {
+                    self.error = Some(format!(
+                        "{}: not a mesh (.obj), a picture (.png, .jpg, .gif) or a scene (.json)",
+                        base_name(&file.name)
+                    ));
+                }
+            }
+        }
+        if let Some(scene) = scene {
+            self.pictures.cancel();
+            self.open_scene_file(ctx, scene);
+        } else if let Some(obj) = obj {
+            self.pictures.cancel();
+            let companions = self.companions.clone();
+            let label = format!("Loading {}...", base_name(&obj.name));
+            let job: Job =
+                Box::new(move || JobOutput::Model(crate::model::load_model(&obj, &companions).map(Box::new)));
+            self.jobs.spawn(label, job, ctx, self.frames);
+        } else if let Some(image) = images.pop() {
+            let name = base_name(&image.name).to_string();
+            // A mesh with texture coordinates but no texture yet takes the
+            // picture as its texture; otherwise the picture becomes the mesh.
+            if self.doc.as_ref().is_some_and(Document::has_uvs) && self.texture.is_none() {
+                let job: Job = Box::new(move || JobOutput::Texture(crate::model::decode_image(&image)));
+                self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
+            } else {
+                let density = self.restore.as_ref().and_then(|r| r.density).unwrap_or(crate::picture::DEFAULT_DENSITY);
+                self.pictures.start(&*self.platform, &self.messenger, image, density, Purpose::Open);
+            }
+        }
+    }
+
+    pub(super) fn finish_job(&mut self, ctx: &egui::Context, output: JobOutput) {
+        match output {
+            JobOutput::Model(Ok(model)) => self.open_model(ctx, *model),
+            JobOutput::Model(Err(e)) | JobOutput::Texture(Err(e)) => self.error = Some(e),
+            JobOutput::Scene(Ok(loaded)) => {
+                let (model, scene) = *loaded;
+                self.apply_scene(ctx, model, scene);
+            }
+            JobOutput::Scene(Err(e)) => self.error = Some(e),
+            JobOutput::Texture(Ok(image)) => {
+                self.texture_image = Some(Arc::new(image.clone()));
+                self.scenes.texture_changed();
+                self.texture = Some(ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
+                self.show_texture = true;
+                self.error = None;
+            }
+            JobOutput::Save(name, Ok(bytes)) => self.platform.save_file(name, bytes, self.messenger.clone()),
+            JobOutput::Save(_, Err(e)) => self.error = Some(e),
+        }
+    }
+
+    /// Makes `model` the document (its animation starts empty, and an
+    /// export under way stops).
+    pub(super) fn open_model(&mut self, ctx: &egui::Context, mut model: Model) {
+        self.anim.mesh_opened();
+        self.exporter.export = None;
+        self.track_drag = None;
+        self.texture_image = model.texture.as_ref().map(|t| Arc::new(t.clone()));
+        self.scenes.texture_changed();
+        self.texture =
+            model.texture.take().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
+        if let Some(note) = model.texture_note.take() {
+            self.info = Some((note, ctx.input(|i| i.time)));
+        }
+        self.doc = Some(Document::new(model));
+        if let (Some(restore), Some(doc)) = (self.restore.take(), self.doc.as_mut()) {
+            crate::restore::apply(doc, &restore);
+        }
+        self.loads += 1;
+        self.needs_fit = true;
+        self.gesture = Gesture::Idle;
+        self.error = None;
+        if self.loads > 1 {
+            self.welcome = false;
+        }
+    }
+
+    /// Replaces a picture document by its mesh at another density, moving
+    /// the pins onto it (same image points, same targets), and those of the
+    /// undo history too (the remesh itself is not an undo step).
+    fn remeshed(&mut self, ctx: &egui::Context, model: Model) {
+        let same_picture = |doc: &Document| {
+            doc.picture
+                .as_ref()
+                .zip(model.picture.as_ref())
+                .is_some_and(|(a, b)| Arc::ptr_eq(&a.file.bytes, &b.file.bytes))
+        };
+        let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
+        let (view, show_texture) = (self.view, self.show_texture);
+        let density = model.picture.as_ref().map_or(0, |p| p.density);
+        self.open_model(ctx, model);
+        self.view = view;
+        self.needs_fit = false;
+        self.show_texture = show_texture;
+        if let Some(doc) = &mut self.doc {
+            doc.adopt_pins(&old);
+            let note = format!("density {density}: {} vertices", doc.mesh().vertex_count());
+            self.info = Some((note, ctx.input(|i| i.time)));
+        }
+    }
+
+    /// A remesh or PNG export asked for by the picture controls or keys.
+    pub(super) fn picture_action(&mut self, ctx: &egui::Context, action: picture_ui::Action) {
+        let Some(doc) = &self.doc else { return };
+        let Some(source) = doc.picture.clone() else { return };
+        match action {
+            picture_ui::Action::Remesh(density) => {
+                self.pictures.start(&*self.platform, &self.messenger, source.file, density, Purpose::Remesh);
+            }
+            picture_ui::Action::ExportPng => {
+                let (mesh, obj, positions) = (doc.mesh().clone(), doc.obj.clone(), doc.positions.clone());
+                let name = crate::picture::export_png_name(&source);
+                let job: Job = Box::new(move || {
+                    let png = crate::picture::export_png(
+                        &source,
+                        &mesh,
+                        &obj.texcoords,
+                        obj.texcoord_triangles.as_deref(),
+                        &positions,
+                    );
+                    JobOutput::Save(name, png)
+                });
+                self.jobs.spawn("Rendering the PNG...".into(), job, ctx, self.frames);
+            }
+        }
+    }
+
+    pub(super) fn open_dialog(&self) {
+        self.platform.open_files(self.messenger.clone());
+    }
+}
