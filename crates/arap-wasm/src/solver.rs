@@ -1,5 +1,5 @@
 //! The JavaScript API of the solver: `Deformer` and friends, for any web page
-//! or Node script (see `shared/FORMATS.md` and the package README written by
+//! or Node script (see `docs/formats.md` and the package README written by
 //! `cargo xtask pkg`).
 //!
 //! Every failure is a thrown JavaScript `Error` whose message is the Rust
@@ -12,10 +12,7 @@ use arap::io::obj::read_obj;
 use arap::{DVec2, DeformOptions, Handle, Mesh};
 use wasm_bindgen::prelude::*;
 
-/// A thrown `Error` with the message of any Rust error.
-fn to_js(e: impl std::fmt::Display) -> JsError {
-    JsError::new(&e.to_string())
-}
+use crate::js::to_js;
 
 /// Interleaved coordinates to points.
 fn points(values: &[f64], what: &str) -> Result<Vec<DVec2>, JsError> {

@@ -18,6 +18,8 @@ use arap_editor::{Cancel, MeshedPicture, Message, Messenger, PictureRequest};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
+use crate::js::describe;
+
 /// The worker script, relative to the page.
 const WORKER_URL: &str = "./picture-worker.js";
 
@@ -70,14 +72,12 @@ pub fn mesh_picture_job(
 
 /// [`arap_editor::Platform::mesh_picture`] on the web: posts the job to the
 /// worker. Failures to start the worker arrive as the job's error.
-pub(crate) fn start(request: PictureRequest, messenger: Messenger) -> Cancel {
+pub(super) fn start(request: PictureRequest, messenger: Messenger) -> Cancel {
     let id = request.id;
     if let Err(e) = post(request, messenger.clone()) {
         terminate();
-        messenger.send(Message::Picture {
-            id,
-            result: Err(format!("cannot start the picture worker: {}", crate::web::describe(&e))),
-        });
+        messenger
+            .send(Message::Picture { id, result: Err(format!("cannot start the picture worker: {}", describe(&e))) });
     }
     Cancel::new(terminate)
 }

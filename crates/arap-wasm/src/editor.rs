@@ -1,0 +1,134 @@
+//! The editor's web entry point: [`start`] runs [`arap_editor::App`] in a
+//! `<canvas>` with `eframe::WebRunner` and returns the [`Editor`] handle the
+//! page polls for a panic (`web/index.html` then shows its message and
+//! restarts the editor in a fresh instance with the last files).
+//!
+//! - `platform.rs`: the editor's [`arap_editor::Platform`] with browser APIs;
+//! - `browser_files.rs`: reading `File`s, the file picker, downloads;
+//! - `autosave.rs`: where the scene is autosaved;
+//! - `hooks.rs`: the `globalThis` functions for tests and scripts;
+//! - `picture_worker.rs`: picture meshing in a module Web Worker (both sides).
+
+use std::sync::{Arc, Mutex};
+
+use arap_editor::eframe;
+use arap_editor::{App, EditorOptions, Message, SharedState, Snapshot};
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+
+use crate::js::js_error;
+
+mod autosave;
+mod browser_files;
+mod hooks;
+mod picture_worker;
+mod platform;
+
+pub use picture_worker::mesh_picture_job;
+
+/// The running editor, as `start` returns it: the page polls it for a panic
+/// (a bug) to show a message and offer a restart.
+#[wasm_bindgen]
+pub struct Editor {
+    runner: eframe::WebRunner,
+}
+
+impl std::fmt::Debug for Editor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Editor").field("panicked", &self.runner.has_panicked()).finish()
+    }
+}
+
+#[wasm_bindgen]
+impl Editor {
+    /// Whether the editor has panicked (it then stops drawing and answering).
+    #[wasm_bindgen(js_name = hasPanicked)]
+    pub fn has_panicked(&self) -> bool {
+        self.runner.has_panicked()
+    }
+
+    /// The panic's message, if it has panicked.
+    #[wasm_bindgen(js_name = panicMessage)]
+    pub fn panic_message(&self) -> Option<String> {
+        self.runner.panic_summary().map(|s| s.message())
+    }
+
+    /// Stops the editor and releases its canvas.
+    pub fn destroy(&self) {
+        self.runner.destroy();
+    }
+}
+
+/// Starts the editor in the canvas with id `canvas_id`, opens `files` (an
+/// optional array of `File`s, e.g. `globalThis.arapLastFiles` to re-open the
+/// last files after a restart) and defines `globalThis.arapState()`.
+/// Resolves once the first frame is set up.
+///
+/// `pins` (a handles file's JSON, `{"handles": [...]}`) are put back on the
+/// first mesh opened if they fit it, and a re-opened picture is meshed at
+/// `density`: so a restart keeps the pose. Bad `pins` are ignored.
+///
+/// Every batch of files the editor reads is kept in
+/// `globalThis.arapLastFiles`. With `?test-panic` in the page's address,
+/// `globalThis.arapDebugPanic()` makes the app panic in its next frame (to
+/// test the page's recovery).
+///
+/// # Errors
+/// A JavaScript `Error` when there is no such canvas or WebGL fails.
+#[wasm_bindgen]
+pub async fn start(
+    canvas_id: String,
+    files: Option<js_sys::Array>,
+    pins: Option<String>,
+    density: Option<u32>,
+) -> Result<Editor, JsValue> {
+    crate::install_panic_hook();
+    let window = web_sys::window().ok_or_else(|| js_error("no window"))?;
+    let document = window.document().ok_or_else(|| js_error("no document"))?;
+    let canvas = document
+        .get_element_by_id(&canvas_id)
+        .ok_or_else(|| js_error(&format!("no element with id {canvas_id:?}")))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| js_error(&format!("#{canvas_id} is not a <canvas>")))?;
+
+    // Create the WebGL2 context before eframe does, without multisampling:
+    // egui anti-aliases its shapes itself, and multisampling multiplies the
+    // cost of every frame on software renderers. eframe then gets this context.
+    let attributes = js_sys::Object::new();
+    js_sys::Reflect::set(&attributes, &JsValue::from_str("antialias"), &JsValue::FALSE)?;
+    let _ = canvas.get_context_with_context_options("webgl2", &attributes);
+
+    let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
+    hooks::install_state_hook(&state, canvas.clone())?;
+
+    let test_panic = window.location().search().is_ok_and(|q| q.contains("test-panic"));
+    let runner = eframe::WebRunner::new();
+    let options = eframe::WebOptions::default();
+    // A restart re-opens the last files with their pins itself: the
+    // autosave (up to a second older) would only race with them.
+    let platform = platform::WebPlatform { restore_autosave: files.as_ref().is_none_or(|f| f.length() == 0) };
+    runner
+        .start(
+            canvas,
+            options,
+            Box::new(move |cc| {
+                let app = App::new(cc, EditorOptions { platform: Box::new(platform), state: Some(state) });
+                let messenger = app.messenger();
+                let pins = pins.and_then(|json| arap::io::handles::parse_handles(&json).ok()).unwrap_or_default();
+                if !pins.is_empty() || density.is_some() {
+                    let pins = pins.into_iter().map(|p| (p.handle, p.position)).collect();
+                    messenger.send(Message::Restore(arap_editor::Restore { pins, density }));
+                }
+                if let Some(files) = files {
+                    let files: Vec<web_sys::File> = files.iter().filter_map(|f| f.dyn_into().ok()).collect();
+                    wasm_bindgen_futures::spawn_local(browser_files::read_files(files, messenger.clone()));
+                }
+                if test_panic {
+                    hooks::install_debug_panic(messenger);
+                }
+                Ok(Box::new(app))
+            }),
+        )
+        .await?;
+    Ok(Editor { runner })
+}

@@ -1,0 +1,33 @@
+//! The functions the editor defines on `globalThis` for tests and scripts:
+//! `arapState()` (the editor's `Snapshot` as JSON, see `docs/formats.md`) and, on
+//! pages opened with `?test-panic`, `arapDebugPanic()`.
+
+use arap_editor::{Message, Messenger, SharedState};
+use wasm_bindgen::prelude::*;
+
+/// Defines `globalThis.arapState()`: the latest snapshot as JSON, with screen
+/// positions in CSS pixels from the page's top-left.
+pub(super) fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    let state = state.clone();
+    let hook = Closure::<dyn Fn() -> String>::new(move || {
+        let rect = canvas.get_bounding_client_rect();
+        let (sx, sy) =
+            web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
+        let mut snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        snapshot.to_json([rect.left() + sx, rect.top() + sy])
+    });
+    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapState"), hook.as_ref())?;
+    // The hook lives as long as the page.
+    hook.forget();
+    Ok(())
+}
+
+/// Defines `globalThis.arapDebugPanic()` (only with `?test-panic`): the app
+/// panics in its next frame, to test the page's recovery.
+pub(super) fn install_debug_panic(messenger: Messenger) {
+    let trigger = Closure::<dyn Fn()>::new(move || {
+        messenger.send(Message::Panic("arapDebugPanic: a test panic".into()));
+    });
+    let _ = js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapDebugPanic"), trigger.as_ref());
+    trigger.forget();
+}

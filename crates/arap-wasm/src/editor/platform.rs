@@ -1,0 +1,64 @@
+//! The browser [`Platform`]: files through `<input type=file>` and drops,
+//! downloads for saving, the picture worker, and the autosave.
+
+use arap_editor::eframe;
+use arap_editor::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
+
+use super::{autosave, browser_files, picture_worker};
+use crate::js::describe;
+
+/// The browser [`Platform`].
+#[derive(Debug, Clone, Copy)]
+pub(super) struct WebPlatform {
+    /// Whether to open the autosave at start (not on a restart).
+    pub restore_autosave: bool,
+}
+
+impl Platform for WebPlatform {
+    fn read_dropped_files(&self, files: Vec<eframe::egui::DroppedFileHandle>, messenger: Messenger) {
+        wasm_bindgen_futures::spawn_local(async move {
+            let mut out = Vec::with_capacity(files.len());
+            for file in files {
+                let name = file.path().display().to_string();
+                match file.bytes_async().await {
+                    Ok(bytes) => out.push(InputFile::new(name, bytes)),
+                    Err(e) => return messenger.send(Message::Error(format!("{name}: {e}"))),
+                }
+            }
+            browser_files::remember_files(&out);
+            messenger.send(Message::Files(out));
+        });
+    }
+
+    fn open_files(&self, messenger: Messenger) {
+        if let Err(e) = browser_files::pick_files(messenger.clone()) {
+            messenger.send(Message::Error(format!("cannot open a file picker: {}", describe(&e))));
+        }
+    }
+
+    fn save_file(&self, suggested_name: String, contents: Vec<u8>, messenger: Messenger) {
+        match browser_files::download(&suggested_name, &contents) {
+            Ok(()) => messenger.send(Message::Info(format!("downloaded {suggested_name}"))),
+            Err(e) => messenger.send(Message::Error(format!("cannot download: {}", describe(&e)))),
+        }
+    }
+
+    fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel {
+        picture_worker::start(request, messenger)
+    }
+
+    fn autosaves(&self) -> bool {
+        true
+    }
+
+    fn autosave(&self, scene_json: &str) -> Result<(), String> {
+        autosave::store(scene_json)
+    }
+
+    fn restore_autosave(&self) -> Option<String> {
+        if !self.restore_autosave {
+            return None;
+        }
+        autosave::load()
+    }
+}
