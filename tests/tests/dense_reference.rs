@@ -1,5 +1,5 @@
 //! The deformer against an independent dense least-squares solution of the
-//! two energies of `shared/METHOD.md`, built here from the formulas (own edge
+//! two energies of `docs/method.md`, built here from the formulas (own edge
 //! enumeration, `G_k` from absolute rest coordinates, dense normal equations),
 //! sharing nothing with the solver's assembly.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test

@@ -1,4 +1,4 @@
-//! The invariants of `shared/METHOD.md`, on several meshes.
+//! The invariants of `docs/method.md`, on several meshes.
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
 mod common;
