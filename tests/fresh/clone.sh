@@ -27,8 +27,10 @@ tmp="$(mktemp -d "${TMPDIR:-/tmp}/arap-fresh.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
 # The toolchain the workspace uses, copied without its documentation.
+# rustc names the directory it runs from (a link's target, on some machines);
+# rust-toolchain.toml asks rustup for the toolchain by its own name.
 sysroot="$(cd "$repo" && rustc --print sysroot)"
-toolchain="$(basename "$sysroot")"
+toolchain="$(cd "$repo" && rustup show active-toolchain | cut -d' ' -f1)"
 original="${RUSTUP_HOME:-$HOME/.rustup}"
 export RUSTUP_HOME="$tmp/rustup"
 mkdir -p "$RUSTUP_HOME/toolchains/$toolchain"
