@@ -12,10 +12,7 @@ use arap::io::obj::read_obj;
 use arap::{DVec2, DeformOptions, Handle, Mesh};
 use wasm_bindgen::prelude::*;
 
-/// A thrown `Error` with the message of any Rust error.
-fn to_js(e: impl std::fmt::Display) -> JsError {
-    JsError::new(&e.to_string())
-}
+use crate::js::to_js;
 
 /// Interleaved coordinates to points.
 fn points(values: &[f64], what: &str) -> Result<Vec<DVec2>, JsError> {
