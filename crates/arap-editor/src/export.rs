@@ -186,7 +186,9 @@ impl Export {
         }
         let output = match kind {
             ExportKind::Gif => Output::Gif(GifWriter::new(Vec::new(), fps).map_err(|e| e.to_string())?),
-            ExportKind::PngFrames | ExportKind::ObjFrames => Output::Zip(Box::new(ZipWriter::new(Cursor::new(Vec::new())))),
+            ExportKind::PngFrames | ExportKind::ObjFrames => {
+                Output::Zip(Box::new(ZipWriter::new(Cursor::new(Vec::new()))))
+            }
         };
         let stem = if stem.is_empty() { "animation" } else { stem };
         Ok(Self {
