@@ -5,9 +5,9 @@ use std::time::Instant;
 
 use arap::animation::Interpolation;
 use arap::io::{keyframes, obj};
-use arap::picture::{self, GifWriter, TexturedMesh, View};
+use arap::picture::{self, Bounds, Canvas, GifWriter, TexturedMesh};
 
-use crate::{Failure, LoadedMesh, fail, read_file, read_text};
+use crate::{CanvasArgs, Failure, LoadedMesh, fail, read_file, read_text};
 
 /// What `arap animate` was asked for.
 pub(crate) struct AnimateArgs<'a> {
@@ -17,13 +17,18 @@ pub(crate) struct AnimateArgs<'a> {
     pub output_dir: &'a Path,
     pub texture: Option<&'a Path>,
     pub gif: Option<&'a Path>,
+    pub canvas: CanvasArgs,
     pub linear: bool,
     pub weld: bool,
     pub verbose: bool,
     pub options: &'a arap::DeformOptions,
 }
 
-/// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif]`.
+/// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif] [--fit] [--margin PX]`.
+///
+/// The drawn frames share one canvas (a GIF's frames have one size): the
+/// picture's frame, grown by `--margin`, and with `--fit` to every frame's
+/// deformed mesh (found by solving the frames once more beforehand).
 pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let start = Instant::now();
     if args.gif.is_some() && args.texture.is_none() {
@@ -33,6 +38,8 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let times = animation.frame_times(args.fps).map_err(|e| fail(args.keyframes, e))?;
     let mut loaded = LoadedMesh::load(args.mesh, args.weld, args.options)?;
     loaded.set_handles(animation.handles()).map_err(|e| fail(args.keyframes, e))?;
+    let interpolation = if args.linear { Interpolation::Linear } else { Interpolation::CatmullRom };
+    let mut targets = Vec::new();
 
     // The texture and its drawing setup, when frames are drawn.
     let drawing = match args.texture {
@@ -49,13 +56,25 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
                 TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), &loaded.file.texcoords, Some(corners))
                     .map_err(|e| fail(args.mesh, e))?;
             let (width, height) = texture.dimensions();
-            Some((texture, textured, View::picture(width, height)))
+            let options = args.canvas.options();
+            let mut deformed = None;
+            if options.fit {
+                for &time in &times {
+                    animation.targets_at(time, interpolation, &mut targets);
+                    let positions = loaded.solve(&targets).map_err(|e| fail(args.keyframes, e))?;
+                    deformed = match (deformed, Bounds::of(&positions)) {
+                        (Some(a), Some(b)) => Some(Bounds::union(a, b)),
+                        (a, b) => a.or(b),
+                    };
+                }
+            }
+            let canvas = Canvas::new(width, height, &options, deformed).map_err(|e| fail(args.mesh, e))?;
+            Some((texture, textured, canvas))
         }
         None => None,
     };
 
     std::fs::create_dir_all(args.output_dir).map_err(|e| fail(args.output_dir, e))?;
-    let interpolation = if args.linear { Interpolation::Linear } else { Interpolation::CatmullRom };
     let mut gif = match args.gif {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| fail(path, e))?;
@@ -64,16 +83,15 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
         None => None,
     };
 
-    let mut targets = Vec::new();
     for (k, &time) in times.iter().enumerate() {
         animation.targets_at(time, interpolation, &mut targets);
         let positions = loaded.solve(&targets).map_err(|e| fail(args.keyframes, e))?;
         let name = args.output_dir.join(format!("frame_{k:04}.obj"));
         std::fs::write(&name, obj::write_obj(&loaded.file, &positions)).map_err(|e| fail(&name, e))?;
-        if let Some((texture, textured, view)) = &drawing {
-            let (width, height) = texture.dimensions();
-            let frame = picture::render_textured(textured, &positions, texture, width, height, view)
-                .map_err(|e| fail(args.mesh, e))?;
+        if let Some((texture, textured, canvas)) = &drawing {
+            let frame =
+                picture::render_textured(textured, &positions, texture, canvas.width, canvas.height, &canvas.view)
+                    .map_err(|e| fail(args.mesh, e))?;
             let name = args.output_dir.join(format!("frame_{k:04}.png"));
             frame.save_with_format(&name, image::ImageFormat::Png).map_err(|e| fail(&name, e))?;
             if let Some((path, writer)) = &mut gif {

@@ -1,7 +1,8 @@
 //! The `arap` command: batch as-rigid-as-possible deformation.
 //!
 //! Every command exits 0 on success; on bad input it prints one line,
-//! `arap: FILE: problem`, on stderr and exits 1 (2 for bad usage).
+//! `arap: FILE: problem`, on stderr and exits 1 (for bad usage, one line
+//! `arap: error: ...` and exit code 2).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -9,7 +10,7 @@ use std::time::Instant;
 
 use arap::io::{handles, obj};
 use arap::{DVec2, DeformOptions, Deformer, Handle, repair};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 mod animate;
 mod picture;
@@ -49,13 +50,25 @@ enum Command {
         #[arg(short, long)]
         verbose: bool,
     },
-    /// Mesh the opaque region (alpha > 0.5) of a picture, with texture coordinates.
+    /// Mesh a picture's silhouette (its opaque region, or the character on
+    /// its plain or paper background), with texture coordinates.
     MeshImage {
-        /// The picture (PNG; JPEG and GIF also read).
+        /// The picture (PNG, JPEG or GIF; EXIF orientation and ICC colours honoured).
         image: PathBuf,
         /// About this many triangle edges across the picture's longer side (default 40).
         #[arg(long)]
         density: Option<u32>,
+        /// What to do with an opaque picture's background: `remove` finds the
+        /// character on it, `keep` meshes the whole picture, `auto` removes a
+        /// near-uniform background and keeps anything else. Pictures with
+        /// transparency use their alpha (except with `keep`).
+        #[arg(long, value_enum, default_value_t = BackgroundArg::Auto)]
+        background: BackgroundArg,
+        /// How different from the background a pixel must be to be part of
+        /// the drawing, 0 to 1 (default: automatic); for a picture with
+        /// alpha, the alpha threshold (default 0.5).
+        #[arg(long)]
+        threshold: Option<f32>,
         /// Where to write the mesh (OBJ with `vt`; pixel units, y up).
         #[arg(short, long)]
         output: PathBuf,
@@ -82,6 +95,8 @@ enum Command {
         /// Also write an animated GIF of the drawn frames (needs --texture).
         #[arg(long)]
         gif: Option<PathBuf>,
+        #[command(flatten)]
+        canvas: CanvasArgs,
         /// Move handles along straight lines between key frames (default: smooth curves).
         #[arg(long)]
         linear: bool,
@@ -108,10 +123,48 @@ enum Command {
         /// Output height in pixels (default: the texture's).
         #[arg(long)]
         height: Option<u32>,
+        #[command(flatten)]
+        canvas: CanvasArgs,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
     },
+}
+
+/// `--background` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BackgroundArg {
+    Remove,
+    Keep,
+    Auto,
+}
+
+impl From<BackgroundArg> for arap::picture::Background {
+    fn from(b: BackgroundArg) -> Self {
+        match b {
+            BackgroundArg::Remove => Self::Remove,
+            BackgroundArg::Keep => Self::Keep,
+            BackgroundArg::Auto => Self::Auto,
+        }
+    }
+}
+
+/// The canvas of drawn pictures (default: the picture's frame).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub(crate) struct CanvasArgs {
+    /// Grow the canvas to fit the deformed picture, so nothing dragged
+    /// beyond the picture's frame is cut off (whole pixels, same scale).
+    #[arg(long)]
+    pub fit: bool,
+    /// Extra pixels around the picture's frame on every side.
+    #[arg(long, value_name = "PX", default_value_t = 0.0)]
+    pub margin: f64,
+}
+
+impl CanvasArgs {
+    pub fn options(&self) -> arap::picture::CanvasOptions {
+        arap::picture::CanvasOptions::default().with_fit(self.fit).with_margin_px(self.margin)
+    }
 }
 
 /// An error for the user: the file it concerns and what is wrong.
@@ -125,13 +178,27 @@ pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // One line: clap's message and its hints, without the pointer to --help.
+            let text = e.render().to_string();
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+                .collect();
+            eprintln!("arap: {}", lines.join("; "));
+            return ExitCode::from(2);
+        }
+    };
     let options = DeformOptions { threads: usize::from(cli.threads), ..DeformOptions::default() };
     let result = match cli.command {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
             deform(&mesh, &handles, &output, !no_weld, verbose, &options)
         }
-        Command::Animate { mesh, keyframes, fps, output, texture, gif, linear, no_weld, verbose } => {
+        Command::Animate { mesh, keyframes, fps, output, texture, gif, canvas, linear, no_weld, verbose } => {
             animate::animate(&animate::AnimateArgs {
                 mesh: &mesh,
                 keyframes: &keyframes,
@@ -139,17 +206,25 @@ fn main() -> ExitCode {
                 output_dir: &output,
                 texture: texture.as_deref(),
                 gif: gif.as_deref(),
+                canvas,
                 linear,
                 weld: !no_weld,
                 verbose,
                 options: &options,
             })
         }
-        Command::MeshImage { image, density, output, verbose } => {
-            picture::mesh_image(&image, density, &output, verbose)
+        Command::MeshImage { image, density, background, threshold, output, verbose } => {
+            picture::mesh_image(&picture::MeshImageArgs {
+                image: &image,
+                density,
+                background: background.into(),
+                threshold,
+                output: &output,
+                verbose,
+            })
         }
-        Command::Render { mesh, texture, output, width, height, verbose } => {
-            picture::render(&mesh, &texture, &output, (width, height), verbose)
+        Command::Render { mesh, texture, output, width, height, canvas, verbose } => {
+            picture::render(&mesh, &texture, &output, (width, height), canvas, verbose)
         }
     };
     match result {

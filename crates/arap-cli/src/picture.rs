@@ -4,19 +4,39 @@ use std::path::Path;
 use std::time::Instant;
 
 use arap::io::obj;
-use arap::picture::{self, PictureMeshOptions, TexturedMesh, View};
+use arap::picture::{
+    self, Background, Bounds, Canvas, PictureMeshOptions, Silhouette, SilhouetteSource, TexturedMesh, View,
+};
 
-use crate::{Failure, fail, read_file};
+use crate::{CanvasArgs, Failure, fail, read_file};
 
-/// `arap mesh-image IMAGE [--density N] -o MESH.obj`.
-pub(crate) fn mesh_image(image: &Path, density: Option<u32>, output: &Path, verbose: bool) -> Result<(), Failure> {
+/// What `arap mesh-image` was asked for.
+pub(crate) struct MeshImageArgs<'a> {
+    pub image: &'a Path,
+    pub density: Option<u32>,
+    pub background: Background,
+    pub threshold: Option<f32>,
+    pub output: &'a Path,
+    pub verbose: bool,
+}
+
+/// `arap mesh-image IMAGE [--density N] [--background remove|keep|auto] [--threshold T] -o MESH.obj`.
+pub(crate) fn mesh_image(args: &MeshImageArgs<'_>) -> Result<(), Failure> {
+    let (image, output) = (args.image, args.output);
     let start = Instant::now();
     let bytes = read_file(image)?;
-    let mut options = PictureMeshOptions::default();
-    if let Some(density) = density {
+    let mut options = PictureMeshOptions::default().with_background(args.background).with_threshold(args.threshold);
+    if let Some(density) = args.density {
         options.density = density;
     }
-    let meshed = picture::mesh_from_png_bytes(&bytes, &options).map_err(|e| fail(image, e))?;
+    let picture = picture::decode_picture(&bytes).map_err(|e| fail(image, e))?;
+    drop(bytes);
+    let decoded = start.elapsed();
+    let silhouette =
+        Silhouette::from_image(&picture, &options.silhouette, &mut |_| true).map_err(|e| fail(image, e))?;
+    drop(picture);
+    let found = start.elapsed();
+    let meshed = picture::mesh_silhouette(&silhouette, &options, &mut |_| true).map_err(|e| fail(image, e))?;
     let vertices = meshed.mesh.vertex_count();
     let triangles = meshed.mesh.triangle_count();
     let file = obj::ObjMesh::from_mesh(meshed.mesh, Some(meshed.texcoords)).map_err(|e| fail(image, e))?;
@@ -28,28 +48,40 @@ pub(crate) fn mesh_image(image: &Path, density: Option<u32>, output: &Path, verb
     );
     text.push_str(&obj::write_obj(&file, file.mesh.positions()));
     std::fs::write(output, text).map_err(|e| fail(output, e))?;
-    if verbose {
+    if args.verbose {
+        let source = match silhouette.source() {
+            SilhouetteSource::Alpha => "its alpha",
+            SilhouetteSource::RemovedBackground => "the background removed",
+            _ => "the whole picture",
+        };
+        let threshold = silhouette.threshold().map_or(String::new(), |t| format!(", threshold {t:.3}"));
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!(
-            "arap: {} x {} pixels -> {vertices} vertices, {triangles} triangles in {:.1} ms",
+            "arap: {} x {} pixels, {source}{threshold}, {} parts -> {vertices} vertices, {triangles} triangles: decode {:.1} ms, silhouette {:.1} ms, mesh {:.1} ms",
             meshed.width,
             meshed.height,
-            start.elapsed().as_secs_f64() * 1e3
+            silhouette.part_count(),
+            ms(decoded),
+            ms(found - decoded),
+            ms(start.elapsed() - found),
         );
     }
     Ok(())
 }
 
-/// `arap render MESH.obj --texture IMAGE -o OUT.png [--width W --height H]`.
+/// `arap render MESH.obj --texture IMAGE -o OUT.png [--width W --height H] [--fit] [--margin PX]`.
 ///
 /// The view is the one `mesh-image` made the mesh in: mesh coordinates
 /// `[0, texture width] × [0, texture height]`, so an undeformed mesh lands on
-/// its picture. With `--width`/`--height` that view is scaled to fit the
-/// output (centred; one of them alone keeps the texture's aspect ratio).
+/// its picture, grown by `--margin` and (with `--fit`) to the deformed mesh
+/// (see [`Canvas`]). With `--width`/`--height` that view is scaled to fit the
+/// output (centred; one of them alone keeps the canvas's aspect ratio).
 pub(crate) fn render(
     mesh_path: &Path,
     texture_path: &Path,
     output: &Path,
     size: (Option<u32>, Option<u32>),
+    canvas: CanvasArgs,
     verbose: bool,
 ) -> Result<(), Failure> {
     let start = Instant::now();
@@ -65,10 +97,13 @@ pub(crate) fn render(
         .map_err(|e| fail(mesh_path, e))?;
 
     let (tw, th) = texture.dimensions();
+    let canvas =
+        Canvas::new(tw, th, &canvas.options(), Bounds::of(file.mesh.positions())).map_err(|e| fail(output, e))?;
+    let (cw, ch) = (canvas.width, canvas.height);
     let (width, height) = match size {
-        (None, None) => (tw, th),
-        (Some(w), None) => (w, scaled(th, w, tw)),
-        (None, Some(h)) => (scaled(tw, h, th), h),
+        (None, None) => (cw, ch),
+        (Some(w), None) => (w, scaled(ch, w, cw)),
+        (None, Some(h)) => (scaled(cw, h, ch), h),
         (Some(w), Some(h)) => (w, h),
     };
     let pixels = u64::from(width) * u64::from(height);
@@ -81,8 +116,11 @@ pub(crate) fn render(
             ),
         ));
     }
-    let rest = View::picture(tw, th);
-    let view = View::fit(rest.min, rest.max, width, height);
+    let view = if (width, height) == (cw, ch) {
+        canvas.view
+    } else {
+        View::fit(canvas.view.min, canvas.view.max, width, height)
+    };
     let frame = picture::render_textured(&textured, file.mesh.positions(), &texture, width, height, &view)
         .map_err(|e| fail(mesh_path, e))?;
     let rendered = start.elapsed();

@@ -139,3 +139,192 @@ fn bad_files_give_one_line_naming_the_file() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// The inside of a mesh's triangles at a point of the picture (mesh coordinates).
+fn covers(vertices: &[[f64; 2]], faces: &[[usize; 3]], x: f64, y: f64) -> bool {
+    faces.iter().any(|t| {
+        let [a, b, c] = t.map(|v| vertices[v]);
+        let side = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+        let (d0, d1, d2) = (side(a, b), side(b, c), side(c, a));
+        (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+    })
+}
+
+fn obj_faces(text: &str) -> Vec<[usize; 3]> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("f "))
+        .map(|l| {
+            let v: Vec<usize> =
+                l.split_whitespace().map(|w| w.split('/').next().unwrap().parse::<usize>().unwrap() - 1).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+#[test]
+fn the_bundled_drawing_is_meshed_as_the_character_only() {
+    let dir = temp_dir("drawing");
+    let drawing = assets().join("drawing.jpg");
+    let (auto, keep, remove) = (dir.join("auto.obj"), dir.join("keep.obj"), dir.join("remove.obj"));
+    let verbose = arap(&["mesh-image", s(&drawing), "-o", s(&auto), "--verbose"]);
+    ok(&verbose);
+    let log = String::from_utf8_lossy(&verbose.stderr);
+    assert!(log.contains("background removed") && log.contains("1 parts"), "{log}");
+    ok(&arap(&["mesh-image", s(&drawing), "--background", "keep", "-o", s(&keep)]));
+    ok(&arap(&["mesh-image", s(&drawing), "--background", "remove", "--threshold", "0.3", "-o", s(&remove)]));
+    let read = |p: &Path| {
+        let text = std::fs::read_to_string(p).unwrap();
+        (obj_vertices(&text), obj_faces(&text))
+    };
+    let (h, w) = (768.0, 1024.0);
+    for path in [&auto, &remove] {
+        let (v, f) = read(path);
+        // The paper's corners and the shadowed left edge are not meshed; the
+        // figure's enclosed middle (the body, y down 300) and its head are.
+        for (x, y) in [(5.0, 5.0), (w - 5.0, h - 5.0), (10.0, h / 2.0), (w - 10.0, 10.0)] {
+            assert!(!covers(&v, &f, x, h - y), "{}: paper at ({x}, {y}) is meshed", path.display());
+        }
+        for (x, y) in [(w / 2.0, 300.0 * 768.0 / 560.0 + 27.0), (w / 2.0, 140.0 * 768.0 / 560.0 + 27.0)] {
+            assert!(covers(&v, &f, x, h - y), "{}: the figure at ({x}, {y}) is not meshed", path.display());
+        }
+    }
+    let (v, _) = read(&keep);
+    let (lo_x, hi_x) = v.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p[0]), hi.max(p[0])));
+    assert_eq!((lo_x, hi_x), (0.0, w), "keep meshes the whole sheet");
+}
+
+/// Meshes the character and lifts its raised hand `lift` pixels, pinning the feet; returns the deformed OBJ.
+fn lift_the_hand(dir: &Path, lift: f64) -> (std::path::PathBuf, std::path::PathBuf) {
+    let picture = assets().join("character.png");
+    let (mesh, bent, handles) = (dir.join("character.obj"), dir.join("bent.obj"), dir.join("handles.json"));
+    ok(&arap(&["mesh-image", s(&picture), "--density", "30", "-o", s(&mesh)]));
+    let rest = obj_vertices(&std::fs::read_to_string(&mesh).unwrap());
+    let h = 512.0;
+    let feet = [nearest(&rest, 190.0, h - 470.0), nearest(&rest, 324.0, h - 470.0)];
+    let hand = nearest(&rest, 78.0, h - 170.0);
+    let json = format!(
+        r#"{{ "handles": [ {{ "vertex": {}, "position": [{}, {}] }}, {{ "vertex": {}, "position": [{}, {}] }}, {{ "vertex": {hand}, "position": [{}, {}] }} ] }}"#,
+        feet[0],
+        rest[feet[0]][0],
+        rest[feet[0]][1],
+        feet[1],
+        rest[feet[1]][0],
+        rest[feet[1]][1],
+        rest[hand][0],
+        rest[hand][1] + lift
+    );
+    std::fs::write(&handles, json).unwrap();
+    ok(&arap(&["deform", s(&mesh), "--handles", s(&handles), "-o", s(&bent)]));
+    (mesh, bent)
+}
+
+fn opaque_count(image: &RgbaImage) -> usize {
+    image.pixels().filter(|p| p[3] >= 128).count()
+}
+
+#[test]
+fn fit_keeps_a_hand_raised_above_the_frame_and_margin_adds_room() {
+    let dir = temp_dir("fit");
+    let picture = assets().join("character.png");
+    // The hand is about 170 px below the top edge: lifted 260 px, it ends some 90 px above it.
+    let (mesh, bent) = lift_the_hand(&dir, 260.0);
+    let (cut, fit) = (dir.join("cut.png"), dir.join("fit.png"));
+    ok(&arap(&["render", s(&bent), "--texture", s(&picture), "-o", s(&cut)]));
+    ok(&arap(&["render", s(&bent), "--texture", s(&picture), "-o", s(&fit), "--fit"]));
+    let (cut, fit) = (load(&cut), load(&fit));
+    assert_eq!(cut.dimensions(), (512, 512), "the default stays the picture's frame");
+    let above = fit.height() - 512;
+    assert!(fit.width() >= 512 && above >= 60, "the canvas grew to {} x {}", fit.width(), fit.height());
+    // The rows above the picture's frame hold the hand.
+    let raised =
+        (0..above).flat_map(|y| (0..fit.width()).map(move |x| (x, y))).filter(|&(x, y)| fit.get_pixel(x, y)[3] >= 128);
+    assert!(raised.count() > 1000, "no hand above the frame");
+    assert!(opaque_count(&fit) > opaque_count(&cut) + 1000);
+
+    // An undeformed render with a margin: the picture, 20 px in from every side.
+    let margin = dir.join("margin.png");
+    ok(&arap(&["render", s(&mesh), "--texture", s(&picture), "-o", s(&margin), "--margin", "20"]));
+    let (source, margin) = (load(&picture), load(&margin));
+    assert_eq!(margin.dimensions(), (552, 552));
+    let differing =
+        source.enumerate_pixels().filter(|(x, y, p)| p[3] >= 128 && margin.get_pixel(x + 20, y + 20) != *p).count();
+    assert_eq!(differing, 0);
+}
+
+#[test]
+fn animate_fit_gives_every_frame_the_canvas_of_the_whole_motion() {
+    let dir = temp_dir("animate-fit");
+    let picture = assets().join("character.png");
+    let (mesh, _) = lift_the_hand(&dir, 0.0);
+    let rest = obj_vertices(&std::fs::read_to_string(&mesh).unwrap());
+    let hand = nearest(&rest, 78.0, 512.0 - 170.0);
+    let foot = nearest(&rest, 190.0, 512.0 - 470.0);
+    let key = |t: f64, lift: f64| {
+        format!(
+            r#"{{ "time": {t}, "handles": [ {{ "vertex": {foot}, "position": [{}, {}] }}, {{ "vertex": {hand}, "position": [{}, {}] }} ] }}"#,
+            rest[foot][0],
+            rest[foot][1],
+            rest[hand][0],
+            rest[hand][1] + lift
+        )
+    };
+    let keys = dir.join("keys.json");
+    std::fs::write(&keys, format!(r#"{{ "keyframes": [ {}, {} ] }}"#, key(0.0, 0.0), key(1.0, 260.0))).unwrap();
+    let (frames, gif) = (dir.join("frames"), dir.join("wave.gif"));
+    ok(&arap(&[
+        "animate",
+        s(&mesh),
+        "--keyframes",
+        s(&keys),
+        "--fps",
+        "4",
+        "-o",
+        s(&frames),
+        "--texture",
+        s(&picture),
+        "--gif",
+        s(&gif),
+        "--fit",
+    ]));
+    let first = load(&frames.join("frame_0000.png"));
+    let last = load(&frames.join("frame_0004.png"));
+    assert_eq!(first.dimensions(), last.dimensions(), "one canvas for every frame");
+    assert!(first.height() >= 572, "the canvas holds the last frame's raised hand: {:?}", first.dimensions());
+    let above = first.height() - 512;
+    let raised = |image: &RgbaImage| {
+        (0..above)
+            .flat_map(|y| (0..image.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| image.get_pixel(x, y)[3] >= 128)
+            .count()
+    };
+    assert_eq!(raised(&first), 0, "the rest pose is below the frame's top");
+    assert!(raised(&last) > 1000, "the last frame's hand is above it");
+}
+
+#[test]
+fn bad_background_threshold_and_margin_values_give_one_line() {
+    let dir = temp_dir("bad-values");
+    let drawing = assets().join("drawing.jpg");
+    let out = dir.join("out.obj");
+    let png = dir.join("out.png");
+    let mesh = dir.join("mesh.obj");
+    ok(&arap(&["mesh-image", s(&assets().join("two_parts.png")), "-o", s(&mesh)]));
+    let texture = assets().join("two_parts.png");
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (vec!["mesh-image", s(&drawing), "--background", "purple", "-o", s(&out)], 2, "purple"),
+        (vec!["mesh-image", s(&drawing), "--threshold", "abc", "-o", s(&out)], 2, "abc"),
+        (vec!["mesh-image", s(&drawing), "--threshold", "1.5", "-o", s(&out)], 1, "threshold"),
+        (vec!["mesh-image", s(&drawing), "--threshold", "NaN", "-o", s(&out)], 1, "threshold"),
+        (vec!["render", s(&mesh), "--texture", s(&texture), "-o", s(&png), "--margin=-5"], 1, "margin"),
+        (vec!["render", s(&mesh), "--texture", s(&texture), "-o", s(&png), "--margin", "inf"], 1, "margin"),
+        (vec!["render", s(&mesh), "--texture", s(&texture), "-o", s(&png), "--margin", "x"], 2, "margin"),
+    ];
+    for (args, code, expected) in cases {
+        let result = arap(&args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(code), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: expected {expected:?} in {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

@@ -1,7 +1,10 @@
 //! Draws the bundled example pictures into `assets/`:
 //! `character.png` (a figure on a transparent background), `ring.png` (a
 //! shape with a hole) and `two_parts.png` (two separate blobs), 512 x 512,
-//! with anti-aliased edges.
+//! with anti-aliased edges; and `drawing.jpg`, a phone photo of an outline
+//! drawing on paper (1024 x 768: off-white paper, a light gradient, a soft
+//! shadow on the left, fibres, noise, JPEG), drawn by the generator the
+//! background-removal tests use (`crates/arap/tests/support/drawings.rs`).
 //!
 //! Run with `cargo run -p arap --features image --example make_pictures`.
 //!
@@ -12,6 +15,10 @@
 use std::path::Path;
 
 use image::{Rgba, RgbaImage};
+
+// The example takes one drawing of the test support (which allows the rest to go unused).
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 const SIZE: u32 = 512;
 
@@ -152,5 +159,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         picture.save(&path)?;
         println!("wrote {}", path.display());
     }
+    let sheet = support::drawings::Sheet { noise: 2.0, jpeg_quality: Some(85), ..Default::default() };
+    let photo = support::drawings::photograph(&support::drawings::bundled_drawing(), &sheet);
+    let path = assets.join("drawing.jpg");
+    std::fs::write(&path, &photo.bytes)?;
+    println!("wrote {} ({} bytes)", path.display(), photo.bytes.len());
     Ok(())
 }

@@ -174,20 +174,25 @@ fn density_sets_the_triangle_size() {
         fine.mesh.vertex_count(),
         coarse.mesh.vertex_count()
     );
-    // Mean edge length within a factor 2 of longer side / density.
+    // The larger edges (the 90th percentile) within a factor 2 of longer
+    // side / density: the outline keeps its own, finer, vertices whatever
+    // the density, and refinement grades from them.
     for (mesh, density) in [(&coarse, 20.0), (&fine, 80.0)] {
         let p = mesh.mesh.positions();
-        let edges = mesh.mesh.topology().edges();
-        let mean = edges
+        let mut lengths: Vec<f64> = mesh
+            .mesh
+            .topology()
+            .edges()
             .iter()
             .map(|e| {
                 let [a, b] = e.ends();
                 p[a as usize].distance(p[b as usize])
             })
-            .sum::<f64>()
-            / edges.len() as f64;
+            .collect();
+        lengths.sort_by(f64::total_cmp);
+        let large = lengths[lengths.len() * 9 / 10];
         let target = 512.0 / density;
-        assert!(mean > 0.5 * target && mean < 2.0 * target, "density {density}: mean edge {mean}, target {target}");
+        assert!(large > 0.5 * target && large < 2.0 * target, "density {density}: p90 edge {large}, target {target}");
     }
 }
 

@@ -1,24 +1,57 @@
-//! Pictures: a triangle mesh of a picture's opaque region, and textured
+//! Pictures: a triangle mesh of a picture's silhouette, and textured
 //! rendering of a (deformed) mesh. Needs the `image` feature.
 //!
 //! # From a picture to a mesh
-//! 1. The *opaque mask*: pixels with alpha > 0.5 (alpha ≥
-//!    [`PictureMeshOptions::alpha_threshold`] of 255); every pixel when the
-//!    picture has no alpha channel. Pictures longer than
-//!    [`MAX_GRID_SIDE`] pixels are reduced to cells of a whole number of
-//!    pixels first, so time and memory stay bounded (the mesh never needs
-//!    that much detail).
-//! 2. The mask is dilated by [`PictureMeshOptions::margin_px`] (a distance
+//! 1. *Decoding* ([`decode_picture`]): upright (EXIF orientation) and in
+//!    sRGB (ICC profile), the size checked from the header first.
+//! 2. *The grid*: pictures longer than [`MAX_GRID_SIDE`] pixels are reduced
+//!    to cells of a whole number of pixels, so time and memory stay bounded
+//!    (the mesh never needs that much detail); smaller ones are worked on
+//!    pixel by pixel.
+//! 3. *The silhouette* ([`Silhouette`]): a picture with transparent pixels
+//!    uses its alpha (alpha ≥ [`SilhouetteOptions::alpha_threshold`]); an
+//!    opaque one has its background removed or is kept whole, as
+//!    [`SilhouetteOptions::background`] says (see below). Corrections by
+//!    hand ([`MaskEdit`]) are applied on top: the result is a [`Mask`].
+//! 4. The mask is dilated by [`PictureMeshOptions::margin_px`] (a distance
 //!    transform), clipped to the picture's rectangle, and its outlines are
 //!    traced with marching squares: outer boundaries, holes and separate
-//!    parts.
-//! 3. The outlines are simplified to [`PictureMeshOptions::simplify_px`],
-//!    keeping them free of crossings; specks and holes smaller than
-//!    [`PictureMeshOptions::min_area_px`] are dropped.
-//! 4. A constrained Delaunay triangulation of the outlines (`spade`) is
+//!    parts. Cut lines stay outside even of the margin.
+//! 5. The outlines are smoothed and simplified to
+//!    [`PictureMeshOptions::simplify_px`], a tolerance in pixels that does
+//!    not depend on the density, keeping them free of crossings; specks and
+//!    holes smaller than [`PictureMeshOptions::min_area_px`] are dropped.
+//! 6. A constrained Delaunay triangulation of the outlines (`spade`) is
 //!    refined to a minimum angle and a triangle size set by
 //!    [`PictureMeshOptions::density`], and only the triangles inside the
-//!    region are kept.
+//!    region are kept. The outline is a constraint, so fine tips keep their
+//!    vertices at any density while the inside is as coarse as asked.
+//!
+//! # Background removal
+//! For an opaque picture (a photo or scan of a drawing, a character on a
+//! plain background):
+//! 1. The light on the paper is estimated from tile medians, accepted as
+//!    paper by a flood fill from the border that follows gradients and soft
+//!    shadows, filled in under the character and interpolated smoothly;
+//!    each cell's *difference* from it is the largest relative difference of
+//!    its red, green and blue from the paper's under the same light (a
+//!    flat-field correction, so a shadow is not ink).
+//! 2. Cells at least the threshold away are ink: Otsu's threshold of the
+//!    differences, but above the paper's noise (fibres, JPEG), or the
+//!    [`SilhouetteOptions::threshold`] given.
+//! 3. Specks are dropped ([`SilhouetteOptions::min_speck`]), gaps in strokes
+//!    bridged ([`SilhouetteOptions::close_gaps`]), and the background is what
+//!    a flood fill from the border reaches: everything else is the
+//!    character, so the paper inside a drawn outline belongs to it.
+//! 4. Parts thinner than [`SilhouetteOptions::min_thickness`] (stick-figure
+//!    lines) are inflated around their centre line to that thickness, so
+//!    they can be meshed and dragged; thick shapes keep their outline, and
+//!    parts drawn apart stay apart.
+//!
+//! [`Background::Auto`] (the default) removes the background when the
+//! border is a near-uniform background (one colour up to the light, little
+//! noise, mostly below the threshold) and what remains covers between
+//! 0.05 % and 90 % of the picture; otherwise the whole picture is kept.
 //!
 //! # Coordinates
 //! Mesh vertices are in pixel units with y up and the origin at the
@@ -27,7 +60,9 @@
 //! `[c, c+1] × [r, r+1]`). The whole mesh lies in `[0, width] × [0, height]`.
 //! Texture coordinates are `u = x / width`, `v = y / height`: u right, v up,
 //! both in [0, 1], as OBJ `vt` lines have them. So the rest mesh drawn with
-//! [`View::picture`] lies exactly on the picture.
+//! [`View::picture`] lies exactly on the picture. Mask corrections use the
+//! same coordinates, so a point under the pointer is the same for pins and
+//! brushes.
 //!
 //! Textures whose rows run top to bottom with v pointing down (egui, most
 //! GPU APIs) take `(u, 1 − v)`.
@@ -53,26 +88,39 @@
 //! # Ok::<(), arap::Error>(())
 //! ```
 //!
+//! An editor keeps the [`Silhouette`] to correct it (threshold, brush, cut)
+//! and meshes it again with [`mesh_silhouette`].
+//!
 //! # Big pictures
 //! The pixel count is checked from the file's header before the pixels are
 //! decoded ([`MAX_PICTURE_PIXELS`]). Meshing reports its progress to a
 //! callback, which can cancel it ([`mesh_from_rgba`]).
 
+mod background;
+mod canvas;
+mod decode;
+mod edit;
 pub mod frames;
+mod grid;
 mod mask;
+mod morphology;
 mod outline;
+mod removal;
 mod render;
+mod silhouette;
 mod simplify;
 mod triangulate;
 
-use std::io::Cursor;
-
 use glam::DVec2;
-use image::{DynamicImage, ImageDecoder, ImageReader};
 
+pub use canvas::{Bounds, Canvas, CanvasOptions, MAX_MARGIN_PX};
+pub use decode::decode_picture;
+pub use edit::{MAX_STROKE_POINTS, MaskEdit};
 pub use frames::{GifWriter, encode_png};
-pub use mask::MAX_GRID_SIDE;
+pub use grid::MAX_GRID_SIDE;
+pub use mask::Mask;
 pub use render::{TexturedMesh, View, render_textured};
+pub use silhouette::{Background, Silhouette, SilhouetteOptions, SilhouetteSource};
 
 use crate::{Error, Mesh};
 
@@ -92,40 +140,66 @@ pub struct PictureMeshOptions {
     /// target edge length is `longer side / density` pixels (but at least 1
     /// pixel). Between 1 and [`MAX_DENSITY`]. Default 40.
     pub density: u32,
-    /// How far the mesh reaches beyond the opaque mask, in pixels, so that it
-    /// covers the anti-aliased edge. Default 1.0. Pictures reduced before
-    /// tracing (see [`MAX_GRID_SIDE`]) get at least half a cell more.
+    /// How far the mesh reaches beyond the silhouette's pixels, in pixels,
+    /// so that it covers the anti-aliased edge: 0.5 reaches the centres of
+    /// the pixels just outside, which the renderer's own anti-aliasing then
+    /// blends. Narrow notches of the outside (narrower than about `4 ×
+    /// margin_px`) get no margin, so they stay open. Default 0.5. Pictures
+    /// reduced before tracing (see [`MAX_GRID_SIDE`]) get half a cell more.
     pub margin_px: f64,
-    /// The largest distance, in pixels, between the (smoothed) traced outline
-    /// and its simplified polygon. Default 0.5. Pictures reduced before
-    /// tracing use at least half a cell.
+    /// How far, in pixels, the mesh's outline may stray from the traced
+    /// one to use fewer vertices, whatever the density: at most this much
+    /// inwards (so the silhouette's own pixels stay covered when
+    /// `simplify_px ≤ margin_px`) and 1.5 times this outwards. Default 0.5.
+    /// Pictures reduced before tracing use at least half a cell.
     pub simplify_px: f64,
     /// Parts and holes enclosing fewer square pixels than this are dropped
     /// (but never the largest part, so a tiny picture still gets a mesh).
     /// Default 16.0.
     pub min_area_px: f64,
-    /// A pixel is opaque when its alpha is at least this (of 255). Default
-    /// 128, i.e. alpha > 0.5.
-    pub alpha_threshold: u8,
     /// The smallest angle, in degrees, that refinement aims for; at most 33
     /// (beyond that refinement may not terminate). Default 28.
     pub min_angle_deg: f64,
+    /// How the silhouette is found (alpha, background removal). Default
+    /// [`SilhouetteOptions::default`].
+    pub silhouette: SilhouetteOptions,
 }
 
 impl Default for PictureMeshOptions {
     fn default() -> Self {
         Self {
             density: 40,
-            margin_px: 1.0,
+            margin_px: 0.5,
             simplify_px: 0.5,
             min_area_px: 16.0,
-            alpha_threshold: 128,
             min_angle_deg: 28.0,
+            silhouette: SilhouetteOptions::default(),
         }
     }
 }
 
 impl PictureMeshOptions {
+    /// Sets [`Self::silhouette`].
+    #[must_use]
+    pub fn with_silhouette(mut self, silhouette: SilhouetteOptions) -> Self {
+        self.silhouette = silhouette;
+        self
+    }
+
+    /// Sets [`SilhouetteOptions::background`] of [`Self::silhouette`].
+    #[must_use]
+    pub fn with_background(mut self, background: Background) -> Self {
+        self.silhouette.background = background;
+        self
+    }
+
+    /// Sets [`SilhouetteOptions::threshold`] of [`Self::silhouette`].
+    #[must_use]
+    pub fn with_threshold(mut self, threshold: Option<f32>) -> Self {
+        self.silhouette.threshold = threshold;
+        self
+    }
+
     fn validate(&self) -> Result<(), Error> {
         let bad = |option: &'static str, message: String| Err(Error::BadOption { option, message });
         if !(1..=MAX_DENSITY).contains(&self.density) {
@@ -141,11 +215,11 @@ impl PictureMeshOptions {
         if !(0.0..=33.0).contains(&self.min_angle_deg) {
             return bad("min_angle_deg", format!("{} is not between 0 and 33 degrees", self.min_angle_deg));
         }
-        Ok(())
+        self.silhouette.validate()
     }
 }
 
-/// A mesh of a picture's opaque region (see the [module docs](self) for the
+/// A mesh of a picture's silhouette (see the [module docs](self) for the
 /// coordinates).
 #[derive(Debug, Clone)]
 pub struct PictureMesh {
@@ -160,17 +234,16 @@ pub struct PictureMesh {
 }
 
 /// Decodes a picture (PNG, JPEG or GIF, recognised from its content; the
-/// first frame of an animation) to RGBA.
+/// first frame of an animation) to RGBA, upright and in sRGB (see
+/// [`decode_picture`]).
 ///
 /// # Errors
-/// [`Error::TooLarge`] above [`MAX_PICTURE_PIXELS`] (from the header, before
-/// decoding the pixels); [`Error::Image`] for a file that is not a picture,
-/// is corrupt or is truncated.
+/// As [`decode_picture`].
 pub fn decode_image(bytes: &[u8]) -> Result<image::RgbaImage, Error> {
-    Ok(decode(bytes)?.into_rgba8())
+    Ok(decode_picture(bytes)?.into_rgba8())
 }
 
-/// Meshes the opaque region of a picture file (see [`decode_image`] for the
+/// Meshes the silhouette of a picture file (see [`decode_picture`] for the
 /// formats read). The same as [`mesh_from_image_bytes`] without progress.
 ///
 /// # Errors
@@ -179,64 +252,30 @@ pub fn mesh_from_png_bytes(bytes: &[u8], options: &PictureMeshOptions) -> Result
     mesh_from_image_bytes(bytes, options, &mut |_| true)
 }
 
-/// Meshes the opaque region of a picture file, reporting progress.
+/// Meshes the silhouette of a picture file, reporting progress.
 ///
 /// The pixels are not converted to RGBA (so a big picture costs its decoded
 /// size once). `progress` is as for [`mesh_from_rgba`] and covers the
 /// meshing only, not the decoding.
 ///
 /// # Errors
-/// As [`decode_image`] for the file, then as [`mesh_from_rgba`].
+/// As [`decode_picture`] for the file, then as [`mesh_from_rgba`].
 pub fn mesh_from_image_bytes(
     bytes: &[u8],
     options: &PictureMeshOptions,
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<PictureMesh, Error> {
     options.validate()?;
-    let picture = decode(bytes)?;
-    let (width, height) = (picture.width(), picture.height());
-    let t = options.alpha_threshold;
-    match &picture {
-        DynamicImage::ImageRgba8(p) => {
-            mesh_with_rows(width, height, options, progress, alpha_rows(p.as_raw(), width, 4, |a: u8| a >= t))
-        }
-        DynamicImage::ImageLumaA8(p) => {
-            mesh_with_rows(width, height, options, progress, alpha_rows(p.as_raw(), width, 2, |a: u8| a >= t))
-        }
-        DynamicImage::ImageRgba16(p) => mesh_with_rows(
-            width,
-            height,
-            options,
-            progress,
-            alpha_rows(p.as_raw(), width, 4, |a: u16| wide_opaque(a, t)),
-        ),
-        DynamicImage::ImageLumaA16(p) => mesh_with_rows(
-            width,
-            height,
-            options,
-            progress,
-            alpha_rows(p.as_raw(), width, 2, |a: u16| wide_opaque(a, t)),
-        ),
-        DynamicImage::ImageRgba32F(p) => mesh_with_rows(
-            width,
-            height,
-            options,
-            progress,
-            alpha_rows(p.as_raw(), width, 4, |a: f32| 255.0 * a >= f32::from(t)),
-        ),
-        other if !other.color().has_alpha() => {
-            mesh_with_rows(width, height, options, progress, |_, out: &mut [u8]| out.fill(1))
-        }
-        // Any other layout with alpha: through RGBA.
-        other => {
-            let rgba = other.to_rgba8();
-            mesh_with_rows(width, height, options, progress, alpha_rows(rgba.as_raw(), width, 4, |a: u8| a >= t))
-        }
-    }
+    let picture = decode_picture(bytes)?;
+    let silhouette = Silhouette::from_image(&picture, &options.silhouette, &mut stage(progress, 0.0, 0.4))?;
+    drop(picture);
+    mesh_silhouette(&silhouette, options, &mut stage(progress, 0.4, 1.0))
 }
 
-/// Meshes the opaque region of an RGBA picture (`width × height` pixels,
-/// row-major from the top row, 4 bytes per pixel, straight alpha).
+/// Meshes the silhouette of an RGBA picture (`width × height` pixels,
+/// row-major from the top row, 4 bytes per pixel, straight alpha): its
+/// opaque region, or for an opaque picture what
+/// [`SilhouetteOptions::background`] says.
 ///
 /// `progress` is called now and then with the fraction done (0 to 1);
 /// returning `false` stops the work with [`Error::Cancelled`]. It is called
@@ -246,7 +285,8 @@ pub fn mesh_from_image_bytes(
 ///
 /// # Errors
 /// [`Error::Image`] when `rgba` does not hold `4 × width × height` bytes or
-/// the size is 0; [`Error::TooLarge`] above [`MAX_PICTURE_PIXELS`];
+/// the size is 0, or when nothing is found on an opaque picture's
+/// background; [`Error::TooLarge`] above [`MAX_PICTURE_PIXELS`];
 /// [`Error::BadOption`] for options out of range; [`Error::EmptyPicture`]
 /// when no pixel is opaque; [`Error::Cancelled`].
 pub fn mesh_from_rgba(
@@ -257,44 +297,64 @@ pub fn mesh_from_rgba(
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<PictureMesh, Error> {
     options.validate()?;
-    check_size(width, height)?;
-    let expected = 4 * u64::from(width) * u64::from(height);
-    if rgba.len() as u64 != expected {
-        return Err(Error::Image {
-            message: format!("{} bytes of RGBA for {width} x {height} pixels ({expected} expected)", rgba.len()),
-        });
-    }
-    let t = options.alpha_threshold;
-    mesh_with_rows(width, height, options, progress, alpha_rows(rgba, width, 4, |a: u8| a >= t))
+    let silhouette = Silhouette::from_rgba(width, height, rgba, &options.silhouette, &mut stage(progress, 0.0, 0.4))?;
+    mesh_silhouette(&silhouette, options, &mut stage(progress, 0.4, 1.0))
 }
 
-/// Whether a 16-bit alpha is at least `threshold / 255`.
-fn wide_opaque(alpha: u16, threshold: u8) -> bool {
-    u32::from(alpha) * 255 >= u32::from(threshold) * 65535
-}
-
-/// A row reader for interleaved samples with alpha last in each pixel.
-fn alpha_rows<T: Copy>(
-    samples: &[T],
-    width: u32,
-    channels: usize,
-    opaque: impl Fn(T) -> bool,
-) -> impl FnMut(u32, &mut [u8]) {
-    let stride = width as usize * channels;
-    move |y, out| {
-        let row = &samples[y as usize * stride..(y as usize + 1) * stride];
-        for (o, pixel) in out.iter_mut().zip(row.chunks_exact(channels)) {
-            *o = u8::from(opaque(pixel[channels - 1]));
+/// Meshes a silhouette (with its corrections) at the density and margins of
+/// `options` (its [`PictureMeshOptions::silhouette`] is not used: the
+/// silhouette is found already). `progress` is as for [`mesh_from_rgba`].
+///
+/// # Errors
+/// [`Error::EmptyPicture`] for a picture without opaque pixels;
+/// [`Error::Image`] for an empty silhouette otherwise (nothing found on the
+/// background, or everything removed by hand); [`Error::BadOption`] for
+/// options out of range; [`Error::Cancelled`].
+pub fn mesh_silhouette(
+    silhouette: &Silhouette,
+    options: &PictureMeshOptions,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<PictureMesh, Error> {
+    if silhouette.mask().inside_count() == 0 && silhouette.edits().is_empty() {
+        match silhouette.source() {
+            SilhouetteSource::Alpha => return Err(Error::EmptyPicture),
+            SilhouetteSource::RemovedBackground => {
+                return Err(Error::Image {
+                    message: "nothing was found on the picture's background (try a lower threshold, or keep the \
+                              whole picture)"
+                        .into(),
+                });
+            }
+            _ => {}
         }
     }
+    mesh_mask(silhouette.mask(), options, progress)
+}
+
+/// Meshes a mask at the density and margins of `options`. `progress` is as
+/// for [`mesh_from_rgba`].
+///
+/// # Errors
+/// [`Error::Image`] for an empty mask or one too thin to mesh;
+/// [`Error::BadOption`] for options out of range; [`Error::Cancelled`].
+pub fn mesh_mask(
+    mask: &Mask,
+    options: &PictureMeshOptions,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<PictureMesh, Error> {
+    options.validate()?;
+    if mask.inside_count() == 0 {
+        return Err(Error::Image { message: "the silhouette is empty, so there is nothing to mesh".into() });
+    }
+    mesh_cells(mask, options, progress)
 }
 
 /// Maps `progress` of a stage onto `[from, to]` of the whole.
-fn stage(progress: &mut dyn FnMut(f32) -> bool, from: f32, to: f32) -> impl FnMut(f32) -> bool {
+pub(crate) fn stage(progress: &mut dyn FnMut(f32) -> bool, from: f32, to: f32) -> impl FnMut(f32) -> bool {
     move |f| progress(from + (to - from) * f.clamp(0.0, 1.0))
 }
 
-fn check_size(width: u32, height: u32) -> Result<(), Error> {
+pub(crate) fn check_size(width: u32, height: u32) -> Result<(), Error> {
     let pixels = u64::from(width) * u64::from(height);
     if pixels == 0 {
         return Err(Error::Image { message: format!("the picture is empty ({width} x {height} pixels)") });
@@ -307,63 +367,16 @@ fn check_size(width: u32, height: u32) -> Result<(), Error> {
     Ok(())
 }
 
-fn decode(bytes: &[u8]) -> Result<DynamicImage, Error> {
-    let image_error = |message: String| Error::Image { message };
-    let reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| image_error(format!("cannot read the picture: {e}")))?;
-    if reader.format().is_none() {
-        return Err(image_error("not a PNG, JPEG or GIF picture (unrecognised content)".into()));
-    }
-    let decoder = reader.into_decoder().map_err(|e| image_error(describe(&e)))?;
-    let (width, height) = decoder.dimensions();
-    check_size(width, height)?;
-    DynamicImage::from_decoder(decoder).map_err(|e| image_error(describe(&e)))
-}
-
-/// Words for a decoding failure.
-fn describe(error: &image::ImageError) -> String {
-    use image::ImageError;
-    match error {
-        ImageError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
-            "the picture is truncated (the file ends before its pixels do)".into()
-        }
-        ImageError::Decoding(e) => format!("the picture is corrupt: {e}"),
-        ImageError::Limits(e) => format!("the picture is too large to decode: {e}"),
-        ImageError::Unsupported(e) => format!("unsupported picture: {e}"),
-        other => format!("cannot decode the picture: {other}"),
-    }
-}
-
-/// The pipeline of the module docs, with a row reader for the opaque mask.
-fn mesh_with_rows(
-    width: u32,
-    height: u32,
+/// The meshing steps of the module docs, for a mask with inside cells.
+fn mesh_cells(
+    mask: &Mask,
     options: &PictureMeshOptions,
     progress: &mut dyn FnMut(f32) -> bool,
-    mut row_opaque: impl FnMut(u32, &mut [u8]),
 ) -> Result<PictureMesh, Error> {
-    let block = mask::block_size(width, height);
-    let mut any_opaque = false;
-    let rows = |y: u32, out: &mut [u8]| {
-        row_opaque(y, out);
-        any_opaque |= out.contains(&1);
-    };
-    let (columns, rows_count, cells) = mask::opaque_cells(width, height, block, rows, &mut stage(progress, 0.0, 0.3))?;
-    if !any_opaque {
-        return Err(Error::EmptyPicture);
-    }
+    let (width, height, block) = (mask.width(), mask.height(), mask.block());
     // A reduced mask is up to half a cell off; the margin makes up for it.
     let margin = options.margin_px + if block > 1 { 0.5 * f64::from(block) } else { 0.0 };
-    let field = mask::margin_field(
-        width,
-        height,
-        block,
-        (columns, rows_count, &cells),
-        margin,
-        &mut stage(progress, 0.3, 0.5),
-    )?;
-    drop(cells);
+    let field = mask::margin_field(mask, margin, &mut stage(progress, 0.0, 0.5))?;
     let mut rings = outline::trace(&field, &mut stage(progress, 0.5, 0.6))?;
     drop(field);
     let (w, h) = (f64::from(width), f64::from(height));
@@ -371,12 +384,15 @@ fn mesh_with_rows(
 
     let largest = rings.iter().map(|r| 0.5 * outline::twice_signed_area(r).abs()).fold(0.0, f64::max);
     let min_area = options.min_area_px.min(0.5 * largest);
-    let rings = simplify::simplify(rings, 0.0, min_area);
-    let mut smoothed = rings.clone();
-    simplify::smooth(&mut smoothed, w, h);
+    let none = simplify::Tolerance { inward: 0.0, outward: 0.0 };
+    let frame = DVec2::new(w, h);
+    let rings = simplify::simplify(rings, none, min_area, frame);
     // A reduced mask is only good to about half a cell: simplify to that.
     let tolerance = if block > 1 { options.simplify_px.max(0.5 * f64::from(block)) } else { options.simplify_px };
-    let simplified = simplify::simplify(smoothed, tolerance, min_area);
+    let mut smoothed = rings.clone();
+    simplify::smooth(&mut smoothed, w, h, 0.5 * tolerance);
+    let tolerance = simplify::Tolerance { inward: 0.5 * tolerance, outward: tolerance };
+    let simplified = simplify::simplify(smoothed, tolerance, min_area, frame);
     if !progress(0.65) {
         return Err(Error::Cancelled);
     }

@@ -155,15 +155,15 @@ pub(crate) fn twice_signed_area(ring: &[DVec2]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::picture::mask::margin_field;
+    use crate::picture::mask::{Mask, margin_field};
 
     fn rings_of(width: u32, height: u32, opaque: &[(u32, u32)], margin: f64) -> Vec<Ring> {
         let mut cells = vec![0u8; (width * height) as usize];
         for &(x, y) in opaque {
-            cells[(y * width + x) as usize] = 1;
+            cells[(y * width + x) as usize] = Mask::INSIDE;
         }
-        let field =
-            margin_field(width, height, 1, (width as usize, height as usize, &cells), margin, &mut |_| true).unwrap();
+        let mask = Mask::from_cells(width, height, cells).unwrap();
+        let field = margin_field(&mask, margin, &mut |_| true).unwrap();
         let mut rings = trace(&field, &mut |_| true).unwrap();
         clamp_to_picture(&mut rings, f64::from(width), f64::from(height));
         rings

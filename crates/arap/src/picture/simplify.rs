@@ -48,9 +48,10 @@ const MAX_REPAIR_ROUNDS: usize = 200;
 /// Smoothing passes (each a λ and a μ step).
 const SMOOTHING_PASSES: usize = 10;
 
-/// Smooths rings (see the module docs), leaving points on the border of
-/// `[0, width] × [0, height]` (within `1e-6` of a pixel) in place.
-pub(crate) fn smooth(rings: &mut [Ring], width: f64, height: f64) {
+/// Smooths rings (see the module docs), moving no point more than `limit`
+/// and leaving points on the border of `[0, width] × [0, height]` (within
+/// `1e-6` of a pixel) in place.
+pub(crate) fn smooth(rings: &mut [Ring], width: f64, height: f64, limit: f64) {
     let on_border = |p: DVec2| {
         let eps = 1e-6 * width.max(height).max(1.0);
         p.x.abs() <= eps || p.y.abs() <= eps || (p.x - width).abs() <= eps || (p.y - height).abs() <= eps
@@ -62,6 +63,7 @@ pub(crate) fn smooth(rings: &mut [Ring], width: f64, height: f64) {
             continue;
         }
         let pinned: Vec<bool> = ring.iter().map(|&p| on_border(p)).collect();
+        let original = ring.clone();
         for _ in 0..SMOOTHING_PASSES {
             for factor in [0.5, -0.53] {
                 next.clear();
@@ -76,18 +78,35 @@ pub(crate) fn smooth(rings: &mut [Ring], width: f64, height: f64) {
                 ring.copy_from_slice(&next);
             }
         }
+        for (p, o) in ring.iter_mut().zip(&original) {
+            let moved = *p - *o;
+            if moved.length() > limit {
+                *p = *o + moved * (limit / moved.length());
+            }
+        }
     }
 }
 
-/// Drops rings below `min_area` and simplifies the others to `tolerance`.
+/// How far a simplified outline may stray from the traced one: inwards
+/// (into the region) and outwards, in pixels.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tolerance {
+    pub inward: f64,
+    pub outward: f64,
+}
+
+/// Drops rings below `min_area` and simplifies the others to `tolerance`,
+/// keeping every point on a corner of the picture `[0, frame.x] × [0,
+/// frame.y]` (so an outline along the picture's edge keeps its corners).
 /// Returns rings of at least 3 points that neither cross nor touch.
-pub(crate) fn simplify(rings: Vec<Ring>, tolerance: f64, min_area: f64) -> Vec<Ring> {
+pub(crate) fn simplify(rings: Vec<Ring>, tolerance: Tolerance, min_area: f64, frame: DVec2) -> Vec<Ring> {
     let rings: Vec<Ring> = rings.into_iter().filter(|r| 0.5 * twice_signed_area(r).abs() >= min_area).collect();
-    if tolerance <= 0.0 {
+    if tolerance.inward <= 0.0 && tolerance.outward <= 0.0 {
         return rings;
     }
     // For each ring, the indices of the points kept, in order.
-    let mut kept: Vec<Vec<usize>> = rings.iter().map(|r| douglas_peucker_closed(r, tolerance)).collect();
+    let corner = |p: DVec2| (p.x == 0.0 || p.x == frame.x) && (p.y == 0.0 || p.y == frame.y);
+    let mut kept: Vec<Vec<usize>> = rings.iter().map(|r| douglas_peucker_closed(r, tolerance, corner)).collect();
     for _ in 0..MAX_REPAIR_ROUNDS {
         let bad = touching_segments(&rings, &kept);
         if bad.is_empty() {
@@ -112,19 +131,22 @@ pub(crate) fn simplify(rings: Vec<Ring>, tolerance: f64, min_area: f64) -> Vec<R
 }
 
 /// Indices of the points Douglas–Peucker keeps on a closed ring (at least 3
-/// when the ring has 3).
-fn douglas_peucker_closed(ring: &[DVec2], tolerance: f64) -> Vec<usize> {
+/// when the ring has 3), with the points where `fixed` holds among them.
+fn douglas_peucker_closed(ring: &[DVec2], tolerance: Tolerance, fixed: impl Fn(DVec2) -> bool) -> Vec<usize> {
     let n = ring.len();
     if n <= 3 {
         return (0..n).collect();
     }
     let far = (1..n).max_by(|&a, &b| ring[a].distance_squared(ring[0]).total_cmp(&ring[b].distance_squared(ring[0])));
     let far = far.unwrap_or(n / 2);
-    let mut keep = vec![false; n];
+    let mut keep: Vec<bool> = ring.iter().map(|&p| fixed(p)).collect();
     keep[0] = true;
     keep[far] = true;
-    douglas_peucker(ring, 0, far, tolerance, &mut keep);
-    douglas_peucker(ring, far, n, tolerance, &mut keep);
+    let anchors: Vec<usize> = (0..n).filter(|&i| keep[i]).collect();
+    for (k, &a) in anchors.iter().enumerate() {
+        let b = anchors.get(k + 1).copied().unwrap_or(n);
+        douglas_peucker(ring, a, b, tolerance, &mut keep);
+    }
     let mut kept: Vec<usize> = (0..n).filter(|&i| keep[i]).collect();
     // Two anchors make a degenerate ring; add the point farthest from their chord.
     if kept.len() < 3 {
@@ -142,23 +164,34 @@ fn douglas_peucker_closed(ring: &[DVec2], tolerance: f64) -> Vec<usize> {
 
 /// Marks the points to keep strictly between `first` and `last` (an index of
 /// `n` means point 0 again). Iterative, so long rings cannot overflow the stack.
-fn douglas_peucker(ring: &[DVec2], first: usize, last: usize, tolerance: f64, keep: &mut [bool]) {
+///
+/// A chord may pass a point at most `tolerance.outward` on the outside of
+/// the region (the right of the ring's direction on screen, y down) and
+/// `tolerance.inward` on the inside; the point that exceeds its side's
+/// tolerance by the largest factor splits the span.
+fn douglas_peucker(ring: &[DVec2], first: usize, last: usize, tolerance: Tolerance, keep: &mut [bool]) {
     let n = ring.len();
+    let (inward, outward) = (tolerance.inward.max(1e-9), tolerance.outward.max(1e-9));
     let mut stack = vec![(first, last)];
     while let Some((a, b)) = stack.pop() {
         if b <= a + 1 {
             continue;
         }
         let (pa, pb) = (ring[a], ring[b % n]);
+        // Outside is the right of the chord on screen: (−d.y, d.x) for y down.
+        let across = (pb - pa).perp().normalize_or_zero();
         let (mut worst, mut at) = (-1.0, a);
         for i in a + 1..b {
             let d = distance_to_segment(ring[i], pa, pb);
-            if d > worst {
-                worst = d;
+            // The chord lies outside a point that is inside the region relative to it.
+            let chord_outside = (ring[i] - pa).dot(across) < 0.0;
+            let excess = d / if chord_outside { outward } else { inward };
+            if excess > worst {
+                worst = excess;
                 at = i;
             }
         }
-        if worst > tolerance {
+        if worst > 1.0 {
             keep[at] = true;
             stack.push((a, at));
             stack.push((at, b));
@@ -270,7 +303,7 @@ mod tests {
     #[test]
     fn a_circle_keeps_within_tolerance() {
         let ring = circle(DVec2::ZERO, 100.0, 1000);
-        let out = simplify(vec![ring.clone()], 0.5, 1.0);
+        let out = simplify(vec![ring.clone()], Tolerance { inward: 0.5, outward: 0.5 }, 1.0, DVec2::splat(1e3));
         assert_eq!(out.len(), 1);
         assert!(out[0].len() < 100 && out[0].len() > 10, "{}", out[0].len());
         let n = out[0].len();
@@ -290,7 +323,7 @@ mod tests {
             r
         };
         let rings = vec![wavy(0.65), wavy(-0.65), speck];
-        let out = simplify(rings, 2.0, 10.0);
+        let out = simplify(rings, Tolerance { inward: 2.0, outward: 2.0 }, 10.0, DVec2::splat(1e3));
         assert_eq!(out.len(), 2);
         assert!(touching_segments(&out, &out.iter().map(|r| (0..r.len()).collect()).collect::<Vec<_>>()).is_empty());
     }
