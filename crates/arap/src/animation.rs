@@ -7,10 +7,22 @@
 //! which passes through every key with a continuous velocity, or straight
 //! lines ([`Interpolation::Linear`]). Every frame is then solved by the
 //! deformer, so in-between poses are as rigid as the keys.
+//!
+//! A handle may also *follow* another with a delay and a springy lag
+//! ([`Follow`], hair or a tail trailing a moving hand): its target is its own
+//! keyed path plus a damped-spring response to its leader's motion. The
+//! model, its numerical integration and why scrubbing gives the same pose as
+//! playing are in the [`follow`] module's docs. [`Animation::targets_at`]
+//! includes it, so playback and every export do.
 
 use glam::DVec2;
 
 use crate::{Error, Handle};
+
+pub mod follow;
+
+pub use follow::Follow;
+use follow::FollowCache;
 
 /// Format name for errors.
 const FORMAT: &str = "key frames";
@@ -46,6 +58,9 @@ pub struct KeyFrame {
 pub struct Animation {
     handles: Vec<Handle>,
     keys: Vec<KeyFrame>,
+    follow: Vec<Follow>,
+    /// The followers' responses, integrated on first use (one per interpolation).
+    follow_cache: FollowCache,
 }
 
 impl Animation {
@@ -86,7 +101,29 @@ impl Animation {
                 return Err(bad(format!("key frame {k}: the target of handle {h} is not finite")));
             }
         }
-        Ok(Self { handles, keys })
+        Ok(Self { handles, keys, follow: Vec::new(), follow_cache: FollowCache::default() })
+    }
+
+    /// The same animation with handles following others (replacing any
+    /// follow list it had); an empty list turns follow-through off.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] when an entry names a handle that does not exist,
+    /// makes a handle follow itself, gives a handle a second leader, closes a
+    /// circle of followers, or has a delay, damping or frequency outside the
+    /// ranges documented on [`Follow`]; [`Error::TooLarge`] when the
+    /// followers' responses over the key range would need more than
+    /// [`follow::MAX_FOLLOW_SAMPLES`] samples.
+    pub fn with_follow(mut self, follow: Vec<Follow>) -> Result<Self, Error> {
+        follow::validate(&follow, self.handles.len(), self.time_range())?;
+        self.follow = follow;
+        self.follow_cache = FollowCache::default();
+        Ok(self)
+    }
+
+    /// Which handles follow which (empty without follow-through).
+    pub fn follow(&self) -> &[Follow] {
+        &self.follow
     }
 
     /// The handles every key frame moves.
@@ -104,29 +141,48 @@ impl Animation {
         (self.keys[0].time, self.keys[self.keys.len() - 1].time)
     }
 
-    /// The handle targets at `time`, written into `out` (one per handle).
-    /// Before the first key and after the last the targets hold still.
+    /// The handle targets at `time`, written into `out` (one per handle):
+    /// the keyed paths ([`keyed_targets_at`](Self::keyed_targets_at)) plus
+    /// the followers' responses. Before the first key the targets hold still;
+    /// after the last key the keyed paths hold still and the followers' offsets
+    /// keep the value they reached at the last key (add a later key, a hold,
+    /// to let them settle on screen).
+    ///
+    /// The result depends only on `time` (not on earlier calls), so
+    /// scrubbing and playing give the same poses.
     pub fn targets_at(&self, time: f64, interpolation: Interpolation, out: &mut Vec<DVec2>) {
+        self.keyed_targets_at(time, interpolation, out);
+        if !self.follow.is_empty() {
+            self.follow_cache.track(self, interpolation).add_offsets(time, &self.follow, out);
+        }
+    }
+
+    /// The handle targets at `time` along the keyed paths alone (without
+    /// follow-through), written into `out`. Before the first key and after
+    /// the last the targets hold still.
+    pub fn keyed_targets_at(&self, time: f64, interpolation: Interpolation, out: &mut Vec<DVec2>) {
         out.clear();
+        out.extend((0..self.handles.len()).map(|handle| self.keyed_target(handle, time, interpolation)));
+    }
+
+    /// The keyed path of one handle at `time`.
+    fn keyed_target(&self, handle: usize, time: f64, interpolation: Interpolation) -> DVec2 {
         let keys = &self.keys;
         let last = keys.len() - 1;
         if keys.len() == 1 || !(time > keys[0].time) {
-            out.extend_from_slice(&keys[0].targets);
-            return;
+            return keys[0].targets[handle];
         }
         if time >= keys[last].time {
-            out.extend_from_slice(&keys[last].targets);
-            return;
+            return keys[last].targets[handle];
         }
         // The segment [t_i, t_{i+1}) that contains `time`.
         let i = keys.partition_point(|k| k.time <= time) - 1;
         let (t0, t1) = (keys[i].time, keys[i + 1].time);
         let h = t1 - t0;
         let s = (time - t0) / h;
+        let (p0, p1) = (keys[i].targets[handle], keys[i + 1].targets[handle]);
         match interpolation {
-            Interpolation::Linear => {
-                out.extend(keys[i].targets.iter().zip(&keys[i + 1].targets).map(|(a, b)| a.lerp(*b, s)));
-            }
+            Interpolation::Linear => p0.lerp(p1, s),
             Interpolation::CatmullRom => {
                 // Hermite basis on s ∈ [0, 1].
                 let (s2, s3) = (s * s, s * s * s);
@@ -134,11 +190,8 @@ impl Animation {
                 let h10 = s3 - 2.0 * s2 + s;
                 let h01 = -2.0 * s3 + 3.0 * s2;
                 let h11 = s3 - s2;
-                for handle in 0..self.handles.len() {
-                    let (m0, m1) = (self.tangent(i, handle), self.tangent(i + 1, handle));
-                    let (p0, p1) = (keys[i].targets[handle], keys[i + 1].targets[handle]);
-                    out.push(p0 * h00 + m0 * (h10 * h) + p1 * h01 + m1 * (h11 * h));
-                }
+                let (m0, m1) = (self.tangent(i, handle), self.tangent(i + 1, handle));
+                p0 * h00 + m0 * (h10 * h) + p1 * h01 + m1 * (h11 * h)
             }
         }
     }

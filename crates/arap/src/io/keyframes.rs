@@ -9,11 +9,24 @@
 //!
 //! Every key frame lists the same handles (same vertex, or triangle and
 //! bary, in the same order), with that key's positions; times increase.
+//!
+//! An optional `follow` list beside `keyframes` makes handles trail others
+//! (follow-through, see [`crate::animation::follow`]):
+//!
+//! ```json
+//! "follow": [ { "handle": 3, "leader": 0, "delay": 0.2, "damping": 0.5, "frequency": 2.0 } ]
+//! ```
+//!
+//! `handle` and `leader` are positions in the key frames' handle list
+//! (0-based); `delay` (seconds, default 0.1), `damping` (ratio, 1 =
+//! critically damped, default 0.5) and `frequency` (Hz, default 2) may be
+//! left out. The list is written only when it is not empty, so files without
+//! follow-through read and write as before.
 
 use serde::{Deserialize, Serialize};
 
 use super::handles::{Entry, HandleTarget, entry_to_target, json_error, target_to_entry};
-use crate::animation::{Animation, KeyFrame};
+use crate::animation::{Animation, Follow, KeyFrame};
 use crate::{Error, MAX_HANDLES};
 
 const FORMAT: &str = "key frames JSON";
@@ -22,6 +35,33 @@ const FORMAT: &str = "key frames JSON";
 #[serde(deny_unknown_fields)]
 struct File {
     keyframes: Vec<Key>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    follow: Vec<FollowEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FollowEntry {
+    handle: usize,
+    leader: usize,
+    #[serde(default = "default_delay")]
+    delay: f64,
+    #[serde(default = "default_damping")]
+    damping: f64,
+    #[serde(default = "default_frequency")]
+    frequency: f64,
+}
+
+fn default_delay() -> f64 {
+    Follow::DEFAULT_DELAY
+}
+
+fn default_damping() -> f64 {
+    Follow::DEFAULT_DAMPING
+}
+
+fn default_frequency() -> f64 {
+    Follow::DEFAULT_FREQUENCY
 }
 
 #[derive(Serialize, Deserialize)]
@@ -35,7 +75,8 @@ struct Key {
 ///
 /// # Errors
 /// [`Error::Parse`] for invalid JSON, a bad handle, key frames that do not
-/// list the same handles, or times that do not increase (see [`Animation::new`]).
+/// list the same handles, or times that do not increase (see
+/// [`Animation::new`]), and for a bad follow list (see [`Animation::with_follow`]).
 pub fn parse_keyframes(json: &str) -> Result<Animation, Error> {
     let file: File = serde_json::from_str(json).map_err(|e| json_error(FORMAT, &e))?;
     let bad = |message: String| Error::Parse { format: FORMAT, line: None, message };
@@ -59,7 +100,14 @@ pub fn parse_keyframes(json: &str) -> Result<Animation, Error> {
         }
         keys.push(KeyFrame { time: key.time, targets: targets.iter().map(|t| t.position).collect() });
     }
-    Animation::new(handles, keys)
+    let follow = file
+        .follow
+        .iter()
+        .map(|f| {
+            Follow::new(f.handle, f.leader).with_delay(f.delay).with_damping(f.damping).with_frequency(f.frequency)
+        })
+        .collect();
+    Animation::new(handles, keys)?.with_follow(follow)
 }
 
 /// Writes an animation in the file format above.
@@ -76,6 +124,17 @@ pub fn keyframes_to_json(animation: &Animation) -> String {
                     .zip(&key.targets)
                     .map(|(&handle, &position)| target_to_entry(&HandleTarget { handle, position }))
                     .collect(),
+            })
+            .collect(),
+        follow: animation
+            .follow()
+            .iter()
+            .map(|f| FollowEntry {
+                handle: f.handle,
+                leader: f.leader,
+                delay: f.delay,
+                damping: f.damping,
+                frequency: f.frequency,
             })
             .collect(),
     };
@@ -109,5 +168,34 @@ mod tests {
             {"time": 1, "handles": [{"vertex": 1, "position": [0, 0]}]},
             {"time": 0, "handles": [{"vertex": 1, "position": [0, 0]}]}]}"#;
         assert!(err(backwards).contains("not after"));
+    }
+
+    #[test]
+    fn follow_lists_read_write_and_are_checked() {
+        let file = |follow: &str| {
+            format!(
+                r#"{{ "keyframes": [
+                {{ "time": 0, "handles": [ {{ "vertex": 1, "position": [0, 0] }}, {{ "vertex": 2, "position": [1, 0] }} ] }},
+                {{ "time": 1, "handles": [ {{ "vertex": 1, "position": [0, 1] }}, {{ "vertex": 2, "position": [1, 0] }} ] }} ]
+                {follow} }}"#
+            )
+        };
+        let plain = parse_keyframes(&file("")).unwrap();
+        assert!(plain.follow().is_empty());
+        assert!(!keyframes_to_json(&plain).contains("follow"), "no follow list is written when there is none");
+
+        let animation =
+            parse_keyframes(&file(r#", "follow": [ { "handle": 1, "leader": 0, "delay": 0.25 } ]"#)).unwrap();
+        let follow = animation.follow()[0];
+        assert_eq!((follow.handle, follow.leader, follow.delay), (1, 0, 0.25));
+        assert_eq!((follow.damping, follow.frequency), (Follow::DEFAULT_DAMPING, Follow::DEFAULT_FREQUENCY));
+        assert_eq!(parse_keyframes(&keyframes_to_json(&animation)).unwrap(), animation);
+
+        let err = |follow: &str| parse_keyframes(&file(follow)).unwrap_err().to_string();
+        assert!(err(r#", "follow": [ { "handle": 1, "leader": 1 } ]"#).contains("cannot follow itself"));
+        assert!(err(r#", "follow": [ { "handle": 5, "leader": 0 } ]"#).contains("handle 5 does not exist"));
+        assert!(err(r#", "follow": [ { "handle": 1, "leader": 0, "damping": -1 } ]"#).contains("damping -1"));
+        assert!(err(r#", "follow": [ { "handle": -1, "leader": 0 } ]"#).contains("line"));
+        assert!(err(r#", "follow": [ { "handle": 1, "leader": 0, "stiffness": 3 } ]"#).contains("stiffness"));
     }
 }
