@@ -65,7 +65,7 @@ mod deformer;
 mod error;
 mod fit;
 mod handle;
-#[cfg(any(feature = "obj", feature = "json"))]
+#[cfg(any(feature = "obj", feature = "json", feature = "gltf"))]
 pub mod io;
 mod mesh;
 #[cfg(feature = "image")]

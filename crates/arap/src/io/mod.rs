@@ -1,7 +1,10 @@
 //! Reading and writing the project's file formats (see the repository's
 //! `shared/FORMATS.md`): Wavefront OBJ meshes and the JSON handles and key
-//! frames files; and a minimal ZIP writer for bundles of frames.
+//! frames files; binary glTF 2.0 animations (feature `gltf`); and a minimal
+//! ZIP writer for bundles of frames.
 
+#[cfg(feature = "gltf")]
+pub mod gltf;
 #[cfg(feature = "json")]
 pub mod handles;
 #[cfg(feature = "json")]
