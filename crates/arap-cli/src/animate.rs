@@ -4,6 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use arap::animation::Interpolation;
+use arap::io::gltf::{GltfOptions, GltfTexture, GltfWriter};
 use arap::io::{keyframes, obj};
 use arap::picture::{self, GifWriter, TexturedMesh, View};
 
@@ -17,13 +18,14 @@ pub(crate) struct AnimateArgs<'a> {
     pub output_dir: &'a Path,
     pub texture: Option<&'a Path>,
     pub gif: Option<&'a Path>,
+    pub gltf: Option<&'a Path>,
     pub linear: bool,
     pub weld: bool,
     pub verbose: bool,
     pub options: &'a arap::DeformOptions,
 }
 
-/// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif]`.
+/// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif] [--gltf OUT.glb]`.
 pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let start = Instant::now();
     if args.gif.is_some() && args.texture.is_none() {
@@ -64,6 +66,16 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
         None => None,
     };
 
+    let mut gltf = match args.gltf {
+        Some(path) => {
+            let writer = gltf_writer(&loaded, drawing.as_ref().map(|(texture, ..)| texture), args.fps, path)?;
+            // Created now so that an unwritable path fails before the frames are solved.
+            let file = std::fs::File::create(path).map_err(|e| fail(path, e))?;
+            Some((path, writer, file))
+        }
+        None => None,
+    };
+
     let mut targets = Vec::new();
     for (k, &time) in times.iter().enumerate() {
         animation.targets_at(time, interpolation, &mut targets);
@@ -80,6 +92,9 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
                 writer.add_frame(frame).map_err(|e| fail(path, e))?;
             }
         }
+        if let Some((path, writer, _)) = &mut gltf {
+            writer.add_frame(&positions).map_err(|e| fail(path, e))?;
+        }
         if args.verbose && (k % 10 == 0 || k + 1 == times.len()) {
             eprintln!("arap: frame {} of {} (t = {time:.3} s)", k + 1, times.len());
         }
@@ -91,6 +106,19 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
             .and_then(|mut out| out.flush().map_err(|e| arap::Error::Image { message: e.to_string() }))
             .map_err(|e| fail(path, e))?;
     }
+    if let Some((path, writer, mut file)) = gltf {
+        use std::io::Write as _;
+        let (frames, targets) = (writer.frame_count(), writer.target_count());
+        let glb = writer.finish().map_err(|e| fail(path, e))?;
+        file.write_all(&glb).map_err(|e| fail(path, e))?;
+        if args.verbose {
+            eprintln!(
+                "arap: {}: {frames} frames as {targets} morph targets, {:.2} MB",
+                path.display(),
+                glb.len() as f64 / 1e6
+            );
+        }
+    }
     if args.verbose {
         eprintln!(
             "arap: {} frames of {} vertices in {:.1} ms",
@@ -100,4 +128,32 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// The glTF writer for the loaded mesh, textured with the picture the frames
+/// are drawn with (so both show the same pixels).
+fn gltf_writer(
+    loaded: &LoadedMesh,
+    texture: Option<&image::RgbaImage>,
+    fps: f64,
+    path: &Path,
+) -> Result<GltfWriter, Failure> {
+    let file = &loaded.file;
+    let options = GltfOptions::default()
+        .with_name(path.file_stem().map_or_else(|| "arap".into(), |stem| stem.to_string_lossy().into_owned()));
+    match texture {
+        Some(texture) => {
+            let texture = GltfTexture::from_rgba(texture).map_err(|e| fail(path, e))?;
+            GltfWriter::textured(
+                &file.mesh,
+                &file.texcoords,
+                file.texcoord_triangles.as_deref(),
+                texture,
+                fps,
+                &options,
+            )
+        }
+        None => GltfWriter::new(&file.mesh, fps, &options),
+    }
+    .map_err(|e| fail(path, e))
 }

@@ -82,6 +82,10 @@ enum Command {
         /// Also write an animated GIF of the drawn frames (needs --texture).
         #[arg(long)]
         gif: Option<PathBuf>,
+        /// Also write the animation as one binary glTF 2.0 file (.glb): the
+        /// rest mesh, the --texture picture, one morph target per frame.
+        #[arg(long)]
+        gltf: Option<PathBuf>,
         /// Move handles along straight lines between key frames (default: smooth curves).
         #[arg(long)]
         linear: bool,
@@ -131,7 +135,7 @@ fn main() -> ExitCode {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
             deform(&mesh, &handles, &output, !no_weld, verbose, &options)
         }
-        Command::Animate { mesh, keyframes, fps, output, texture, gif, linear, no_weld, verbose } => {
+        Command::Animate { mesh, keyframes, fps, output, texture, gif, gltf, linear, no_weld, verbose } => {
             animate::animate(&animate::AnimateArgs {
                 mesh: &mesh,
                 keyframes: &keyframes,
@@ -139,6 +143,7 @@ fn main() -> ExitCode {
                 output_dir: &output,
                 texture: texture.as_deref(),
                 gif: gif.as_deref(),
+                gltf: gltf.as_deref(),
                 linear,
                 weld: !no_weld,
                 verbose,

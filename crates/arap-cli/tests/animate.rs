@@ -134,3 +134,87 @@ fn bad_animations_give_one_line_errors() {
     ]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--gif needs --texture"));
 }
+
+/// Runs `arap animate assets/bar.obj` with `keys` (JSON) at `fps`, and `extra` arguments.
+fn animate_bar(dir: &Path, name: &str, keys: &str, fps: &str, extra: &[&str]) -> std::process::Output {
+    let keys_path = dir.join(format!("{name}.json"));
+    std::fs::write(&keys_path, keys).unwrap();
+    let mesh = assets().join("bar.obj");
+    let frames = dir.join(name);
+    let mut args = vec![
+        "animate",
+        mesh.to_str().unwrap(),
+        "--keyframes",
+        keys_path.to_str().unwrap(),
+        "--fps",
+        fps,
+        "-o",
+        frames.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    arap(&args)
+}
+
+/// The bar's left end (vertices 0 and 264) rises by 1 in half a second and
+/// holds until 2 s; the bottom-right corner (vertex 32) is keyed still, and
+/// follows the lower left pin when `follow` is given.
+fn bar_keys(follow: &str) -> String {
+    let key = |t: f64, lift: f64| {
+        format!(
+            r#"{{"time": {t}, "handles": [{{"vertex": 0, "position": [0, {lift}]}},
+                {{"vertex": 264, "position": [0, {}]}}, {{"vertex": 32, "position": [4, 0]}}]}}"#,
+            1.0 + lift
+        )
+    };
+    format!(r#"{{"keyframes": [{}, {}, {}] {follow}}}"#, key(0.0, 0.0), key(0.5, 1.0), key(2.0, 1.0))
+}
+
+#[test]
+fn follow_through_reaches_the_frames_and_the_gltf() {
+    let dir = temp_dir("animate-follow");
+    // Straight lines, so that the leader stops at 0.5 s.
+    ok(&animate_bar(&dir, "plain", &bar_keys(""), "10", &["--linear"]));
+    let glb = dir.join("follow.glb");
+    let follow = r#", "follow": [{"handle": 2, "leader": 0, "delay": 0.3}]"#;
+    ok(&animate_bar(&dir, "follow", &bar_keys(follow), "10", &["--linear", "--gltf", glb.to_str().unwrap()]));
+    let frame =
+        |name: &str, k: usize| std::fs::read_to_string(dir.join(name).join(format!("frame_{k:04}.obj"))).unwrap();
+    // Until the delay has passed the follower has not moved: the same frames as without it.
+    for k in 0..=2 {
+        assert_eq!(frame("plain", k), frame("follow", k), "frame {k}");
+    }
+    let corner = |name: &str, k: usize| obj_vertices(&frame(name, k))[32];
+    assert!((corner("plain", 20)[1]).abs() < 1e-4, "without follow the corner stays: {:?}", corner("plain", 20));
+    let settled = corner("follow", 20);
+    assert!((settled[0] - 4.0).abs() < 0.01 && (settled[1] - 1.0).abs() < 0.01, "settled at {settled:?}");
+    assert!(corner("follow", 6)[1] < 0.9, "lags its leader at 0.6 s: {:?}", corner("follow", 6));
+
+    let bytes = std::fs::read(&glb).unwrap();
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, bytes.len());
+}
+
+#[test]
+fn bad_follow_and_gltf_arguments_give_one_line_errors() {
+    let dir = temp_dir("animate-gltf-bad");
+    let glb = dir.join("out.glb");
+    let one_line = |out: &std::process::Output, names: &str, expected: &str| {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(expected) && stderr.contains(names) && stderr.lines().count() == 1, "{stderr}");
+    };
+    let follow = |f: &str| bar_keys(&format!(r#", "follow": [{f}]"#));
+    let cases = [
+        (follow(r#"{"handle": 2, "leader": 2}"#), "cannot follow itself"),
+        (follow(r#"{"handle": 7, "leader": 0}"#), "handle 7 does not exist"),
+        (follow(r#"{"handle": 2, "leader": 0}, {"handle": 0, "leader": 2}"#), "circle"),
+        (follow(r#"{"handle": 2, "leader": 0, "delay": -1}"#), "delay -1"),
+        (follow(r#"{"handle": 2, "leader": 0, "damping": 0}"#), "damping 0"),
+    ];
+    for (keys, expected) in &cases {
+        one_line(&animate_bar(&dir, "keys", keys, "10", &[]), "keys.json", expected);
+    }
+    let nowhere = dir.join("missing-folder").join("out.glb");
+    one_line(&animate_bar(&dir, "keys", &bar_keys(""), "10", &["--gltf", nowhere.to_str().unwrap()]), "out.glb", "");
+    one_line(&animate_bar(&dir, "keys", &bar_keys(""), "5000", &["--gltf", glb.to_str().unwrap()]), "out.glb", "fps");
+}
