@@ -14,8 +14,9 @@
 //!   order, stopping at the first failure (the Node tests of the JavaScript
 //!   package always run; the browser and Xvfb tests can be skipped).
 //!
-//! Nothing here downloads anything: wasm-bindgen is a library dependency
-//! pinned to the exact `wasm-bindgen` version in `Cargo.lock`.
+//! Nothing here downloads anything but the Node tests' npm packages (`npm ci`
+//! in `tests/js`, pinned by its `package-lock.json`): wasm-bindgen is a
+//! library dependency pinned to the exact `wasm-bindgen` version in `Cargo.lock`.
 
 use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::net::{TcpListener, TcpStream};
@@ -251,6 +252,14 @@ impl Workspace {
         })?;
         let release = self.target.join("release");
         step("JavaScript package tests (Node)", &mut || {
+            // The glTF tests' npm packages (validator, glTF-Transform), exactly as locked.
+            let js = self.root.join("tests/js");
+            run_command(Command::new("npm").current_dir(&js).args([
+                "ci",
+                "--no-audit",
+                "--no-fund",
+                "--loglevel=error",
+            ]))?;
             // `dist` has just built the package into pkg/.
             let pkg = self.root.join("pkg");
             let mut c = Command::new("node");
