@@ -97,6 +97,10 @@ enum Command {
         gif: Option<PathBuf>,
         #[command(flatten)]
         canvas: CanvasArgs,
+        /// Also write the animation as one binary glTF 2.0 file (.glb): the
+        /// rest mesh, the --texture picture, one morph target per frame.
+        #[arg(long)]
+        gltf: Option<PathBuf>,
         /// Move handles along straight lines between key frames (default: smooth curves).
         #[arg(long)]
         linear: bool,
@@ -199,7 +203,7 @@ fn main() -> ExitCode {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
             deform(&mesh, &handles, &output, !no_weld, verbose, &options)
         }
-        Command::Animate { mesh, keyframes, fps, output, texture, gif, canvas, linear, no_weld, verbose } => {
+        Command::Animate { mesh, keyframes, fps, output, texture, gif, canvas, gltf, linear, no_weld, verbose } => {
             animate::animate(&animate::AnimateArgs {
                 mesh: &mesh,
                 keyframes: &keyframes,
@@ -208,6 +212,7 @@ fn main() -> ExitCode {
                 texture: texture.as_deref(),
                 gif: gif.as_deref(),
                 canvas,
+                gltf: gltf.as_deref(),
                 linear,
                 weld: !no_weld,
                 verbose,

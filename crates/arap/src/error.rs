@@ -155,6 +155,15 @@ pub enum Error {
         /// What is wrong, in words.
         message: String,
     },
+    /// An entry of an animation's follow list is invalid: it names a handle
+    /// that does not exist, follows itself or a second leader, or a value is
+    /// out of its range (see [`animation::Follow`](crate::animation::Follow)).
+    BadFollow {
+        /// 0-based index of the entry in the follow list.
+        entry: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
     /// An option is out of its range.
     BadOption {
         /// The option's name.
@@ -236,6 +245,7 @@ impl fmt::Display for Error {
             ),
             Self::NoKeyFrames => write!(f, "there are no key frames"),
             Self::BadKeyFrame { key, message } => write!(f, "key frame {key}: {message}"),
+            Self::BadFollow { entry, message } => write!(f, "follow entry {entry}: {message}"),
             Self::BadOption { option, message } => write!(f, "option {option}: {message}"),
             Self::Parse { format, line: Some(line), message } => {
                 write!(f, "{format} line {line}: {message}")

@@ -1,6 +1,6 @@
 //! What a command needs on the machine, put there before the command runs:
-//! the wasm32 target (through rustup), the Node packages of the browser
-//! tests (`npm ci` when `node_modules` is missing or older than the lock
+//! the wasm32 target (through rustup), the Node packages of the Node and
+//! browser tests (`npm ci` when `node_modules` is missing or older than the lock
 //! file), and the system packages of the browser and desktop tests
 //! (installed with apt-get when running as root on Debian, else a one-line
 //! message with the command to run). A fresh clone needs nothing else.
@@ -31,6 +31,9 @@ const WASM_TARGET: &str = "wasm32-unknown-unknown";
 const NODE_MAJOR: u32 = 20;
 /// The directory of the browser tests' `package.json`.
 const BROWSER_TESTS: &str = "tests/browser";
+/// The directory of the Node tests' `package.json` (the glTF validator and
+/// glTF-Transform, which read the exported files).
+const NODE_TESTS: &str = "tests/js";
 
 /// How to tell whether a system package is installed.
 #[derive(Clone, Copy, Debug)]
@@ -79,6 +82,9 @@ pub(crate) fn ensure(ws: &Workspace, needs: Needs) -> Result {
     }
     if needs.node || needs.browser {
         node()?;
+    }
+    if needs.node {
+        node_packages(&ws.path(NODE_TESTS))?;
     }
     if needs.browser {
         node_packages(&ws.path(BROWSER_TESTS))?;

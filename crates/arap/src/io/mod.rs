@@ -1,7 +1,9 @@
 //! Reading and writing the project's file formats (see the repository's
 //! `docs/formats.md`): Wavefront OBJ meshes and the JSON handles and key
-//! frames files.
+//! frames files; binary glTF 2.0 animations (feature `gltf`).
 
+#[cfg(feature = "gltf")]
+pub mod gltf;
 #[cfg(feature = "json")]
 pub mod handles;
 #[cfg(feature = "json")]
