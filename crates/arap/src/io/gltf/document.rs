@@ -167,6 +167,9 @@ pub(super) fn write_glb(mut writer: GltfWriter) -> Result<Vec<u8>, GltfError> {
             roughness_factor: json::material::StrengthFactor(1.0),
             ..Default::default()
         },
+        // The other fields of this extension struct exist only under other
+        // `gltf-json` features, which a dependent crate may turn on.
+        #[allow(clippy::needless_update)]
         extensions: Some(json::extensions::material::Material {
             unlit: Some(json::extensions::material::Unlit {}),
             ..Default::default()
