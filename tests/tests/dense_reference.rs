@@ -61,6 +61,29 @@ fn fit_rows(rest: &[DVec2], hood: &[usize], n: usize) -> DMatrix<f64> {
 
 /// Both steps, densely. Returns (step 1, step 2) positions.
 fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2>, Vec<DVec2>) {
+    dense_solve_turning(mesh, handles, targets, &[])
+}
+
+/// The ring of a vertex: the vertices of the triangles around it.
+fn ring(mesh: &Mesh, v: usize) -> Vec<usize> {
+    let mut out: Vec<usize> =
+        mesh.triangles().iter().filter(|t| t.contains(&(v as u32))).flatten().map(|&u| u as usize).collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// As `dense_solve` with turning pins `(ring, λ)` on vertex `ring.centre`
+/// (disjoint rings): in step 1 the residual `w (Σ conj(d_n) z_n / √D - √D λ)`
+/// over the ring's rest points `d_n` about their mean, in step 2 the edges
+/// inside a ring turned by `λ`, and the spokes from the centre held with
+/// weight `w` on `λ e`.
+fn dense_solve_turning(
+    mesh: &Mesh,
+    handles: &[Handle],
+    targets: &[DVec2],
+    rings: &[(usize, Vec<usize>, DVec2)],
+) -> (Vec<DVec2>, Vec<DVec2>) {
     let rest = mesh.positions();
     let n = rest.len();
     let hoods = neighbourhoods(mesh);
@@ -93,6 +116,23 @@ fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2
             b1 += W * W * target[axis] * row;
         }
     }
+    for (_, ring, lambda) in rings {
+        let mean = ring.iter().map(|&v| rest[v]).sum::<DVec2>() / ring.len() as f64;
+        let root = ring.iter().map(|&v| (rest[v] - mean).length_squared()).sum::<f64>().sqrt();
+        // Real part: Σ (d_x x + d_y y) / √D; imaginary part: Σ (d_x y - d_y x) / √D.
+        let (mut re, mut im) = (DVector::zeros(2 * n), DVector::zeros(2 * n));
+        for &v in ring {
+            let d = (rest[v] - mean) / root;
+            re[2 * v] = d.x;
+            re[2 * v + 1] = d.y;
+            im[2 * v] = -d.y;
+            im[2 * v + 1] = d.x;
+        }
+        for (row, goal) in [(re, lambda.x * root), (im, lambda.y * root)] {
+            a1 += W * W * &row * row.transpose();
+            b1 += W * W * goal * row;
+        }
+    }
     let v1 = a1.lu().solve(&b1).unwrap();
     let step1: Vec<DVec2> = (0..n).map(|v| DVec2::new(v1[2 * v], v1[2 * v + 1])).collect();
 
@@ -105,7 +145,10 @@ fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2
         let norm = (cs[0] * cs[0] + cs[1] * cs[1]).sqrt();
         let (c, s) = (cs[0] / norm, cs[1] / norm);
         let e = rest[j] - rest[i];
-        let te = [c * e.x + s * e.y, -s * e.x + c * e.y];
+        let mut te = [c * e.x + s * e.y, -s * e.x + c * e.y];
+        if let Some((_, _, l)) = rings.iter().find(|(_, r, _)| r.contains(&i) && r.contains(&j)) {
+            te = [l.x * e.x - l.y * e.y, l.x * e.y + l.y * e.x];
+        }
         let mut row = DVector::zeros(n);
         row[j] = 1.0;
         row[i] = -1.0;
@@ -122,6 +165,19 @@ fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2
         a2 += W * W * &row * row.transpose();
         for axis in 0..2 {
             b2[axis] += W * W * target[axis] * &row;
+        }
+    }
+    for (centre, ring, l) in rings {
+        for &u in ring.iter().filter(|&&u| u != *centre) {
+            let e = rest[u] - rest[*centre];
+            let te = [l.x * e.x - l.y * e.y, l.x * e.y + l.y * e.x];
+            let mut row = DVector::zeros(n);
+            row[u] = 1.0;
+            row[*centre] = -1.0;
+            a2 += W * W * &row * row.transpose();
+            for axis in 0..2 {
+                b2[axis] += W * W * te[axis] * &row;
+            }
         }
     }
     let lu = a2.lu();
@@ -175,4 +231,42 @@ fn disk_far_from_the_origin() {
     let rest = handle_points(&mesh, &handles);
     let targets = vec![rest[0], rest[1] + DVec2::new(1.0, 1.0), rest[2] + DVec2::new(0.0, -1.5)];
     check(mesh, handles, targets);
+}
+
+#[test]
+fn bar_with_an_advanced_and_a_bend_pin() {
+    use arap::{Pin, PinTarget};
+    let mesh = shapes::bar(4.0, 1.0, 8, 2).unwrap();
+    let p = mesh.positions();
+    // Vertex 0 and 8 are the bottom corners, 13 is on the top row: rings apart.
+    let (fixed, advanced, bend) = (0usize, 8usize, 13usize);
+    let lambda = |theta: f64, scale: f64| DVec2::new(theta.cos(), theta.sin()) * scale;
+    let pins = [Pin::position(Handle::Vertex(0)), Pin::advanced(Handle::Vertex(8)), Pin::bend(Handle::Vertex(13))];
+    let targets = [
+        PinTarget::at(p[fixed]),
+        PinTarget::at(p[advanced] + DVec2::new(-0.8, 1.2)).with_rotation(0.7).with_scale(1.1),
+        PinTarget::at(DVec2::ZERO).with_rotation(-0.3),
+    ];
+    assert!(ring(&mesh, advanced).iter().all(|v| !ring(&mesh, bend).contains(v)), "disjoint rings");
+    let rings = [(advanced, ring(&mesh, advanced), lambda(0.7, 1.1)), (bend, ring(&mesh, bend), lambda(-0.3, 1.0))];
+    let (dense1, dense2) = dense_solve_turning(
+        &mesh,
+        &[Handle::Vertex(0), Handle::Vertex(8)],
+        &[targets[0].position, targets[1].position],
+        &rings,
+    );
+    for low_rank in [48, 0] {
+        let options = arap::DeformOptions::default().with_max_low_rank_handles(low_rank);
+        let mut deformer = arap::Deformer::new(mesh.clone(), options.clone()).unwrap();
+        deformer.set_pins(&pins).unwrap();
+        let mut step2 = Vec::new();
+        deformer.solve_pins_into(&targets, &mut step2).unwrap();
+        deformer.set_mode(arap::DeformMode::Distort);
+        let mut step1 = Vec::new();
+        deformer.solve_pins_into(&targets, &mut step1).unwrap();
+        let tolerance = 1e-8 * mesh.diagonal();
+        let (e1, e2) = (max_distance(&step1, &dense1), max_distance(&step2, &dense2));
+        assert!(e1 < tolerance && e2 < tolerance, "low rank {low_rank}: step 1 error {e1}, step 2 error {e2}");
+    }
+    assert!(max_distance(&dense2, mesh.positions()) > 0.1 * mesh.diagonal());
 }

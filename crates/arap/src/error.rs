@@ -100,6 +100,23 @@ pub enum Error {
         /// 0-based position of the handle in the list.
         handle: usize,
     },
+    /// A pin's rotation or scale is out of range (a NaN or infinite
+    /// rotation, a scale that is not finite and above 0).
+    BadPinTarget {
+        /// 0-based position of the pin in the list.
+        pin: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
+    /// A per-vertex field (such as the stiffness) has a bad entry.
+    BadField {
+        /// The field's name ("stiffness", ...).
+        field: &'static str,
+        /// 0-based vertex of the entry.
+        vertex: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
     /// The sparse factorisation failed. With a valid mesh this indicates a bug;
     /// it is reported rather than panicking.
     Factorization(CholeskyError),
@@ -220,6 +237,8 @@ impl fmt::Display for Error {
             Self::NonFiniteTarget { handle } => {
                 write!(f, "the target of handle {handle} is NaN or infinite")
             }
+            Self::BadPinTarget { pin, message } => write!(f, "pin {pin}: {message}"),
+            Self::BadField { field, vertex, message } => write!(f, "{field} of vertex {vertex}: {message}"),
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
             Self::Image { message } => write!(f, "{message}"),
             Self::PictureTooLarge { width, height, limit } => {

@@ -22,6 +22,7 @@ pub mod io;
 mod mesh;
 #[cfg(feature = "image")]
 pub mod picture;
+mod pin;
 pub mod repair;
 pub mod shapes;
 use arap_sparse::threads;
@@ -30,9 +31,10 @@ mod topology;
 /// The sparse Cholesky's error, as [`Error::Factorization`] carries it
 /// (from the `arap-sparse` crate).
 pub use arap_sparse::CholeskyError;
-pub use deformer::{DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, Threads};
+pub use deformer::{DeformMode, DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, Threads};
 pub use error::Error;
 pub use glam::DVec2;
 pub use handle::Handle;
 pub use mesh::{MAX_COORDINATE, MAX_TRIANGLES, MAX_VERTICES, Mesh};
+pub use pin::{Pin, PinKind, PinTarget};
 pub use topology::{Edge, Topology};

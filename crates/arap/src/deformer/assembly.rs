@@ -7,6 +7,7 @@
 use nalgebra::Complex;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
+use super::rotation_terms::RingTerm;
 use crate::fit::EdgeFit;
 
 /// A point term: `coefficient · Σ_i β_i v_i` over solvable-vertex indices.
@@ -82,11 +83,13 @@ pub(crate) fn similarity_matrix<'a>(
 /// is [`similarity_matrix`] (lower triangle): with `z = x + i y`, edge `k`'s
 /// residual is `h_k · z = (z_j - z_i) - e_k Σ_n (a_n - i b_n) z_n` (`e_k` the
 /// rest edge as a complex number, see `fit.rs`), so the energy adds
-/// `h_kᴴ h_k`, and a point term `u uᵀ`.
+/// `h_kᴴ h_k`, a point term `u uᵀ`, and a turning pin's ring term (see
+/// `rotation_terms.rs`) `qᴴ q` with `q_n = a_n - i b_n`.
 pub(crate) fn similarity_matrix_complex<'a>(
     n: usize,
     edges: impl Iterator<Item = LocalEdge<'a>>,
     terms: &[PointTerm],
+    rings: &[RingTerm],
 ) -> CscMatrix<Complex<f64>> {
     let mut coo = CooMatrix::new(n, n);
     for (fit, local) in edges {
@@ -111,6 +114,15 @@ pub(crate) fn similarity_matrix_complex<'a>(
             for (b, ub) in term.entries() {
                 if a >= b {
                     coo.push(a, b, Complex::new(ua * ub, 0.0));
+                }
+            }
+        }
+    }
+    for ring in rings {
+        for &(p, ap, bp) in &ring.entries {
+            for &(q, aq, bq) in &ring.entries {
+                if p >= q {
+                    coo.push(p, q, Complex::new(ap, bp) * Complex::new(aq, -bq));
                 }
             }
         }
@@ -158,7 +170,7 @@ mod tests {
         let n = mesh.vertex_count();
         let terms = [PointTerm { vertices: [3, 4, 5], bary: [0.2, 0.3, 0.5], len: 3, coefficient: 7.0 }];
         let real = similarity_matrix(n, fits.iter().zip(&local), &terms);
-        let complex = similarity_matrix_complex(n, fits.iter().zip(&local), &terms);
+        let complex = similarity_matrix_complex(n, fits.iter().zip(&local), &terms, &[]);
         let mut blocks = std::collections::HashMap::new();
         for (row, col, &v) in complex.triplet_iter() {
             blocks.insert((row, col), v);

@@ -12,6 +12,7 @@ use nalgebra_sparse::CscMatrix;
 
 use super::assembly::PointTerm;
 use super::options::FactorOrdering;
+use super::rotation_terms::RingTerm;
 use crate::Error;
 
 /// A factored step-1 matrix (complex Hermitian).
@@ -163,5 +164,32 @@ impl TermColumns {
         base1.solve_sparse_in_place(&mut y1, &rows, scratch);
         base2.solve_sparse_in_place(&mut y2, &rows, scratch);
         Self { y1, y2 }
+    }
+
+    /// A term of step 2 only (a turning pin's spoke): `B₂⁻¹ u`, one sparse
+    /// substitution; it has no step-1 column.
+    pub(super) fn step2_only(base2: &Step2Factor, term: &PointTerm, n: usize, scratch: &mut FactorScratch) -> Self {
+        let mut y2 = vec![0.0; n];
+        let mut rows = Vec::with_capacity(3);
+        for (v, u) in term.entries() {
+            y2[v] += u;
+            rows.push(v);
+        }
+        base2.solve_sparse_in_place(&mut y2, &rows, scratch);
+        Self { y1: Vec::new(), y2 }
+    }
+
+    /// A turning pin's ring term: `B₁⁻¹ u` of its column `u` (the complex
+    /// vector `a + i b`), one sparse substitution; it has no step-2 column.
+    pub(super) fn ring(base1: &Step1Factor, ring: &RingTerm, n: usize, scratch: &mut FactorScratch) -> Self {
+        let mut y1 = vec![0.0; 2 * n];
+        let mut rows = Vec::with_capacity(ring.entries.len());
+        for &(v, a, b) in &ring.entries {
+            y1[2 * v] += a;
+            y1[2 * v + 1] += b;
+            rows.push(v);
+        }
+        base1.solve_sparse_in_place(&mut y1, &rows, scratch);
+        Self { y1, y2: Vec::new() }
     }
 }

@@ -11,28 +11,35 @@
 use glam::DVec2;
 
 use super::Deformer;
-use super::factor::FactorScratch;
-use super::handle_system::{Method, VertexRole};
+use super::factor::{FactorScratch, Step2Factor};
+use super::handle_system::{HandleSystem, Method, SolvedPoint, SolvedRing, SolvedSpoke, VertexRole};
+use super::options::DeformMode;
+use super::rigid::RigidWork;
+use crate::PinTarget;
 use crate::fit::FrameFit;
 
 /// Reusable per-frame buffers, so that a frame allocates nothing.
 #[derive(Debug, Default)]
 pub(super) struct Workspace {
-    g: Vec<f64>,
-    step1: Vec<f64>,
-    rhs2: Vec<f64>,
+    pub(super) g: Vec<f64>,
+    pub(super) step1: Vec<f64>,
+    /// Step 2's right-hand side and then its solution: x column, then y.
+    pub(super) rhs2: Vec<f64>,
+    /// The pin targets of the frame (from `solve_into`'s positions).
+    pub(super) targets: Vec<PinTarget>,
+    pub(super) rigid: RigidWork,
     pub(super) factor: FactorScratch,
 }
 
 impl Deformer {
     /// Overwrites the solved vertices of `out` (solver-mesh numbering) with
-    /// the step-1 result, or with the step-2 result when `adjust_scale`.
-    pub(super) fn solve_two_steps(&mut self, targets: &[DVec2], out: &mut [DVec2], adjust_scale: bool) {
+    /// the step-1 result ([`DeformMode::Distort`]), the step-2 result
+    /// ([`DeformMode::Normal`]) or the rigid iterations' ([`DeformMode::Rigid`]).
+    pub(super) fn solve_two_steps(&mut self, targets: &[PinTarget], out: &mut [DVec2], mode: DeformMode) {
         let origin = self.origin;
         let system = &mut self.system;
         let work = &mut self.work;
         let n = self.solvable_vertices.len();
-        let w = self.options.handle_weight;
 
         // Step 1 (each branch sets every entry: no zeroing here).
         work.step1.resize(2 * n, 0.0);
@@ -41,28 +48,37 @@ impl Deformer {
             Method::LowRank { step1, .. } => {
                 work.g.clear();
                 work.g.resize(step1.columns(), 0.0);
-                for (j, (h, _)) in system.solved.iter().enumerate() {
-                    let target = targets[*h] - origin;
-                    work.g[2 * j] = w * target.x;
-                    work.g[2 * j + 1] = w * target.y;
+                for (j, point) in system.solved.iter().enumerate() {
+                    let target = point_target(&system.rest_points, point, targets, origin) * point.term.coefficient;
+                    work.g[2 * j] = target.x;
+                    work.g[2 * j + 1] = target.y;
+                }
+                let first = 2 * system.solved.len();
+                for (r, ring) in system.rings.iter().enumerate() {
+                    let g = targets[ring.source].similarity() * ring.term.target_scale;
+                    work.g[first + 2 * r] = g.x;
+                    work.g[first + 2 * r + 1] = g.y;
                 }
                 step1.solve_columns(&work.g, &mut work.step1, self.threads);
             }
             Method::Direct { step1, .. } => {
                 work.step1.fill(0.0);
-                for (h, term) in &system.solved {
-                    let target = targets[*h] - origin;
-                    for (a, u) in term.entries() {
-                        work.step1[2 * a] += w * u * target.x;
-                        work.step1[2 * a + 1] += w * u * target.y;
+                for point in &system.solved {
+                    let target = point_target(&system.rest_points, point, targets, origin) * point.term.coefficient;
+                    for (a, u) in point.term.entries() {
+                        work.step1[2 * a] += u * target.x;
+                        work.step1[2 * a + 1] += u * target.y;
                     }
+                }
+                for ring in &system.rings {
+                    ring.term.add_rhs(targets[ring.source].similarity(), &mut work.step1);
                 }
                 step1.solve_in_place(&mut work.step1, &mut work.factor);
             }
         }
         let step1_result = &work.step1;
 
-        if !adjust_scale {
+        if mode == DeformMode::Distort {
             for (a, &v) in self.solvable_vertices.iter().enumerate() {
                 if system.roles[v as usize] == VertexRole::Solved {
                     out[v as usize] = DVec2::new(step1_result[2 * a], step1_result[2 * a + 1]) + origin;
@@ -98,39 +114,120 @@ impl Deformer {
                 add_rotated_edges(&fits[crossing.clone()], &local[crossing], rest, step1_result, rhs_x, rhs_y, 0);
             }
         }
-        match &mut system.method {
-            Method::Nothing => {}
-            Method::LowRank { step2, .. } => {
-                // The handle terms enter as U g, g = w C (x and y columns),
-                // kept out of the substitution (see `LowRank::solve_two`).
-                let m = step2.columns();
-                work.g.clear();
-                work.g.resize(2 * m, 0.0);
-                for (j, (h, _)) in system.solved.iter().enumerate() {
-                    let target = targets[*h] - origin;
-                    work.g[j] = w * target.x;
-                    work.g[m + j] = w * target.y;
-                }
-                self.base2.solve_in_place(&mut work.rhs2, 2, &mut work.factor);
-                step2.solve_two(&mut work.rhs2, &work.g, self.threads);
-            }
-            Method::Direct { step2, .. } => {
-                for (h, term) in &system.solved {
-                    let target = targets[*h] - origin;
-                    for (a, u) in term.entries() {
-                        rhs_x[a] += w * u * target.x;
-                        rhs_y[a] += w * u * target.y;
-                    }
-                }
-                step2.solve_in_place(&mut work.rhs2, 2, &mut work.factor);
-            }
+        // The edges inside a turning pin's ring take its similarity instead.
+        for &(k, r) in &system.ring_edges {
+            let (k, l) = (k as usize, &local[k as usize]);
+            let (i, j) = (l[0] as usize, l[1] as usize);
+            let e = rest[j] - rest[i];
+            let fitted = rotate(normalised_fit(&fits[k], l, rest, step1_result), e);
+            let wanted = rotate(targets[system.rings[r as usize].source].similarity(), e);
+            let change = wanted - fitted;
+            rhs_x[j] += change.x;
+            rhs_y[j] += change.y;
+            rhs_x[i] -= change.x;
+            rhs_y[i] -= change.y;
         }
+        solve_step2(system, &self.base2, targets, origin, &mut work.g, &mut work.rhs2, &mut work.factor, self.threads);
+        if mode == DeformMode::Rigid {
+            self.rigid_iterations(targets);
+        }
+        let (system, work) = (&self.system, &self.work);
         for (a, &v) in self.solvable_vertices.iter().enumerate() {
             if system.roles[v as usize] == VertexRole::Solved {
                 out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + origin;
             }
         }
     }
+}
+
+/// The target (centred) of a solved position term.
+pub(super) fn point_target(rest_points: &[DVec2], point: &SolvedPoint, targets: &[PinTarget], origin: DVec2) -> DVec2 {
+    if point.at_rest { rest_points[point.source] } else { targets[point.source].position - origin }
+}
+
+/// Step 2's solve: `rhs2` holds the edge terms (x column, then y); adds
+/// the handle terms and overwrites it with the solution.
+#[allow(clippy::too_many_arguments)] // the frame's buffers, borrowed apart
+pub(super) fn solve_step2(
+    system: &mut HandleSystem,
+    base2: &Step2Factor,
+    targets: &[PinTarget],
+    origin: DVec2,
+    g: &mut Vec<f64>,
+    rhs2: &mut [f64],
+    factor: &mut FactorScratch,
+    threads: usize,
+) {
+    let n = rhs2.len() / 2;
+    match &mut system.method {
+        Method::Nothing => {}
+        Method::LowRank { step2, .. } => {
+            // The handle terms enter as U g, g = w C (x and y columns),
+            // kept out of the substitution (see `LowRank::solve_two`).
+            let m = step2.columns();
+            g.clear();
+            g.resize(2 * m, 0.0);
+            for (j, point) in system.solved.iter().enumerate() {
+                let target = point_target(&system.rest_points, point, targets, origin) * point.term.coefficient;
+                g[j] = target.x;
+                g[m + j] = target.y;
+            }
+            let first = system.solved.len();
+            for (s, spoke) in system.spokes.iter().enumerate() {
+                let target = spoke_target(&system.rings, spoke, targets) * spoke.term.coefficient;
+                g[first + s] = target.x;
+                g[m + first + s] = target.y;
+            }
+            base2.solve_in_place(rhs2, 2, factor);
+            step2.solve_two(rhs2, g, threads);
+        }
+        Method::Direct { step2, .. } => {
+            for point in &system.solved {
+                let target = point_target(&system.rest_points, point, targets, origin) * point.term.coefficient;
+                for (a, u) in point.term.entries() {
+                    rhs2[a] += u * target.x;
+                    rhs2[n + a] += u * target.y;
+                }
+            }
+            for spoke in &system.spokes {
+                let target = spoke_target(&system.rings, spoke, targets) * spoke.term.coefficient;
+                for (a, u) in spoke.term.entries() {
+                    rhs2[a] += u * target.x;
+                    rhs2[n + a] += u * target.y;
+                }
+            }
+            step2.solve_in_place(rhs2, 2, factor);
+        }
+    }
+}
+
+/// The target of a spoke: its rest edge turned and scaled by its pin.
+#[inline]
+pub(super) fn spoke_target(rings: &[SolvedRing], spoke: &SolvedSpoke, targets: &[PinTarget]) -> DVec2 {
+    rotate(targets[rings[spoke.ring as usize].source].similarity(), spoke.rest_edge)
+}
+
+/// The complex product `λ e` of a similarity `(λ_x, λ_y)` and an edge.
+#[inline]
+pub(super) fn rotate(lambda: DVec2, e: DVec2) -> DVec2 {
+    DVec2::new(lambda.x * e.x - lambda.y * e.y, lambda.x * e.y + lambda.y * e.x)
+}
+
+/// An edge's step-1 fit normalised to a rotation, as the complex number
+/// `(c - i s) / |c - i s|` (the identity for a collapsed neighbourhood).
+#[inline]
+fn normalised_fit(fit: &FrameFit, local: &[u32; 4], rest: &[DVec2], step1: &[f64]) -> DVec2 {
+    let (c, s, _) = fit.similarity(
+        |k| rest[local[k] as usize],
+        |k| {
+            let a = local[k] as usize;
+            DVec2::new(step1[2 * a], step1[2 * a + 1])
+        },
+    );
+    // Normalise to a pure rotation: divide by sqrt(c² + s²), the scale.
+    let norm = (c * c + s * s).sqrt();
+    // A collapsed neighbourhood has no rotation; keep the rest edge.
+    if norm > 0.0 { DVec2::new(c, -s) / norm } else { DVec2::X }
 }
 
 /// Step 2's edge terms: rotates each rest edge by its normalised step-1
@@ -147,23 +244,8 @@ fn add_rotated_edges(
     first: usize,
 ) {
     for (fit, local) in fits.iter().zip(local) {
-        let (c, s, e) = fit.similarity(
-            |k| rest[local[k] as usize],
-            |k| {
-                let a = local[k] as usize;
-                DVec2::new(step1[2 * a], step1[2 * a + 1])
-            },
-        );
-        // Normalise to a pure rotation: divide by sqrt(c² + s²), the scale.
-        let norm = (c * c + s * s).sqrt();
-        // A collapsed neighbourhood has no rotation; keep the rest edge.
-        let (c, s) = if norm > 0.0 {
-            let inverse = 1.0 / norm;
-            (c * inverse, s * inverse)
-        } else {
-            (1.0, 0.0)
-        };
-        let rotated = DVec2::new(c * e.x + s * e.y, -s * e.x + c * e.y);
+        let e = rest[local[1] as usize] - rest[local[0] as usize];
+        let rotated = rotate(normalised_fit(fit, local, rest, step1), e);
         let (i, j) = (local[0] as usize - first, local[1] as usize - first);
         rhs_x[j] += rotated.x;
         rhs_y[j] += rotated.y;

@@ -24,12 +24,18 @@ impl Deformer {
     pub fn debug_similarity_complex(&self) -> CscMatrix<Complex<f64>> {
         let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
         let edges = self.fits.iter().zip(self.local_edges.iter());
-        similarity_matrix_complex(self.solvable_vertices.len(), edges, &terms)
+        similarity_matrix_complex(self.solvable_vertices.len(), edges, &terms, &[])
     }
 
     /// How a frame is shared out: the threads of the edge fits, of the
     /// step-1 base solves and of the step-2 base solves (1 = not shared).
     pub fn debug_threads(&self) -> [usize; 3] {
         [self.edge_parts.as_ref().map_or(1, EdgeParts::parts), self.base1.threads(), self.base2.threads()]
+    }
+
+    /// The rigid iterations' energy after each local step of the last
+    /// [`DeformMode::Rigid`](crate::DeformMode::Rigid) solve (see `rigid.rs`).
+    pub fn debug_rigid_energies(&self) -> &[f64] {
+        &self.work.rigid.energies
     }
 }

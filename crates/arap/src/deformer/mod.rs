@@ -40,7 +40,7 @@ use std::collections::HashMap;
 use glam::DVec2;
 
 use crate::fit::{EdgeFit, FrameFit};
-use crate::{Error, Handle, Mesh};
+use crate::{Error, Handle, Mesh, Pin, PinTarget};
 
 mod anchors;
 mod assembly;
@@ -53,6 +53,8 @@ mod handle_system;
 mod internals;
 mod low_rank;
 mod options;
+mod rigid;
+mod rotation_terms;
 
 use anchors::{Anchor, choose_anchors};
 use assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
@@ -60,7 +62,7 @@ use edge_parts::{EdgeParts, split_edges};
 use factor::{Step1Factor, Step2Factor, TermColumns};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
-pub use options::{DeformOptions, FactorOrdering, Threads};
+pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;
@@ -114,6 +116,7 @@ pub struct Deformer {
     /// Base solves of the handle points of the current set, kept while they stay pinned.
     cache: HashMap<TermKey, TermColumns>,
     handles: Vec<Handle>,
+    pins: Vec<Pin>,
     system: HandleSystem,
     work: Workspace,
 }
@@ -177,7 +180,7 @@ impl Deformer {
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
         let base1 =
-            Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords, threads)?;
+            Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), options.ordering, &coords, threads)?;
         let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), options.ordering, &coords, threads)?;
         let mut work = Workspace::default();
         let anchors = anchor_terms
@@ -210,6 +213,7 @@ impl Deformer {
             base2,
             cache: HashMap::new(),
             handles: Vec::new(),
+            pins: Vec::new(),
             system,
             work,
         })
@@ -237,33 +241,72 @@ impl Deformer {
         matches!(self.system.method, Method::LowRank { .. })
     }
 
-    /// Sets the handles (pins). Call it when pins are added or removed, not
-    /// when they move. Up to [`DeformOptions::max_low_rank_handles`] handles,
-    /// each handle not in the previous set costs one substitution with each
-    /// base factor; above, the handle set's matrices are factored.
+    /// The pins set by the last successful [`Deformer::set_pins`] (or
+    /// [`Deformer::set_handles`], as position pins).
+    pub fn pins(&self) -> &[Pin] {
+        &self.pins
+    }
+
+    /// What [`Deformer::solve`] computes ([`DeformOptions::mode`]).
+    pub fn mode(&self) -> DeformMode {
+        self.options.mode
+    }
+
+    /// Changes what the next solves compute. Nothing is factored: every
+    /// mode uses the same factorisations.
+    pub fn set_mode(&mut self, mode: DeformMode) {
+        self.options.mode = mode;
+    }
+
+    /// Sets the handles as position pins: [`Deformer::set_pins`] with
+    /// [`PinKind::Position`](crate::PinKind::Position) for each.
     ///
     /// # Errors
-    /// [`Error::TooLarge`] for more than [`MAX_HANDLES`] handles;
-    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
-    /// or [`Error::BadBarycentric`] for a handle that does not fit the mesh;
-    /// [`Error::Factorization`] if a factorisation fails (a bug, reported
-    /// instead of panicking). On error the previous handle set stays in force.
+    /// As [`Deformer::set_pins`].
     pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), Error> {
-        if handles.len() > MAX_HANDLES {
-            return Err(Error::TooLarge { what: "handles", count: handles.len(), limit: MAX_HANDLES });
+        let pins: Vec<Pin> = handles.iter().copied().map(Pin::position).collect();
+        self.set_pins(&pins)
+    }
+
+    /// Sets the pins. Call it when pins are added or removed or change
+    /// kind, not when they move or turn. Up to
+    /// [`DeformOptions::max_low_rank_handles`] terms (a term per position
+    /// and one per rotation), each term not in the previous set costs one
+    /// substitution with each base factor; above, the pin set's matrices
+    /// are factored.
+    ///
+    /// Per connected component: no pin — the component keeps its rest pose;
+    /// one distinct pin point, turning only if it is that pin's (a single
+    /// position, advanced or bend pin) — it follows the pin rigidly
+    /// (translated to its target, turned and scaled about it; a bend pin
+    /// stays at its rest point); otherwise the two-step solve. In a
+    /// component whose pins are all bend pins, the last of them holds its
+    /// rest point.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] for more than [`MAX_HANDLES`] pins;
+    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
+    /// or [`Error::BadBarycentric`] for a pin that does not fit the mesh;
+    /// [`Error::Factorization`] if a factorisation fails (a bug, reported
+    /// instead of panicking). On error the previous pin set stays in force.
+    pub fn set_pins(&mut self, pins: &[Pin]) -> Result<(), Error> {
+        if pins.len() > MAX_HANDLES {
+            return Err(Error::TooLarge { what: "handles", count: pins.len(), limit: MAX_HANDLES });
         }
         // Validate against the mesh as given, so that errors use its numbering.
-        for (i, handle) in handles.iter().enumerate() {
-            handle.validate(i, &self.mesh)?;
+        for (i, pin) in pins.iter().enumerate() {
+            pin.handle.validate(i, &self.mesh)?;
         }
-        let system = self.build_system(handles)?;
+        let system = self.build_system(pins)?;
         self.system = system;
-        self.handles = handles.to_vec();
+        self.pins = pins.to_vec();
+        self.handles = pins.iter().map(|p| p.handle).collect();
         Ok(())
     }
 
-    /// Solves for the deformed vertex positions given one target per handle
-    /// (in the order of [`Deformer::set_handles`]).
+    /// Solves for the deformed vertex positions given one target position
+    /// per pin (in the order of [`Deformer::set_pins`]), with no rotation
+    /// and scale 1 for turning pins, in the [`Deformer::mode`].
     ///
     /// # Errors
     /// [`Error::TargetCount`] or [`Error::NonFiniteTarget`].
@@ -279,24 +322,50 @@ impl Deformer {
     /// # Errors
     /// As [`Deformer::solve`]; `out` is unspecified on error.
     pub fn solve_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
-        self.solve_steps(targets, out, true)
+        self.solve_mode(targets, out, self.options.mode)
     }
 
-    /// Step 1 alone: the similarity solution, which lets parts scale as well
-    /// as rotate. Useful to see what the scale adjustment removes.
+    /// Step 1 alone ([`DeformMode::Distort`] whatever the mode): the
+    /// similarity solution, which lets parts scale as well as rotate.
     ///
     /// # Errors
     /// As [`Deformer::solve`].
     pub fn solve_similarity_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
-        self.solve_steps(targets, out, false)
+        self.solve_mode(targets, out, DeformMode::Distort)
     }
 
-    fn solve_steps(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, adjust_scale: bool) -> Result<(), Error> {
-        if targets.len() != self.handles.len() {
-            return Err(Error::TargetCount { expected: self.handles.len(), got: targets.len() });
+    /// Solves with a full target per pin: position, rotation and scale (see
+    /// [`PinTarget`]), in the [`Deformer::mode`]. Turning a pin costs what
+    /// moving it does.
+    ///
+    /// # Errors
+    /// [`Error::TargetCount`], [`Error::NonFiniteTarget`] or
+    /// [`Error::BadPinTarget`] (see [`PinTarget::validate`]); `out` is
+    /// unspecified on error.
+    pub fn solve_pins_into(&mut self, targets: &[PinTarget], out: &mut Vec<DVec2>) -> Result<(), Error> {
+        let mut buffer = std::mem::take(&mut self.work.targets);
+        buffer.clear();
+        buffer.extend_from_slice(targets);
+        let result = self.solve_targets(&buffer, out, self.options.mode);
+        self.work.targets = buffer;
+        result
+    }
+
+    fn solve_mode(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
+        let mut buffer = std::mem::take(&mut self.work.targets);
+        buffer.clear();
+        buffer.extend(targets.iter().map(|&p| PinTarget::at(p)));
+        let result = self.solve_targets(&buffer, out, mode);
+        self.work.targets = buffer;
+        result
+    }
+
+    fn solve_targets(&mut self, targets: &[PinTarget], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
+        if targets.len() != self.pins.len() {
+            return Err(Error::TargetCount { expected: self.pins.len(), got: targets.len() });
         }
-        if let Some(handle) = targets.iter().position(|t| !t.is_finite()) {
-            return Err(Error::NonFiniteTarget { handle });
+        for (i, (target, pin)) in targets.iter().zip(&self.pins).enumerate() {
+            target.validate(i, pin.kind)?;
         }
         let origin = self.origin;
         let system = &self.system;
@@ -305,10 +374,16 @@ impl Deformer {
         out.clear();
         out.extend(system.roles.iter().zip(positions).map(|(role, &p)| match *role {
             VertexRole::Rest | VertexRole::Solved => p,
-            VertexRole::Translate(h) => p + (targets[h as usize] - origin) - system.rest_points[h as usize],
+            VertexRole::Follow(h) => {
+                let (h, kind) = (h as usize, system.kinds[h as usize]);
+                let rest = system.rest_points[h];
+                let to = if kind.holds_position() { targets[h].position - origin } else { rest };
+                let lambda = if kind.holds_rotation() { targets[h].similarity() } else { DVec2::X };
+                to + frame::rotate(lambda, p - origin - rest) + origin
+            }
         }));
         if !matches!(system.method, Method::Nothing) {
-            self.solve_two_steps(targets, out, adjust_scale);
+            self.solve_two_steps(targets, out, mode);
         }
         // Back to the mesh as given: split vertices show their chosen copy.
         for &(original, copy) in &self.system.copy_outputs {

@@ -39,6 +39,45 @@ pub struct DeformOptions {
     pub max_low_rank_handles: usize,
     /// The threads a frame may use. Default: [`Threads::Automatic`].
     pub threads: Threads,
+    /// What a solve computes. Default: [`DeformMode::Normal`]. Changing it
+    /// ([`Deformer::set_mode`](crate::Deformer::set_mode)) factors nothing.
+    pub mode: DeformMode,
+    /// The most local-global iterations of [`DeformMode::Rigid`] per frame
+    /// (it stops earlier when the energy stalls). Default: 8.
+    pub rigid_iterations: usize,
+}
+
+/// What a solve computes (Photoshop's Puppet Warp calls these Rigid,
+/// Normal and Distort). `docs/method.md` derives each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum DeformMode {
+    /// The similarity step alone: parts turn and may grow or shrink.
+    Distort,
+    /// The two steps: parts turn and keep their size.
+    #[default]
+    Normal,
+    /// The two steps, then local-global iterations of the as-rigid-as-possible
+    /// energy warm-started from them, reusing step 2's factorisation: less
+    /// distortion for a few more substitutions per frame, never turning over
+    /// a triangle the two steps left upright.
+    Rigid,
+}
+
+impl DeformMode {
+    /// The name used in files and on the command line: `distort`, `normal`, `rigid`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Distort => "distort",
+            Self::Normal => "normal",
+            Self::Rigid => "rigid",
+        }
+    }
+
+    /// The mode of a [`DeformMode::name`], or `None`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Distort, Self::Normal, Self::Rigid].into_iter().find(|m| m.name() == name)
+    }
 }
 
 impl Default for DeformOptions {
@@ -48,6 +87,8 @@ impl Default for DeformOptions {
             ordering: FactorOrdering::Automatic,
             max_low_rank_handles: 48,
             threads: Threads::Automatic,
+            mode: DeformMode::Normal,
+            rigid_iterations: 8,
         }
     }
 }
@@ -78,6 +119,20 @@ impl DeformOptions {
     #[must_use]
     pub fn with_threads(mut self, threads: Threads) -> Self {
         self.threads = threads;
+        self
+    }
+
+    /// Sets [`DeformOptions::mode`].
+    #[must_use]
+    pub fn with_mode(mut self, mode: DeformMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// Sets [`DeformOptions::rigid_iterations`].
+    #[must_use]
+    pub fn with_rigid_iterations(mut self, rigid_iterations: usize) -> Self {
+        self.rigid_iterations = rigid_iterations;
         self
     }
 
@@ -184,6 +239,13 @@ mod tests {
         assert_eq!(changed.max_low_rank_handles, 0);
         assert_eq!(changed.threads, two);
         assert_eq!(base.clone().with_threads(two).with_threads(Threads::Automatic), base);
+        assert_eq!(base.mode, DeformMode::Normal);
+        let rigid = base.clone().with_mode(DeformMode::Rigid).with_rigid_iterations(3);
+        assert_eq!((rigid.mode, rigid.rigid_iterations, rigid.handle_weight), (DeformMode::Rigid, 3, 1000.0));
+        for mode in [DeformMode::Distort, DeformMode::Normal, DeformMode::Rigid] {
+            assert_eq!(DeformMode::from_name(mode.name()), Some(mode));
+        }
+        assert_eq!(DeformMode::from_name("stiff"), None);
     }
 
     #[test]

@@ -1,19 +1,28 @@
 //! The JSON handles file:
 //!
 //! ```json
-//! { "handles": [
+//! { "mode": "rigid",
+//!   "handles": [
 //!     { "vertex": 12, "position": [1.5, 2.0] },
-//!     { "triangle": 40, "bary": [0.2, 0.3, 0.5], "position": [0.0, -1.0] }
+//!     { "triangle": 40, "bary": [0.2, 0.3, 0.5], "position": [0.0, -1.0] },
+//!     { "vertex": 7, "kind": "advanced", "position": [3.0, 0.5], "rotation": 0.5, "scale": 1.2 },
+//!     { "vertex": 30, "kind": "bend", "rotation": -0.3 }
 //! ] }
 //! ```
 //!
-//! Only the syntax is checked here; whether the vertices and triangles exist
-//! is checked against the mesh by [`crate::Deformer::set_handles`].
+//! `kind` is `position` (the default), `advanced` or `bend`; `rotation`
+//! (radians, counter-clockwise, default 0) and `scale` (default 1) are for
+//! advanced and bend pins only, and a bend pin has no `position`. `mode`
+//! (optional) is `distort`, `normal` or `rigid` ([`DeformMode`]).
+//!
+//! Only the syntax and the ranges of values are checked here; whether the
+//! vertices and triangles exist is checked against the mesh by
+//! [`crate::Deformer::set_pins`].
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Handle, MAX_HANDLES};
+use crate::{DeformMode, Error, Handle, MAX_HANDLES, Pin, PinKind, PinTarget};
 
 const FORMAT: &str = "handles JSON";
 
@@ -26,10 +35,58 @@ pub struct HandleTarget {
     pub position: DVec2,
 }
 
+/// A handles file: pins with their targets, and the mode if it names one.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
+pub struct HandlesFile {
+    /// The pins, in the file's order.
+    pub pins: Vec<Pin>,
+    /// One target per pin (a bend pin's position is its rest point's
+    /// unknown, given as NaN: it is not used).
+    pub targets: Vec<PinTarget>,
+    /// The file's `mode`, if any.
+    pub mode: Option<DeformMode>,
+}
+
+impl HandlesFile {
+    /// A file of pins and targets, without a mode.
+    pub fn new(pins: Vec<Pin>, targets: Vec<PinTarget>) -> Self {
+        Self { pins, targets, mode: None }
+    }
+
+    /// Sets [`HandlesFile::mode`].
+    #[must_use]
+    pub fn with_mode(mut self, mode: DeformMode) -> Self {
+        self.mode = Some(mode);
+        self
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct File {
-    handles: Vec<Entry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mode: Option<String>,
+    handles: Vec<PinEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PinEntry {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    vertex: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    triangle: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bary: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    kind: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    position: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rotation: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scale: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -43,19 +100,90 @@ pub(crate) struct Entry {
     position: [f64; 2],
 }
 
-/// Parses a handles file.
+/// Parses a handles file of position pins only (see [`parse_handles_file`]
+/// for advanced and bend pins and the mode).
 ///
 /// # Errors
-/// [`Error::Parse`] for invalid JSON, a handle with neither or both of
-/// `vertex` and `triangle`, `triangle` without `bary`, a non-finite position,
-/// or an index above `u32::MAX`; [`Error::TooLarge`] above [`MAX_HANDLES`].
+/// As [`parse_handles_file`], and [`Error::Parse`] for a pin that is not a position pin.
 pub fn parse_handles(json: &str) -> Result<Vec<HandleTarget>, Error> {
+    let file = parse_handles_file(json)?;
+    file.pins
+        .iter()
+        .zip(&file.targets)
+        .enumerate()
+        .map(|(i, (pin, target))| match pin.kind {
+            PinKind::Position => Ok(HandleTarget { handle: pin.handle, position: target.position }),
+            kind => Err(Error::Parse {
+                format: FORMAT,
+                line: None,
+                message: format!("handle {i}: a {} pin, where only position pins are read", kind.name()),
+            }),
+        })
+        .collect()
+}
+
+/// Parses a handles file with its pin kinds, rotations, scales and mode.
+///
+/// # Errors
+/// [`Error::Parse`] naming the handle for invalid JSON, a handle with
+/// neither or both of `vertex` and `triangle`, `triangle` without `bary`,
+/// an index above `u32::MAX`, an unknown `kind` or `mode`, a missing or
+/// non-finite position (except on bend pins, which have none), a rotation or
+/// scale on a position pin, a non-finite rotation, or a scale that is not
+/// finite and above 0; [`Error::TooLarge`] above [`MAX_HANDLES`].
+pub fn parse_handles_file(json: &str) -> Result<HandlesFile, Error> {
     let file: File = serde_json::from_str(json).map_err(|e| json_error(FORMAT, &e))?;
-    let entries = file.handles;
-    if entries.len() > MAX_HANDLES {
-        return Err(Error::TooLarge { what: "handles", count: entries.len(), limit: MAX_HANDLES });
+    let mode = match file.mode {
+        None => None,
+        Some(name) => Some(DeformMode::from_name(&name).ok_or_else(|| Error::Parse {
+            format: FORMAT,
+            line: None,
+            message: format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")"),
+        })?),
+    };
+    if file.handles.len() > MAX_HANDLES {
+        return Err(Error::TooLarge { what: "handles", count: file.handles.len(), limit: MAX_HANDLES });
     }
-    entries.into_iter().enumerate().map(|(i, entry)| entry_to_target(i, entry)).collect()
+    let mut out = HandlesFile { mode, ..HandlesFile::default() };
+    for (i, entry) in file.handles.into_iter().enumerate() {
+        let (pin, target) = pin_from_entry(i, entry)?;
+        out.pins.push(pin);
+        out.targets.push(target);
+    }
+    Ok(out)
+}
+
+/// Checks one parsed pin object.
+fn pin_from_entry(index: usize, entry: PinEntry) -> Result<(Pin, PinTarget), Error> {
+    let bad =
+        |message: String| Error::Parse { format: FORMAT, line: None, message: format!("handle {index}: {message}") };
+    let kind = match entry.kind.as_deref() {
+        None => PinKind::Position,
+        Some(name) => PinKind::from_name(name)
+            .ok_or_else(|| bad(format!("unknown kind {name:?} (use \"position\", \"advanced\" or \"bend\")")))?,
+    };
+    let plain = Entry { vertex: entry.vertex, triangle: entry.triangle, bary: entry.bary, position: [0.0; 2] };
+    let handle = entry_to_target(index, plain)?.handle;
+    let position = match (entry.position, kind) {
+        (Some(_), PinKind::Bend) => {
+            return Err(bad("a bend pin has no `position` (it goes where the mesh puts it)".into()));
+        }
+        (None, PinKind::Bend) => DVec2::NAN,
+        (None, _) => return Err(bad("missing field `position`".into())),
+        (Some(p), _) => DVec2::from(p),
+    };
+    if kind.holds_position() && !position.is_finite() {
+        return Err(bad("`position` is not finite".into()));
+    }
+    if kind == PinKind::Position && (entry.rotation.is_some() || entry.scale.is_some()) {
+        return Err(bad("`rotation` and `scale` need \"kind\": \"advanced\" or \"bend\"".into()));
+    }
+    let target = PinTarget { position, rotation: entry.rotation.unwrap_or(0.0), scale: entry.scale.unwrap_or(1.0) };
+    target.validate(index, kind).map_err(|e| match e {
+        Error::BadPinTarget { message, .. } => bad(message),
+        other => other,
+    })?;
+    Ok((Pin { handle, kind }, target))
 }
 
 /// Checks one parsed handle object.
@@ -90,9 +218,35 @@ pub(crate) fn target_to_entry(target: &HandleTarget) -> Entry {
     }
 }
 
-/// Writes handles in the file format above.
+/// Writes handles (position pins) in the file format above.
 pub fn handles_to_json(handles: &[HandleTarget]) -> String {
-    let file = File { handles: handles.iter().map(target_to_entry).collect() };
+    let pins = handles.iter().map(|h| Pin::position(h.handle)).collect();
+    let targets = handles.iter().map(|h| PinTarget::at(h.position)).collect();
+    handles_file_to_json(&HandlesFile::new(pins, targets))
+}
+
+/// Writes a handles file with its pin kinds and mode (rotation and scale
+/// are written for turning pins only, and only when not 0 and 1).
+pub fn handles_file_to_json(file: &HandlesFile) -> String {
+    let handles = file
+        .pins
+        .iter()
+        .zip(&file.targets)
+        .map(|(pin, target)| {
+            let plain = target_to_entry(&HandleTarget { handle: pin.handle, position: target.position });
+            let turning = pin.kind.holds_rotation();
+            PinEntry {
+                vertex: plain.vertex,
+                triangle: plain.triangle,
+                bary: plain.bary,
+                kind: (pin.kind != PinKind::Position).then(|| pin.kind.name().to_owned()),
+                position: pin.kind.holds_position().then_some(plain.position),
+                rotation: (turning && target.rotation != 0.0).then_some(target.rotation),
+                scale: (turning && target.scale != 1.0).then_some(target.scale),
+            }
+        })
+        .collect();
+    let file = File { mode: file.mode.map(|m| m.name().to_owned()), handles };
     // Serialising plain numbers and arrays cannot fail, but NaN becomes null
     // rather than a panic.
     serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
@@ -137,5 +291,43 @@ mod tests {
         assert!(err("{\"handles\": [{\"vertex\": -1, \"position\": [0, 0]}]}").contains("line 1"));
         assert!(err("{\"handles\": [{\"vertex\": 1, \"position\": [1e999, 0]}]}").contains("handles JSON"));
         assert!(parse_handles("{\"handles\": []}").unwrap().is_empty());
+    }
+
+    #[test]
+    fn pin_kinds_and_mode_round_trip() {
+        let json = r#"{ "mode": "rigid", "handles": [
+            { "vertex": 12, "position": [1.5, 2.0] },
+            { "vertex": 7, "kind": "advanced", "position": [3.0, 0.5], "rotation": 0.5, "scale": 1.2 },
+            { "triangle": 4, "bary": [0.5, 0.5, 0.0], "kind": "bend", "rotation": -0.3 } ] }"#;
+        let file = parse_handles_file(json).unwrap();
+        assert_eq!(file.mode, Some(DeformMode::Rigid));
+        let kinds: Vec<PinKind> = file.pins.iter().map(|p| p.kind).collect();
+        assert_eq!(kinds, [PinKind::Position, PinKind::Advanced, PinKind::Bend]);
+        assert_eq!(file.targets[1], PinTarget::at(DVec2::new(3.0, 0.5)).with_rotation(0.5).with_scale(1.2));
+        assert_eq!((file.targets[2].rotation, file.targets[2].scale), (-0.3, 1.0));
+        let again = parse_handles_file(&handles_file_to_json(&file)).unwrap();
+        assert_eq!((again.mode, &again.pins), (file.mode, &file.pins));
+        assert_eq!(again.targets[1], file.targets[1]);
+        assert!(parse_handles(json).unwrap_err().to_string().contains("handle 1: a advanced pin"));
+    }
+
+    #[test]
+    fn bad_pin_values_name_the_handle() {
+        let err = |entry: &str| parse_handles_file(&format!("{{\"handles\": [{entry}]}}")).unwrap_err().to_string();
+        let cases = [
+            (r#"{"vertex": 1, "kind": "starch", "position": [0, 0]}"#, "unknown kind"),
+            (r#"{"vertex": 1, "kind": "advanced", "position": [0, 0], "rotation": 1e999}"#, "handles JSON"),
+            (r#"{"vertex": 1, "kind": "advanced", "position": [0, 0], "scale": 0}"#, "scale 0"),
+            (r#"{"vertex": 1, "kind": "bend", "scale": -1}"#, "scale -1"),
+            (r#"{"vertex": 1, "kind": "bend", "position": [0, 0]}"#, "no `position`"),
+            (r#"{"vertex": 1, "kind": "advanced"}"#, "missing field `position`"),
+            (r#"{"vertex": 1, "position": [0, 0], "rotation": 1}"#, "need"),
+        ];
+        for (entry, want) in cases {
+            let message = err(entry);
+            assert!(message.contains(want) && !message.contains('\n'), "{entry}: {message}");
+        }
+        let mode = parse_handles_file(r#"{"mode": "stiff", "handles": []}"#).unwrap_err().to_string();
+        assert!(mode.contains("unknown mode \"stiff\""), "{mode}");
     }
 }
