@@ -120,6 +120,28 @@ case("deform", GRID, write("h_wrong_shape.json", '{"handles": {"vertex": 1}}'), 
 case("deform", GRID, write("h_both.json", '{"handles": [{"vertex": 1, "triangle": 0, "bary": [1, 0, 0],'
                                            ' "position": [0, 0]}]}'), 1, "not both")
 
+# --- pin kinds and modes ----------------------------------------------------
+case("deform", GRID, write("h_unknown_kind.json", '{"handles": [{"vertex": 1, "kind": "starch", "position": [0, 0]}]}'),
+     1, "handle 0: unknown kind")
+case("deform", GRID, write("h_rotation_overflow.json",
+                           '{"handles": [{"vertex": 1, "kind": "advanced", "position": [0, 0], "rotation": 1e999}]}'),
+     1, "handles JSON")
+case("deform", GRID, write("h_scale_zero.json",
+                           '{"handles": [{"vertex": 1, "kind": "advanced", "position": [0, 0], "scale": 0}]}'),
+     1, "handle 0: its scale 0")
+case("deform", GRID, write("h_scale_negative.json", '{"handles": [{"vertex": 0, "position": [0, 0]},'
+                                                    ' {"vertex": 5, "kind": "bend", "scale": -2}]}'),
+     1, "handle 1: its scale -2")
+case("deform", GRID, write("h_rotation_on_position.json",
+                           '{"handles": [{"vertex": 1, "position": [0, 0], "rotation": 0.5}]}'), 1, "advanced")
+case("deform", GRID, write("h_bend_position.json",
+                           '{"handles": [{"vertex": 1, "kind": "bend", "position": [0, 0]}]}'), 1, "no `position`")
+case("deform", GRID, write("h_unknown_mode.json", '{"mode": "stiff", "handles": []}'), 1, "unknown mode")
+case("deform", GRID, write("h_pins.json", '{"mode": "rigid", "handles": [{"vertex": 0, "position": [0, 0]},'
+                                          ' {"vertex": 15, "kind": "advanced", "position": [3, 4], "rotation": 0.7},'
+                                          ' {"vertex": 5, "kind": "bend", "rotation": -0.5, "scale": 1.2}]}'), 0, "")
+case("deform", GRID, write("h_bend_only.json", '{"handles": [{"vertex": 5, "kind": "bend", "rotation": 1}]}'), 0, "")
+
 # --- pictures (for `arap mesh-image`) -------------------------------------
 def png(width, height, rows_rgba):
     raw = b"".join(b"\x00" + row for row in rows_rgba)

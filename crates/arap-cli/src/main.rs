@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use arap::io::{handles, obj};
-use arap::{DVec2, DeformOptions, Deformer, Handle, Threads, repair};
+use arap::{DVec2, DeformMode, DeformOptions, Deformer, Handle, Pin, PinTarget, Threads, repair};
 use clap::{Parser, Subcommand};
 
 mod animate;
@@ -27,6 +27,17 @@ struct Cli {
     /// machine has, up to 4; only meshes of some 20 000 vertices and more are shared out).
     #[arg(long, global = true, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
     threads: u16,
+    /// What a deformation computes: `distort` (similarity step alone: parts
+    /// may grow and shrink), `normal` (the default: the two steps) or `rigid`
+    /// (the two steps, then iterations that lower the distortion further).
+    /// Overrides a handles file's `mode`.
+    #[arg(long, global = true, value_parser = parse_mode)]
+    mode: Option<DeformMode>,
+}
+
+/// A `--mode` value.
+fn parse_mode(name: &str) -> Result<DeformMode, String> {
+    DeformMode::from_name(name).ok_or_else(|| format!("unknown mode {name:?} (use distort, normal or rigid)"))
 }
 
 #[derive(Subcommand)]
@@ -35,7 +46,7 @@ enum Command {
     Deform {
         /// The rest mesh (Wavefront OBJ, flat in z).
         mesh: PathBuf,
-        /// The handles file (JSON: vertex or triangle + bary, and target position).
+        /// The handles file (JSON: vertex or triangle + bary, kind, target position, rotation, scale; and a mode).
         #[arg(long)]
         handles: PathBuf,
         /// Where to write the deformed mesh (OBJ, same vertices and faces).
@@ -127,10 +138,13 @@ pub(crate) fn fail(file: &Path, message: impl ToString) -> Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let threads = std::num::NonZeroUsize::new(usize::from(cli.threads)).map_or(Threads::Automatic, Threads::Count);
-    let options = DeformOptions::default().with_threads(threads);
+    let mut options = DeformOptions::default().with_threads(threads);
+    if let Some(mode) = cli.mode {
+        options = options.with_mode(mode);
+    }
     let result = match cli.command {
         Command::Deform { mesh, handles, output, no_weld, verbose } => {
-            deform(&mesh, &handles, &output, !no_weld, verbose, &options)
+            deform(&mesh, &handles, &output, !no_weld, verbose, &options, cli.mode.is_some())
         }
         Command::Animate { mesh, keyframes, fps, output, texture, gif, linear, no_weld, verbose } => {
             animate::animate(&animate::AnimateArgs {
@@ -220,19 +234,37 @@ impl LoadedMesh {
         Ok(Self { file, welded, deformer })
     }
 
-    /// Sets handles given in the file's vertex numbering.
+    /// Sets handles given in the file's vertex numbering (as position pins).
     pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), arap::Error> {
-        for (i, handle) in handles.iter().enumerate() {
+        let pins: Vec<Pin> = handles.iter().copied().map(Pin::position).collect();
+        self.set_pins(&pins)
+    }
+
+    /// Sets pins given in the file's vertex numbering.
+    pub fn set_pins(&mut self, pins: &[Pin]) -> Result<(), arap::Error> {
+        for (i, pin) in pins.iter().enumerate() {
             // Against the mesh as given, so that messages use the file's numbering.
-            handle.validate(i, &self.file.mesh)?;
+            pin.handle.validate(i, &self.file.mesh)?;
         }
-        let mapped: Vec<Handle> = handles.iter().map(|&h| self.welded.map_handle(h)).collect();
-        self.deformer.set_handles(&mapped)
+        let mapped: Vec<Pin> = pins.iter().map(|&p| Pin { handle: self.welded.map_handle(p.handle), ..p }).collect();
+        self.deformer.set_pins(&mapped)
+    }
+
+    /// Sets the mode of the solves that follow.
+    pub fn set_mode(&mut self, mode: DeformMode) {
+        self.deformer.set_mode(mode);
     }
 
     /// Deformed positions of the file's vertices.
     pub fn solve(&mut self, targets: &[DVec2]) -> Result<Vec<DVec2>, arap::Error> {
         Ok(self.welded.expand(&self.deformer.solve(targets)?))
+    }
+
+    /// Deformed positions of the file's vertices for full pin targets.
+    pub fn solve_pins(&mut self, targets: &[PinTarget]) -> Result<Vec<DVec2>, arap::Error> {
+        let mut out = Vec::new();
+        self.deformer.solve_pins_into(targets, &mut out)?;
+        Ok(self.welded.expand(&out))
     }
 }
 
@@ -243,16 +275,19 @@ fn deform(
     weld: bool,
     verbose: bool,
     options: &DeformOptions,
+    mode_given: bool,
 ) -> Result<(), Failure> {
     let start = Instant::now();
     let mut mesh = LoadedMesh::load(mesh_path, weld, options)?;
-    let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
+    let file = handles::parse_handles_file(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
+    if let (Some(mode), false) = (file.mode, mode_given) {
+        mesh.set_mode(mode);
+    }
     let loaded = start.elapsed();
-    let handle_list: Vec<Handle> = targets.iter().map(|t| t.handle).collect();
-    let positions: Vec<DVec2> = targets.iter().map(|t| t.position).collect();
-    mesh.set_handles(&handle_list).map_err(|e| fail(handles_path, e))?;
+    let handle_list = &file.pins;
+    mesh.set_pins(handle_list).map_err(|e| fail(handles_path, e))?;
     let factored = start.elapsed();
-    let deformed = mesh.solve(&positions).map_err(|e| fail(handles_path, e))?;
+    let deformed = mesh.solve_pins(&file.targets).map_err(|e| fail(handles_path, e))?;
     let solved = start.elapsed();
 
     std::fs::write(output, obj::write_obj(&mesh.file, &deformed)).map_err(|e| fail(output, e))?;

@@ -97,3 +97,30 @@ fn bad_input_exits_non_zero_with_one_line_naming_the_file() {
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/mesh.obj"));
     assert_eq!(arap(&["deform"]).status.code(), Some(2), "usage errors exit 2");
 }
+
+#[test]
+fn the_mode_comes_from_the_flag_or_the_file() {
+    let dir = temp_dir("modes");
+    let mesh = assets().join("bar.obj");
+    let plain = std::fs::read_to_string(assets().join("bar.handles.json")).unwrap();
+    let with_mode = plain.replacen('{', r#"{ "mode": "distort", "#, 1);
+    let (plain_path, mode_path) = (dir.join("plain.json"), dir.join("mode.json"));
+    std::fs::write(&plain_path, &plain).unwrap();
+    std::fs::write(&mode_path, &with_mode).unwrap();
+    let run = |handles: &std::path::Path, name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let result = deform(&mesh, handles, &out, extra);
+        assert!(result.status.success(), "{name}: {}", String::from_utf8_lossy(&result.stderr));
+        obj_vertices(&std::fs::read_to_string(out).unwrap())
+    };
+    let normal = run(&plain_path, "normal.obj", &[]);
+    let distort = run(&plain_path, "distort.obj", &["--mode", "distort"]);
+    let rigid = run(&plain_path, "rigid.obj", &["--mode", "rigid"]);
+    assert_ne!(normal, distort);
+    assert_ne!(normal, rigid);
+    assert_eq!(run(&mode_path, "file.obj", &[]), distort, "the file's mode");
+    assert_eq!(run(&mode_path, "flag.obj", &["--mode", "normal"]), normal, "the flag wins");
+    let bad = deform(&mesh, &plain_path, &dir.join("bad.obj"), &["--mode", "stiff"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown mode"));
+}

@@ -5,6 +5,10 @@
 //! [`Mesh::new`] validates a mesh; [`Deformer::new`] takes it with
 //! [`DeformOptions`]; [`Deformer::set_handles`] takes the [`Handle`]s and
 //! [`Deformer::solve_into`] their targets, every frame, without allocating.
+//! Pins that also turn and scale the mesh around them are [`Pin`]s of a
+//! [`PinKind`], set by [`Deformer::set_pins`] and posed every frame by
+//! [`Deformer::solve_pins_into`] with [`PinTarget`]s; [`DeformMode`] picks
+//! the similarity step alone, the two steps, or the rigid iterations.
 //! Files are read and written by the [`io`] modules, pictures meshed and
 //! drawn by `picture` (feature `image`). Every fallible call returns an
 //! [`Error`].

@@ -81,7 +81,7 @@ const NOT_SOLVABLE: u32 = u32::MAX;
 ///
 /// Defined behaviour for any handle set, per connected component:
 /// no handle — the component keeps its rest pose; one distinct handle point —
-/// it translates rigidly with it; two or more — the two-step solve.
+/// it follows it rigidly; more — the two-step solve (see [`Deformer::set_pins`]).
 /// Handles on the same point (the same vertex, or barycentric points within
 /// `1e-9` of the mesh diagonal) are merged: the last one in the list wins.
 #[derive(Debug)]
