@@ -38,7 +38,7 @@ fn mixed_pins(mesh: &Mesh) -> (Vec<Pin>, Vec<PinTarget>) {
     let d = mesh.diagonal();
     let kinds = [PinKind::Position, PinKind::Advanced, PinKind::Bend];
     let pins: Vec<Pin> = handles.iter().zip(kinds).map(|(&handle, kind)| Pin { handle, kind }).collect();
-    let targets = vec![
+    let targets = [
         PinTarget::at(rest[0]),
         PinTarget::at(rest[1] + DVec2::new(0.1 * d, 0.2 * d)).with_rotation(0.6).with_scale(1.2),
         PinTarget::at(DVec2::new(f64::NAN, 0.0)).with_rotation(-0.4),

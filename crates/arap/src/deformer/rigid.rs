@@ -17,8 +17,8 @@
 //!   own: the closest rotation to `Σ_{k∋i} conj(e_k) d_k`, i.e. that number
 //!   normalised (2 x 2 Procrustes in complex form, `det = +1`). A vertex in
 //!   a turning pin's ring keeps the pin's `σ e^{iθ}` instead.
-//! - *global step*: for fixed `R`, since `½|d - a|² + ½|d - b|² = |d - (a + b)/2|²
-//!   + const`, `E` is step 2's energy with the rest edge `e_k` replaced by
+//! - *global step*: for fixed `R`, since
+//!   `½|d - a|² + ½|d - b|² = |d - (a + b)/2|² + const`, `E` is step 2's energy with the rest edge `e_k` replaced by
 //!   `½ (R_i + R_j) e_k`: the same matrix, so the same factorisation (and
 //!   low-rank correction) gives the minimiser with one substitution pair.
 //!
