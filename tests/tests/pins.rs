@@ -146,7 +146,9 @@ fn an_advanced_pin_turns_the_edges_around_it_by_its_angle() {
             for u in neighbours(&mesh, moving) {
                 let p = mesh.positions();
                 let turned = angle(p[u as usize] - p[moving as usize], out[u as usize] - out[moving as usize]);
-                assert!((turned - theta).abs() < 0.05, "{mode:?} theta {theta}: edge to {u} turned {turned}");
+                // Step 1 holds the ring's fitted similarity, not each edge; step 2 holds the spokes.
+                let tolerance = if mode == DeformMode::Distort { 0.1 } else { 0.03 };
+                assert!((turned - theta).abs() < tolerance, "{mode:?} theta {theta}: edge to {u} turned {turned}");
             }
         }
     }

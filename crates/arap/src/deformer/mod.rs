@@ -55,6 +55,7 @@ mod low_rank;
 mod options;
 mod rigid;
 mod rotation_terms;
+mod step2;
 
 use anchors::{Anchor, choose_anchors};
 use assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
@@ -379,7 +380,7 @@ impl Deformer {
                 let rest = system.rest_points[h];
                 let to = if kind.holds_position() { targets[h].position - origin } else { rest };
                 let lambda = if kind.holds_rotation() { targets[h].similarity() } else { DVec2::X };
-                to + frame::rotate(lambda, p - origin - rest) + origin
+                to + step2::rotate(lambda, p - origin - rest) + origin
             }
         }));
         if !matches!(system.method, Method::Nothing) {

@@ -35,8 +35,8 @@
 use glam::DVec2;
 
 use super::Deformer;
-use super::frame::{point_target, rotate, solve_step2, spoke_target};
 use super::handle_system::VertexRole;
+use super::step2::{point_target, rotate, solve_step2, spoke_target};
 use crate::PinTarget;
 
 /// The iterations stop when an iteration lowers the energy by less than this fraction.
