@@ -5,6 +5,10 @@
 //! [`Mesh::new`] validates a mesh; [`Deformer::new`] takes it with
 //! [`DeformOptions`]; [`Deformer::set_handles`] takes the [`Handle`]s and
 //! [`Deformer::solve_into`] their targets, every frame, without allocating.
+//! Pins that also turn and scale the mesh around them are [`Pin`]s of a
+//! [`PinKind`], set by [`Deformer::set_pins`] and posed every frame by
+//! [`Deformer::solve_pins_into`] with [`PinTarget`]s; [`DeformMode`] picks
+//! the similarity step alone, the two steps, or the rigid iterations.
 //! Files are read and written by the [`io`] modules, pictures meshed and
 //! drawn by `picture` (feature `image`). Every fallible call returns an
 //! [`Error`].
@@ -22,6 +26,7 @@ pub mod io;
 mod mesh;
 #[cfg(feature = "image")]
 pub mod picture;
+mod pin;
 pub mod repair;
 pub mod shapes;
 use arap_sparse::threads;
@@ -30,9 +35,10 @@ mod topology;
 /// The sparse Cholesky's error, as [`Error::Factorization`] carries it
 /// (from the `arap-sparse` crate).
 pub use arap_sparse::CholeskyError;
-pub use deformer::{DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, Threads};
+pub use deformer::{DeformMode, DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, Threads};
 pub use error::Error;
 pub use glam::DVec2;
 pub use handle::Handle;
 pub use mesh::{MAX_COORDINATE, MAX_TRIANGLES, MAX_VERTICES, Mesh};
+pub use pin::{Pin, PinKind, PinTarget};
 pub use topology::{Edge, Topology};
