@@ -110,7 +110,7 @@ pub enum Error {
         /// What is wrong, in words.
         message: String,
     },
-    /// A picture has more pixels than [`MAX_PICTURE_PIXELS`](crate::picture::MAX_PICTURE_PIXELS)
+    /// A picture has more pixels than `picture::MAX_PICTURE_PIXELS`
     /// (picture feature; checked from the file's header, before decoding).
     PictureTooLarge {
         /// Width in pixels.
