@@ -94,7 +94,8 @@ function parseGlb(bytes) {
   const read = (index) => {
     const a = json.accessors[index];
     const view = json.bufferViews[a.bufferView];
-    assert.equal(view.byteStride, undefined);
+    // Tightly packed float components: no stride, or exactly the element size.
+    assert.ok(view.byteStride === undefined || view.byteStride === 4 * sizes[a.type], `stride ${view.byteStride}`);
     const start = (view.byteOffset ?? 0) + (a.byteOffset ?? 0);
     const n = a.count * sizes[a.type];
     const out = new Float64Array(n);

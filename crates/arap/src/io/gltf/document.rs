@@ -150,6 +150,9 @@ pub(super) fn write_glb(mut writer: GltfWriter) -> Result<Vec<u8>, GltfError> {
                 extend_f32(bytes, displacement.iter().flatten().copied());
             }
         });
+        // Several accessors share this view, so glTF asks for its stride
+        // (tightly packed VEC3 of f32).
+        binary.views[view.value()].byte_stride = Some(json::buffer::Stride(12));
         for (t, b) in target_bounds.into_iter().enumerate() {
             let a = root.push(accessor(view, t * stride, writer.rest.len(), Type::Vec3, Some(b)));
             morph_targets.push(json::mesh::MorphTarget { positions: Some(a), normals: None, tangents: None });
