@@ -42,7 +42,6 @@ impl Glb {
     fn read(&self, index: usize) -> Vec<f64> {
         let accessor = &self.root.accessors[index];
         let view = &self.root.buffer_views[accessor.buffer_view.unwrap().value()];
-        assert!(view.byte_stride.is_none());
         let start = view.byte_offset.map_or(0, |o| o.0 as usize) + accessor.byte_offset.map_or(0, |o| o.0 as usize);
         let components = match accessor.type_.as_ref().unwrap() {
             json::accessor::Type::Scalar => 1,
@@ -51,6 +50,11 @@ impl Glb {
             other => panic!("{other:?}"),
         };
         let n = accessor.count.0 as usize * components;
+        // A stride, where the writer states one, must be the tight one: this
+        // reader (like the writer) packs elements end to end.
+        if let Some(stride) = view.byte_stride {
+            assert_eq!(stride.0, 4 * components, "only tightly packed views");
+        }
         assert!(start + 4 * n <= view.byte_offset.map_or(0, |o| o.0 as usize) + view.byte_length.0 as usize);
         let word = |k: usize| self.bin[start + 4 * k..start + 4 * k + 4].try_into().unwrap();
         match accessor.component_type.as_ref().unwrap().0 {
