@@ -117,6 +117,24 @@ pub enum Error {
         /// What is wrong, in words.
         message: String,
     },
+    /// A per-vertex field has the wrong number of entries.
+    FieldLength {
+        /// The field's name ("stiffness", ...).
+        field: &'static str,
+        /// The mesh's vertex count.
+        expected: usize,
+        /// The entries given.
+        got: usize,
+    },
+    /// A pin that paints a field (a starch or overlap pin) is bad.
+    BadFieldPin {
+        /// The list it is in ("starch", "overlap").
+        field: &'static str,
+        /// 0-based position of the pin in its list.
+        pin: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
     /// The sparse factorisation failed. With a valid mesh this indicates a bug;
     /// it is reported rather than panicking.
     Factorization(CholeskyError),
@@ -248,6 +266,10 @@ impl fmt::Display for Error {
             }
             Self::BadPinTarget { pin, message } => write!(f, "pin {pin}: {message}"),
             Self::BadField { field, vertex, message } => write!(f, "{field} of vertex {vertex}: {message}"),
+            Self::FieldLength { field, expected, got } => {
+                write!(f, "the {field} field has {got} values, the mesh has {expected} vertices")
+            }
+            Self::BadFieldPin { field, pin, message } => write!(f, "{field} entry {pin}: {message}"),
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
             Self::Image { message } => write!(f, "{message}"),
             Self::PictureTooLarge { width, height, limit } => {

@@ -19,16 +19,20 @@
 pub mod animation;
 mod deformer;
 mod error;
+mod field;
 mod fit;
 mod handle;
 #[cfg(any(feature = "obj", feature = "json", feature = "gltf"))]
 pub mod io;
 mod mesh;
+mod overlap;
 #[cfg(feature = "image")]
 pub mod picture;
 mod pin;
 pub mod repair;
+mod report;
 pub mod shapes;
+mod starch;
 use arap_sparse::threads;
 mod topology;
 
@@ -40,5 +44,8 @@ pub use error::Error;
 pub use glam::DVec2;
 pub use handle::Handle;
 pub use mesh::{MAX_COORDINATE, MAX_TRIANGLES, MAX_VERTICES, Mesh};
+pub use overlap::{OverlapPin, depth_field, draw_order};
 pub use pin::{Pin, PinKind, PinTarget};
+pub use report::DeformationReport;
+pub use starch::{STARCH_STIFFNESS, StarchPin, starch_field};
 pub use topology::{Edge, Topology};

@@ -1,7 +1,7 @@
 //! Assembly of the two system matrices (lower triangles, CSC).
 //!
 //! Both are "edge energy + point terms": the edge energy depends only on the
-//! mesh; each point term `c² (Σ β v)²` pins a point (a handle with `c = w`, or
+//! mesh and its edge weights (starch); each point term `c² (Σ β v)²` pins a point (a handle with `c = w`, or
 //! an anchor with `c = 1`, see `low_rank.rs`).
 
 use nalgebra::Complex;
@@ -26,8 +26,9 @@ impl PointTerm {
     }
 }
 
-/// An edge of the solvable part: its fit and its neighbours' solvable indices.
-pub(crate) type LocalEdge<'a> = (&'a EdgeFit, &'a [u32; 4]);
+/// An edge of the solvable part: its fit, its neighbours' solvable indices
+/// and its weight in the edge energies (`1 + K s`, see `starch.rs`).
+pub(crate) type LocalEdge<'a> = (&'a EdgeFit, &'a [u32; 4], f64);
 
 /// The step-1 matrix in real form, `Σ_k h_kᵀ h_k + Σ_terms u uᵀ ⊗ I₂`
 /// over interleaved unknowns `(x_0, y_0, x_1, y_1, ...)`, with
@@ -41,7 +42,7 @@ pub(crate) fn similarity_matrix<'a>(
     terms: &[PointTerm],
 ) -> CscMatrix<f64> {
     let mut coo = CooMatrix::new(2 * n, 2 * n);
-    for (fit, local) in edges {
+    for (fit, local, weight) in edges {
         let mut h = fit.edge_map();
         for value in h.iter_mut().flatten() {
             *value = -*value;
@@ -57,7 +58,7 @@ pub(crate) fn similarity_matrix<'a>(
             for b in 0..width {
                 let (row, col) = (dof(a), dof(b));
                 if row >= col {
-                    let value = h[0][a] * h[0][b] + h[1][a] * h[1][b];
+                    let value = weight * (h[0][a] * h[0][b] + h[1][a] * h[1][b]);
                     if value != 0.0 {
                         coo.push(row, col, value);
                     }
@@ -92,7 +93,7 @@ pub(crate) fn similarity_matrix_complex<'a>(
     rings: &[RingTerm],
 ) -> CscMatrix<Complex<f64>> {
     let mut coo = CooMatrix::new(n, n);
-    for (fit, local) in edges {
+    for (fit, local, weight) in edges {
         let e = Complex::new(fit.rest_edge.x, fit.rest_edge.y);
         let mut h = [Complex::new(0.0, 0.0); 4];
         for (q, hq) in h.iter_mut().enumerate().take(fit.len) {
@@ -104,7 +105,7 @@ pub(crate) fn similarity_matrix_complex<'a>(
             for q in 0..fit.len {
                 let (row, col) = (local[p] as usize, local[q] as usize);
                 if row >= col {
-                    coo.push(row, col, h[p].conj() * h[q]);
+                    coo.push(row, col, h[p].conj() * h[q] * weight);
                 }
             }
         }
@@ -130,18 +131,18 @@ pub(crate) fn similarity_matrix_complex<'a>(
     CscMatrix::from(&coo)
 }
 
-/// The step-2 matrix: the edge graph Laplacian plus `Σ_terms u uᵀ`.
+/// The step-2 matrix: the weighted edge graph Laplacian plus `Σ_terms u uᵀ`.
 pub(crate) fn scale_matrix<'a>(
     n: usize,
     edges: impl Iterator<Item = LocalEdge<'a>>,
     terms: &[PointTerm],
 ) -> CscMatrix<f64> {
     let mut coo = CooMatrix::new(n, n);
-    for (_, local) in edges {
+    for (_, local, weight) in edges {
         let (i, j) = (local[0] as usize, local[1] as usize);
-        coo.push(i, i, 1.0);
-        coo.push(j, j, 1.0);
-        coo.push(i.max(j), i.min(j), -1.0);
+        coo.push(i, i, weight);
+        coo.push(j, j, weight);
+        coo.push(i.max(j), i.min(j), -weight);
     }
     for term in terms {
         for (a, ua) in term.entries() {
@@ -169,8 +170,10 @@ mod tests {
         let local: Vec<[u32; 4]> = topology.edges().iter().map(|e| e.neighbours.map(|v| v.min(u32::MAX - 1))).collect();
         let n = mesh.vertex_count();
         let terms = [PointTerm { vertices: [3, 4, 5], bary: [0.2, 0.3, 0.5], len: 3, coefficient: 7.0 }];
-        let real = similarity_matrix(n, fits.iter().zip(&local), &terms);
-        let complex = similarity_matrix_complex(n, fits.iter().zip(&local), &terms, &[]);
+        // Uneven edge weights, as starch makes them.
+        let edges = || fits.iter().zip(&local).enumerate().map(|(k, (f, l))| (f, l, 1.0 + (k % 3) as f64));
+        let real = similarity_matrix(n, edges(), &terms);
+        let complex = similarity_matrix_complex(n, edges(), &terms, &[]);
         let mut blocks = std::collections::HashMap::new();
         for (row, col, &v) in complex.triplet_iter() {
             blocks.insert((row, col), v);

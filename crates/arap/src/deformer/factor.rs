@@ -59,6 +59,16 @@ impl Step1Factor {
         Ok(Self(factor))
     }
 
+    /// Factors a matrix of the same pattern again (new edge weights),
+    /// keeping the ordering and symbolic analysis.
+    ///
+    /// # Errors
+    /// [`Error::Factorization`] when the matrix is not positive definite or
+    /// its pattern differs.
+    pub(super) fn refactor(&mut self, a: &CscMatrix<Complex<f64>>) -> Result<(), Error> {
+        Ok(self.0.refactor(a)?)
+    }
+
     /// Solves in place for one right-hand side of `2n` interleaved reals.
     #[inline]
     pub(super) fn solve_in_place(&self, rhs: &mut [f64], scratch: &mut FactorScratch) {
@@ -110,6 +120,14 @@ impl Step2Factor {
         };
         factor.set_threads(threads);
         Ok(Self(factor))
+    }
+
+    /// As [`Step1Factor::refactor`].
+    ///
+    /// # Errors
+    /// As [`Step1Factor::refactor`].
+    pub(super) fn refactor(&mut self, a: &CscMatrix<f64>) -> Result<(), Error> {
+        Ok(self.0.refactor(a)?)
     }
 
     /// Solves in place for `nrhs` column-major right-hand sides of length `n`.

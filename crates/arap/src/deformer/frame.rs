@@ -93,8 +93,9 @@ impl Deformer {
         work.rhs2.resize(2 * n, 0.0);
         let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
         let (fits, local, rest) = (&self.frame_fits, &self.local_edges, &self.rest_unknowns);
+        let weights = &self.edge_weights;
         match &self.edge_parts {
-            None => add_rotated_edges(fits, local, rest, step1_result, rhs_x, rhs_y, 0),
+            None => add_rotated_edges(fits, local, weights, rest, step1_result, rhs_x, rhs_y, 0),
             Some(parts) => {
                 // Each part's rows are its own: cut both halves at the bounds.
                 let mut chunks = Vec::with_capacity(parts.parts());
@@ -109,10 +110,12 @@ impl Deformer {
                 crate::threads::run_parts(chunks, |p, (x, y)| {
                     let edges = parts.part(p);
                     let first = parts.bounds[p];
-                    add_rotated_edges(&fits[edges.clone()], &local[edges], rest, step1_result, x, y, first);
+                    let (f, l, w) = (&fits[edges.clone()], &local[edges.clone()], &weights[edges]);
+                    add_rotated_edges(f, l, w, rest, step1_result, x, y, first);
                 });
                 let crossing = parts.crossing(fits.len());
-                add_rotated_edges(&fits[crossing.clone()], &local[crossing], rest, step1_result, rhs_x, rhs_y, 0);
+                let (f, l, w) = (&fits[crossing.clone()], &local[crossing.clone()], &weights[crossing]);
+                add_rotated_edges(f, l, w, rest, step1_result, rhs_x, rhs_y, 0);
             }
         }
         // The edges inside a turning pin's ring take its similarity instead.
@@ -122,7 +125,7 @@ impl Deformer {
             let e = rest[j] - rest[i];
             let fitted = rotate(normalised_fit(&fits[k], l, rest, step1_result), e);
             let wanted = rotate(targets[system.rings[r as usize].source].similarity(), e);
-            let change = wanted - fitted;
+            let change = (wanted - fitted) * weights[k];
             rhs_x[j] += change.x;
             rhs_y[j] += change.y;
             rhs_x[i] -= change.x;
@@ -159,21 +162,23 @@ fn normalised_fit(fit: &FrameFit, local: &[u32; 4], rest: &[DVec2], step1: &[f64
 }
 
 /// Step 2's edge terms: rotates each rest edge by its normalised step-1
-/// fit and adds it to the right-hand side at its end `j`, subtracting it at
-/// its start `i`. `rest` holds the rest positions by unknown; `rhs_x` and
+/// fit, times its weight, and adds it to the right-hand side at its end
+/// `j`, subtracting it at its start `i`. `rest` holds the rest positions by unknown; `rhs_x` and
 /// `rhs_y` hold the rows from `first` on (every edge's ends must lie among them).
+#[allow(clippy::too_many_arguments)] // a part's slices, borrowed apart
 fn add_rotated_edges(
     fits: &[FrameFit],
     local: &[[u32; 4]],
+    weights: &[f64],
     rest: &[DVec2],
     step1: &[f64],
     rhs_x: &mut [f64],
     rhs_y: &mut [f64],
     first: usize,
 ) {
-    for (fit, local) in fits.iter().zip(local) {
+    for ((fit, local), &weight) in fits.iter().zip(local).zip(weights) {
         let e = rest[local[1] as usize] - rest[local[0] as usize];
-        let rotated = rotate(normalised_fit(fit, local, rest, step1), e);
+        let rotated = rotate(normalised_fit(fit, local, rest, step1), e) * weight;
         let (i, j) = (local[0] as usize - first, local[1] as usize - first);
         rhs_x[j] += rotated.x;
         rhs_y[j] += rotated.y;

@@ -420,7 +420,7 @@ impl Deformer {
             .chain(self.anchors.iter().filter(|a| !solved_component(a.component)).map(|a| a.term))
             .collect();
         let ring_terms: Vec<RingTerm> = rings.iter().map(|(r, _)| r.term.clone()).collect();
-        let edges = || self.fits.iter().zip(self.local_edges.iter());
+        let edges = || self.edges();
         let coords = self.rest_coordinates();
         let step1 = Step1Factor::new(
             &similarity_matrix_complex(n, edges(), &terms, &ring_terms),

@@ -15,7 +15,7 @@ impl Deformer {
     pub fn debug_matrices(&self) -> (CscMatrix<f64>, CscMatrix<f64>) {
         let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
         let n = self.solvable_vertices.len();
-        let edges = || self.fits.iter().zip(self.local_edges.iter());
+        let edges = || self.edges();
         (similarity_matrix(n, edges(), &terms), scale_matrix(n, edges(), &terms))
     }
 
@@ -23,8 +23,7 @@ impl Deformer {
     /// Hermitian, `n x n` (lower triangle).
     pub fn debug_similarity_complex(&self) -> CscMatrix<Complex<f64>> {
         let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
-        let edges = self.fits.iter().zip(self.local_edges.iter());
-        similarity_matrix_complex(self.solvable_vertices.len(), edges, &terms, &[])
+        similarity_matrix_complex(self.solvable_vertices.len(), self.edges(), &terms, &[])
     }
 
     /// How a frame is shared out: the threads of the edge fits, of the

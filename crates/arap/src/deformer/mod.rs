@@ -107,6 +107,10 @@ pub struct Deformer {
     solvable_vertices: Vec<u32>,
     /// Per edge: its neighbours' unknown indices.
     local_edges: Vec<[u32; 4]>,
+    /// Per edge: its weight `1 + K s` in both steps' edge energies (see `starch.rs`).
+    edge_weights: Vec<f64>,
+    /// Per vertex of `mesh`: the stiffness set by [`Deformer::set_stiffness`].
+    stiffness: Vec<f64>,
     /// Threads a frame uses, and how its edges are shared out to them
     /// (`fits` and `local_edges` are stored in that order).
     threads: usize,
@@ -178,7 +182,8 @@ impl Deformer {
 
         let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
-        let edges = || fits.iter().zip(local_edges.iter());
+        let edge_weights = vec![1.0; fits.len()];
+        let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
         let base1 =
             Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), options.ordering, &coords, threads)?;
@@ -194,6 +199,7 @@ impl Deformer {
             .collect();
 
         let system = HandleSystem::empty(solver_mesh.vertex_count());
+        let stiffness = vec![0.0; mesh.vertex_count()];
         Ok(Self {
             mesh,
             solver_mesh,
@@ -207,6 +213,8 @@ impl Deformer {
             solvable_index,
             solvable_vertices,
             local_edges,
+            edge_weights,
+            stiffness,
             threads,
             edge_parts,
             anchors,
@@ -257,6 +265,74 @@ impl Deformer {
     /// mode uses the same factorisations.
     pub fn set_mode(&mut self, mode: DeformMode) {
         self.options.mode = mode;
+    }
+
+    /// The stiffness field (one value in `[0, 1]` per vertex; all 0 unless
+    /// [`Deformer::set_stiffness`] set it).
+    pub fn stiffness(&self) -> &[f64] {
+        &self.stiffness
+    }
+
+    /// Sets the stiffness ("starch") of every vertex, a value in `[0, 1]`
+    /// (for example from [`starch_field`](crate::starch_field)): an edge
+    /// weighs `1 + K s` in both steps' edge energies, `K =`
+    /// [`STARCH_STIFFNESS`](crate::STARCH_STIFFNESS) and `s` the mean of its
+    /// ends' values, so starched regions keep their shape while the rest
+    /// bends. A new field refactors the base matrices (same pattern, no new
+    /// ordering) and prepares the current pins again, about the cost of a
+    /// pin change above [`DeformOptions::max_low_rank_handles`]; an equal
+    /// field costs nothing. Dragging afterwards costs what it did.
+    ///
+    /// # Errors
+    /// [`Error::FieldLength`] when `stiffness` does not have one value per
+    /// vertex, [`Error::BadField`] for a value that is NaN or outside
+    /// `[0, 1]` (the deformer is unchanged); [`Error::Factorization`] if a
+    /// factorisation fails (a bug, reported instead of panicking).
+    pub fn set_stiffness(&mut self, stiffness: &[f64]) -> Result<(), Error> {
+        crate::starch::validate_stiffness(stiffness, self.mesh.vertex_count())?;
+        if stiffness == self.stiffness.as_slice() {
+            return Ok(());
+        }
+        // Split bow-tie copies take their vertex's value.
+        let mut of_solver_vertex: Vec<f64> = stiffness.to_vec();
+        of_solver_vertex.resize(self.solver_mesh.vertex_count(), 0.0);
+        for &(original, copy) in &self.copies {
+            of_solver_vertex[copy as usize] = stiffness[original as usize];
+        }
+        let value = |unknown: u32| of_solver_vertex[self.solvable_vertices[unknown as usize] as usize];
+        self.edge_weights = self
+            .local_edges
+            .iter()
+            .map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1])))
+            .collect();
+        self.stiffness = stiffness.to_vec();
+        self.refactor_bases()
+    }
+
+    /// The base factorisations for new edge weights, and everything made
+    /// from them: the anchors' and the cached handles' base solves and the
+    /// current pin set's system.
+    fn refactor_bases(&mut self) -> Result<(), Error> {
+        let n = self.solvable_vertices.len();
+        let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
+        let (step1, step2) = (similarity_matrix_complex(n, self.edges(), &terms, &[]), scale_matrix(n, self.edges(), &terms));
+        self.base1.refactor(&step1)?;
+        self.base2.refactor(&step2)?;
+        for anchor in &mut self.anchors {
+            anchor.columns = TermColumns::new(&self.base1, &self.base2, &anchor.term, n, &mut self.work.factor);
+        }
+        // Every cached column was a solve with the old bases.
+        self.cache.clear();
+        let pins = std::mem::take(&mut self.pins);
+        let system = self.build_system(&pins);
+        self.pins = pins;
+        self.system = system?;
+        Ok(())
+    }
+
+    /// The edges with their fits, neighbours and weights, for the assembly.
+    fn edges(&self) -> impl Iterator<Item = assembly::LocalEdge<'_>> + Clone {
+        self.fits.iter().zip(&self.local_edges).zip(&self.edge_weights).map(|((f, l), &w)| (f, l, w))
     }
 
     /// Sets the handles as position pins: [`Deformer::set_pins`] with

@@ -2,19 +2,19 @@
 //! of an as-rigid-as-possible energy after the two steps.
 //!
 //! The energy is the spoke form of Sorkine & Alexa (2007) with the edge
-//! weights of step 2: one rotation `R_i` per vertex (a unit complex number)
-//! and, for every edge `k = (i, j)` with rest edge `e_k` and deformed edge
-//! `d_k = z_j - z_i`, half a spoke at each end,
+//! weights `ω_k` of step 2 (1, or `1 + K s` with starch): one rotation `R_i`
+//! per vertex (a unit complex number) and, for every edge `k = (i, j)` with
+//! rest edge `e_k` and deformed edge `d_k = z_j - z_i`, half a spoke at each end,
 //!
 //! ```text
-//! E(z, R) = Σ_k ½ (|d_k - R_i e_k|² + |d_k - R_j e_k|²)  +  Σ_h |w (Σ β z) - w C_h|²
+//! E(z, R) = Σ_k ½ ω_k (|d_k - R_i e_k|² + |d_k - R_j e_k|²)  +  Σ_h |w (Σ β z) - w C_h|²
 //!           + Σ_spokes w² |d_s - λ_s e_s|²
 //! ```
 //!
 //! (the last sum: the spokes of turning pins, see `rotation_terms.rs`).
 //!
 //! - *local step*: for fixed `z`, each `R_i` minimises its spokes on its
-//!   own: the closest rotation to `Σ_{k∋i} conj(e_k) d_k`, i.e. that number
+//!   own: the closest rotation to `Σ_{k∋i} ω_k conj(e_k) d_k`, i.e. that number
 //!   normalised (2 x 2 Procrustes in complex form, `det = +1`). A vertex in
 //!   a turning pin's ring keeps the pin's `σ e^{iθ}` instead.
 //! - *global step*: for fixed `R`, since
@@ -66,6 +66,7 @@ impl Deformer {
         let roles = &self.system.roles;
         rigid.solved.extend(self.solvable_vertices.iter().map(|&v| roles[v as usize] == VertexRole::Solved));
         let local = &self.local_edges;
+        let weights = &self.edge_weights;
         let rest = &self.rest_unknowns;
         let at = |z: &[f64], v: usize| DVec2::new(z[v], z[n + v]);
         let edge_of = |l: &[u32; 4]| (l[0] as usize, l[1] as usize);
@@ -73,11 +74,11 @@ impl Deformer {
             // Local step.
             let z = &work.rhs2;
             rigid.rotations.fill(DVec2::ZERO);
-            for l in local {
+            for (l, &weight) in local.iter().zip(weights) {
                 let (i, j) = edge_of(l);
                 let (e, d) = (rest[j] - rest[i], at(z, j) - at(z, i));
-                // conj(e) d
-                let p = DVec2::new(e.x * d.x + e.y * d.y, e.x * d.y - e.y * d.x);
+                // ω conj(e) d
+                let p = DVec2::new(e.x * d.x + e.y * d.y, e.x * d.y - e.y * d.x) * weight;
                 rigid.rotations[i] += p;
                 rigid.rotations[j] += p;
             }
@@ -89,13 +90,14 @@ impl Deformer {
             }
             // The energy at (z, R).
             let mut energy = 0.0;
-            for l in local {
+            for (l, &weight) in local.iter().zip(weights) {
                 let (i, j) = edge_of(l);
                 if !rigid.solved[i] {
                     continue;
                 }
                 let (e, d) = (rest[j] - rest[i], at(z, j) - at(z, i));
                 energy += 0.5
+                    * weight
                     * ((d - rotate(rigid.rotations[i], e)).length_squared()
                         + (d - rotate(rigid.rotations[j], e)).length_squared());
             }
@@ -120,9 +122,9 @@ impl Deformer {
             rigid.previous.extend_from_slice(&work.rhs2);
             work.rhs2.fill(0.0);
             let (rhs_x, rhs_y) = work.rhs2.split_at_mut(n);
-            for l in local {
+            for (l, &weight) in local.iter().zip(weights) {
                 let (i, j) = edge_of(l);
-                let t = rotate((rigid.rotations[i] + rigid.rotations[j]) * 0.5, rest[j] - rest[i]);
+                let t = rotate((rigid.rotations[i] + rigid.rotations[j]) * 0.5, rest[j] - rest[i]) * weight;
                 rhs_x[j] += t.x;
                 rhs_y[j] += t.y;
                 rhs_x[i] -= t.x;

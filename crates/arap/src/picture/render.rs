@@ -31,7 +31,9 @@
 //! ```
 //!
 //! Triangles are drawn in order (painter's order): where deformed triangles
-//! overlap, later ones cover earlier ones.
+//! overlap, later ones cover earlier ones. The order is the mesh's triangle
+//! order unless [`TexturedMesh::with_draw_order`] sets another (such as
+//! [`draw_order`](crate::draw_order) of the overlap pins).
 
 use glam::DVec2;
 use image::RgbaImage;
@@ -125,6 +127,42 @@ impl TexturedMesh {
             uv.push(c.map(|i| texcoords[i as usize]));
         }
         Ok(Self { vertex_count, triangles: triangles.to_vec(), uv, boundary: boundary_edges(triangles) })
+    }
+
+    /// The same mesh drawn in `order` (triangle indices, back to front; see
+    /// [`draw_order`](crate::draw_order)) instead of index order.
+    ///
+    /// # Errors
+    /// [`Error::CountMismatch`] when `order` is not a permutation of the
+    /// triangle indices.
+    pub fn with_draw_order(mut self, order: &[u32]) -> Result<Self, Error> {
+        let count = self.triangles.len();
+        let mut seen = vec![false; count];
+        for &t in order {
+            match seen.get_mut(t as usize) {
+                Some(s) if !*s => *s = true,
+                _ => {
+                    return Err(Error::CountMismatch {
+                        what: "draw order entries (each triangle once)",
+                        got: order.len(),
+                        per: "triangles",
+                        expected: count,
+                    });
+                }
+            }
+        }
+        if order.len() != count {
+            return Err(Error::CountMismatch {
+                what: "draw order entries",
+                got: order.len(),
+                per: "triangles",
+                expected: count,
+            });
+        }
+        self.triangles = order.iter().map(|&t| self.triangles[t as usize]).collect();
+        self.uv = order.iter().map(|&t| self.uv[t as usize]).collect();
+        self.boundary = order.iter().map(|&t| self.boundary[t as usize]).collect();
+        Ok(self)
     }
 
     /// Prepares a picture mesh (per-vertex texture coordinates).
