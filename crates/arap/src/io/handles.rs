@@ -7,13 +7,19 @@
 //!     { "triangle": 40, "bary": [0.2, 0.3, 0.5], "position": [0.0, -1.0] },
 //!     { "vertex": 7, "kind": "advanced", "position": [3.0, 0.5], "rotation": 0.5, "scale": 1.2 },
 //!     { "vertex": 30, "kind": "bend", "rotation": -0.3 }
-//! ] }
+//!   ],
+//!   "starch":  [ { "vertex": 40, "amount": 1.0, "extent": 0.5 } ],
+//!   "overlap": [ { "vertex": 50, "depth": 1.0, "extent": 0.5 } ] }
 //! ```
 //!
 //! `kind` is `position` (the default), `advanced` or `bend`; `rotation`
 //! (radians, counter-clockwise, default 0) and `scale` (default 1) are for
 //! advanced and bend pins only, and a bend pin has no `position`. `mode`
 //! (optional) is `distort`, `normal` or `rigid` ([`DeformMode`]).
+//! `starch` ([`StarchPin`]: `amount` in `[0, 1]`, `extent` >= 0) and
+//! `overlap` ([`OverlapPin`]: finite `depth`, `extent` >= 0) are optional
+//! lists; the vertices they name are checked by
+//! [`starch_field`](crate::starch_field) and [`depth_field`](crate::depth_field).
 //!
 //! Only the syntax and the ranges of values are checked here; whether the
 //! vertices and triangles exist is checked against the mesh by
@@ -22,7 +28,7 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::{DeformMode, Error, Handle, MAX_HANDLES, Pin, PinKind, PinTarget};
+use crate::{DeformMode, Error, Handle, MAX_HANDLES, OverlapPin, Pin, PinKind, PinTarget, StarchPin};
 
 const FORMAT: &str = "handles JSON";
 
@@ -46,12 +52,16 @@ pub struct HandlesFile {
     pub targets: Vec<PinTarget>,
     /// The file's `mode`, if any.
     pub mode: Option<DeformMode>,
+    /// The file's `starch` list (empty when it has none).
+    pub starch: Vec<StarchPin>,
+    /// The file's `overlap` list (empty when it has none).
+    pub overlap: Vec<OverlapPin>,
 }
 
 impl HandlesFile {
     /// A file of pins and targets, without a mode.
     pub fn new(pins: Vec<Pin>, targets: Vec<PinTarget>) -> Self {
-        Self { pins, targets, mode: None }
+        Self { pins, targets, ..Self::default() }
     }
 
     /// Sets [`HandlesFile::mode`].
@@ -68,6 +78,26 @@ struct File {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mode: Option<String>,
     handles: Vec<PinEntry>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    starch: Vec<StarchEntry>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    overlap: Vec<OverlapEntry>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StarchEntry {
+    vertex: u64,
+    amount: f64,
+    extent: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OverlapEntry {
+    vertex: u64,
+    depth: f64,
+    extent: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -150,7 +180,67 @@ pub fn parse_handles_file(json: &str) -> Result<HandlesFile, Error> {
         out.pins.push(pin);
         out.targets.push(target);
     }
+    let (starch, overlap) = field_lists(file.starch, file.overlap)?;
+    out.starch = starch;
+    out.overlap = overlap;
     Ok(out)
+}
+
+/// Checks the `starch` and `overlap` lists' values (not their vertices,
+/// which need the mesh).
+fn field_lists(
+    starch: Vec<StarchEntry>,
+    overlap: Vec<OverlapEntry>,
+) -> Result<(Vec<StarchPin>, Vec<OverlapPin>), Error> {
+    let bad = |list: &str, index: usize, message: String| Error::Parse {
+        format: FORMAT,
+        line: None,
+        message: format!("{list} entry {index}: {message}"),
+    };
+    let vertex = |list: &str, index: usize, v: u64| {
+        u32::try_from(v).map_err(|_| bad(list, index, format!("vertex {v} is too large")))
+    };
+    let extent = |list: &str, index: usize, e: f64| {
+        if e.is_finite() && e >= 0.0 {
+            Ok(e)
+        } else {
+            Err(bad(list, index, format!("extent {e} is not a finite number >= 0")))
+        }
+    };
+    for list in [starch.len(), overlap.len()] {
+        if list > MAX_HANDLES {
+            return Err(Error::TooLarge { what: "starch or overlap entries", count: list, limit: MAX_HANDLES });
+        }
+    }
+    let starch = starch
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            if !(0.0..=1.0).contains(&e.amount) {
+                return Err(bad("starch", i, format!("amount {} is outside [0, 1]", e.amount)));
+            }
+            Ok(StarchPin {
+                vertex: vertex("starch", i, e.vertex)?,
+                amount: e.amount,
+                extent: extent("starch", i, e.extent)?,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let overlap = overlap
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            if !e.depth.is_finite() {
+                return Err(bad("overlap", i, format!("depth {} is not finite", e.depth)));
+            }
+            Ok(OverlapPin {
+                vertex: vertex("overlap", i, e.vertex)?,
+                depth: e.depth,
+                extent: extent("overlap", i, e.extent)?,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    Ok((starch, overlap))
 }
 
 /// Checks one parsed pin object.
@@ -246,7 +336,17 @@ pub fn handles_file_to_json(file: &HandlesFile) -> String {
             }
         })
         .collect();
-    let file = File { mode: file.mode.map(|m| m.name().to_owned()), handles };
+    let starch = file
+        .starch
+        .iter()
+        .map(|p| StarchEntry { vertex: u64::from(p.vertex), amount: p.amount, extent: p.extent })
+        .collect();
+    let overlap = file
+        .overlap
+        .iter()
+        .map(|p| OverlapEntry { vertex: u64::from(p.vertex), depth: p.depth, extent: p.extent })
+        .collect();
+    let file = File { mode: file.mode.map(|m| m.name().to_owned()), handles, starch, overlap };
     // Serialising plain numbers and arrays cannot fail, but NaN becomes null
     // rather than a panic.
     serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
@@ -329,5 +429,36 @@ mod tests {
         }
         let mode = parse_handles_file(r#"{"mode": "stiff", "handles": []}"#).unwrap_err().to_string();
         assert!(mode.contains("unknown mode \"stiff\""), "{mode}");
+    }
+
+    #[test]
+    fn starch_and_overlap_lists_round_trip_and_bad_values_name_the_entry() {
+        let json = r#"{ "handles": [ { "vertex": 1, "position": [0, 0] } ],
+            "starch": [ { "vertex": 40, "amount": 1.0, "extent": 0.5 }, { "vertex": 3, "amount": 0.25, "extent": 0 } ],
+            "overlap": [ { "vertex": 50, "depth": -1.5, "extent": 2.0 } ] }"#;
+        let file = parse_handles_file(json).unwrap();
+        assert_eq!(file.starch[1], StarchPin { vertex: 3, amount: 0.25, extent: 0.0 });
+        assert_eq!(file.overlap, [OverlapPin { vertex: 50, depth: -1.5, extent: 2.0 }]);
+        let again = parse_handles_file(&handles_file_to_json(&file)).unwrap();
+        assert_eq!((again.starch, again.overlap), (file.starch, file.overlap));
+        let err = |lists: &str| parse_handles_file(&format!("{{\"handles\": [], {lists}}}")).unwrap_err().to_string();
+        let cases = [
+            (r#""starch": [{"vertex": 1, "amount": 1.5, "extent": 1}]"#, "starch entry 0: amount 1.5"),
+            (
+                r#""starch": [{"vertex": 1, "amount": 0.5, "extent": 1}, {"vertex": 1, "amount": -0.1, "extent": 1}]"#,
+                "starch entry 1: amount -0.1",
+            ),
+            (r#""starch": [{"vertex": 1, "amount": 0.5, "extent": -2}]"#, "starch entry 0: extent -2"),
+            (r#""overlap": [{"vertex": 1, "depth": 1, "extent": -0.5}]"#, "overlap entry 0: extent -0.5"),
+            (
+                r#""overlap": [{"vertex": 99999999999, "depth": 1, "extent": 1}]"#,
+                "overlap entry 0: vertex 99999999999 is too large",
+            ),
+            (r#""overlap": [{"vertex": 1, "extent": 1}]"#, "missing field `depth`"),
+        ];
+        for (lists, want) in cases {
+            let message = err(lists);
+            assert!(message.contains(want) && !message.contains('\n'), "{lists}: {message}");
+        }
     }
 }
