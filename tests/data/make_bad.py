@@ -141,6 +141,29 @@ case("deform", GRID, write("h_pins.json", '{"mode": "rigid", "handles": [{"verte
                                           ' {"vertex": 15, "kind": "advanced", "position": [3, 4], "rotation": 0.7},'
                                           ' {"vertex": 5, "kind": "bend", "rotation": -0.5, "scale": 1.2}]}'), 0, "")
 case("deform", GRID, write("h_bend_only.json", '{"handles": [{"vertex": 5, "kind": "bend", "rotation": 1}]}'), 0, "")
+case("deform", GRID, write("h_rotation_nan.json",
+                           '{"handles": [{"vertex": 1, "kind": "bend", "rotation": NaN}]}'), 1, "handles JSON")
+# Starch and overlap lists: values and vertices.
+PIN = '{"vertex": 0, "position": [0, 0]}, {"vertex": 15, "position": [4, 4]}'
+case("deform", GRID, write("s_amount_high.json", '{"handles": [' + PIN + '],'
+                           ' "starch": [{"vertex": 5, "amount": 1.5, "extent": 1}]}'), 1, "starch entry 0: amount 1.5")
+case("deform", GRID, write("s_amount_negative.json", '{"handles": [' + PIN + '],'
+                           ' "starch": [{"vertex": 5, "amount": 0.5, "extent": 1},'
+                           ' {"vertex": 6, "amount": -0.2, "extent": 1}]}'), 1, "starch entry 1: amount -0.2")
+case("deform", GRID, write("s_extent_negative.json", '{"handles": [' + PIN + '],'
+                           ' "starch": [{"vertex": 5, "amount": 0.5, "extent": -1}]}'), 1, "starch entry 0: extent -1")
+case("deform", GRID, write("s_missing_vertex.json", '{"handles": [' + PIN + '],'
+                           ' "starch": [{"vertex": 16, "amount": 0.5, "extent": 1}]}'), 1,
+     "starch entry 0: vertex 16 does not exist")
+case("deform", GRID, write("s_ok.json", '{"handles": [' + PIN + '],'
+                           ' "starch": [{"vertex": 5, "amount": 1, "extent": 1.5}]}'), 0, "")
+case("deform", GRID, write("o_extent_negative.json", '{"handles": [' + PIN + '],'
+                           ' "overlap": [{"vertex": 5, "depth": 1, "extent": -0.5}]}'), 1, "overlap entry 0: extent -0.5")
+case("deform", GRID, write("o_depth_overflow.json", '{"handles": [' + PIN + '],'
+                           ' "overlap": [{"vertex": 5, "depth": 1e999, "extent": 1}]}'), 1, "handles JSON")
+case("deform", GRID, write("o_missing_vertex.json", '{"handles": [' + PIN + '],'
+                           ' "overlap": [{"vertex": 99, "depth": 1, "extent": 1}]}'), 1,
+     "overlap entry 0: vertex 99 does not exist")
 
 # --- pictures (for `arap mesh-image`) -------------------------------------
 def png(width, height, rows_rgba):

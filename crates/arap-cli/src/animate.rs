@@ -20,6 +20,7 @@ pub(crate) struct AnimateArgs<'a> {
     pub gif: Option<&'a Path>,
     pub canvas: CanvasArgs,
     pub gltf: Option<&'a Path>,
+    pub handles: Option<&'a Path>,
     pub linear: bool,
     pub weld: bool,
     pub verbose: bool,
@@ -30,7 +31,9 @@ pub(crate) struct AnimateArgs<'a> {
 ///
 /// The drawn frames share one canvas (a GIF's frames have one size): the
 /// picture's frame, grown by `--margin`, and with `--fit` to every frame's
-/// deformed mesh (found by solving the frames once more beforehand).
+/// deformed mesh (found by solving the frames once more beforehand). The
+/// `overlap` list of `--handles` orders the triangles of the drawn frames
+/// and of the glTF; its `starch` list stiffens the mesh.
 pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let start = Instant::now();
     if args.gif.is_some() && args.texture.is_none() {
@@ -39,6 +42,13 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let animation = keyframes::parse_keyframes(&read_text(args.keyframes)?).map_err(|e| fail(args.keyframes, e))?;
     let times = animation.frame_times(args.fps).map_err(|e| fail(args.keyframes, e))?;
     let mut loaded = LoadedMesh::load(args.mesh, args.weld, args.options)?;
+    let order = crate::overlap_order(&loaded.file.mesh, args.handles)?;
+    if let Some(path) = args.handles {
+        let file = arap::io::handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?;
+        if !file.starch.is_empty() {
+            loaded.set_starch(&file.starch).map_err(|e| fail(path, e))?;
+        }
+    }
     loaded.set_handles(animation.handles()).map_err(|e| fail(args.keyframes, e))?;
     let interpolation = if args.linear { Interpolation::Linear } else { Interpolation::CatmullRom };
     let mut targets = Vec::new();
@@ -56,6 +66,7 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
             let mesh = &loaded.file.mesh;
             let textured =
                 TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), &loaded.file.texcoords, Some(corners))
+                    .and_then(|t| t.with_draw_order(&order))
                     .map_err(|e| fail(args.mesh, e))?;
             let (width, height) = texture.dimensions();
             let options = args.canvas.options();
@@ -87,7 +98,8 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
 
     let mut gltf = match args.gltf {
         Some(path) => {
-            let writer = gltf_writer(&loaded, drawing.as_ref().map(|(texture, ..)| texture), args.fps, path)?;
+            let texture = drawing.as_ref().map(|(texture, ..)| texture);
+            let writer = gltf_writer(&loaded, texture, &order, args.fps, path)?;
             // Created now so that an unwritable path fails before the frames are solved.
             let file = std::fs::File::create(path).map_err(|e| fail(path, e))?;
             Some((path, writer, file))
@@ -146,29 +158,29 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
 }
 
 /// The glTF writer for the loaded mesh, textured with the picture the frames
-/// are drawn with (so both show the same pixels).
+/// are drawn with (so both show the same pixels), its triangles in the
+/// drawing `order` (viewers draw a primitive's triangles in order; the
+/// vertices, and so the morph targets, keep theirs).
 fn gltf_writer(
     loaded: &LoadedMesh,
     texture: Option<&image::RgbaImage>,
+    order: &[u32],
     fps: f64,
     path: &Path,
 ) -> Result<GltfWriter, Failure> {
     let file = &loaded.file;
+    let triangles: Vec<[u32; 3]> = order.iter().map(|&t| file.mesh.triangles()[t as usize]).collect();
+    let mesh = arap::Mesh::new(file.mesh.positions().to_vec(), triangles).map_err(|e| fail(path, e))?;
+    let corners: Option<Vec<[u32; 3]>> =
+        file.texcoord_triangles.as_ref().map(|c| order.iter().map(|&t| c[t as usize]).collect());
     let options = GltfOptions::default()
         .with_name(path.file_stem().map_or_else(|| "arap".into(), |stem| stem.to_string_lossy().into_owned()));
     match texture {
         Some(texture) => {
             let texture = GltfTexture::from_rgba(texture).map_err(|e| fail(path, e))?;
-            GltfWriter::textured(
-                &file.mesh,
-                &file.texcoords,
-                file.texcoord_triangles.as_deref(),
-                texture,
-                fps,
-                &options,
-            )
+            GltfWriter::textured(&mesh, &file.texcoords, corners.as_deref(), texture, fps, &options)
         }
-        None => GltfWriter::new(&file.mesh, fps, &options),
+        None => GltfWriter::new(&mesh, fps, &options),
     }
     .map_err(|e| fail(path, e))
 }

@@ -57,6 +57,10 @@ enum Command {
         /// are welded, which repairs "triangle soup" exports).
         #[arg(long)]
         no_weld: bool,
+        /// Also write a JSON report of the result: inverted triangles, the
+        /// largest distortion, the mean area change and the ARAP energy.
+        #[arg(long)]
+        report: Option<PathBuf>,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -112,6 +116,11 @@ enum Command {
         /// rest mesh, the --texture picture, one morph target per frame.
         #[arg(long)]
         gltf: Option<PathBuf>,
+        /// A handles file whose `overlap` list sets the drawing order of the
+        /// PNG and GIF frames and the triangle order of the glTF (and whose
+        /// `starch` list stiffens the mesh); its handles are not used.
+        #[arg(long)]
+        handles: Option<PathBuf>,
         /// Move handles along straight lines between key frames (default: smooth curves).
         #[arg(long)]
         linear: bool,
@@ -140,6 +149,10 @@ enum Command {
         height: Option<u32>,
         #[command(flatten)]
         canvas: CanvasArgs,
+        /// A handles file whose `overlap` list sets the drawing order (the
+        /// rest of the file is not used).
+        #[arg(long)]
+        handles: Option<PathBuf>,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -214,25 +227,44 @@ fn main() -> ExitCode {
         options = options.with_mode(mode);
     }
     let result = match cli.command {
-        Command::Deform { mesh, handles, output, no_weld, verbose } => {
-            deform(&mesh, &handles, &output, !no_weld, verbose, &options, cli.mode.is_some())
-        }
-        Command::Animate { mesh, keyframes, fps, output, texture, gif, canvas, gltf, linear, no_weld, verbose } => {
-            animate::animate(&animate::AnimateArgs {
-                mesh: &mesh,
-                keyframes: &keyframes,
-                fps,
-                output_dir: &output,
-                texture: texture.as_deref(),
-                gif: gif.as_deref(),
-                canvas,
-                gltf: gltf.as_deref(),
-                linear,
-                weld: !no_weld,
-                verbose,
-                options: &options,
-            })
-        }
+        Command::Deform { mesh, handles, output, report, no_weld, verbose } => deform(&DeformArgs {
+            mesh_path: &mesh,
+            handles_path: &handles,
+            output: &output,
+            report: report.as_deref(),
+            weld: !no_weld,
+            verbose,
+            options: &options,
+            mode_given: cli.mode.is_some(),
+        }),
+        Command::Animate {
+            mesh,
+            keyframes,
+            fps,
+            output,
+            texture,
+            gif,
+            canvas,
+            gltf,
+            handles,
+            linear,
+            no_weld,
+            verbose,
+        } => animate::animate(&animate::AnimateArgs {
+            mesh: &mesh,
+            keyframes: &keyframes,
+            fps,
+            output_dir: &output,
+            texture: texture.as_deref(),
+            gif: gif.as_deref(),
+            canvas,
+            gltf: gltf.as_deref(),
+            handles: handles.as_deref(),
+            linear,
+            weld: !no_weld,
+            verbose,
+            options: &options,
+        }),
         Command::MeshImage { image, density, background, threshold, output, verbose } => {
             picture::mesh_image(&picture::MeshImageArgs {
                 image: &image,
@@ -243,8 +275,8 @@ fn main() -> ExitCode {
                 verbose,
             })
         }
-        Command::Render { mesh, texture, output, width, height, canvas, verbose } => {
-            picture::render(&mesh, &texture, &output, (width, height), canvas, verbose)
+        Command::Render { mesh, texture, output, width, height, canvas, handles, verbose } => {
+            picture::render(&mesh, &texture, &output, (width, height), canvas, handles.as_deref(), verbose)
         }
     };
     match result {
@@ -330,6 +362,19 @@ impl LoadedMesh {
         self.deformer.set_pins(&mapped)
     }
 
+    /// Sets the stiffness painted by starch pins given in the file's vertex
+    /// numbering (welded vertices take the largest of their copies').
+    pub fn set_starch(&mut self, starch: &[arap::StarchPin]) -> Result<(), arap::Error> {
+        let field = arap::starch_field(&self.file.mesh, starch)?;
+        let mut welded = vec![0.0f64; self.welded.mesh.vertex_count()];
+        for (v, &s) in field.iter().enumerate() {
+            if let Handle::Vertex(w) = self.welded.map_handle(Handle::Vertex(v as u32)) {
+                welded[w as usize] = welded[w as usize].max(s);
+            }
+        }
+        self.deformer.set_stiffness(&welded)
+    }
+
     /// Sets the mode of the solves that follow.
     pub fn set_mode(&mut self, mode: DeformMode) {
         self.deformer.set_mode(mode);
@@ -348,15 +393,20 @@ impl LoadedMesh {
     }
 }
 
-fn deform(
-    mesh_path: &Path,
-    handles_path: &Path,
-    output: &Path,
+/// What `arap deform` was asked.
+struct DeformArgs<'a> {
+    mesh_path: &'a Path,
+    handles_path: &'a Path,
+    output: &'a Path,
+    report: Option<&'a Path>,
     weld: bool,
     verbose: bool,
-    options: &DeformOptions,
+    options: &'a DeformOptions,
     mode_given: bool,
-) -> Result<(), Failure> {
+}
+
+fn deform(args: &DeformArgs<'_>) -> Result<(), Failure> {
+    let &DeformArgs { mesh_path, handles_path, output, report, weld, verbose, options, mode_given } = args;
     let start = Instant::now();
     let mut mesh = LoadedMesh::load(mesh_path, weld, options)?;
     let file = handles::parse_handles_file(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
@@ -365,12 +415,23 @@ fn deform(
     }
     let loaded = start.elapsed();
     let handle_list = &file.pins;
+    if !file.starch.is_empty() {
+        mesh.set_starch(&file.starch).map_err(|e| fail(handles_path, e))?;
+    }
+    // The overlap list does not change the shape; a bad entry is still reported.
+    for (i, pin) in file.overlap.iter().enumerate() {
+        pin.validate(i, &mesh.file.mesh).map_err(|e| fail(handles_path, e))?;
+    }
     mesh.set_pins(handle_list).map_err(|e| fail(handles_path, e))?;
     let factored = start.elapsed();
     let deformed = mesh.solve_pins(&file.targets).map_err(|e| fail(handles_path, e))?;
     let solved = start.elapsed();
 
     std::fs::write(output, obj::write_obj(&mesh.file, &deformed)).map_err(|e| fail(output, e))?;
+    if let Some(path) = report {
+        let figures = arap::DeformationReport::new(&mesh.file.mesh, &deformed).map_err(|e| fail(output, e))?;
+        std::fs::write(path, report_json(&figures)).map_err(|e| fail(path, e))?;
+    }
     if verbose {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!(
@@ -385,4 +446,33 @@ fn deform(
         );
     }
     Ok(())
+}
+
+/// The `--report` file: `{ "inverted_triangles": N, "max_distortion": x,
+/// "mean_area_change": x, "arap_energy": x }` (an infinite distortion, all
+/// triangles collapsed, is written as `null`).
+fn report_json(report: &arap::DeformationReport) -> String {
+    let number = |x: f64| serde_json::Value::from(x);
+    let value = serde_json::json!({
+        "inverted_triangles": report.inverted_triangles,
+        "max_distortion": number(report.max_distortion),
+        "mean_area_change": number(report.mean_area_change),
+        "arap_energy": number(report.arap_energy),
+    });
+    format!("{value:#}\n")
+}
+
+/// The drawing order of `mesh`'s triangles for the `overlap` list of the
+/// handles file at `handles` (index order without a file or list).
+pub(crate) fn overlap_order(mesh: &arap::Mesh, handles: Option<&Path>) -> Result<Vec<u32>, Failure> {
+    let Some(path) = handles else {
+        return Ok((0..mesh.triangle_count() as u32).collect());
+    };
+    let file = handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?;
+    let depth = if file.overlap.is_empty() {
+        Vec::new()
+    } else {
+        arap::depth_field(mesh, &file.overlap).map_err(|e| fail(path, e))?
+    };
+    arap::draw_order(mesh, &depth).map_err(|e| fail(path, e))
 }

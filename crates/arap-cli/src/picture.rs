@@ -82,6 +82,7 @@ pub(crate) fn render(
     output: &Path,
     size: (Option<u32>, Option<u32>),
     canvas: CanvasArgs,
+    handles: Option<&Path>,
     verbose: bool,
 ) -> Result<(), Failure> {
     let start = Instant::now();
@@ -95,6 +96,8 @@ pub(crate) fn render(
     };
     let textured = TexturedMesh::new(file.mesh.vertex_count(), file.mesh.triangles(), &file.texcoords, Some(corners))
         .map_err(|e| fail(mesh_path, e))?;
+    let order = crate::overlap_order(&file.mesh, handles)?;
+    let textured = textured.with_draw_order(&order).map_err(|e| fail(mesh_path, e))?;
 
     let (tw, th) = texture.dimensions();
     let canvas =
