@@ -61,7 +61,7 @@ fn fit_rows(rest: &[DVec2], hood: &[usize], n: usize) -> DMatrix<f64> {
 
 /// Both steps, densely. Returns (step 1, step 2) positions.
 fn dense_solve(mesh: &Mesh, handles: &[Handle], targets: &[DVec2]) -> (Vec<DVec2>, Vec<DVec2>) {
-    dense_solve_turning(mesh, handles, targets, &[])
+    dense_solve_turning(mesh, handles, targets, &[], &[])
 }
 
 /// The ring of a vertex: the vertices of the triangles around it.
@@ -77,16 +77,21 @@ fn ring(mesh: &Mesh, v: usize) -> Vec<usize> {
 /// (disjoint rings): in step 1 the residual `w (Σ conj(d_n) z_n / √D - √D λ)`
 /// over the ring's rest points `d_n` about their mean, in step 2 the edges
 /// inside a ring turned by `λ`, and the spokes from the centre held with
-/// weight `w` on `λ e`.
+/// weight `w` on `λ e`. A non-empty `stiffness` (per vertex) weighs edge
+/// `(i, j)`'s terms in both steps by `1 + K (s_i + s_j) / 2`.
 fn dense_solve_turning(
     mesh: &Mesh,
     handles: &[Handle],
     targets: &[DVec2],
     rings: &[(usize, Vec<usize>, DVec2)],
+    stiffness: &[f64],
 ) -> (Vec<DVec2>, Vec<DVec2>) {
     let rest = mesh.positions();
     let n = rest.len();
     let hoods = neighbourhoods(mesh);
+    let omega = |i: usize, j: usize| {
+        if stiffness.is_empty() { 1.0 } else { 1.0 + arap::STARCH_STIFFNESS * 0.5 * (stiffness[i] + stiffness[j]) }
+    };
 
     // Step 1 over interleaved unknowns (x0, y0, x1, y1, ...).
     let mut a1 = DMatrix::zeros(2 * n, 2 * n);
@@ -103,7 +108,7 @@ fn dense_solve_turning(
         d[(1, 2 * j + 1)] = 1.0;
         d[(1, 2 * i + 1)] = -1.0;
         let h = d - &e_mat * &p;
-        a1 += h.transpose() * h;
+        a1 += omega(i, j) * (h.transpose() * h);
         fits.push(p);
     }
     for (handle, target) in handles.iter().zip(targets) {
@@ -152,9 +157,9 @@ fn dense_solve_turning(
         let mut row = DVector::zeros(n);
         row[j] = 1.0;
         row[i] = -1.0;
-        a2 += &row * row.transpose();
+        a2 += omega(i, j) * (&row * row.transpose());
         for axis in 0..2 {
-            b2[axis] += te[axis] * &row;
+            b2[axis] += omega(i, j) * te[axis] * &row;
         }
     }
     for (handle, target) in handles.iter().zip(targets) {
@@ -235,6 +240,43 @@ fn disk_far_from_the_origin() {
 
 #[test]
 fn bar_with_an_advanced_and_a_bend_pin() {
+    advanced_and_bend_pins_on_a_bar(false);
+}
+
+#[test]
+fn bar_with_starch_and_turning_pins() {
+    advanced_and_bend_pins_on_a_bar(true);
+}
+
+#[test]
+fn bar_with_starch_and_vertex_handles() {
+    let mesh = shapes::bar(3.0, 1.0, 6, 2).unwrap();
+    let p = mesh.positions();
+    let handles = vec![Handle::Vertex(0), Handle::Vertex(6), Handle::Vertex(20)];
+    let targets = vec![p[0], p[6] + DVec2::new(0.5, 1.5), p[20] + DVec2::new(-0.3, 0.2)];
+    let stiffness = arap::starch_field(&mesh, &[arap::StarchPin { vertex: 10, amount: 0.9, extent: 1.2 }]).unwrap();
+    assert!(stiffness.iter().filter(|&&s| s > 0.0 && s < 0.9).count() > 3, "a graded field");
+    let (dense1, dense2) = dense_solve_turning(&mesh, &handles, &targets, &[], &stiffness);
+    let (plain1, _) = dense_solve(&mesh, &handles, &targets);
+    for low_rank in [48, 0] {
+        let options = arap::DeformOptions::default().with_max_low_rank_handles(low_rank);
+        let mut deformer = arap::Deformer::new(mesh.clone(), options).unwrap();
+        deformer.set_handles(&handles).unwrap();
+        deformer.solve(&targets).unwrap();
+        // Set after the handles: the cached base solves must be renewed.
+        deformer.set_stiffness(&stiffness).unwrap();
+        let mut step1 = Vec::new();
+        deformer.solve_similarity_into(&targets, &mut step1).unwrap();
+        let step2 = deformer.solve(&targets).unwrap();
+        let tolerance = 1e-8 * mesh.diagonal();
+        let (e1, e2) = (max_distance(&step1, &dense1), max_distance(&step2, &dense2));
+        assert!(e1 < tolerance && e2 < tolerance, "low rank {low_rank}: step 1 error {e1}, step 2 error {e2}");
+    }
+    // Not vacuous: starch changes the result.
+    assert!(max_distance(&dense1, &plain1) > 1e-3 * mesh.diagonal());
+}
+
+fn advanced_and_bend_pins_on_a_bar(starch: bool) {
     use arap::{Pin, PinTarget};
     let mesh = shapes::bar(4.0, 1.0, 8, 2).unwrap();
     let p = mesh.positions();
@@ -247,6 +289,11 @@ fn bar_with_an_advanced_and_a_bend_pin() {
         PinTarget::at(p[advanced] + DVec2::new(-0.8, 1.2)).with_rotation(0.7).with_scale(1.1),
         PinTarget::at(DVec2::ZERO).with_rotation(-0.3),
     ];
+    let stiffness = if starch {
+        arap::starch_field(&mesh, &[arap::StarchPin { vertex: 4, amount: 1.0, extent: 1.5 }]).unwrap()
+    } else {
+        Vec::new()
+    };
     assert!(ring(&mesh, advanced).iter().all(|v| !ring(&mesh, bend).contains(v)), "disjoint rings");
     let rings = [(advanced, ring(&mesh, advanced), lambda(0.7, 1.1)), (bend, ring(&mesh, bend), lambda(-0.3, 1.0))];
     let (dense1, dense2) = dense_solve_turning(
@@ -254,10 +301,14 @@ fn bar_with_an_advanced_and_a_bend_pin() {
         &[Handle::Vertex(0), Handle::Vertex(8)],
         &[targets[0].position, targets[1].position],
         &rings,
+        &stiffness,
     );
     for low_rank in [48, 0] {
         let options = arap::DeformOptions::default().with_max_low_rank_handles(low_rank);
         let mut deformer = arap::Deformer::new(mesh.clone(), options.clone()).unwrap();
+        if starch {
+            deformer.set_stiffness(&stiffness).unwrap();
+        }
         deformer.set_pins(&pins).unwrap();
         let mut step2 = Vec::new();
         deformer.solve_pins_into(&targets, &mut step2).unwrap();
