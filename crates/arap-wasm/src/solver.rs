@@ -7,9 +7,9 @@
 //! `x0, y0, x1, y1, ...` in `Float64Array`s; triangles `a, b, c, ...` in a
 //! `Uint32Array`.
 
-use arap::io::handles::parse_handles;
+use arap::io::handles::parse_handles_file;
 use arap::io::obj::read_obj;
-use arap::{DVec2, DeformOptions, Handle, Mesh};
+use arap::{DVec2, DeformMode, DeformOptions, Handle, Mesh, Pin, PinKind, PinTarget, StarchPin};
 use wasm_bindgen::prelude::*;
 
 use crate::js::to_js;
@@ -43,6 +43,8 @@ pub struct Deformer {
     inner: arap::Deformer,
     /// The targets given by `setHandlesJson`, or the handles' rest positions.
     targets: Vec<DVec2>,
+    /// The same with rotations and scales (`setHandlesJson`, `solvePinsInto`).
+    pin_targets: Vec<PinTarget>,
     scratch: Vec<DVec2>,
 }
 
@@ -82,7 +84,7 @@ impl Deformer {
 
     fn from_mesh(mesh: Mesh) -> Result<Deformer, JsError> {
         let inner = arap::Deformer::new(mesh, DeformOptions::default()).map_err(to_js)?;
-        Ok(Deformer { inner, targets: Vec::new(), scratch: Vec::new() })
+        Ok(Deformer { inner, targets: Vec::new(), pin_targets: Vec::new(), scratch: Vec::new() })
     }
 
     /// Number of vertices.
@@ -146,24 +148,162 @@ impl Deformer {
         self.set(&handles)
     }
 
-    /// Sets handles from a handles file (`{"handles": [...]}`); its
-    /// positions become the current targets (see `currentTargets`).
+    /// Sets handles from a handles file (`{"handles": [...]}`, with pin
+    /// kinds, rotations, scales, `mode` and `starch` as `docs/formats.md`
+    /// has them); its positions become the current targets (see
+    /// `currentTargets` and `currentPinTargets`), its mode and starch the
+    /// current ones when it has them.
     ///
     /// # Errors
-    /// An `Error` for invalid JSON or handles that do not fit the mesh.
+    /// An `Error` for invalid JSON or pins or starch entries that do not
+    /// fit the mesh (nothing is changed then).
     #[wasm_bindgen(js_name = setHandlesJson)]
     pub fn set_handles_json(&mut self, json: &str) -> Result<(), JsError> {
-        let parsed = parse_handles(json).map_err(to_js)?;
-        let handles: Vec<Handle> = parsed.iter().map(|t| t.handle).collect();
-        self.set(&handles)?;
-        self.targets = parsed.iter().map(|t| t.position).collect();
+        let file = parse_handles_file(json).map_err(to_js)?;
+        let field = arap::starch_field(self.inner.mesh(), &file.starch).map_err(to_js)?;
+        for (i, pin) in file.pins.iter().enumerate() {
+            pin.handle.validate(i, self.inner.mesh()).map_err(to_js)?;
+        }
+        if !file.starch.is_empty() {
+            self.inner.set_stiffness(&field).map_err(to_js)?;
+        }
+        self.inner.set_pins(&file.pins).map_err(to_js)?;
+        if let Some(mode) = file.mode {
+            self.inner.set_mode(mode);
+        }
+        self.targets = file.targets.iter().map(|t| t.position).collect();
+        self.pin_targets = file.targets;
         Ok(())
+    }
+
+    /// Sets pins of any kind: `vertices[i]` with `kinds[i]` one of
+    /// `"position"`, `"advanced"` (a position, rotation and scale) or
+    /// `"bend"` (rotation and scale; its position is free). Solve with
+    /// `solvePinsInto`.
+    ///
+    /// # Errors
+    /// An `Error` for mismatched lengths, an unknown kind or a missing vertex.
+    #[wasm_bindgen(js_name = setPins)]
+    pub fn set_pins(&mut self, vertices: &[u32], kinds: Vec<String>) -> Result<(), JsError> {
+        if kinds.len() != vertices.len() {
+            return Err(JsError::new(&format!("{} kinds for {} vertices", kinds.len(), vertices.len())));
+        }
+        let mut pins = Vec::with_capacity(vertices.len());
+        for (i, (&v, kind)) in vertices.iter().zip(&kinds).enumerate() {
+            let kind = PinKind::from_name(kind).ok_or_else(|| {
+                JsError::new(&format!("pin {i}: unknown kind {kind:?} (use \"position\", \"advanced\" or \"bend\")"))
+            })?;
+            pins.push(Pin { handle: Handle::Vertex(v), kind });
+        }
+        self.inner.set_pins(&pins).map_err(to_js)?;
+        let mesh = self.inner.mesh();
+        self.targets = pins.iter().map(|p| p.handle.position(mesh, mesh.positions()).unwrap_or(DVec2::ZERO)).collect();
+        self.pin_targets = self.targets.iter().map(|&p| PinTarget::at(p)).collect();
+        Ok(())
+    }
+
+    /// The current pin targets as `x, y, rotation, scale` per pin.
+    #[wasm_bindgen(js_name = currentPinTargets)]
+    pub fn current_pin_targets(&self) -> Vec<f64> {
+        self.pin_targets.iter().flat_map(|t| [t.position.x, t.position.y, t.rotation, t.scale]).collect()
+    }
+
+    /// Deformed positions into `out` (length `2 * vertexCount`) for
+    /// `x, y, rotation, scale` per pin (rotation in radians,
+    /// counter-clockwise; a bend pin's x, y are not used).
+    ///
+    /// # Errors
+    /// An `Error` for wrong lengths, non-finite values or a scale that is
+    /// not above 0.
+    #[wasm_bindgen(js_name = solvePinsInto)]
+    pub fn solve_pins_into(&mut self, targets: &[f64], out: &mut [f64]) -> Result<(), JsError> {
+        if out.len() != 2 * self.vertex_count() {
+            return Err(JsError::new(&format!(
+                "out must have length 2 * vertexCount = {}, not {}",
+                2 * self.vertex_count(),
+                out.len()
+            )));
+        }
+        if !targets.len().is_multiple_of(4) {
+            return Err(JsError::new(&format!(
+                "targets must hold x, y, rotation, scale per pin, but has length {}",
+                targets.len()
+            )));
+        }
+        self.pin_targets.clear();
+        self.pin_targets.extend(
+            targets
+                .chunks_exact(4)
+                .map(|t| PinTarget::at(DVec2::new(t[0], t[1])).with_rotation(t[2]).with_scale(t[3])),
+        );
+        self.inner.solve_pins_into(&self.pin_targets, &mut self.scratch).map_err(to_js)?;
+        write_points(&self.scratch, out);
+        Ok(())
+    }
+
+    /// What a solve computes: `"distort"`, `"normal"` (the default) or `"rigid"`.
+    #[wasm_bindgen(getter)]
+    pub fn mode(&self) -> String {
+        self.inner.mode().name().to_owned()
+    }
+
+    /// Sets the mode (nothing is factored).
+    ///
+    /// # Errors
+    /// An `Error` for an unknown name.
+    #[wasm_bindgen(js_name = setMode)]
+    pub fn set_mode(&mut self, name: &str) -> Result<(), JsError> {
+        let mode = DeformMode::from_name(name)
+            .ok_or_else(|| JsError::new(&format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")")))?;
+        self.inner.set_mode(mode);
+        Ok(())
+    }
+
+    /// Sets the stiffness ("starch") of every vertex, a value in [0, 1]
+    /// each (a refactorisation; dragging afterwards costs what it did).
+    ///
+    /// # Errors
+    /// An `Error` for the wrong length or a value that is NaN or outside [0, 1].
+    #[wasm_bindgen(js_name = setStiffness)]
+    pub fn set_stiffness(&mut self, stiffness: &[f64]) -> Result<(), JsError> {
+        self.inner.set_stiffness(stiffness).map_err(to_js)
+    }
+
+    /// The stiffness of every vertex.
+    pub fn stiffness(&self) -> Vec<f64> {
+        self.inner.stiffness().to_vec()
+    }
+
+    /// Paints the stiffness from starch pins: `vertices[i]` with
+    /// `amounts[i]` in [0, 1] and `extents[i]` (mesh units, smooth falloff),
+    /// and sets it (see `setStiffness`).
+    ///
+    /// # Errors
+    /// An `Error` for mismatched lengths or a bad entry, naming it.
+    #[wasm_bindgen(js_name = setStarch)]
+    pub fn set_starch(&mut self, vertices: &[u32], amounts: &[f64], extents: &[f64]) -> Result<(), JsError> {
+        if amounts.len() != vertices.len() || extents.len() != vertices.len() {
+            return Err(JsError::new(&format!(
+                "{} vertices, {} amounts and {} extents: one of each per starch pin",
+                vertices.len(),
+                amounts.len(),
+                extents.len()
+            )));
+        }
+        let pins: Vec<StarchPin> = vertices
+            .iter()
+            .zip(amounts.iter().zip(extents))
+            .map(|(&vertex, (&amount, &extent))| StarchPin { vertex, amount, extent })
+            .collect();
+        let field = arap::starch_field(self.inner.mesh(), &pins).map_err(to_js)?;
+        self.inner.set_stiffness(&field).map_err(to_js)
     }
 
     fn set(&mut self, handles: &[Handle]) -> Result<(), JsError> {
         self.inner.set_handles(handles).map_err(to_js)?;
         let mesh = self.inner.mesh();
         self.targets = handles.iter().map(|h| h.position(mesh, mesh.positions()).unwrap_or(DVec2::ZERO)).collect();
+        self.pin_targets = self.targets.iter().map(|&p| PinTarget::at(p)).collect();
         Ok(())
     }
 

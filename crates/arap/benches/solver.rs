@@ -582,6 +582,32 @@ fn main() {
             "{label:>5}: {nv:>7} vertices, Deformer::new {t_new:.1} ms, drag frame {drag:.2} ms (threads: edges {}, step-1 solves {}, step-2 solves {}; CPU {drag_cpu:.2} ms){one_thread}, pin add {add:.1} ms, pin remove {remove:.1} ms",
             used[0], used[1], used[2]
         ));
+        // The other modes and starch on the same deformer (no new factorisation
+        // for a mode; starch is one numeric refactorisation, timed).
+        let mut mode_times = Vec::new();
+        for mode in [arap::DeformMode::Distort, arap::DeformMode::Rigid] {
+            deformer.set_mode(mode);
+            let (drag_mode, _, _, _) = deformer_times(&mut deformer, reps);
+            mode_times.push((mode.name(), drag_mode));
+        }
+        deformer.set_mode(arap::DeformMode::Normal);
+        let field = arap::starch_field(
+            &mesh,
+            &[arap::StarchPin { vertex: mesh.nearest_vertex(DVec2::ZERO), amount: 1.0, extent: 0.3 }],
+        )
+        .expect("starch");
+        let (_, t_starch) = once_ms(|| deformer.set_stiffness(&field).expect("starch"));
+        let (drag_starch, _, _, _) = deformer_times(&mut deformer, reps);
+        deformer_lines.push(format!(
+            "{label:>5}: drag frame by mode: distort {:.2} ms, normal {drag:.2} ms, rigid {:.2} ms; set starch {t_starch:.1} ms, drag with starch {drag_starch:.2} ms",
+            mode_times[0].1, mode_times[1].1
+        ));
+        if label == "10k" || label == "100k" {
+            for (name, t) in &mode_times {
+                summary.push((format!("drag_ms_{label}_{name}"), *t));
+            }
+            summary.push((format!("starch_change_ms_{label}"), t_starch));
+        }
         if label == "10k" {
             summary.push(("drag_ms_10k".into(), drag));
         }
