@@ -36,7 +36,7 @@ fn an_affine_map_has_the_closed_form_figures() {
             0.5 * cross(p[1] - p[0], p[2] - p[0])
         })
         .sum();
-    let want = area * (j - r).norm_squared();
+    let want: f64 = area * (j - r).norm_squared();
     assert!((report.arap_energy - want).abs() < 1e-9 * want, "{} vs {want}", report.arap_energy);
     // A rigid motion: nothing.
     let turned: Vec<DVec2> =
