@@ -78,7 +78,8 @@ fn starch_in_the_middle_of_a_bent_bar_more_than_halves_its_strain() {
     let centre = 20 + 2 * 41; // (5, 0.5)
     let field = starch_field(&mesh, &[StarchPin { vertex: centre, amount: 1.0, extent: 2.0 }]).unwrap();
     let region = middle(&mesh);
-    for mode in [DeformMode::Normal, DeformMode::Rigid, DeformMode::Distort] {
+    // Not `distort`: it lets regions scale, which this rigid-fit strain counts.
+    for mode in [DeformMode::Normal, DeformMode::Rigid] {
         let plain = edge_strain(&mesh, &solve(&mesh, None, mode, &handles, &targets), &region);
         let starched = edge_strain(&mesh, &solve(&mesh, Some(&field), mode, &handles, &targets), &region);
         assert!(plain > 1e-3, "{mode:?}: the bar bends in the middle ({plain})");
