@@ -232,9 +232,7 @@ impl Deformer {
         }
         self.pin_targets.clear();
         self.pin_targets.extend(
-            targets
-                .chunks_exact(4)
-                .map(|t| PinTarget::at(DVec2::new(t[0], t[1])).with_rotation(t[2]).with_scale(t[3])),
+            targets.chunks_exact(4).map(|t| PinTarget::at(DVec2::new(t[0], t[1])).with_rotation(t[2]).with_scale(t[3])),
         );
         self.inner.solve_pins_into(&self.pin_targets, &mut self.scratch).map_err(to_js)?;
         write_points(&self.scratch, out);
@@ -253,8 +251,9 @@ impl Deformer {
     /// An `Error` for an unknown name.
     #[wasm_bindgen(js_name = setMode)]
     pub fn set_mode(&mut self, name: &str) -> Result<(), JsError> {
-        let mode = DeformMode::from_name(name)
-            .ok_or_else(|| JsError::new(&format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")")))?;
+        let mode = DeformMode::from_name(name).ok_or_else(|| {
+            JsError::new(&format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")"))
+        })?;
         self.inner.set_mode(mode);
         Ok(())
     }

@@ -315,7 +315,8 @@ impl Deformer {
     fn refactor_bases(&mut self) -> Result<(), Error> {
         let n = self.solvable_vertices.len();
         let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
-        let (step1, step2) = (similarity_matrix_complex(n, self.edges(), &terms, &[]), scale_matrix(n, self.edges(), &terms));
+        let (step1, step2) =
+            (similarity_matrix_complex(n, self.edges(), &terms, &[]), scale_matrix(n, self.edges(), &terms));
         self.base1.refactor(&step1)?;
         self.base2.refactor(&step2)?;
         for anchor in &mut self.anchors {
