@@ -103,3 +103,44 @@ fn a_bad_frame_rate_is_an_option_error() {
     }
     assert_eq!(animation.frame_times(30.0).unwrap(), vec![0.0]);
 }
+
+/// A factor larger than the memory limit is refused, before it is
+/// allocated, with the size the symbolic analysis gives and one line that
+/// says what to do; the size it reports is the one it checks: with the limit
+/// raised to it, that factor is accepted.
+#[test]
+fn a_factor_over_the_memory_limit_is_refused_with_its_size() {
+    let mesh = shapes::disk(1.0, 57).unwrap(); // about 10k vertices
+    let n = mesh.vertex_count() as u64;
+    let mut limit = 1_000_000;
+    let mut refusals = Vec::new();
+    let accepted = loop {
+        match Deformer::new(mesh.clone(), DeformOptions::default().with_memory_limit(Some(limit))) {
+            Ok(deformer) => break deformer,
+            Err(Error::OutOfMemory { bytes, limit: Some(reported) }) => {
+                assert_eq!(reported, limit);
+                assert!(bytes > limit, "{bytes} <= {limit}");
+                // At least the diagonal, at most a dense complex factor.
+                assert!(bytes >= 8 * n && bytes <= 16 * n * n, "{bytes} for {n} vertices");
+                let message = Error::OutOfMemory { bytes, limit: Some(reported) }.to_string();
+                assert!(
+                    message.contains(" GB") && message.contains("simplify") && !message.contains('\n'),
+                    "{message}"
+                );
+                refusals.push(bytes);
+                limit = bytes;
+            }
+            Err(other) => panic!("{other:?}"),
+        }
+        assert!(refusals.len() <= 2, "two factors, so at most two refusals: {refusals:?}");
+    };
+    assert!(!refusals.is_empty() && refusals[0] > 1_000_000);
+    // Within its limit it deforms as without one.
+    let mut deformer = accepted;
+    let mut free = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
+    let handles = spread_handles(&mesh);
+    let targets: Vec<DVec2> = handle_points(&mesh, &handles).iter().map(|p| *p * 1.1).collect();
+    deformer.set_handles(&handles).unwrap();
+    free.set_handles(&handles).unwrap();
+    assert_eq!(deformer.solve(&targets).unwrap(), free.solve(&targets).unwrap());
+}

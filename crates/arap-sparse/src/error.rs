@@ -59,6 +59,14 @@ pub enum CholeskyError {
         /// Dimension of the matrix.
         n: usize,
     },
+    /// The factor (its pattern or its values, whose sizes the symbolic
+    /// analysis gives before anything is allocated) needs more memory than
+    /// the platform can provide: `bytes` in one allocation. On wasm32 one
+    /// allocation is at most 2 GiB and all of memory 4 GiB.
+    OutOfMemory {
+        /// The size of the allocation that could not be made.
+        bytes: u64,
+    },
 }
 
 impl fmt::Display for CholeskyError {
@@ -85,6 +93,14 @@ impl fmt::Display for CholeskyError {
                 "the matrix has an entry at row {row}, column {col} that is not in the \
                  sparsity pattern the factorisation was analysed for"
             ),
+            Self::OutOfMemory { bytes } => {
+                #[allow(clippy::cast_precision_loss)] // a size in GB for a person
+                let gigabytes = bytes as f64 / 1e9;
+                write!(
+                    f,
+                    "the factorisation needs {gigabytes:.1} GB in one block of memory, more than this platform can provide"
+                )
+            }
             Self::InvalidPermutation { len, n } => {
                 write!(f, "the ordering of length {len} is not a permutation of the {n} rows/columns of the matrix")
             }
@@ -107,6 +123,7 @@ mod tests {
             (CholeskyError::NonFinite { row: 2, col: 1 }, "row 2, column 1 is NaN"),
             (CholeskyError::PatternMismatch { row: 9, col: 8 }, "row 9, column 8 that is not in the sparsity pattern"),
             (CholeskyError::InvalidPermutation { len: 3, n: 4 }, "length 3 is not a permutation of the 4"),
+            (CholeskyError::OutOfMemory { bytes: 2_400_000_000 }, "needs 2.4 GB in one block"),
         ];
         for (err, needle) in cases {
             let msg = err.to_string();

@@ -13,6 +13,7 @@ mod dissection;
 mod error;
 mod factor;
 mod isa;
+mod memory;
 mod ordering;
 mod pages;
 mod parallel;

@@ -17,18 +17,23 @@
 //! Elsewhere, and for small factors (which stay in cache), it is a plain
 //! allocation.
 
+use crate::error::CholeskyError;
+use crate::memory::try_with_capacity;
 use crate::sizes::LARGE_FACTOR_BYTES;
 
 /// An empty vector with room for exactly `capacity` values, in huge pages
 /// where the system offers them and the vector is large (see the module
 /// docs). Nothing is written: the pages are touched, and so backed, by the
 /// caller's first fill, and `clear` and `resize` up to `capacity` keep them.
-pub(crate) fn values_buffer<T>(capacity: usize) -> Vec<T> {
-    let values = Vec::with_capacity(capacity);
+///
+/// # Errors
+/// [`CholeskyError::OutOfMemory`] when the platform cannot provide it.
+pub(crate) fn values_buffer<T>(capacity: usize) -> Result<Vec<T>, CholeskyError> {
+    let values = try_with_capacity(capacity)?;
     if capacity.saturating_mul(size_of::<T>()) >= LARGE_FACTOR_BYTES {
         advise_huge_pages(&values);
     }
-    values
+    Ok(values)
 }
 
 /// Asks the kernel to back the whole pages inside `values`' allocation with
@@ -74,7 +79,7 @@ mod tests {
     #[test]
     fn values_buffer_is_empty_with_exact_capacity() {
         for len in [0, 1, 1000, LARGE_FACTOR_BYTES / 8 + 4097] {
-            let mut v: Vec<f64> = values_buffer(len);
+            let mut v: Vec<f64> = values_buffer(len).expect("small");
             assert!(v.is_empty());
             assert_eq!(v.capacity(), len);
             v.resize(len, 0.0);
@@ -91,7 +96,7 @@ mod tests {
         if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
             return;
         }
-        let mut v: Vec<f64> = values_buffer(3 * LARGE_FACTOR_BYTES / 8);
+        let mut v: Vec<f64> = values_buffer(3 * LARGE_FACTOR_BYTES / 8).expect("small");
         v.resize(v.capacity(), 0.0);
         let Ok(smaps) = std::fs::read_to_string("/proc/self/smaps") else { return };
         let middle = v.as_ptr() as usize + v.len() * 4;

@@ -8,30 +8,17 @@ use std::time::{Duration, Instant};
 
 use arap::animation::{Animation, Interpolation, KeyFrame};
 use arap::picture::{GifWriter, TexturedMesh, View, render_textured};
-use arap::{DVec2, DeformOptions, Deformer, Handle, shapes};
+use arap::{DVec2, DeformOptions, Deformer};
+
+#[path = "support/sheet.rs"]
+mod sheet;
+use sheet::Sheet;
 
 fn main() -> Result<(), arap::Error> {
-    // A 12.5 x 8 sheet of 125 x 80 squares: 126 * 81 = 10 206 vertices.
-    let (columns, rows) = (125u32, 80u32);
-    let mesh = shapes::bar(12.5, 8.0, columns, rows)?;
-    let (lo, hi) = mesh.bounds();
-    let texcoords: Vec<DVec2> = mesh.positions().iter().map(|&p| (p - lo) / (hi - lo)).collect();
-    let textured = TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), &texcoords, None)?;
-    // A 512 x 512 texture with detail (a checkerboard over a gradient).
-    let texture = image::RgbaImage::from_fn(512, 512, |x, y| {
-        let check = ((x / 32) + (y / 32)) % 2 == 0;
-        let shade = if check { 255 } else { 150 };
-        image::Rgba([(x / 2) as u8, (y / 2) as u8, shade, 255])
-    });
-
-    // Pin the left edge's ends; swing the right edge's ends up and back.
-    let stride = columns + 1;
-    let corners = [0, rows * stride, columns, rows * stride + columns];
-    let handles: Vec<Handle> = corners.iter().map(|&v| Handle::Vertex(v)).collect();
-    let rest: Vec<DVec2> = corners.iter().map(|&v| mesh.positions()[v as usize]).collect();
-    let lift = |k: f64| {
-        vec![rest[0], rest[1], rest[2] + DVec2::new(-2.0 * k, 5.0 * k), rest[3] + DVec2::new(-3.0 * k, 4.0 * k)]
-    };
+    let sheet = Sheet::new()?;
+    let (lo, hi) = sheet.mesh.bounds();
+    let textured = TexturedMesh::new(sheet.mesh.vertex_count(), sheet.mesh.triangles(), &sheet.texcoords, None)?;
+    let (texture, handles, lift) = (&sheet.texture, sheet.handles.clone(), |k| sheet.lift(k));
     let fps = 25.0;
     let keys = vec![
         KeyFrame { time: 0.0, targets: lift(0.0) },
@@ -43,7 +30,7 @@ fn main() -> Result<(), arap::Error> {
     assert_eq!(times.len(), 100);
 
     let start = Instant::now();
-    let mut deformer = Deformer::new(mesh, DeformOptions::default())?;
+    let mut deformer = Deformer::new(sheet.mesh.clone(), DeformOptions::default())?;
     deformer.set_handles(&handles)?;
     let setup = start.elapsed();
     let view = View::fit(lo - DVec2::splat(4.0), hi + DVec2::splat(4.0), 512, 512);
@@ -55,7 +42,7 @@ fn main() -> Result<(), arap::Error> {
         animation.targets_at(t, Interpolation::CatmullRom, &mut targets);
         deformer.solve_into(&targets, &mut positions)?;
         let t1 = Instant::now();
-        let frame = render_textured(&textured, &positions, &texture, 512, 512, &view)?;
+        let frame = render_textured(&textured, &positions, texture, 512, 512, &view)?;
         let t2 = Instant::now();
         gif.add_frame(frame)?;
         let t3 = Instant::now();

@@ -10,29 +10,16 @@ use std::time::{Duration, Instant};
 
 use arap::animation::{Animation, Interpolation, KeyFrame};
 use arap::io::gltf::{GltfOptions, GltfTexture, GltfWriter};
-use arap::{DVec2, DeformOptions, Deformer, Handle, shapes};
+use arap::{DeformOptions, Deformer};
+
+#[path = "support/sheet.rs"]
+mod sheet;
+use sheet::Sheet;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // A 12.5 x 8 sheet of 125 x 80 squares: 126 * 81 = 10 206 vertices.
-    let (columns, rows) = (125u32, 80u32);
-    let mesh = shapes::bar(12.5, 8.0, columns, rows)?;
-    let (lo, hi) = mesh.bounds();
-    let texcoords: Vec<DVec2> = mesh.positions().iter().map(|&p| (p - lo) / (hi - lo)).collect();
-    // A 512 x 512 texture with detail (a checkerboard over a gradient).
-    let picture = image::RgbaImage::from_fn(512, 512, |x, y| {
-        let check = ((x / 32) + (y / 32)) % 2 == 0;
-        let shade = if check { 255 } else { 150 };
-        image::Rgba([(x / 2) as u8, (y / 2) as u8, shade, 255])
-    });
-
-    // Pin the left edge's ends; swing the right edge's ends up, hold, and back.
-    let stride = columns + 1;
-    let corners = [0, rows * stride, columns, rows * stride + columns];
-    let handles: Vec<Handle> = corners.iter().map(|&v| Handle::Vertex(v)).collect();
-    let rest: Vec<DVec2> = corners.iter().map(|&v| mesh.positions()[v as usize]).collect();
-    let lift = |k: f64| {
-        vec![rest[0], rest[1], rest[2] + DVec2::new(-2.0 * k, 5.0 * k), rest[3] + DVec2::new(-3.0 * k, 4.0 * k)]
-    };
+    let sheet = Sheet::new()?;
+    let (mesh, lift) = (&sheet.mesh, |k| sheet.lift(k));
+    let handles = sheet.handles.clone();
     let fps = 25.0;
     let keys = vec![
         KeyFrame { time: 0.0, targets: lift(0.0) },
@@ -56,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let start = Instant::now();
-    let texture = GltfTexture::from_rgba(&picture)?;
+    let texture = GltfTexture::from_rgba(&sheet.texture)?;
     let encode = start.elapsed();
     println!(
         "100 frames of 10206 vertices, 512x512 texture ({} KB PNG, encoded in {:.0} ms); solving the frames: {:.0} ms",
@@ -67,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for drop in [true, false] {
         let options = GltfOptions::default().with_drop_repeated_frames(drop);
         let start = Instant::now();
-        let mut writer = GltfWriter::textured(&mesh, &texcoords, None, texture.clone(), fps, &options)?;
+        let mut writer = GltfWriter::textured(mesh, &sheet.texcoords, None, texture.clone(), fps, &options)?;
         for frame in &frames {
             writer.add_frame(frame)?;
         }

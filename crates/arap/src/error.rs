@@ -103,6 +103,16 @@ pub enum Error {
     /// The sparse factorisation failed. With a valid mesh this indicates a bug;
     /// it is reported rather than panicking.
     Factorization(CholeskyError),
+    /// The mesh's factorisations need more memory than the platform can
+    /// provide, or than [`DeformOptions::memory_limit`](crate::DeformOptions::memory_limit)
+    /// allows: `bytes` for one factor, known from the symbolic analysis
+    /// before it is allocated.
+    OutOfMemory {
+        /// The bytes one factorisation needs.
+        bytes: u64,
+        /// The limit it exceeds: the option's, or `None` for the platform's.
+        limit: Option<u64>,
+    },
     /// A picture could not be read, meshed or encoded: not a picture,
     /// corrupt, truncated, of the wrong size, or the encoder failed
     /// (picture feature).
@@ -230,6 +240,22 @@ impl fmt::Display for Error {
                 write!(f, "the target of handle {handle} is NaN or infinite")
             }
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
+            Self::OutOfMemory { bytes, limit } => {
+                #[allow(clippy::cast_precision_loss)] // sizes in GB for a person
+                let gb = |b: u64| b as f64 / 1e9;
+                let limit = match limit {
+                    Some(limit) => format!("more than the limit of {:.1} GB", gb(*limit)),
+                    None => {
+                        "more than this platform can provide (a browser tab: 2 GB in one block, 4 GB in all)".to_owned()
+                    }
+                };
+                write!(
+                    f,
+                    "this mesh needs {:.1} GB of memory for its solver, {limit}: simplify it (fewer vertices, \
+                     e.g. a lower picture density) or use the desktop app",
+                    gb(*bytes)
+                )
+            }
             Self::Image { message } => write!(f, "{message}"),
             Self::PictureTooLarge { width, height, limit } => {
                 write!(f, "the picture has {width} x {height} pixels, more than the limit of {limit} pixels")
@@ -278,6 +304,9 @@ impl std::error::Error for Error {
 
 impl From<CholeskyError> for Error {
     fn from(e: CholeskyError) -> Self {
-        Self::Factorization(e)
+        match e {
+            CholeskyError::OutOfMemory { bytes } => Self::OutOfMemory { bytes, limit: None },
+            e => Self::Factorization(e),
+        }
     }
 }

@@ -3,6 +3,8 @@
 #![cfg(feature = "image")]
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+mod support;
+
 use std::path::Path;
 
 use arap::picture::{
@@ -11,6 +13,7 @@ use arap::picture::{
 };
 use arap::{DVec2, Error};
 use image::{Rgba, RgbaImage};
+use support::fidelity::{iou, mesh_coverage};
 
 fn asset(name: &str) -> Vec<u8> {
     std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(name)).unwrap()
@@ -21,42 +24,8 @@ fn mesh_of(picture: &RgbaImage) -> PictureMesh {
         .unwrap()
 }
 
-/// Which pixel centres the mesh covers (row-major, top row first), by an
-/// independent point-in-triangle test.
-fn mesh_coverage(mesh: &PictureMesh) -> Vec<bool> {
-    let (w, h) = (mesh.width as usize, mesh.height as usize);
-    let mut covered = vec![false; w * h];
-    let p = mesh.mesh.positions();
-    for t in mesh.mesh.triangles() {
-        let [a, b, c] = t.map(|v| p[v as usize]);
-        let lo = a.min(b).min(c);
-        let hi = a.max(b).max(c);
-        // Mesh y up: pixel row r has its centre at y = h - r - 0.5.
-        let (c0, c1) = ((lo.x - 0.5).ceil().max(0.0) as usize, ((hi.x - 0.5).floor() as usize).min(w - 1));
-        let (r0, r1) =
-            (((h as f64 - hi.y - 0.5).ceil().max(0.0)) as usize, ((h as f64 - lo.y - 0.5).floor() as usize).min(h - 1));
-        for r in r0..=r1 {
-            for col in c0..=c1 {
-                let q = DVec2::new(col as f64 + 0.5, h as f64 - r as f64 - 0.5);
-                let inside =
-                    (b - a).perp_dot(q - a) >= 0.0 && (c - b).perp_dot(q - b) >= 0.0 && (a - c).perp_dot(q - c) >= 0.0;
-                if inside {
-                    covered[r * w + col] = true;
-                }
-            }
-        }
-    }
-    covered
-}
-
 fn opaque(picture: &RgbaImage) -> Vec<bool> {
     picture.pixels().map(|p| p[3] >= 128).collect()
-}
-
-fn iou(a: &[bool], b: &[bool]) -> f64 {
-    let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
-    let either = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
-    both as f64 / either as f64
 }
 
 fn min_angles_deg(mesh: &PictureMesh) -> Vec<f64> {

@@ -15,6 +15,7 @@ use nalgebra_sparse::CscMatrix;
 
 use crate::assembly::scatter_lower;
 use crate::error::CholeskyError;
+use crate::memory::try_filled;
 use crate::ordering::Ordering;
 use crate::pages::values_buffer;
 use crate::parallel::TreeSplit;
@@ -108,7 +109,9 @@ impl<T: Scalar> CholeskyFactor<T> {
     /// * [`CholeskyError::NonFinite`] for a NaN or infinite lower entry,
     /// * [`CholeskyError::PatternMismatch`] for a lower entry outside the
     ///   analysed pattern,
-    /// * [`CholeskyError::NonPositivePivot`] if `a` is not positive definite.
+    /// * [`CholeskyError::NonPositivePivot`] if `a` is not positive definite,
+    /// * [`CholeskyError::OutOfMemory`] if the factor's values do not fit in
+    ///   memory (their size is [`SymbolicCholesky::factor_bytes`]).
     pub fn new(symbolic: impl Into<Arc<SymbolicCholesky>>, a: &CscMatrix<T>) -> Result<Self, CholeskyError> {
         Self::with_kind(symbolic, a, FactorKind::Auto)
     }
@@ -135,11 +138,11 @@ impl<T: Scalar> CholeskyFactor<T> {
         };
         let (values, work) = if kind == FactorKind::Supernodal {
             // `refactor` fills the panels each time.
-            (values_buffer(symbolic.supernodes.values_len()), Workspace::Supernodal(SuperWork::new(n, ns)))
+            (values_buffer(symbolic.supernodes.values_len())?, Workspace::Supernodal(SuperWork::new(n, ns)))
         } else {
-            let mut values = values_buffer(symbolic.nnz_l());
+            let mut values = values_buffer(symbolic.nnz_l())?;
             values.resize(symbolic.nnz_l(), T::default());
-            let c_values = vec![T::default(); symbolic.c_rowidx.len()];
+            let c_values = try_filled(symbolic.c_rowidx.len(), T::default())?;
             (values, Workspace::Simplicial { c_values, up: UpLooking::new(n) })
         };
         let mut factor = Self { values, kind, valid: false, split: None, work, symbolic };

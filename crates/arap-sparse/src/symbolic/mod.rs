@@ -79,14 +79,16 @@ impl SymbolicCholesky {
     ///
     /// # Errors
     ///
-    /// [`CholeskyError::NotSquare`] if `a` is not square.
+    /// [`CholeskyError::NotSquare`] if `a` is not square,
+    /// [`CholeskyError::OutOfMemory`] if the pattern of `L` does not fit in
+    /// memory.
     pub fn new<T>(a: &CscMatrix<T>, ordering: Ordering) -> Result<Self, CholeskyError> {
         let pattern = square_pattern(a)?;
         let perm = ordering.compute(pattern);
         if ordering == Ordering::Natural {
-            Ok(Self::analyse(pattern, perm))
+            Self::analyse(pattern, perm)
         } else {
-            Ok(Self::analyse(pattern, postordered(pattern, perm)))
+            Self::analyse(pattern, postordered(pattern, perm))
         }
     }
 
@@ -106,7 +108,7 @@ impl SymbolicCholesky {
     ///
     /// [`CholeskyError::NotSquare`] if `a` is not square,
     /// [`CholeskyError::InvalidPermutation`] if `perm` is not a permutation
-    /// of `0..n`.
+    /// of `0..n`, [`CholeskyError::OutOfMemory`] as for [`SymbolicCholesky::new`].
     pub fn with_permutation<T>(a: &CscMatrix<T>, perm: &[usize]) -> Result<Self, CholeskyError> {
         let pattern = square_pattern(a)?;
         let n = pattern.major_dim();
@@ -115,18 +117,18 @@ impl SymbolicCholesky {
         if !valid {
             return Err(CholeskyError::InvalidPermutation { len: perm.len(), n });
         }
-        Ok(Self::analyse(pattern, postordered(pattern, perm.to_vec())))
+        Self::analyse(pattern, postordered(pattern, perm.to_vec()))
     }
 
     /// The analysis for the final permutation `perm`.
-    fn analyse(a: &SparsityPattern, perm: Vec<usize>) -> Self {
+    fn analyse(a: &SparsityPattern, perm: Vec<usize>) -> Result<Self, CholeskyError> {
         let n = a.major_dim();
         let iperm = invert(&perm);
         let (c_colptr, c_rowidx, a_to_c) = permuted_upper(a, &iperm);
         let parent = etree(&c_colptr, &c_rowidx);
-        let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent);
-        let supernodes = Supernodes::new(&parent, &l_colptr, &l_rowidx, &c_colptr, &c_rowidx);
-        Self {
+        let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent)?;
+        let supernodes = Supernodes::new(&parent, &l_colptr, &l_rowidx, &c_colptr, &c_rowidx)?;
+        Ok(Self {
             n,
             perm,
             iperm,
@@ -139,7 +141,7 @@ impl SymbolicCholesky {
             a_rowidx: a.minor_indices().to_vec(),
             a_to_c,
             supernodes,
-        }
+        })
     }
 
     /// Dimension of the analysed matrix.
@@ -213,6 +215,16 @@ impl SymbolicCholesky {
     #[must_use]
     pub fn supernodal_values(&self) -> usize {
         self.supernodes.values_len()
+    }
+
+    /// The bytes the numeric factor's values take for scalars of type `T`,
+    /// known before they are allocated: the supernodal panels (the larger
+    /// of the two layouts, see [`supernodal_values`](Self::supernodal_values)).
+    /// With the analysis's own pattern (about `nnz_l` indices) this is what
+    /// a [`CholeskyFactor`](crate::CholeskyFactor) holds.
+    #[must_use]
+    pub fn factor_bytes<T>(&self) -> u64 {
+        crate::memory::bytes_of::<T>(self.supernodes.values_len().max(self.nnz_l()))
     }
 
     /// Whether `a` has exactly the pattern this analysis was computed from

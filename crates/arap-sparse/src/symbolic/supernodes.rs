@@ -16,6 +16,8 @@
 //! read (`packed`, see [`group_offset`] and `supernodal::pack`).
 
 use super::tree::{NONE, tree_reach};
+use crate::error::CholeskyError;
+use crate::memory::try_with_capacity;
 
 /// Supernodes of `L`: the column ranges, the shared row patterns and the
 /// positions of the dense panels.
@@ -73,13 +75,17 @@ impl Supernodes {
     /// row indices `l_rowidx` and elimination tree `parent`, merge them by
     /// relaxed amalgamation, and map the slots of the upper triangle of `C`
     /// (`c_colptr`, `c_rowidx`) to panel positions.
+    ///
+    /// # Errors
+    /// [`CholeskyError::OutOfMemory`] when the panels' values would not fit
+    /// in this platform's address space (their count overflows `usize`).
     pub(crate) fn new(
         parent: &[usize],
         l_colptr: &[usize],
         l_rowidx: &[usize],
         c_colptr: &[usize],
         c_rowidx: &[usize],
-    ) -> Self {
+    ) -> Result<Self, CholeskyError> {
         let n = parent.len();
         assert!(u32::try_from(n).is_ok(), "the supernodal factor supports at most 2^32 - 1 unknowns");
         let count = |j: usize| l_colptr[j + 1] - l_colptr[j];
@@ -150,6 +156,20 @@ impl Supernodes {
         let mut rowptr = vec![0usize; ns + 1];
         let mut valptr = vec![0usize; ns + 1];
         let mut packed = vec![0usize; ns + 1];
+        // The panels hold more values than `L` has entries (the zeros of the
+        // amalgamation, the diagonal blocks' upper parts): on a 32-bit
+        // platform their count can overflow `usize` although `L`'s pattern
+        // fitted. Counted in 64 bits first (a packed panel is never larger).
+        let panel_values: u64 = (0..ns)
+            .map(|s| {
+                let (f, l) = (start[s], start[s + 1]);
+                ((l - f) + count(l - 1) - 1) as u64 * (l - f) as u64
+            })
+            .sum();
+        if usize::try_from(panel_values).is_err() {
+            // In complex values' bytes, the larger of the two scalar kinds.
+            return Err(CholeskyError::OutOfMemory { bytes: panel_values.saturating_mul(16) });
+        }
         for s in 0..ns {
             let (f, l) = (start[s], start[s + 1]);
             #[allow(clippy::cast_possible_truncation)]
@@ -159,7 +179,7 @@ impl Supernodes {
             valptr[s + 1] = valptr[s] + m * (l - f);
             packed[s + 1] = packed[s] + trapezoid(m, l - f);
         }
-        let mut rows = Vec::with_capacity(rowptr[ns]);
+        let mut rows = try_with_capacity(rowptr[ns])?;
         for s in 0..ns {
             let (f, l) = (start[s], start[s + 1]);
             #[allow(clippy::cast_possible_truncation)]
@@ -187,7 +207,7 @@ impl Supernodes {
                 c_to_panel[slot] = valptr[s] + (i - f) * m + pos;
             }
         }
-        Self { start, rowptr, rows, valptr, packed, of_col, c_to_panel }
+        Ok(Self { start, rowptr, rows, valptr, packed, of_col, c_to_panel })
     }
 }
 
@@ -213,8 +233,8 @@ mod tests {
     /// The layout of the upper-triangle pattern `(colptr, rowidx)` of `C`.
     fn layout(colptr: &[usize], rowidx: &[usize]) -> Supernodes {
         let parent = etree(colptr, rowidx);
-        let (l_colptr, l_rowidx) = factor_pattern(colptr, rowidx, &parent);
-        Supernodes::new(&parent, &l_colptr, &l_rowidx, colptr, rowidx)
+        let (l_colptr, l_rowidx) = factor_pattern(colptr, rowidx, &parent).expect("small");
+        Supernodes::new(&parent, &l_colptr, &l_rowidx, colptr, rowidx).expect("small")
     }
 
     #[test]

@@ -15,6 +15,9 @@
 //!   `C(i, k) ≠ 0` climbs from `i` towards its current root, and that root
 //!   becomes a child of `k`.
 
+use crate::error::CholeskyError;
+use crate::memory::try_filled;
+
 /// Marker for "no node": roots of the elimination tree, ignored entries.
 pub(crate) const NONE: usize = usize::MAX;
 
@@ -113,7 +116,15 @@ pub(crate) fn invert(perm: &[usize]) -> Vec<usize> {
 /// of `L` is the set of nodes on the tree paths from each `i < k` with
 /// `C(i, k) ≠ 0` up to `k`. One pass counts, a second one fills; the rows of
 /// each column come out in increasing order after the diagonal.
-pub(crate) fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[usize]) -> (Vec<usize>, Vec<usize>) {
+///
+/// # Errors
+/// [`CholeskyError::OutOfMemory`] when `L`'s pattern (sized by the counts
+/// before it is allocated) does not fit in memory.
+pub(crate) fn factor_pattern(
+    c_colptr: &[usize],
+    c_rowidx: &[usize],
+    parent: &[usize],
+) -> Result<(Vec<usize>, Vec<usize>), CholeskyError> {
     let n = parent.len();
     let mut mark = vec![NONE; n];
     let mut count = vec![1usize; n];
@@ -128,11 +139,17 @@ pub(crate) fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[u
             }
         }
     }
+    // Counted in 64 bits first: on a 32-bit platform a huge factor's count
+    // overflows `usize`, and the error should still say how big it is.
+    let total: u64 = count.iter().map(|&c| c as u64).sum();
+    if usize::try_from(total).is_err() {
+        return Err(CholeskyError::OutOfMemory { bytes: total.saturating_mul(size_of::<usize>() as u64) });
+    }
     let mut l_colptr = vec![0usize; n + 1];
     for j in 0..n {
         l_colptr[j + 1] = l_colptr[j] + count[j];
     }
-    let mut l_rowidx = vec![0usize; l_colptr[n]];
+    let mut l_rowidx = try_filled(l_colptr[n], 0usize)?;
     let mut next: Vec<usize> = l_colptr[..n].to_vec();
     mark.fill(NONE);
     for k in 0..n {
@@ -150,7 +167,7 @@ pub(crate) fn factor_pattern(c_colptr: &[usize], c_rowidx: &[usize], parent: &[u
         l_rowidx[next[k]] = k;
         next[k] += 1;
     }
-    (l_colptr, l_rowidx)
+    Ok((l_colptr, l_rowidx))
 }
 
 #[cfg(test)]

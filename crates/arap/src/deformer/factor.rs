@@ -11,8 +11,18 @@ use nalgebra::Complex;
 use nalgebra_sparse::CscMatrix;
 
 use super::assembly::PointTerm;
-use super::options::FactorOrdering;
+use super::options::{DeformOptions, FactorOrdering};
 use crate::Error;
+
+/// Refuses a factor larger than [`DeformOptions::memory_limit`] before its
+/// values are allocated.
+fn check_memory<T>(symbolic: &SymbolicCholesky, options: &DeformOptions) -> Result<(), Error> {
+    let bytes = symbolic.factor_bytes::<T>();
+    match options.memory_limit {
+        Some(limit) if bytes > limit => Err(Error::OutOfMemory { bytes, limit: Some(limit) }),
+        _ => Ok(()),
+    }
+}
 
 /// A factored step-1 matrix (complex Hermitian).
 #[derive(Debug)]
@@ -30,7 +40,8 @@ pub(super) struct FactorScratch {
 }
 
 impl Step1Factor {
-    /// Factors a step-1 matrix (lower triangle) and shares its solves out
+    /// Factors a step-1 matrix (lower triangle) with `options`' ordering and
+    /// memory limit, and shares its solves out
     /// to up to `threads` threads; `coords` are the rest positions of the
     /// unknowns, for nested dissection. [`FactorOrdering::Automatic`] is nested
     /// dissection: the wide stencil (an edge couples its four
@@ -38,14 +49,15 @@ impl Step1Factor {
     /// minimum degree.
     ///
     /// # Errors
-    /// [`Error::Factorization`] when the matrix is not positive definite.
+    /// [`Error::Factorization`] when the matrix is not positive definite,
+    /// [`Error::OutOfMemory`] when its factor does not fit.
     pub(super) fn new(
         a: &CscMatrix<Complex<f64>>,
-        ordering: FactorOrdering,
+        options: &DeformOptions,
         coords: &[[f64; 2]],
         threads: usize,
     ) -> Result<Self, Error> {
-        let perm = match ordering {
+        let perm = match options.ordering {
             FactorOrdering::Automatic | FactorOrdering::NestedDissection => nested_dissection(a, coords, 1),
             FactorOrdering::MinimumDegree => Ordering::Amd.permutation(a),
             FactorOrdering::Natural => Ordering::Natural.permutation(a),
@@ -53,6 +65,7 @@ impl Step1Factor {
         // Supernodal always: the step-1 stencil gives wide supernodes, and
         // only the supernodal solves use several threads.
         let symbolic = SymbolicCholesky::with_permutation(a, &perm)?;
+        check_memory::<Complex<f64>>(&symbolic, options)?;
         let mut factor = CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal)?;
         factor.set_threads(threads);
         Ok(Self(factor))
@@ -85,28 +98,29 @@ fn as_complex(interleaved: &mut [f64]) -> &mut [Complex<f64>] {
 }
 
 impl Step2Factor {
-    /// Factors a step-2 matrix (lower triangle) and shares its solves out
-    /// to up to `threads` threads (`coords` as for [`Step1Factor::new`]).
+    /// Factors a step-2 matrix (lower triangle) as [`Step1Factor::new`] does
+    /// (`options`, `threads`, `coords`).
     /// [`FactorOrdering::Automatic`] is minimum
     /// degree: nested dissection gives a little less fill on this Laplacian
     /// but costs more to compute than it saves.
     ///
     /// # Errors
-    /// [`Error::Factorization`] when the matrix is not positive definite.
+    /// As [`Step1Factor::new`].
     pub(super) fn new(
         a: &CscMatrix<f64>,
-        ordering: FactorOrdering,
+        options: &DeformOptions,
         coords: &[[f64; 2]],
         threads: usize,
     ) -> Result<Self, Error> {
-        let mut factor = match ordering {
-            FactorOrdering::Automatic | FactorOrdering::MinimumDegree => CholeskyFactor::factor(a, Ordering::Amd)?,
-            FactorOrdering::Natural => CholeskyFactor::factor(a, Ordering::Natural)?,
+        let symbolic = match options.ordering {
+            FactorOrdering::Automatic | FactorOrdering::MinimumDegree => SymbolicCholesky::new(a, Ordering::Amd)?,
+            FactorOrdering::Natural => SymbolicCholesky::new(a, Ordering::Natural)?,
             FactorOrdering::NestedDissection => {
-                let perm = nested_dissection(a, coords, 1);
-                CholeskyFactor::new(SymbolicCholesky::with_permutation(a, &perm)?, a)?
+                SymbolicCholesky::with_permutation(a, &nested_dissection(a, coords, 1))?
             }
         };
+        check_memory::<f64>(&symbolic, options)?;
+        let mut factor = CholeskyFactor::new(symbolic, a)?;
         factor.set_threads(threads);
         Ok(Self(factor))
     }

@@ -255,13 +255,9 @@ impl Deformer {
             .collect();
         let edges = || self.fits.iter().zip(self.local_edges.iter());
         let coords = self.rest_coordinates();
-        let step1 = Step1Factor::new(
-            &similarity_matrix_complex(n, edges(), &terms),
-            self.options.ordering,
-            &coords,
-            self.threads,
-        )?;
-        let step2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), self.options.ordering, &coords, self.threads)?;
+        let step1 =
+            Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms), &self.options, &coords, self.threads)?;
+        let step2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), &self.options, &coords, self.threads)?;
         Ok(Method::Direct { step1, step2 })
     }
 }

@@ -176,9 +176,8 @@ impl Deformer {
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
         let edges = || fits.iter().zip(local_edges.iter());
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
-        let base1 =
-            Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms), options.ordering, &coords, threads)?;
-        let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), options.ordering, &coords, threads)?;
+        let base1 = Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms), &options, &coords, threads)?;
+        let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), &options, &coords, threads)?;
         let mut work = Workspace::default();
         let anchors = anchor_terms
             .into_iter()

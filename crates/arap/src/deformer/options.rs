@@ -39,6 +39,14 @@ pub struct DeformOptions {
     pub max_low_rank_handles: usize,
     /// The threads a frame may use. Default: [`Threads::Automatic`].
     pub threads: Threads,
+    /// The most memory, in bytes, that one factorisation's values may take;
+    /// a mesh whose factor (sized by the symbolic analysis before anything
+    /// large is allocated) is bigger is refused with
+    /// [`Error::OutOfMemory`] instead of being factored. Default: `None`,
+    /// the platform's own limit (what the allocator can give; on wasm32 at
+    /// most 2 GiB in one block and 4 GiB in all), which gives the same
+    /// error when it is reached.
+    pub memory_limit: Option<u64>,
 }
 
 impl Default for DeformOptions {
@@ -48,6 +56,7 @@ impl Default for DeformOptions {
             ordering: FactorOrdering::Automatic,
             max_low_rank_handles: 48,
             threads: Threads::Automatic,
+            memory_limit: None,
         }
     }
 }
@@ -78,6 +87,13 @@ impl DeformOptions {
     #[must_use]
     pub fn with_threads(mut self, threads: Threads) -> Self {
         self.threads = threads;
+        self
+    }
+
+    /// Sets [`DeformOptions::memory_limit`].
+    #[must_use]
+    pub fn with_memory_limit(mut self, bytes: Option<u64>) -> Self {
+        self.memory_limit = bytes;
         self
     }
 
@@ -178,7 +194,10 @@ mod tests {
             .with_handle_weight(5.0)
             .with_ordering(FactorOrdering::NestedDissection)
             .with_max_low_rank_handles(0)
-            .with_threads(two);
+            .with_threads(two)
+            .with_memory_limit(Some(1 << 30));
+        assert_eq!(changed.memory_limit, Some(1 << 30));
+        assert_eq!(base.memory_limit, None);
         assert_eq!(changed.handle_weight, 5.0);
         assert_eq!(changed.ordering, FactorOrdering::NestedDissection);
         assert_eq!(changed.max_low_rank_handles, 0);

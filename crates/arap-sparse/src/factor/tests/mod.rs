@@ -199,43 +199,39 @@ fn refactor_with_fewer_entries<T: TestScalar>(
     Ok(())
 }
 
+/// One property test for real and one for complex scalars, over the same
+/// generic check `(n, lower, full, seed) -> Result<(), TestCaseError>`.
+macro_rules! real_and_complex {
+    ($real:ident, $complex:ident, $check:ident, $n_real:expr, $n_complex:expr) => {
+        proptest! {
+            #[test]
+            fn $real((n, lower) in spd_lower::<f64>($n_real), full in any::<bool>(), seed in any::<u64>()) {
+                $check(n, &lower, full, seed)?;
+            }
+
+            #[test]
+            fn $complex(
+                (n, lower) in spd_lower::<Complex<f64>>($n_complex),
+                full in any::<bool>(),
+                seed in any::<u64>(),
+            ) {
+                $check(n, &lower, full, seed)?;
+            }
+        }
+    };
+}
+
+real_and_complex!(solves_match_dense_cholesky, complex_solves_match_dense_cholesky, solves_match_dense, 60, 50);
+real_and_complex!(refactor_equals_a_fresh_factor, complex_refactor_equals_a_fresh_factor, refactor_is_fresh, 60, 50);
+real_and_complex!(
+    supernodal_matches_dense_and_simplicial,
+    complex_supernodal_matches_dense_and_simplicial,
+    supernodal_matches,
+    70,
+    50
+);
+
 proptest! {
-    #[test]
-    fn solves_match_dense_cholesky(
-        (n, lower) in spd_lower::<f64>(60),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        solves_match_dense(n, &lower, full, seed)?;
-    }
-
-    #[test]
-    fn complex_solves_match_dense_cholesky(
-        (n, lower) in spd_lower::<Complex<f64>>(50),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        solves_match_dense(n, &lower, full, seed)?;
-    }
-
-    #[test]
-    fn refactor_equals_a_fresh_factor(
-        (n, lower) in spd_lower::<f64>(60),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        refactor_is_fresh(n, &lower, full, seed)?;
-    }
-
-    #[test]
-    fn complex_refactor_equals_a_fresh_factor(
-        (n, lower) in spd_lower::<Complex<f64>>(50),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        refactor_is_fresh(n, &lower, full, seed)?;
-    }
-
     #[test]
     fn refactor_with_a_sub_pattern(
         (n, lower) in spd_lower::<f64>(40),
@@ -304,26 +300,6 @@ fn supernodal_matches<T: TestScalar>(
         check_solution(&a2, &sup, 2, seed)?;
     }
     Ok(())
-}
-
-proptest! {
-    #[test]
-    fn supernodal_matches_dense_and_simplicial(
-        (n, lower) in spd_lower::<f64>(70),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        supernodal_matches(n, &lower, full, seed)?;
-    }
-
-    #[test]
-    fn complex_supernodal_matches_dense_and_simplicial(
-        (n, lower) in spd_lower::<Complex<f64>>(50),
-        full in any::<bool>(),
-        seed in any::<u64>(),
-    ) {
-        supernodal_matches(n, &lower, full, seed)?;
-    }
 }
 
 #[test]
