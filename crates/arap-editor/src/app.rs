@@ -38,6 +38,7 @@ mod timeline_panel;
 
 use gestures::Gesture;
 use jobs::Jobs;
+pub(crate) use panels::touch_style;
 
 /// How the app is hosted.
 pub struct EditorOptions {
@@ -101,6 +102,14 @@ pub struct App {
     track_drag: Option<timeline_panel::TrackDrag>,
     exporter: export_ui::Exporter,
     scenes: scenes::SceneFiles,
+    /// Where the panels were this frame (and whether the layout is compact).
+    layout: crate::layout::Layout,
+    /// The timeline panel shown or hidden by the user (`None`: open unless
+    /// the layout is compact).
+    timeline_open: Option<bool>,
+    /// Where to write the layout (`ARAP_LAYOUT_REPORT`, native only), and what
+    /// was last written there.
+    layout_report: Option<(std::path::PathBuf, String)>,
 }
 
 impl std::fmt::Debug for App {
@@ -145,6 +154,9 @@ impl App {
             track_drag: None,
             exporter: export_ui::Exporter::default(),
             scenes: scenes::SceneFiles::default(),
+            layout: crate::layout::Layout::default(),
+            timeline_open: None,
+            layout_report: layout_report_path().map(|path| (path, String::new())),
         };
         match crate::model::default_model() {
             Ok(model) => app.open_model(&ctx, model),
@@ -184,7 +196,12 @@ impl App {
         if let Some(doc) = &self.doc {
             let points = doc.positions.iter().copied().chain(doc.pins.iter().map(|p| p.target));
             if let Some((lo, hi)) = geometry::bounds(points) {
-                self.view = View::fit(lo, hi, self.canvas);
+                // Keep the figure clear of the first-visit card.
+                let mut area = self.canvas;
+                if self.welcome && area.height() > 3.0 * crate::welcome::BAND {
+                    area.max.y -= crate::welcome::BAND;
+                }
+                self.view = View::fit_within(lo, hi, self.canvas, area);
             }
         }
     }
@@ -197,10 +214,46 @@ impl App {
         })
     }
 
+    /// The screen bounds of the shown mesh.
+    fn mesh_screen_bounds(&self) -> Option<Rect> {
+        let doc = self.doc.as_ref()?;
+        let (lo, hi) = geometry::bounds(doc.positions.iter().copied())?;
+        let (a, b) = (self.view.to_screen(self.canvas, lo), self.view.to_screen(self.canvas, hi));
+        Some(Rect::from_two_pos(a, b))
+    }
+
+    /// Publishes the layout to the automation snapshot, and writes it to the
+    /// `ARAP_LAYOUT_REPORT` file when it changed.
+    fn report_layout(&mut self) {
+        if let Some(state) = &self.state {
+            state.lock().unwrap_or_else(std::sync::PoisonError::into_inner).layout.clone_from(&self.layout);
+        }
+        if let Some((path, last)) = &mut self.layout_report {
+            let json = self.layout.to_json([0.0, 0.0]);
+            if *last != json {
+                if let Err(e) = std::fs::write(&*path, &json) {
+                    self.error = Some(format!("layout report {}: {e}", path.display()));
+                    self.layout_report = None;
+                } else {
+                    *last = json;
+                }
+            }
+        }
+    }
+
     /// Whether shortcuts and tooltips should name macOS's keys.
     fn mac(ctx: &egui::Context) -> bool {
         ctx.os() == egui::os::OperatingSystem::Mac
     }
+}
+
+/// The file named by `ARAP_LAYOUT_REPORT` (desktop only: tests read the
+/// panels' rectangles from it, as the web page's `arapLayout()` serves them).
+fn layout_report_path() -> Option<std::path::PathBuf> {
+    if cfg!(target_arch = "wasm32") {
+        return None;
+    }
+    std::env::var_os("ARAP_LAYOUT_REPORT").filter(|p| !p.is_empty()).map(std::path::PathBuf::from)
 }
 
 impl eframe::App for App {
@@ -219,13 +272,23 @@ impl eframe::App for App {
         }
         self.shortcuts(&ctx);
 
-        egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
-        egui::Panel::bottom("timeline").show(ui, |ui| self.timeline_panel(ui));
+        self.layout.clear();
+        let window = ui.max_rect();
+        self.layout.window = Some(window);
+        self.layout.compact = crate::layout::is_compact(window.size());
+        let toolbar = egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
+        self.layout.panels.push(("toolbar", toolbar.response.rect));
+        let status = egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        self.layout.panels.push(("status", status.response.rect));
+        if self.timeline_shown() {
+            let timeline = egui::Panel::bottom("timeline").show(ui, |ui| self.timeline_panel(ui));
+            self.layout.panels.push(("timeline", timeline.response.rect));
+        }
         egui::CentralPanel::no_frame().show(ui, |ui| {
             let rect = ui.max_rect();
             let response = ui.allocate_rect(rect, Sense::click_and_drag());
             self.canvas = rect;
+            self.layout.panels.push(("canvas", rect));
             if self.needs_fit && rect.width() > 1.0 && rect.height() > 1.0 {
                 self.fit();
                 self.needs_fit = false;
@@ -234,13 +297,26 @@ impl eframe::App for App {
             self.animation_frame(&ctx);
             self.solve(&ctx);
             self.paint(ui);
-            if self.welcome && !self.pictures.is_running() && crate::welcome::show(ui, self.canvas) {
-                self.welcome = false;
-                self.open_dialog();
+            self.layout.mesh = self.mesh_screen_bounds();
+            if self.welcome && !self.pictures.is_running() {
+                let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
+                let (choice, card) = crate::welcome::show(ui, self.canvas, self.layout.compact, has_pins);
+                self.layout.overlays.push(("welcome", card));
+                match choice {
+                    crate::welcome::Choice::Open => {
+                        self.welcome = false;
+                        self.open_dialog();
+                    }
+                    crate::welcome::Choice::Dismiss => self.welcome = false,
+                    crate::welcome::Choice::None => {}
+                }
             }
         });
         self.pictures.overlay(&ctx, self.canvas);
-        help::window(&ctx, &mut self.show_help, Self::mac(&ctx));
+        if let Some(rect) = help::window(&ctx, &mut self.show_help, Self::mac(&ctx)) {
+            self.layout.overlays.push(("help", rect));
+        }
+        self.report_layout();
         self.publish(frame.info().cpu_usage.map(|s| f64::from(s) * 1e3));
         self.publish_animation();
         if self.jobs.running > 0 || self.info.is_some() {

@@ -39,6 +39,7 @@ mod export;
 mod geometry;
 mod input;
 mod keys;
+mod layout;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
@@ -56,6 +57,7 @@ mod welcome;
 
 pub use app::{App, EditorOptions};
 pub use input::InputFile;
+pub use layout::Layout;
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};

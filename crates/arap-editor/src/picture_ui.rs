@@ -141,9 +141,6 @@ impl PictureUi {
                 action = Some(Action::Remesh(density));
             }
         }
-        if ui.button("Export PNG").on_hover_text(keys::tooltip(keys::Action::ExportPng, mac)).clicked() {
-            action = Some(Action::ExportPng);
-        }
         action
     }
 

@@ -47,6 +47,8 @@ pub struct Snapshot {
     static_json: Option<(u64, String)>,
     /// The animation: time cursor, key frames, playback, recording, export.
     pub animation: AnimationSnapshot,
+    /// Where the panels are (served apart, as `globalThis.arapLayout()`).
+    pub layout: crate::layout::Layout,
 }
 
 /// The animation part of a [`Snapshot`] (fields after those of `docs/formats.md`).

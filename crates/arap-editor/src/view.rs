@@ -30,6 +30,17 @@ impl View {
         Self { center: (lo + hi) * 0.5, scale: if scale.is_finite() && scale > 0.0 { scale } else { 1.0 } }
     }
 
+    /// A view of a canvas `canvas` showing the box `(lo, hi)` whole, with a
+    /// margin, in the part `area` of the canvas.
+    pub fn fit_within(lo: DVec2, hi: DVec2, canvas: Rect, area: Rect) -> Self {
+        let fitted = Self::fit(lo, hi, area);
+        // The canvas centre shows `center`; move it so that the box's centre
+        // lands on the area's centre (screen y is down, mesh y up).
+        let shift = area.center() - canvas.center();
+        let center = fitted.center - DVec2::new(f64::from(shift.x), -f64::from(shift.y)) / fitted.scale;
+        Self { center, ..fitted }
+    }
+
     /// Where the mesh point `p` is on screen, for a canvas `rect`.
     pub fn to_screen(self, rect: Rect, p: DVec2) -> Pos2 {
         let c = rect.center();

@@ -1,32 +1,57 @@
-//! The first-visit hint over the canvas: it invites the visitor to drop a
-//! picture or a mesh of their own (the default figure shows behind it).
+//! The first-visit card in the canvas's bottom-left corner: it invites the
+//! visitor to open a picture or a mesh of their own, and is small enough to
+//! leave the figure in view (the first fit keeps the figure above it, see
+//! [`BAND`]).
 
 use eframe::egui::{self, Align2, Color32, Rect, RichText, vec2};
 
-/// Draws the hint near the bottom of `canvas`; returns whether its Open
-/// button was clicked.
-pub(crate) fn show(ui: &egui::Ui, canvas: Rect) -> bool {
-    let mut open = false;
-    egui::Area::new(egui::Id::unique("welcome"))
+/// The height (points) of the canvas's bottom band the card may take; the
+/// first fit of the figure stays above it while the card is shown.
+pub(crate) const BAND: f32 = 96.0;
+
+/// What the visitor did with the card.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Choice {
+    None,
+    Open,
+    Dismiss,
+}
+
+/// Draws the card in the bottom-left corner of `canvas` (`has_pins`: the
+/// document has pins to drag); returns what was clicked and the card's rectangle.
+pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool) -> (Choice, Rect) {
+    let mut choice = Choice::None;
+    let margin = 8.0;
+    let response = egui::Area::new(egui::Id::unique("welcome"))
         .order(egui::Order::Middle)
-        .fixed_pos(canvas.center_bottom() - vec2(0.0, 40.0))
-        .pivot(Align2::CENTER_BOTTOM)
+        .fixed_pos(canvas.left_bottom() + vec2(margin, -margin))
+        .pivot(Align2::LEFT_BOTTOM)
         .show(ui.ctx(), |ui| {
+            if compact {
+                crate::app::touch_style(ui);
+            }
+            ui.set_max_width((canvas.width() - 2.0 * margin).min(420.0));
             egui::Frame::popup(ui.style()).fill(Color32::from_black_alpha(200)).show(ui, |ui| {
-                ui.vertical_centered(|ui| {
-                    ui.label(RichText::new("Drop a picture or an .obj here").size(20.0).strong());
-                    ui.label(
-                        "A picture (PNG with transparency, JPEG, GIF) becomes a mesh of its shape: pin it and drag.",
-                    );
-                    ui.add_space(4.0);
-                    open = ui
-                        .button(RichText::new("Open a picture or mesh...").size(16.0))
-                        .on_hover_text("Ctrl+O")
-                        .clicked();
-                    ui.add_space(2.0);
-                    ui.label(RichText::new("or click the figure to try it").weak());
+                ui.horizontal(|ui| {
+                    let title = if has_pins {
+                        "Drag a pin to pose the figure"
+                    } else {
+                        "Click the figure to pin it, then drag"
+                    };
+                    ui.label(RichText::new(title).strong());
+                    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                        if ui.small_button("x").on_hover_text("Hide this card").clicked() {
+                            choice = Choice::Dismiss;
+                        }
+                    });
+                });
+                ui.horizontal_wrapped(|ui| {
+                    if ui.button("Open your own...").on_hover_text("A picture or an .obj (Ctrl+O)").clicked() {
+                        choice = Choice::Open;
+                    }
+                    ui.label(RichText::new("or drop a picture or an .obj").weak());
                 });
             });
         });
-    open
+    (choice, response.response.rect)
 }

@@ -100,6 +100,7 @@ pub async fn start(
 
     let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
     hooks::install_state_hook(&state, canvas.clone())?;
+    hooks::install_layout_hook(&state, canvas.clone())?;
 
     let test_panic = window.location().search().is_ok_and(|q| q.contains("test-panic"));
     let runner = eframe::WebRunner::new();

@@ -124,22 +124,34 @@ impl App {
                 }
             }
             None => {
-                ui.label("Export");
                 let mac = Self::mac(ui.ctx());
-                for kind in [ExportKind::Gif, ExportKind::PngFrames, ExportKind::ObjFrames] {
-                    let hover = if kind == ExportKind::Gif {
-                        tooltip(Action::ExportGif, mac)
-                    } else {
-                        "A ZIP of one file per frame".into()
-                    };
-                    if ui.add_enabled(has_keys, egui::Button::new(kind.label())).on_hover_text(hover).clicked() {
-                        self.start_export(kind);
+                let compact = self.layout.compact;
+                ui.menu_button("Export", |ui| {
+                    if compact {
+                        super::panels::touch_style(ui);
                     }
-                }
-                let [w, h] = &mut self.exporter.frame_size;
-                ui.add(egui::DragValue::new(w).range(1..=MAX_FRAME_SIDE)).on_hover_text("frame width (px)");
-                ui.label("x");
-                ui.add(egui::DragValue::new(h).range(1..=MAX_FRAME_SIDE)).on_hover_text("frame height (px)");
+                    for kind in [ExportKind::Gif, ExportKind::PngFrames, ExportKind::ObjFrames] {
+                        let hover = if kind == ExportKind::Gif {
+                            tooltip(Action::ExportGif, mac)
+                        } else {
+                            "A ZIP of one file per frame".into()
+                        };
+                        if ui.add_enabled(has_keys, egui::Button::new(kind.label())).on_hover_text(hover).clicked() {
+                            self.start_export(kind);
+                            ui.close();
+                        }
+                    }
+                    ui.horizontal(|ui| {
+                        ui.label("Frame size");
+                        let [w, h] = &mut self.exporter.frame_size;
+                        ui.add(egui::DragValue::new(w).range(1..=MAX_FRAME_SIDE)).on_hover_text("frame width (px)");
+                        ui.label("x");
+                        ui.add(egui::DragValue::new(h).range(1..=MAX_FRAME_SIDE)).on_hover_text("frame height (px)");
+                    });
+                    if !has_keys {
+                        ui.weak("Add key frames to export an animation");
+                    }
+                });
             }
         }
     }

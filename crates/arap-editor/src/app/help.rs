@@ -5,22 +5,28 @@ use eframe::egui::{self, RichText};
 
 use crate::keys::{self, BINDINGS, Group, POINTER};
 
-/// Shows the window while `open`; its close button clears `open`.
-pub(super) fn window(ctx: &egui::Context, open: &mut bool, mac: bool) {
+/// Shows the window while `open`; its close button clears `open`. Returns
+/// the window's rectangle when shown. On a narrow screen the window takes the
+/// screen's width and its rows wrap.
+pub(super) fn window(ctx: &egui::Context, open: &mut bool, mac: bool) -> Option<egui::Rect> {
     if !*open {
-        return;
+        return None;
     }
-    let max_height = (ctx.content_rect().height() - 120.0).max(200.0);
+    let screen = ctx.content_rect();
+    let max_height = (screen.height() - 120.0).max(200.0).min(screen.height() - 16.0);
+    let width = (screen.width() - 32.0).min(620.0);
     egui::Window::new("Controls")
         .id(egui::Id::unique("arap-help"))
         .open(open)
         .collapsible(false)
         .resizable(false)
-        .default_width(620.0)
+        .default_width(width)
+        .max_width(width)
         .max_height(max_height)
         .vscroll(true)
         .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
         .show(ctx, |ui| {
+            ui.set_max_width(width);
             for group in Group::ALL {
                 ui.add_space(4.0);
                 ui.label(RichText::new(group.title()).strong().size(15.0));
@@ -43,5 +49,6 @@ pub(super) fn window(ctx: &egui::Context, open: &mut bool, mac: bool) {
                     ui.label(RichText::new(*note).weak());
                 }
             }
-        });
+        })
+        .map(|response| response.response.rect)
 }

@@ -109,14 +109,15 @@ impl App {
         }
 
         let text = Color32::from_gray(200);
-        if doc.pins.is_empty() {
-            painter.text(
-                self.canvas.left_top() + vec2(12.0, 10.0),
-                Align2::LEFT_TOP,
-                "Click the figure to add pins, drag a pin to deform. Right-click or Alt-click removes a pin.\nDrop an .obj (and its texture) or a picture to open it.",
+        if doc.pins.is_empty() && !self.welcome {
+            let hint = "Click the figure to add pins, drag a pin to deform. Right-click or Alt-click removes a pin.";
+            let galley = painter.layout(
+                hint.to_string(),
                 FontId::proportional(14.0),
                 text,
+                (self.canvas.width() - 24.0).max(40.0),
             );
+            painter.galley(self.canvas.left_top() + vec2(12.0, 10.0), galley, text);
         }
         if ui.input(|i| !i.raw.hovered_files.is_empty()) {
             painter.rect_filled(self.canvas, 0.0, Color32::from_black_alpha(160));

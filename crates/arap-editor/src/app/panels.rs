@@ -1,72 +1,160 @@
 //! The toolbar (files, undo, view, the picture controls, help) and the
 //! status bar (what is running, the mesh's numbers, notes and errors).
+//!
+//! Rarely used controls live in menus (File, View; the timeline's Export and
+//! Scene) so that one row holds the toolbar from 1024 points up. In the
+//! compact layout (a phone, see `layout.rs`) the controls are fingertip-sized,
+//! the pose and view controls share the View menu, and the timeline is folded
+//! away behind the toolbar's Timeline button.
 
-use eframe::egui::{self, Color32};
+use eframe::egui::{self, Color32, vec2};
 
 use super::App;
 use crate::input::base_name;
 use crate::keys::{Action, tooltip};
+use crate::layout::TOUCH_SIZE;
+
+/// Makes the controls of `ui` large enough for a fingertip.
+pub(crate) fn touch_style(ui: &mut egui::Ui) {
+    let spacing = &mut ui.style_mut().spacing;
+    spacing.interact_size.y = TOUCH_SIZE;
+    spacing.button_padding = vec2(8.0, 10.0);
+    spacing.item_spacing.x = 4.0;
+    spacing.icon_width = 20.0;
+}
 
 impl App {
     pub(super) fn toolbar(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         let mac = Self::mac(&ctx);
+        let compact = self.layout.compact;
+        if compact {
+            touch_style(ui);
+        }
         ui.horizontal_wrapped(|ui| {
-            ui.strong("arap");
-            ui.separator();
-            if ui.button("Open...").on_hover_text(tooltip(Action::Open, mac)).clicked() {
+            if !compact {
+                ui.strong("arap");
+                ui.separator();
+            }
+            let open_label = if compact { "Open" } else { "Open..." };
+            if ui.button(open_label).on_hover_text(tooltip(Action::Open, mac)).clicked() {
                 self.perform(&ctx, Action::Open);
             }
-            let has_doc = self.doc.is_some();
-            if ui
-                .add_enabled(has_doc, egui::Button::new("Export OBJ"))
-                .on_hover_text(tooltip(Action::ExportObj, mac))
-                .clicked()
-            {
-                self.perform(&ctx, Action::ExportObj);
+            self.file_menu(ui, mac);
+            if !compact {
+                ui.separator();
             }
-            if let Some(action) = self.pictures.toolbar(ui, self.doc.as_ref(), mac) {
-                self.picture_action(&ctx, action);
-            }
-            ui.separator();
-            let (can_undo, can_redo, has_pins) =
-                self.doc.as_ref().map_or((false, false, false), |d| (d.can_undo(), d.can_redo(), !d.pins.is_empty()));
+            let (can_undo, can_redo) = self.doc.as_ref().map_or((false, false), |d| (d.can_undo(), d.can_redo()));
             if ui.add_enabled(can_undo, egui::Button::new("Undo")).on_hover_text(tooltip(Action::Undo, mac)).clicked() {
                 self.perform(&ctx, Action::Undo);
             }
             if ui.add_enabled(can_redo, egui::Button::new("Redo")).on_hover_text(tooltip(Action::Redo, mac)).clicked() {
                 self.perform(&ctx, Action::Redo);
             }
-            if ui
-                .add_enabled(has_pins, egui::Button::new("Reset pose"))
-                .on_hover_text("Move every pin back to its rest position")
-                .clicked()
-                && let Some(doc) = &mut self.doc
-            {
-                doc.reset_pose();
+            if !compact {
+                self.pose_buttons(ui);
+                ui.separator();
             }
-            if ui.add_enabled(has_pins, egui::Button::new("Clear pins")).clicked()
-                && let Some(doc) = &mut self.doc
-            {
-                doc.clear_pins();
+            ui.menu_button("View", |ui| {
+                if compact {
+                    touch_style(ui);
+                }
+                self.view_menu(ui, &ctx, mac);
+                if compact {
+                    ui.separator();
+                    self.pose_buttons(ui);
+                    self.density_control(ui, &ctx, mac);
+                }
+            });
+            if !compact {
+                self.density_control(ui, &ctx, mac);
+                ui.separator();
             }
-            ui.separator();
-            if ui.button("Fit").on_hover_text(tooltip(Action::Fit, mac)).clicked() {
-                self.perform(&ctx, Action::Fit);
+            let label = if compact { "Keys" } else { "Timeline" };
+            if ui.selectable_label(self.timeline_shown(), label).on_hover_text("Show or hide the timeline").clicked() {
+                self.timeline_open = Some(!self.timeline_shown());
             }
-            ui.checkbox(&mut self.show_wireframe, "Wireframe").on_hover_text(tooltip(Action::ToggleWireframe, mac));
-            let has_texture = self.texture.is_some();
-            ui.add_enabled(has_texture, egui::Checkbox::new(&mut self.show_texture, "Texture"));
-            ui.checkbox(&mut self.show_pins, "Pins");
-            ui.separator();
             if ui.selectable_label(self.show_help, "?").on_hover_text(tooltip(Action::ToggleHelp, mac)).clicked() {
                 self.perform(&ctx, Action::ToggleHelp);
             }
         });
     }
 
+    /// Whether the timeline panel is shown: as the user last chose, else
+    /// open except in the compact layout.
+    pub(super) fn timeline_shown(&self) -> bool {
+        self.timeline_open.unwrap_or(!self.layout.compact)
+    }
+
+    /// Export OBJ and PNG, and the scene files.
+    fn file_menu(&mut self, ui: &mut egui::Ui, mac: bool) {
+        let ctx = ui.ctx().clone();
+        let compact = self.layout.compact;
+        let has_doc = self.doc.is_some();
+        let is_picture = self.doc.as_ref().is_some_and(|d| d.picture.is_some());
+        ui.menu_button("File", |ui| {
+            if compact {
+                touch_style(ui);
+            }
+            if ui
+                .add_enabled(has_doc, egui::Button::new("Export OBJ"))
+                .on_hover_text(tooltip(Action::ExportObj, mac))
+                .clicked()
+            {
+                self.perform(&ctx, Action::ExportObj);
+                ui.close();
+            }
+            if ui
+                .add_enabled(is_picture, egui::Button::new("Export PNG"))
+                .on_hover_text(tooltip(Action::ExportPng, mac))
+                .clicked()
+            {
+                self.picture_action(&ctx, crate::picture_ui::Action::ExportPng);
+                ui.close();
+            }
+            ui.separator();
+            self.scene_controls(ui);
+        });
+    }
+
+    fn pose_buttons(&mut self, ui: &mut egui::Ui) {
+        let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
+        if ui
+            .add_enabled(has_pins, egui::Button::new("Reset pose"))
+            .on_hover_text("Move every pin back to its rest position")
+            .clicked()
+            && let Some(doc) = &mut self.doc
+        {
+            doc.reset_pose();
+        }
+        if ui.add_enabled(has_pins, egui::Button::new("Clear pins")).clicked()
+            && let Some(doc) = &mut self.doc
+        {
+            doc.clear_pins();
+        }
+    }
+
+    fn view_menu(&mut self, ui: &mut egui::Ui, ctx: &egui::Context, mac: bool) {
+        if ui.button("Fit").on_hover_text(tooltip(Action::Fit, mac)).clicked() {
+            self.perform(ctx, Action::Fit);
+            ui.close();
+        }
+        ui.checkbox(&mut self.show_wireframe, "Wireframe").on_hover_text(tooltip(Action::ToggleWireframe, mac));
+        let has_texture = self.texture.is_some();
+        ui.add_enabled(has_texture, egui::Checkbox::new(&mut self.show_texture, "Texture"));
+        ui.checkbox(&mut self.show_pins, "Pins");
+    }
+
+    /// The picture's density slider (picture documents only).
+    fn density_control(&mut self, ui: &mut egui::Ui, ctx: &egui::Context, mac: bool) {
+        if let Some(action) = self.pictures.toolbar(ui, self.doc.as_ref(), mac) {
+            self.picture_action(ctx, action);
+        }
+    }
+
     pub(super) fn status_bar(&mut self, ui: &mut egui::Ui) {
         let now = ui.input(|i| i.time);
+        let compact = self.layout.compact;
         ui.horizontal_wrapped(|ui| {
             if let Some(label) = &self.jobs.label {
                 ui.add(egui::Spinner::new());
@@ -78,20 +166,29 @@ impl App {
                 ui.separator();
             }
             if let Some(doc) = &self.doc {
-                ui.label(base_name(&doc.name));
-                ui.separator();
-                ui.label(format!("{} vertices", doc.mesh().vertex_count()));
-                ui.label(format!("{} triangles", doc.mesh().triangle_count()));
-                ui.label(format!("{} pins ({} selected)", doc.pins.len(), doc.selected.len()));
-                ui.separator();
-                match doc.solve_ms {
-                    Some(ms) => ui.label(format!("solve {ms:.2} ms")),
-                    None => ui.label("solve -"),
-                };
-                if let Some(ms) = doc.factor_ms {
-                    ui.label(format!("factorise {ms:.1} ms"));
+                if !compact {
+                    ui.label(base_name(&doc.name));
+                    ui.separator();
                 }
-                ui.label(format!("load {:.0} ms", doc.prepare_ms));
+                ui.label(format!("{} vertices", doc.mesh().vertex_count()))
+                    .on_hover_text(format!("{} triangles", doc.mesh().triangle_count()));
+                let pins = match (doc.pins.len(), doc.selected.len()) {
+                    (1, 0) => "1 pin".to_string(),
+                    (n, 0) => format!("{n} pins"),
+                    (n, s) => format!("{n} pins, {s} selected"),
+                };
+                ui.label(pins);
+                ui.separator();
+                ui.label(self.mode_label());
+                if let Some(ms) = doc.solve_ms {
+                    ui.separator();
+                    ui.label(format!("{ms:.1} ms a frame")).on_hover_text(format!(
+                        "Time to solve the pose after a pin moved; preparing the solver for these pins took {}, \
+                         loading {:.0} ms",
+                        doc.factor_ms.map_or("-".to_string(), |ms| format!("{ms:.1} ms")),
+                        doc.prepare_ms
+                    ));
+                }
             }
             if let Some((text, since)) = &self.info {
                 if now - since < 6.0 {
@@ -109,5 +206,18 @@ impl App {
                 }
             }
         });
+    }
+
+    /// What a press on the canvas does now, in plain words.
+    fn mode_label(&self) -> &'static str {
+        if self.anim.recorder.is_some() {
+            "Recording"
+        } else if self.anim.timeline.playing {
+            "Playing"
+        } else if self.doc.as_ref().is_some_and(|d| d.pins.is_empty()) {
+            "Click to pin"
+        } else {
+            "Drag a pin to pose"
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! The timeline panel above the status bar: transport (play, rewind,
-//! record, keys), the curve and frame rate, then the export and scene
-//! controls, and the track below them (a time ruler, key markers to select
+//! record, keys), the curve and frame rate (in the More menu in the compact
+//! layout), then the Export menu, and the track below them (a time ruler, key markers to select
 //! and drag, and the cursor to scrub).
 
 use arap::animation::Interpolation;
@@ -34,6 +34,10 @@ impl App {
         let ctx = ui.ctx().clone();
         let has_doc = self.doc.is_some();
         let mac = Self::mac(&ctx);
+        let compact = self.layout.compact;
+        if compact {
+            super::panels::touch_style(ui);
+        }
         ui.add_space(2.0);
         ui.horizontal_wrapped(|ui| {
             let timeline = &mut self.anim.timeline;
@@ -71,59 +75,74 @@ impl App {
             {
                 self.add_key();
             }
-            let timeline = &mut self.anim.timeline;
-            if ui
-                .add_enabled(timeline.selected.is_some(), egui::Button::new("Delete key"))
-                .on_hover_text(keys_label_of(Action::DeleteSelection, mac))
-                .clicked()
-                && let Some(k) = timeline.selected
-            {
-                timeline.delete_key(k);
-            }
-            if ui.add_enabled(has_keys, egui::Button::new("Clear keys")).clicked() {
-                timeline.clear();
-            }
-            ui.separator();
-            let mut looping = timeline.looping;
-            if ui.checkbox(&mut looping, "Loop").changed() {
-                timeline.set_looping(looping);
-            }
-            let mut interpolation = timeline.interpolation;
-            egui::ComboBox::from_id_salt("interpolation")
-                .selected_text(match interpolation {
-                    Interpolation::CatmullRom => "Catmull-Rom",
-                    Interpolation::Linear => "Linear",
-                })
-                .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut interpolation, Interpolation::CatmullRom, "Catmull-Rom");
-                    ui.selectable_value(&mut interpolation, Interpolation::Linear, "Linear");
+            if compact {
+                let timeline = &mut self.anim.timeline;
+                ui.menu_button("More", |ui| {
+                    super::panels::touch_style(ui);
+                    Self::key_buttons(ui, timeline, mac);
+                    ui.separator();
+                    Self::playback_settings(ui, timeline);
                 });
-            timeline.set_interpolation(interpolation);
-            let mut fps = timeline.fps();
-            if ui
-                .add(
-                    egui::DragValue::new(&mut fps)
-                        .range(FPS_RANGE.0..=FPS_RANGE.1)
-                        .speed(0.2)
-                        .fixed_decimals(0)
-                        .suffix(" fps"),
-                )
-                .changed()
-            {
-                timeline.set_fps(fps.round());
+            } else {
+                Self::key_buttons(ui, &mut self.anim.timeline, mac);
+                ui.separator();
+                Self::playback_settings(ui, &mut self.anim.timeline);
             }
+            let timeline = &mut self.anim.timeline;
             ui.label(format!("{:.2} s", timeline.time()));
             ui.label(format!("{} keys", timeline.keys().len()));
             ui.separator();
 
             self.export_controls(ui, has_keys);
-            ui.separator();
-            self.scene_controls(ui);
-            if ui.selectable_label(self.show_help, "?").on_hover_text(tooltip(Action::ToggleHelp, mac)).clicked() {
-                self.perform(&ctx, Action::ToggleHelp);
-            }
         });
         self.track(ui);
+    }
+
+    /// Delete key and Clear keys.
+    fn key_buttons(ui: &mut egui::Ui, timeline: &mut Timeline, mac: bool) {
+        if ui
+            .add_enabled(timeline.selected.is_some(), egui::Button::new("Delete key"))
+            .on_hover_text(keys_label_of(Action::DeleteSelection, mac))
+            .clicked()
+            && let Some(k) = timeline.selected
+        {
+            timeline.delete_key(k);
+        }
+        if ui.add_enabled(!timeline.is_empty(), egui::Button::new("Clear keys")).clicked() {
+            timeline.clear();
+        }
+    }
+
+    /// Loop, interpolation and frame rate.
+    fn playback_settings(ui: &mut egui::Ui, timeline: &mut Timeline) {
+        let mut looping = timeline.looping;
+        if ui.checkbox(&mut looping, "Loop").changed() {
+            timeline.set_looping(looping);
+        }
+        let mut interpolation = timeline.interpolation;
+        egui::ComboBox::from_id_salt("interpolation")
+            .selected_text(match interpolation {
+                Interpolation::CatmullRom => "Catmull-Rom",
+                Interpolation::Linear => "Linear",
+            })
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut interpolation, Interpolation::CatmullRom, "Catmull-Rom");
+                ui.selectable_value(&mut interpolation, Interpolation::Linear, "Linear");
+            });
+        timeline.set_interpolation(interpolation);
+        let mut fps = timeline.fps();
+        if ui
+            .add(
+                egui::DragValue::new(&mut fps)
+                    .range(FPS_RANGE.0..=FPS_RANGE.1)
+                    .speed(0.2)
+                    .fixed_decimals(0)
+                    .suffix(" fps"),
+            )
+            .changed()
+        {
+            timeline.set_fps(fps.round());
+        }
     }
 
     /// The track: a time ruler, key markers and the cursor.

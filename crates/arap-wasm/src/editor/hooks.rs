@@ -1,5 +1,6 @@
 //! The functions the editor defines on `globalThis` for tests and scripts:
-//! `arapState()` (the editor's `Snapshot` as JSON, see `docs/formats.md`) and, on
+//! `arapState()` (the editor's `Snapshot` as JSON, see `docs/formats.md`),
+//! `arapLayout()` (the panels' rectangles, `arap_editor::Layout` as JSON) and, on
 //! pages opened with `?test-panic`, `arapDebugPanic()`.
 
 use arap_editor::{Message, Messenger, SharedState};
@@ -17,6 +18,23 @@ pub(super) fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanva
         snapshot.to_json([rect.left() + sx, rect.top() + sy])
     });
     js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapState"), hook.as_ref())?;
+    // The hook lives as long as the page.
+    hook.forget();
+    Ok(())
+}
+
+/// Defines `globalThis.arapLayout()`: where the editor's panels are, in CSS
+/// pixels from the page's top-left (`arap_editor::Layout::to_json`).
+pub(super) fn install_layout_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    let state = state.clone();
+    let hook = Closure::<dyn Fn() -> String>::new(move || {
+        let rect = canvas.get_bounding_client_rect();
+        let (sx, sy) =
+            web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
+        let snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        snapshot.layout.to_json([rect.left() + sx, rect.top() + sy])
+    });
+    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapLayout"), hook.as_ref())?;
     // The hook lives as long as the page.
     hook.forget();
     Ok(())
