@@ -75,6 +75,9 @@ pub struct App {
     texture_image: Option<Arc<egui::ColorImage>>,
     view: View,
     needs_fit: bool,
+    /// The view of the last fit, while the user has not panned or zoomed
+    /// since (a resized window then fits again).
+    fitted: Option<View>,
     gesture: Gesture,
     show_wireframe: bool,
     show_texture: bool,
@@ -119,7 +122,7 @@ impl std::fmt::Debug for App {
 }
 
 impl App {
-    /// The app on the default figure.
+    /// The app on the default character (`assets/character.png`, pinned).
     pub fn new(cc: &eframe::CreationContext<'_>, options: EditorOptions) -> Self {
         let ctx = cc.egui_ctx.clone();
         ctx.options_mut(|o| o.zoom_with_keyboard = false);
@@ -134,6 +137,7 @@ impl App {
             texture_image: None,
             view: View::default(),
             needs_fit: true,
+            fitted: None,
             gesture: Gesture::Idle,
             show_wireframe: true,
             show_texture: true,
@@ -158,8 +162,17 @@ impl App {
             timeline_open: None,
             layout_report: layout_report_path().map(|path| (path, String::new())),
         };
-        match crate::model::default_model() {
-            Ok(model) => app.open_model(&ctx, model),
+        // A textured character with its feet and a hand pinned, so that the
+        // first drag already poses it; the plain figure should that fail.
+        match crate::model::default_character().or_else(|_| crate::model::default_model()) {
+            Ok(model) => {
+                app.open_model(&ctx, model);
+                if let Some(doc) = &mut app.doc {
+                    for (handle, target) in crate::model::starting_pins(doc.rest()) {
+                        doc.add_pin(handle, target);
+                    }
+                }
+            }
             Err(e) => app.error = Some(format!("default figure: {e}")),
         }
         app.restore_autosave(&ctx);
@@ -202,6 +215,7 @@ impl App {
                     area.max.y -= crate::welcome::BAND;
                 }
                 self.view = View::fit_within(lo, hi, self.canvas, area);
+                self.fitted = Some(self.view);
             }
         }
     }
@@ -287,6 +301,9 @@ impl eframe::App for App {
         egui::CentralPanel::no_frame().show(ui, |ui| {
             let rect = ui.max_rect();
             let response = ui.allocate_rect(rect, Sense::click_and_drag());
+            if rect.size() != self.canvas.size() && self.fitted == Some(self.view) {
+                self.needs_fit = true;
+            }
             self.canvas = rect;
             self.layout.panels.push(("canvas", rect));
             if self.needs_fit && rect.width() > 1.0 && rect.height() > 1.0 {

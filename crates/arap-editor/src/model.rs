@@ -68,6 +68,39 @@ pub(crate) fn default_model() -> Result<Model, String> {
     })
 }
 
+/// The bundled picture the editor opens on.
+const DEFAULT_CHARACTER: &[u8] = include_bytes!("../../../assets/character.png");
+
+/// The editor's start-up document: `assets/character.png` meshed at the
+/// default density, textured with itself (meshed on this thread: about as
+/// long as a drop of the same picture takes on the worker).
+pub(crate) fn default_character() -> Result<Model, String> {
+    let file = InputFile::new("character.png", DEFAULT_CHARACTER);
+    let density = crate::picture::DEFAULT_DENSITY;
+    let meshed = crate::picture::mesh_picture_file(&file, density, &mut |_| true)?;
+    model_from_picture(file, density, meshed)
+}
+
+/// Pins that make a shape ready to drag: the lowest vertex of its left and
+/// of its right half (the feet of a standing figure) and its leftmost vertex
+/// (a hand), each pinned where it is. Fewer when vertices coincide.
+pub(crate) fn starting_pins(rest: &[glam::DVec2]) -> Vec<(arap::Handle, glam::DVec2)> {
+    let Some((lo, hi)) = geometry::bounds(rest.iter().copied()) else { return Vec::new() };
+    let middle = 0.5 * (lo.x + hi.x);
+    let pick = |keep: &dyn Fn(glam::DVec2) -> bool, key: &dyn Fn(glam::DVec2) -> f64| {
+        (0..rest.len()).filter(|&v| keep(rest[v])).min_by(|&a, &b| key(rest[a]).total_cmp(&key(rest[b])))
+    };
+    let chosen = [pick(&|p| p.x < middle, &|p| p.y), pick(&|p| p.x >= middle, &|p| p.y), pick(&|_| true, &|p| p.x)];
+    let mut pins: Vec<(arap::Handle, glam::DVec2)> = Vec::new();
+    for v in chosen.into_iter().flatten() {
+        let handle = arap::Handle::Vertex(v as u32);
+        if !pins.iter().any(|(h, _)| *h == handle) {
+            pins.push((handle, rest[v]));
+        }
+    }
+    pins
+}
+
 /// Meshes a picture's opaque region (as `arap mesh-image` does) at the
 /// default density and opens it textured with the picture (all on this
 /// thread; the app meshes on a worker through [`crate::Platform::mesh_picture`]).
@@ -192,6 +225,42 @@ fn color_image(mut image: image::DynamicImage) -> egui::ColorImage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_character_is_textured_and_its_starting_pins_pose_it() {
+        let model = default_character().unwrap();
+        assert!(model.texture.is_some() && model.corner_uvs.is_some());
+        assert_eq!(model.picture.as_ref().map(|p| p.density), Some(crate::picture::DEFAULT_DENSITY));
+        let mut doc = crate::document::Document::new(model);
+        let rest = doc.rest().to_vec();
+        let pins = starting_pins(&rest);
+        assert_eq!(pins.len(), 3, "two feet and a hand");
+        let (lo, hi) = geometry::bounds(rest.iter().copied()).unwrap();
+        let size = hi - lo;
+        // Feet: in the bottom fifth (y up), one each side; the hand: at the left edge.
+        for &(h, p) in &pins[..2] {
+            assert!(p.y < lo.y + 0.2 * size.y, "{h:?} at {p} is not a foot");
+        }
+        assert!(pins[0].1.x < pins[1].1.x);
+        assert!((pins[2].1.x - lo.x).abs() < 1e-9);
+        for &(handle, target) in &pins {
+            doc.add_pin(handle, target);
+        }
+        doc.update().unwrap();
+        // Pinned where they are: the solve keeps the rest pose.
+        let still = doc.positions.iter().zip(&rest).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+        assert!(still < 1e-6 * size.length(), "rest pose moved by {still}");
+        // Raising the hand moves the arm, not the feet.
+        let hand = pins[2].1 + glam::DVec2::new(0.0, 0.2 * size.y);
+        let last = doc.pins.len() - 1;
+        doc.pins[last].target = hand;
+        doc.targets_changed();
+        doc.update().unwrap();
+        let arap::Handle::Vertex(v) = pins[2].0 else { unreachable!() };
+        assert!((doc.positions[v as usize] - hand).length() < 1e-6 * size.length());
+        let arap::Handle::Vertex(foot) = pins[0].0 else { unreachable!() };
+        assert!((doc.positions[foot as usize] - pins[0].1).length() < 1e-6 * size.length());
+    }
 
     #[test]
     fn default_model_is_the_bundled_figure() {

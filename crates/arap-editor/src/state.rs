@@ -254,6 +254,7 @@ mod tests {
             welcome: true,
             help: true,
             static_json: None,
+            layout: crate::layout::Layout::default(),
             animation: AnimationSnapshot {
                 time: 1.5,
                 key_times: vec![0.0, 2.0],
