@@ -107,7 +107,7 @@ after(async () => {
 
 // ------------------------------------------------------------------ tests --
 
-test('the editor starts and draws the default figure', async () => {
+test('the editor starts and draws the default character, pinned and ready to drag', async () => {
   const t0 = Date.now();
   await page.goto(h.baseUrl);
   await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
@@ -117,7 +117,9 @@ test('the editor starts and draws the default figure', async () => {
   assert.equal(s.error, null);
   assert.equal(s.vertices.length, s.rest.length);
   assert.equal(s.screen_vertices.length, s.vertices.length);
-  assert.deepEqual(s.handles, []);
+  // The bundled character, meshed at load, with its feet and a hand pinned.
+  assert.ok(s.picture, 'the default document is a picture');
+  assert.equal(s.handles.length, 3);
   await frames(3);
   await screenshotNotBlank('default.png');
 });

@@ -51,12 +51,12 @@ function screenOfRest(s, p) {
   return null;
 }
 
-test('the first visit shows the hint over the default figure', async () => {
+test('the first visit shows the hint over the default character', async () => {
   await h.page.goto(h.baseUrl);
   await h.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
   const s = await h.waitState((s) => s.frames > 2 && s.vertices.length > 0, 'the first frames');
   assert.equal(s.welcome, true, 'the hint is shown');
-  assert.equal(s.picture, null);
+  assert.equal(s.picture?.width, 512, 'the default document is the bundled character');
   assert.equal(s.progress, null);
 });
 
@@ -76,7 +76,8 @@ test('Open... opens a file chooser on the web; the chosen picture opens', async 
     if (chooser === null) console.log(`# Open... click ${attempt} opened no file chooser`);
   }
   assert.ok(chooser, 'the Open... button opens a file chooser');
-  await chooser.setFiles(path.join(root, 'assets', 'character.png'));
+  // Another picture than the default character, so that its mesh is new.
+  await chooser.setFiles(path.join(root, 'assets', 'ring.png'));
   const s = await h.waitState((s) => s.picture !== null && !s.busy && s.handles.length === 0, 'the chosen picture');
   assert.equal(s.picture.density, 40);
   assert.notEqual(s.vertices.length, s0.vertices.length);

@@ -14,6 +14,9 @@
 //! F1, or the toolbar's `?`), and README.md's list of controls is checked
 //! against it by a test.
 //!
+//! The editor opens on the bundled character (`assets/character.png`,
+//! meshed at load) with its feet and a hand pinned, ready for a first drag.
+//!
 //! Dropping an `.obj` (with its `.mtl` and texture, if any) loads it.
 //! Dropping a picture meshes its opaque region (as `arap mesh-image` does)
 //! and opens it textured, except on a mesh that has texture coordinates but
@@ -32,6 +35,10 @@
 //! `"picture"` (`{"width", "height", "density", "mesh_ms"}` for a picture
 //! document, else `null`) and `"progress"` (`{"label", "fraction"}` while a
 //! picture is meshed, else `null`).
+//!
+//! The panels' rectangles ([`Layout`]) are served apart: `globalThis.arapLayout()`
+//! on the web, and natively the file named by `ARAP_LAYOUT_REPORT`, rewritten
+//! when the layout changes.
 
 mod app;
 mod document;

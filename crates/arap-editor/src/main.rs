@@ -1,5 +1,5 @@
 //! `arap-editor`: the desktop editor. `arap-editor [FILE.obj ...]` opens the
-//! bundled figure, or the given files.
+//! bundled character, or the given files.
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> eframe::Result {

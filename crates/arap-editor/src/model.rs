@@ -54,7 +54,7 @@ pub(crate) fn load_model(obj_file: &InputFile, companions: &[InputFile]) -> Resu
     Ok(Model { texture_note, ..model })
 }
 
-/// The bundled figure the editor opens on.
+/// The bundled figure, the editor's fallback start-up document.
 const DEFAULT_FIGURE: &[u8] = include_bytes!("../../../assets/figure.obj");
 
 /// The editor's start-up figure: `assets/figure.obj` (or, should that ever

@@ -30,21 +30,28 @@ pub(super) fn window(ctx: &egui::Context, open: &mut bool, mac: bool) -> Option<
             for group in Group::ALL {
                 ui.add_space(4.0);
                 ui.label(RichText::new(group.title()).strong().size(15.0));
-                egui::Grid::new(("arap-help", group)).num_columns(2).striped(true).spacing([16.0, 4.0]).show(
-                    ui,
-                    |ui| {
-                        for p in POINTER.iter().filter(|p| p.group == group) {
-                            ui.label(p.input);
-                            ui.label(p.description);
-                            ui.end_row();
-                        }
-                        for b in BINDINGS.iter().filter(|b| b.group == group) {
-                            ui.label(RichText::new(keys::keys_label(b, mac)).monospace());
-                            ui.label(b.description);
-                            ui.end_row();
-                        }
-                    },
-                );
+                // Rows rather than a grid: the descriptions wrap to the
+                // window's width (a grid's columns grow with their text).
+                let key_width = (width * 0.32).min(180.0);
+                let row = |ui: &mut egui::Ui, input: RichText, description: &str| {
+                    ui.horizontal_top(|ui| {
+                        ui.allocate_ui_with_layout(
+                            egui::vec2(key_width, 0.0),
+                            egui::Layout::left_to_right(egui::Align::Min),
+                            |ui| {
+                                ui.set_min_width(key_width);
+                                ui.add(egui::Label::new(input).wrap());
+                            },
+                        );
+                        ui.add(egui::Label::new(description).wrap());
+                    });
+                };
+                for p in POINTER.iter().filter(|p| p.group == group) {
+                    row(ui, RichText::new(p.input), p.description);
+                }
+                for b in BINDINGS.iter().filter(|b| b.group == group) {
+                    row(ui, RichText::new(keys::keys_label(b, mac)).monospace(), b.description);
+                }
                 for note in keys::notes(group) {
                     ui.label(RichText::new(*note).weak());
                 }
