@@ -38,7 +38,6 @@ mod timeline_panel;
 
 use gestures::Gesture;
 use jobs::Jobs;
-pub(crate) use panels::touch_style;
 
 /// How the app is hosted.
 pub struct EditorOptions {

@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use eframe::egui::{Rect, Vec2};
+use eframe::egui::{self, Rect, Vec2, vec2};
 
 /// Below this width or height (points) the editor uses its compact layout:
 /// fewer, larger controls and the timeline folded away.
@@ -18,7 +18,16 @@ const COMPACT_HEIGHT: f32 = 500.0;
 
 /// The height (points) of the controls in the compact layout: a fingertip
 /// (Apple and Google both ask for about 44 / 48 px touch targets).
-pub(crate) const TOUCH_SIZE: f32 = 40.0;
+const TOUCH_SIZE: f32 = 40.0;
+
+/// Makes the controls of `ui` large enough for a fingertip.
+pub(crate) fn touch_style(ui: &mut egui::Ui) {
+    let spacing = &mut ui.style_mut().spacing;
+    spacing.interact_size.y = TOUCH_SIZE;
+    spacing.button_padding = vec2(8.0, 10.0);
+    spacing.item_spacing.x = 4.0;
+    spacing.icon_width = 20.0;
+}
 
 /// Whether a window of `size` points gets the compact layout.
 pub(crate) fn is_compact(size: Vec2) -> bool {

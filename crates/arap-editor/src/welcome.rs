@@ -28,7 +28,7 @@ pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool) -
         .pivot(Align2::LEFT_BOTTOM)
         .show(ui.ctx(), |ui| {
             if compact {
-                crate::app::touch_style(ui);
+                crate::layout::touch_style(ui);
             }
             ui.set_max_width((canvas.width() - 2.0 * margin).min(420.0));
             egui::Frame::popup(ui.style()).fill(Color32::from_black_alpha(200)).show(ui, |ui| {

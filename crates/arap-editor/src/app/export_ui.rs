@@ -128,7 +128,7 @@ impl App {
                 let compact = self.layout.compact;
                 ui.menu_button("Export", |ui| {
                     if compact {
-                        super::panels::touch_style(ui);
+                        crate::layout::touch_style(ui);
                     }
                     for kind in [ExportKind::Gif, ExportKind::PngFrames, ExportKind::ObjFrames] {
                         let hover = if kind == ExportKind::Gif {

@@ -7,21 +7,12 @@
 //! the pose and view controls share the View menu, and the timeline is folded
 //! away behind the toolbar's Timeline button.
 
-use eframe::egui::{self, Color32, vec2};
+use eframe::egui::{self, Color32};
 
 use super::App;
 use crate::input::base_name;
 use crate::keys::{Action, tooltip};
-use crate::layout::TOUCH_SIZE;
-
-/// Makes the controls of `ui` large enough for a fingertip.
-pub(crate) fn touch_style(ui: &mut egui::Ui) {
-    let spacing = &mut ui.style_mut().spacing;
-    spacing.interact_size.y = TOUCH_SIZE;
-    spacing.button_padding = vec2(8.0, 10.0);
-    spacing.item_spacing.x = 4.0;
-    spacing.icon_width = 20.0;
-}
+use crate::layout::touch_style;
 
 impl App {
     pub(super) fn toolbar(&mut self, ui: &mut egui::Ui) {

@@ -36,7 +36,7 @@ impl App {
         let mac = Self::mac(&ctx);
         let compact = self.layout.compact;
         if compact {
-            super::panels::touch_style(ui);
+            crate::layout::touch_style(ui);
         }
         ui.add_space(2.0);
         ui.horizontal_wrapped(|ui| {
@@ -78,7 +78,7 @@ impl App {
             if compact {
                 let timeline = &mut self.anim.timeline;
                 ui.menu_button("More", |ui| {
-                    super::panels::touch_style(ui);
+                    crate::layout::touch_style(ui);
                     Self::key_buttons(ui, timeline, mac);
                     ui.separator();
                     Self::playback_settings(ui, timeline);
