@@ -47,6 +47,8 @@ pub struct Snapshot {
     static_json: Option<(u64, String)>,
     /// The animation: time cursor, key frames, playback, recording, export.
     pub animation: AnimationSnapshot,
+    /// Where the panels are (served apart, as `globalThis.arapLayout()`).
+    pub layout: crate::layout::Layout,
 }
 
 /// The animation part of a [`Snapshot`] (fields after those of `docs/formats.md`).
@@ -252,6 +254,7 @@ mod tests {
             welcome: true,
             help: true,
             static_json: None,
+            layout: crate::layout::Layout::default(),
             animation: AnimationSnapshot {
                 time: 1.5,
                 key_times: vec![0.0, 2.0],

@@ -424,13 +424,13 @@ impl Deformer {
         let coords = self.rest_coordinates();
         let step1 = Step1Factor::new(
             &similarity_matrix_complex(n, edges(), &terms, &ring_terms),
-            self.options.ordering,
+            &self.options,
             &coords,
             self.threads,
         )?;
         let step2_terms: Vec<PointTerm> = terms.iter().copied().chain(spokes.iter().map(|s| s.term)).collect();
         let step2 =
-            Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), self.options.ordering, &coords, self.threads)?;
+            Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), &self.options, &coords, self.threads)?;
         Ok(Method::Direct { step1, step2 })
     }
 }

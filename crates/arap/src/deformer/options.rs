@@ -45,6 +45,14 @@ pub struct DeformOptions {
     /// The most local-global iterations of [`DeformMode::Rigid`] per frame
     /// (it stops earlier when the energy stalls). Default: 8.
     pub rigid_iterations: usize,
+    /// The most memory, in bytes, that one factorisation's values may take;
+    /// a mesh whose factor (sized by the symbolic analysis before anything
+    /// large is allocated) is bigger is refused with
+    /// [`Error::OutOfMemory`] instead of being factored. Default: `None`,
+    /// the platform's own limit (what the allocator can give; on wasm32 at
+    /// most 2 GiB in one block and 4 GiB in all), which gives the same
+    /// error when it is reached.
+    pub memory_limit: Option<u64>,
 }
 
 /// What a solve computes (Photoshop's Puppet Warp calls these Rigid,
@@ -89,6 +97,7 @@ impl Default for DeformOptions {
             threads: Threads::Automatic,
             mode: DeformMode::Normal,
             rigid_iterations: 8,
+            memory_limit: None,
         }
     }
 }
@@ -133,6 +142,13 @@ impl DeformOptions {
     #[must_use]
     pub fn with_rigid_iterations(mut self, rigid_iterations: usize) -> Self {
         self.rigid_iterations = rigid_iterations;
+        self
+    }
+
+    /// Sets [`DeformOptions::memory_limit`].
+    #[must_use]
+    pub fn with_memory_limit(mut self, bytes: Option<u64>) -> Self {
+        self.memory_limit = bytes;
         self
     }
 
@@ -233,7 +249,10 @@ mod tests {
             .with_handle_weight(5.0)
             .with_ordering(FactorOrdering::NestedDissection)
             .with_max_low_rank_handles(0)
-            .with_threads(two);
+            .with_threads(two)
+            .with_memory_limit(Some(1 << 30));
+        assert_eq!(changed.memory_limit, Some(1 << 30));
+        assert_eq!(base.memory_limit, None);
         assert_eq!(changed.handle_weight, 5.0);
         assert_eq!(changed.ordering, FactorOrdering::NestedDissection);
         assert_eq!(changed.max_low_rank_handles, 0);
