@@ -45,9 +45,11 @@ fn report(mesh: &std::path::Path, handles: &str, name: &str, mode: &str) -> (ser
 #[test]
 fn the_inverted_count_is_the_outputs_own() {
     let bar = assets().join("bar.obj");
-    // The bar's right end pulled back through its left end: it folds.
-    let folding = r#"{"handles": [{"vertex": 0, "position": [0, 0]}, {"vertex": 264, "position": [0, 1]},
-        {"vertex": 32, "position": [-1.0, 0.3]}]}"#;
+    // The left end's top corner pulled below its bottom one while the right
+    // end stays: the left end is mirrored, which no rotation gives, so
+    // triangles there turn over.
+    let folding = r#"{"handles": [{"vertex": 0, "position": [0, 0]}, {"vertex": 264, "position": [0, -1]},
+        {"vertex": 32, "position": [4, 0]}]}"#;
     let (value, inverted) = report(&bar, folding, "report-fold", "normal");
     assert_eq!(value["inverted_triangles"].as_u64().unwrap() as usize, inverted, "{value}");
     assert!(inverted > 0, "the case folds: {value}");

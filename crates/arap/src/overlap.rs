@@ -92,9 +92,14 @@ mod tests {
     fn the_order_sorts_by_mean_corner_depth_and_keeps_ties_in_index_order() {
         let mesh = crate::shapes::bar(4.0, 1.0, 4, 1).expect("bar");
         assert_eq!(draw_order(&mesh, &[]).unwrap(), (0..8).collect::<Vec<u32>>());
-        let field = depth_field(&mesh, &[OverlapPin { vertex: 0, depth: -2.0, extent: 1.5 }]).unwrap();
-        assert_eq!(field[0], -2.0);
-        assert!(field[1] < 0.0 && field[1] > -2.0);
+        // A pin at the far end (the last triangles in index order) sends
+        // them back, to the start of the drawing order.
+        let last = mesh.vertex_count() as u32 - 1;
+        let field = depth_field(&mesh, &[OverlapPin { vertex: last, depth: -2.0, extent: 1.5 }]).unwrap();
+        assert_eq!(field[last as usize], -2.0);
+        let near = field[last as usize - 1]; // one column over: inside the extent
+        assert!(near < 0.0 && near > -2.0, "{near}");
+        assert_eq!(field[0], 0.0, "outside the extent");
         let order = draw_order(&mesh, &field).unwrap();
         let triangles = mesh.triangles();
         let key = |t: u32| triangles[t as usize].iter().map(|&v| field[v as usize]).sum::<f64>() / 3.0;
