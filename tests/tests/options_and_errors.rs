@@ -124,7 +124,7 @@ fn a_factor_over_the_memory_limit_is_refused_with_its_size() {
                 assert!(bytes >= 8 * n && bytes <= 16 * n * n, "{bytes} for {n} vertices");
                 let message = Error::OutOfMemory { bytes, limit: Some(reported) }.to_string();
                 assert!(
-                    message.contains(" GB") && message.contains("simplify") && !message.contains('\n'),
+                    message.contains(" MB") && message.contains("simplify") && !message.contains('\n'),
                     "{message}"
                 );
                 refusals.push(bytes);
@@ -135,6 +135,8 @@ fn a_factor_over_the_memory_limit_is_refused_with_its_size() {
         assert!(refusals.len() <= 2, "two factors, so at most two refusals: {refusals:?}");
     };
     assert!(!refusals.is_empty() && refusals[0] > 1_000_000);
+    let big = Error::OutOfMemory { bytes: 2_600_000_000, limit: None }.to_string();
+    assert!(big.contains("needs 2.6 GB of memory") && big.contains("browser tab"), "{big}");
     // Within its limit it deforms as without one.
     let mut deformer = accepted;
     let mut free = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();

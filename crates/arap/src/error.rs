@@ -241,19 +241,17 @@ impl fmt::Display for Error {
             }
             Self::Factorization(e) => write!(f, "the solver failed: {e}"),
             Self::OutOfMemory { bytes, limit } => {
-                #[allow(clippy::cast_precision_loss)] // sizes in GB for a person
-                let gb = |b: u64| b as f64 / 1e9;
                 let limit = match limit {
-                    Some(limit) => format!("more than the limit of {:.1} GB", gb(*limit)),
+                    Some(limit) => format!("more than the limit of {}", human_bytes(*limit)),
                     None => {
                         "more than this platform can provide (a browser tab: 2 GB in one block, 4 GB in all)".to_owned()
                     }
                 };
                 write!(
                     f,
-                    "this mesh needs {:.1} GB of memory for its solver, {limit}: simplify it (fewer vertices, \
+                    "this mesh needs {} of memory for its solver, {limit}: simplify it (fewer vertices, \
                      e.g. a lower picture density) or use the desktop app",
-                    gb(*bytes)
+                    human_bytes(*bytes)
                 )
             }
             Self::Image { message } => write!(f, "{message}"),
@@ -300,6 +298,13 @@ impl std::error::Error for Error {
             _ => None,
         }
     }
+}
+
+/// A size for a person: `1.3 GB`, `196 MB`.
+fn human_bytes(bytes: u64) -> String {
+    #[allow(clippy::cast_precision_loss)] // a rounded size
+    let b = bytes as f64;
+    if b >= 1e9 { format!("{:.1} GB", b / 1e9) } else { format!("{:.0} MB", (b / 1e6).max(1.0)) }
 }
 
 impl From<CholeskyError> for Error {
