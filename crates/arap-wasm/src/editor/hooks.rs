@@ -3,38 +3,39 @@
 //! `arapLayout()` (the panels' rectangles, `arap_editor::Layout` as JSON) and, on
 //! pages opened with `?test-panic`, `arapDebugPanic()`.
 
-use arap_editor::{Message, Messenger, SharedState};
+use arap_editor::{Message, Messenger, SharedState, Snapshot};
 use wasm_bindgen::prelude::*;
 
 /// Defines `globalThis.arapState()`: the latest snapshot as JSON, with screen
 /// positions in CSS pixels from the page's top-left.
 pub(super) fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    install_snapshot_hook("arapState", state, canvas, |snapshot, origin| snapshot.to_json(origin))
+}
+
+/// Defines `globalThis.arapLayout()`: where the editor's panels are, in CSS
+/// pixels from the page's top-left (`arap_editor::Layout::to_json`).
+pub(super) fn install_layout_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    install_snapshot_hook("arapLayout", state, canvas, |snapshot, origin| snapshot.layout.to_json(origin))
+}
+
+/// Defines `globalThis[name]()`: `json` of the latest snapshot, given the
+/// canvas's top-left in CSS pixels from the page's top-left (so that screen
+/// positions read in the page's coordinates, scrolled or not).
+fn install_snapshot_hook(
+    name: &str,
+    state: &SharedState,
+    canvas: web_sys::HtmlCanvasElement,
+    json: fn(&mut Snapshot, [f64; 2]) -> String,
+) -> Result<(), JsValue> {
     let state = state.clone();
     let hook = Closure::<dyn Fn() -> String>::new(move || {
         let rect = canvas.get_bounding_client_rect();
         let (sx, sy) =
             web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
         let mut snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        snapshot.to_json([rect.left() + sx, rect.top() + sy])
+        json(&mut snapshot, [rect.left() + sx, rect.top() + sy])
     });
-    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapState"), hook.as_ref())?;
-    // The hook lives as long as the page.
-    hook.forget();
-    Ok(())
-}
-
-/// Defines `globalThis.arapLayout()`: where the editor's panels are, in CSS
-/// pixels from the page's top-left (`arap_editor::Layout::to_json`).
-pub(super) fn install_layout_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
-    let state = state.clone();
-    let hook = Closure::<dyn Fn() -> String>::new(move || {
-        let rect = canvas.get_bounding_client_rect();
-        let (sx, sy) =
-            web_sys::window().map_or((0.0, 0.0), |w| (w.scroll_x().unwrap_or(0.0), w.scroll_y().unwrap_or(0.0)));
-        let snapshot = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        snapshot.layout.to_json([rect.left() + sx, rect.top() + sy])
-    });
-    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapLayout"), hook.as_ref())?;
+    js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str(name), hook.as_ref())?;
     // The hook lives as long as the page.
     hook.forget();
     Ok(())
