@@ -316,7 +316,8 @@ impl eframe::App for App {
             self.layout.mesh = self.mesh_screen_bounds();
             if self.welcome && !self.pictures.is_running() {
                 let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
-                let (choice, card) = crate::welcome::show(ui, self.canvas, self.layout.compact, has_pins);
+                let (choice, card) =
+                    crate::welcome::show(ui, self.canvas, self.layout.compact, has_pins, Self::mac(&ctx));
                 self.layout.overlays.push(("welcome", card));
                 match choice {
                     crate::welcome::Choice::Open => {

@@ -5,6 +5,8 @@
 
 use eframe::egui::{self, Align2, Color32, Rect, RichText, vec2};
 
+use crate::keys::{Action, tooltip};
+
 /// The height (points) of the canvas's bottom band the card may take; the
 /// first fit of the figure stays above it while the card is shown.
 pub(crate) const BAND: f32 = 96.0;
@@ -18,8 +20,9 @@ pub(crate) enum Choice {
 }
 
 /// Draws the card in the bottom-left corner of `canvas` (`has_pins`: the
-/// document has pins to drag); returns what was clicked and the card's rectangle.
-pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool) -> (Choice, Rect) {
+/// document has pins to drag; `mac`: name macOS's keys); returns what was
+/// clicked and the card's rectangle.
+pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, mac: bool) -> (Choice, Rect) {
     let mut choice = Choice::None;
     let margin = 8.0;
     let response = egui::Area::new(egui::Id::unique("welcome"))
@@ -46,7 +49,7 @@ pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool) -
                     });
                 });
                 ui.horizontal_wrapped(|ui| {
-                    if ui.button("Open your own...").on_hover_text("A picture or an .obj (Ctrl+O)").clicked() {
+                    if ui.button("Open your own...").on_hover_text(tooltip(Action::Open, mac)).clicked() {
                         choice = Choice::Open;
                     }
                     ui.label(RichText::new("or drop a picture or an .obj").weak());
