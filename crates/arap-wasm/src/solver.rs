@@ -9,7 +9,7 @@
 
 use arap::io::handles::parse_handles_file;
 use arap::io::obj::read_obj;
-use arap::{DVec2, DeformMode, DeformOptions, Handle, Mesh, Pin, PinKind, PinTarget, StarchPin};
+use arap::{DVec2, DeformMode, DeformOptions, Handle, Mesh, OverlapPin, Pin, PinKind, PinTarget, StarchPin};
 use wasm_bindgen::prelude::*;
 
 use crate::js::to_js;
@@ -45,6 +45,9 @@ pub struct Deformer {
     targets: Vec<DVec2>,
     /// The same with rotations and scales (`setHandlesJson`, `solvePinsInto`).
     pin_targets: Vec<PinTarget>,
+    /// The per-vertex depth of the overlap pins (`setHandlesJson`,
+    /// `setOverlap`); empty without them.
+    depth: Vec<f64>,
     scratch: Vec<DVec2>,
 }
 
@@ -84,7 +87,7 @@ impl Deformer {
 
     fn from_mesh(mesh: Mesh) -> Result<Deformer, JsError> {
         let inner = arap::Deformer::new(mesh, DeformOptions::default()).map_err(to_js)?;
-        Ok(Deformer { inner, targets: Vec::new(), pin_targets: Vec::new(), scratch: Vec::new() })
+        Ok(Deformer { inner, targets: Vec::new(), pin_targets: Vec::new(), depth: Vec::new(), scratch: Vec::new() })
     }
 
     /// Number of vertices.
@@ -149,18 +152,20 @@ impl Deformer {
     }
 
     /// Sets handles from a handles file (`{"handles": [...]}`, with pin
-    /// kinds, rotations, scales, `mode` and `starch` as `docs/formats.md`
-    /// has them); its positions become the current targets (see
-    /// `currentTargets` and `currentPinTargets`), its mode and starch the
-    /// current ones when it has them.
+    /// kinds, rotations, scales, `mode`, `starch` and `overlap` as
+    /// `docs/formats.md` has them); its positions become the current
+    /// targets (see `currentTargets` and `currentPinTargets`), its mode,
+    /// starch and overlap the current ones when it has them (the overlap
+    /// decides `drawOrder`).
     ///
     /// # Errors
-    /// An `Error` for invalid JSON or pins or starch entries that do not
-    /// fit the mesh (nothing is changed then).
+    /// An `Error` for invalid JSON or pins, starch or overlap entries that
+    /// do not fit the mesh (nothing is changed then).
     #[wasm_bindgen(js_name = setHandlesJson)]
     pub fn set_handles_json(&mut self, json: &str) -> Result<(), JsError> {
         let file = parse_handles_file(json).map_err(to_js)?;
         let field = arap::starch_field(self.inner.mesh(), &file.starch).map_err(to_js)?;
+        let depth = arap::depth_field(self.inner.mesh(), &file.overlap).map_err(to_js)?;
         for (i, pin) in file.pins.iter().enumerate() {
             pin.handle.validate(i, self.inner.mesh()).map_err(to_js)?;
         }
@@ -171,9 +176,46 @@ impl Deformer {
         if let Some(mode) = file.mode {
             self.inner.set_mode(mode);
         }
+        if !file.overlap.is_empty() {
+            self.depth = depth;
+        }
         self.targets = file.targets.iter().map(|t| t.position).collect();
         self.pin_targets = file.targets;
         Ok(())
+    }
+
+    /// Sets the overlap pins: `vertices[i]` brought forward by `depths[i]`
+    /// (negative: sent back) within `extents[i]` mesh units; empty arrays
+    /// remove them. They decide `drawOrder`, not the solve.
+    ///
+    /// # Errors
+    /// An `Error` for mismatched lengths, a missing vertex, a depth that is
+    /// not finite or a negative extent (nothing is changed then).
+    #[wasm_bindgen(js_name = setOverlap)]
+    pub fn set_overlap(&mut self, vertices: &[u32], depths: &[f64], extents: &[f64]) -> Result<(), JsError> {
+        if depths.len() != vertices.len() || extents.len() != vertices.len() {
+            return Err(JsError::new(&format!(
+                "{} vertices, {} depths and {} extents: one of each per overlap pin",
+                vertices.len(),
+                depths.len(),
+                extents.len()
+            )));
+        }
+        let pins: Vec<OverlapPin> = vertices
+            .iter()
+            .zip(depths.iter().zip(extents))
+            .map(|(&vertex, (&depth, &extent))| OverlapPin { vertex, depth, extent })
+            .collect();
+        let depth = arap::depth_field(self.inner.mesh(), &pins).map_err(to_js)?;
+        self.depth = if pins.is_empty() { Vec::new() } else { depth };
+        Ok(())
+    }
+
+    /// The order to draw the triangles in, back to front (triangle indices):
+    /// by the overlap pins' depth, index order without them.
+    #[wasm_bindgen(js_name = drawOrder)]
+    pub fn draw_order(&self) -> Result<Vec<u32>, JsError> {
+        arap::draw_order(self.inner.mesh(), &self.depth).map_err(to_js)
     }
 
     /// Sets pins of any kind: `vertices[i]` with `kinds[i]` one of
