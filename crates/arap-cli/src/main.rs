@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use arap::io::{handles, obj};
-use arap::{DVec2, DeformOptions, Deformer, Handle, Threads, repair};
+use arap::{DVec2, DeformMode, DeformOptions, Deformer, Handle, Pin, PinTarget, Threads, repair};
 use clap::{Parser, Subcommand, ValueEnum};
 
 mod animate;
@@ -28,6 +28,17 @@ struct Cli {
     /// machine has, up to 4; only meshes of some 20 000 vertices and more are shared out).
     #[arg(long, global = true, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=256))]
     threads: u16,
+    /// What a deformation computes: `distort` (similarity step alone: parts
+    /// may grow and shrink), `normal` (the default: the two steps) or `rigid`
+    /// (the two steps, then iterations that lower the distortion further).
+    /// Overrides a handles file's `mode`.
+    #[arg(long, global = true, value_parser = parse_mode)]
+    mode: Option<DeformMode>,
+}
+
+/// A `--mode` value.
+fn parse_mode(name: &str) -> Result<DeformMode, String> {
+    DeformMode::from_name(name).ok_or_else(|| format!("unknown mode {name:?} (use distort, normal or rigid)"))
 }
 
 #[derive(Subcommand)]
@@ -36,7 +47,7 @@ enum Command {
     Deform {
         /// The rest mesh (Wavefront OBJ, flat in z).
         mesh: PathBuf,
-        /// The handles file (JSON: vertex or triangle + bary, and target position).
+        /// The handles file (JSON: vertex or triangle + bary, kind, target position, rotation, scale; and a mode).
         #[arg(long)]
         handles: PathBuf,
         /// Where to write the deformed mesh (OBJ, same vertices and faces).
@@ -46,6 +57,10 @@ enum Command {
         /// are welded, which repairs "triangle soup" exports).
         #[arg(long)]
         no_weld: bool,
+        /// Also write a JSON report of the result: inverted triangles, the
+        /// largest distortion, the mean area change and the ARAP energy.
+        #[arg(long)]
+        report: Option<PathBuf>,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -101,6 +116,11 @@ enum Command {
         /// rest mesh, the --texture picture, one morph target per frame.
         #[arg(long)]
         gltf: Option<PathBuf>,
+        /// A handles file whose `overlap` list sets the drawing order of the
+        /// PNG and GIF frames and the triangle order of the glTF (and whose
+        /// `starch` list stiffens the mesh); its handles are not used.
+        #[arg(long)]
+        handles: Option<PathBuf>,
         /// Move handles along straight lines between key frames (default: smooth curves).
         #[arg(long)]
         linear: bool,
@@ -129,6 +149,10 @@ enum Command {
         height: Option<u32>,
         #[command(flatten)]
         canvas: CanvasArgs,
+        /// A handles file whose `overlap` list sets the drawing order (the
+        /// rest of the file is not used).
+        #[arg(long)]
+        handles: Option<PathBuf>,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -198,27 +222,49 @@ fn main() -> ExitCode {
         }
     };
     let threads = std::num::NonZeroUsize::new(usize::from(cli.threads)).map_or(Threads::Automatic, Threads::Count);
-    let options = DeformOptions::default().with_threads(threads);
+    let mut options = DeformOptions::default().with_threads(threads);
+    if let Some(mode) = cli.mode {
+        options = options.with_mode(mode);
+    }
     let result = match cli.command {
-        Command::Deform { mesh, handles, output, no_weld, verbose } => {
-            deform(&mesh, &handles, &output, !no_weld, verbose, &options)
-        }
-        Command::Animate { mesh, keyframes, fps, output, texture, gif, canvas, gltf, linear, no_weld, verbose } => {
-            animate::animate(&animate::AnimateArgs {
-                mesh: &mesh,
-                keyframes: &keyframes,
-                fps,
-                output_dir: &output,
-                texture: texture.as_deref(),
-                gif: gif.as_deref(),
-                canvas,
-                gltf: gltf.as_deref(),
-                linear,
-                weld: !no_weld,
-                verbose,
-                options: &options,
-            })
-        }
+        Command::Deform { mesh, handles, output, report, no_weld, verbose } => deform(&DeformArgs {
+            mesh_path: &mesh,
+            handles_path: &handles,
+            output: &output,
+            report: report.as_deref(),
+            weld: !no_weld,
+            verbose,
+            options: &options,
+            mode_given: cli.mode.is_some(),
+        }),
+        Command::Animate {
+            mesh,
+            keyframes,
+            fps,
+            output,
+            texture,
+            gif,
+            canvas,
+            gltf,
+            handles,
+            linear,
+            no_weld,
+            verbose,
+        } => animate::animate(&animate::AnimateArgs {
+            mesh: &mesh,
+            keyframes: &keyframes,
+            fps,
+            output_dir: &output,
+            texture: texture.as_deref(),
+            gif: gif.as_deref(),
+            canvas,
+            gltf: gltf.as_deref(),
+            handles: handles.as_deref(),
+            linear,
+            weld: !no_weld,
+            verbose,
+            options: &options,
+        }),
         Command::MeshImage { image, density, background, threshold, output, verbose } => {
             picture::mesh_image(&picture::MeshImageArgs {
                 image: &image,
@@ -229,8 +275,8 @@ fn main() -> ExitCode {
                 verbose,
             })
         }
-        Command::Render { mesh, texture, output, width, height, canvas, verbose } => {
-            picture::render(&mesh, &texture, &output, (width, height), canvas, verbose)
+        Command::Render { mesh, texture, output, width, height, canvas, handles, verbose } => {
+            picture::render(&mesh, &texture, &output, (width, height), canvas, handles.as_deref(), verbose)
         }
     };
     match result {
@@ -300,42 +346,92 @@ impl LoadedMesh {
         Ok(Self { file, welded, deformer })
     }
 
-    /// Sets handles given in the file's vertex numbering.
+    /// Sets handles given in the file's vertex numbering (as position pins).
     pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), arap::Error> {
-        for (i, handle) in handles.iter().enumerate() {
+        let pins: Vec<Pin> = handles.iter().copied().map(Pin::position).collect();
+        self.set_pins(&pins)
+    }
+
+    /// Sets pins given in the file's vertex numbering.
+    pub fn set_pins(&mut self, pins: &[Pin]) -> Result<(), arap::Error> {
+        for (i, pin) in pins.iter().enumerate() {
             // Against the mesh as given, so that messages use the file's numbering.
-            handle.validate(i, &self.file.mesh)?;
+            pin.handle.validate(i, &self.file.mesh)?;
         }
-        let mapped: Vec<Handle> = handles.iter().map(|&h| self.welded.map_handle(h)).collect();
-        self.deformer.set_handles(&mapped)
+        let mapped: Vec<Pin> = pins.iter().map(|&p| Pin { handle: self.welded.map_handle(p.handle), ..p }).collect();
+        self.deformer.set_pins(&mapped)
+    }
+
+    /// Sets the stiffness painted by starch pins given in the file's vertex
+    /// numbering (welded vertices take the largest of their copies').
+    pub fn set_starch(&mut self, starch: &[arap::StarchPin]) -> Result<(), arap::Error> {
+        let field = arap::starch_field(&self.file.mesh, starch)?;
+        let mut welded = vec![0.0f64; self.welded.mesh.vertex_count()];
+        for (v, &s) in field.iter().enumerate() {
+            if let Handle::Vertex(w) = self.welded.map_handle(Handle::Vertex(v as u32)) {
+                welded[w as usize] = welded[w as usize].max(s);
+            }
+        }
+        self.deformer.set_stiffness(&welded)
+    }
+
+    /// Sets the mode of the solves that follow.
+    pub fn set_mode(&mut self, mode: DeformMode) {
+        self.deformer.set_mode(mode);
     }
 
     /// Deformed positions of the file's vertices.
     pub fn solve(&mut self, targets: &[DVec2]) -> Result<Vec<DVec2>, arap::Error> {
         Ok(self.welded.expand(&self.deformer.solve(targets)?))
     }
+
+    /// Deformed positions of the file's vertices for full pin targets.
+    pub fn solve_pins(&mut self, targets: &[PinTarget]) -> Result<Vec<DVec2>, arap::Error> {
+        let mut out = Vec::new();
+        self.deformer.solve_pins_into(targets, &mut out)?;
+        Ok(self.welded.expand(&out))
+    }
 }
 
-fn deform(
-    mesh_path: &Path,
-    handles_path: &Path,
-    output: &Path,
+/// What `arap deform` was asked.
+struct DeformArgs<'a> {
+    mesh_path: &'a Path,
+    handles_path: &'a Path,
+    output: &'a Path,
+    report: Option<&'a Path>,
     weld: bool,
     verbose: bool,
-    options: &DeformOptions,
-) -> Result<(), Failure> {
+    options: &'a DeformOptions,
+    mode_given: bool,
+}
+
+fn deform(args: &DeformArgs<'_>) -> Result<(), Failure> {
+    let &DeformArgs { mesh_path, handles_path, output, report, weld, verbose, options, mode_given } = args;
     let start = Instant::now();
     let mut mesh = LoadedMesh::load(mesh_path, weld, options)?;
-    let targets = handles::parse_handles(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
+    let file = handles::parse_handles_file(&read_text(handles_path)?).map_err(|e| fail(handles_path, e))?;
+    if let (Some(mode), false) = (file.mode, mode_given) {
+        mesh.set_mode(mode);
+    }
     let loaded = start.elapsed();
-    let handle_list: Vec<Handle> = targets.iter().map(|t| t.handle).collect();
-    let positions: Vec<DVec2> = targets.iter().map(|t| t.position).collect();
-    mesh.set_handles(&handle_list).map_err(|e| fail(handles_path, e))?;
+    let handle_list = &file.pins;
+    if !file.starch.is_empty() {
+        mesh.set_starch(&file.starch).map_err(|e| fail(handles_path, e))?;
+    }
+    // The overlap list does not change the shape; a bad entry is still reported.
+    for (i, pin) in file.overlap.iter().enumerate() {
+        pin.validate(i, &mesh.file.mesh).map_err(|e| fail(handles_path, e))?;
+    }
+    mesh.set_pins(handle_list).map_err(|e| fail(handles_path, e))?;
     let factored = start.elapsed();
-    let deformed = mesh.solve(&positions).map_err(|e| fail(handles_path, e))?;
+    let deformed = mesh.solve_pins(&file.targets).map_err(|e| fail(handles_path, e))?;
     let solved = start.elapsed();
 
     std::fs::write(output, obj::write_obj(&mesh.file, &deformed)).map_err(|e| fail(output, e))?;
+    if let Some(path) = report {
+        let figures = arap::DeformationReport::new(&mesh.file.mesh, &deformed).map_err(|e| fail(output, e))?;
+        std::fs::write(path, report_json(&figures)).map_err(|e| fail(path, e))?;
+    }
     if verbose {
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!(
@@ -350,4 +446,33 @@ fn deform(
         );
     }
     Ok(())
+}
+
+/// The `--report` file: `{ "inverted_triangles": N, "max_distortion": x,
+/// "mean_area_change": x, "arap_energy": x }` (an infinite distortion, all
+/// triangles collapsed, is written as `null`).
+fn report_json(report: &arap::DeformationReport) -> String {
+    let number = |x: f64| serde_json::Value::from(x);
+    let value = serde_json::json!({
+        "inverted_triangles": report.inverted_triangles,
+        "max_distortion": number(report.max_distortion),
+        "mean_area_change": number(report.mean_area_change),
+        "arap_energy": number(report.arap_energy),
+    });
+    format!("{value:#}\n")
+}
+
+/// The drawing order of `mesh`'s triangles for the `overlap` list of the
+/// handles file at `handles` (index order without a file or list).
+pub(crate) fn overlap_order(mesh: &arap::Mesh, handles: Option<&Path>) -> Result<Vec<u32>, Failure> {
+    let Some(path) = handles else {
+        return Ok((0..mesh.triangle_count() as u32).collect());
+    };
+    let file = handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?;
+    let depth = if file.overlap.is_empty() {
+        Vec::new()
+    } else {
+        arap::depth_field(mesh, &file.overlap).map_err(|e| fail(path, e))?
+    };
+    arap::draw_order(mesh, &depth).map_err(|e| fail(path, e))
 }

@@ -40,7 +40,7 @@ use std::collections::HashMap;
 use glam::DVec2;
 
 use crate::fit::{EdgeFit, FrameFit};
-use crate::{Error, Handle, Mesh};
+use crate::{Error, Handle, Mesh, Pin, PinTarget};
 
 mod anchors;
 mod assembly;
@@ -53,6 +53,9 @@ mod handle_system;
 mod internals;
 mod low_rank;
 mod options;
+mod rigid;
+mod rotation_terms;
+mod step2;
 
 use anchors::{Anchor, choose_anchors};
 use assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
@@ -60,7 +63,7 @@ use edge_parts::{EdgeParts, split_edges};
 use factor::{Step1Factor, Step2Factor, TermColumns};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
-pub use options::{DeformOptions, FactorOrdering, Threads};
+pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;
@@ -79,7 +82,7 @@ const NOT_SOLVABLE: u32 = u32::MAX;
 ///
 /// Defined behaviour for any handle set, per connected component:
 /// no handle — the component keeps its rest pose; one distinct handle point —
-/// it translates rigidly with it; two or more — the two-step solve.
+/// it follows it rigidly; more — the two-step solve (see [`Deformer::set_pins`]).
 /// Handles on the same point (the same vertex, or barycentric points within
 /// `1e-9` of the mesh diagonal) are merged: the last one in the list wins.
 #[derive(Debug)]
@@ -104,6 +107,10 @@ pub struct Deformer {
     solvable_vertices: Vec<u32>,
     /// Per edge: its neighbours' unknown indices.
     local_edges: Vec<[u32; 4]>,
+    /// Per edge: its weight `1 + K s` in both steps' edge energies (see `starch.rs`).
+    edge_weights: Vec<f64>,
+    /// Per vertex of `mesh`: the stiffness set by [`Deformer::set_stiffness`].
+    stiffness: Vec<f64>,
     /// Threads a frame uses, and how its edges are shared out to them
     /// (`fits` and `local_edges` are stored in that order).
     threads: usize,
@@ -114,6 +121,7 @@ pub struct Deformer {
     /// Base solves of the handle points of the current set, kept while they stay pinned.
     cache: HashMap<TermKey, TermColumns>,
     handles: Vec<Handle>,
+    pins: Vec<Pin>,
     system: HandleSystem,
     work: Workspace,
 }
@@ -174,9 +182,10 @@ impl Deformer {
 
         let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
         let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
-        let edges = || fits.iter().zip(local_edges.iter());
+        let edge_weights = vec![1.0; fits.len()];
+        let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
-        let base1 = Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms), &options, &coords, threads)?;
+        let base1 = Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), &options, &coords, threads)?;
         let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), &options, &coords, threads)?;
         let mut work = Workspace::default();
         let anchors = anchor_terms
@@ -189,6 +198,7 @@ impl Deformer {
             .collect();
 
         let system = HandleSystem::empty(solver_mesh.vertex_count());
+        let stiffness = vec![0.0; mesh.vertex_count()];
         Ok(Self {
             mesh,
             solver_mesh,
@@ -202,6 +212,8 @@ impl Deformer {
             solvable_index,
             solvable_vertices,
             local_edges,
+            edge_weights,
+            stiffness,
             threads,
             edge_parts,
             anchors,
@@ -209,6 +221,7 @@ impl Deformer {
             base2,
             cache: HashMap::new(),
             handles: Vec::new(),
+            pins: Vec::new(),
             system,
             work,
         })
@@ -236,33 +249,141 @@ impl Deformer {
         matches!(self.system.method, Method::LowRank { .. })
     }
 
-    /// Sets the handles (pins). Call it when pins are added or removed, not
-    /// when they move. Up to [`DeformOptions::max_low_rank_handles`] handles,
-    /// each handle not in the previous set costs one substitution with each
-    /// base factor; above, the handle set's matrices are factored.
+    /// The pins set by the last successful [`Deformer::set_pins`] (or
+    /// [`Deformer::set_handles`], as position pins).
+    pub fn pins(&self) -> &[Pin] {
+        &self.pins
+    }
+
+    /// What [`Deformer::solve`] computes ([`DeformOptions::mode`]).
+    pub fn mode(&self) -> DeformMode {
+        self.options.mode
+    }
+
+    /// Changes what the next solves compute. Nothing is factored: every
+    /// mode uses the same factorisations.
+    pub fn set_mode(&mut self, mode: DeformMode) {
+        self.options.mode = mode;
+    }
+
+    /// The stiffness field (one value in `[0, 1]` per vertex; all 0 unless
+    /// [`Deformer::set_stiffness`] set it).
+    pub fn stiffness(&self) -> &[f64] {
+        &self.stiffness
+    }
+
+    /// Sets the stiffness ("starch") of every vertex, a value in `[0, 1]`
+    /// (for example from [`starch_field`](crate::starch_field)): an edge
+    /// weighs `1 + K s` in both steps' edge energies, `K =`
+    /// [`STARCH_STIFFNESS`](crate::STARCH_STIFFNESS) and `s` the mean of its
+    /// ends' values, so starched regions keep their shape while the rest
+    /// bends. A new field refactors the base matrices (same pattern, no new
+    /// ordering) and prepares the current pins again, about the cost of a
+    /// pin change above [`DeformOptions::max_low_rank_handles`]; an equal
+    /// field costs nothing. Dragging afterwards costs what it did.
     ///
     /// # Errors
-    /// [`Error::TooLarge`] for more than [`MAX_HANDLES`] handles;
-    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
-    /// or [`Error::BadBarycentric`] for a handle that does not fit the mesh;
-    /// [`Error::Factorization`] if a factorisation fails (a bug, reported
-    /// instead of panicking). On error the previous handle set stays in force.
-    pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), Error> {
-        if handles.len() > MAX_HANDLES {
-            return Err(Error::TooLarge { what: "handles", count: handles.len(), limit: MAX_HANDLES });
+    /// [`Error::FieldLength`] when `stiffness` does not have one value per
+    /// vertex, [`Error::BadField`] for a value that is NaN or outside
+    /// `[0, 1]` (the deformer is unchanged); [`Error::Factorization`] if a
+    /// factorisation fails (a bug, reported instead of panicking).
+    pub fn set_stiffness(&mut self, stiffness: &[f64]) -> Result<(), Error> {
+        crate::starch::validate_stiffness(stiffness, self.mesh.vertex_count())?;
+        if stiffness == self.stiffness.as_slice() {
+            return Ok(());
         }
-        // Validate against the mesh as given, so that errors use its numbering.
-        for (i, handle) in handles.iter().enumerate() {
-            handle.validate(i, &self.mesh)?;
+        // Split bow-tie copies take their vertex's value.
+        let mut of_solver_vertex: Vec<f64> = stiffness.to_vec();
+        of_solver_vertex.resize(self.solver_mesh.vertex_count(), 0.0);
+        for &(original, copy) in &self.copies {
+            of_solver_vertex[copy as usize] = stiffness[original as usize];
         }
-        let system = self.build_system(handles)?;
-        self.system = system;
-        self.handles = handles.to_vec();
+        let value = |unknown: u32| of_solver_vertex[self.solvable_vertices[unknown as usize] as usize];
+        self.edge_weights = self
+            .local_edges
+            .iter()
+            .map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1])))
+            .collect();
+        self.stiffness = stiffness.to_vec();
+        self.refactor_bases()
+    }
+
+    /// The base factorisations for new edge weights, and everything made
+    /// from them: the anchors' and the cached handles' base solves and the
+    /// current pin set's system.
+    fn refactor_bases(&mut self) -> Result<(), Error> {
+        let n = self.solvable_vertices.len();
+        let terms: Vec<PointTerm> = self.anchors.iter().map(|a| a.term).collect();
+        let (step1, step2) =
+            (similarity_matrix_complex(n, self.edges(), &terms, &[]), scale_matrix(n, self.edges(), &terms));
+        self.base1.refactor(&step1)?;
+        self.base2.refactor(&step2)?;
+        for anchor in &mut self.anchors {
+            anchor.columns = TermColumns::new(&self.base1, &self.base2, &anchor.term, n, &mut self.work.factor);
+        }
+        // Every cached column was a solve with the old bases.
+        self.cache.clear();
+        let pins = std::mem::take(&mut self.pins);
+        let system = self.build_system(&pins);
+        self.pins = pins;
+        self.system = system?;
         Ok(())
     }
 
-    /// Solves for the deformed vertex positions given one target per handle
-    /// (in the order of [`Deformer::set_handles`]).
+    /// The edges with their fits, neighbours and weights, for the assembly.
+    fn edges(&self) -> impl Iterator<Item = assembly::LocalEdge<'_>> + Clone {
+        self.fits.iter().zip(&self.local_edges).zip(&self.edge_weights).map(|((f, l), &w)| (f, l, w))
+    }
+
+    /// Sets the handles as position pins: [`Deformer::set_pins`] with
+    /// [`PinKind::Position`](crate::PinKind::Position) for each.
+    ///
+    /// # Errors
+    /// As [`Deformer::set_pins`].
+    pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), Error> {
+        let pins: Vec<Pin> = handles.iter().copied().map(Pin::position).collect();
+        self.set_pins(&pins)
+    }
+
+    /// Sets the pins. Call it when pins are added or removed or change
+    /// kind, not when they move or turn. Up to
+    /// [`DeformOptions::max_low_rank_handles`] terms (a term per position
+    /// and one per rotation), each term not in the previous set costs one
+    /// substitution with each base factor; above, the pin set's matrices
+    /// are factored.
+    ///
+    /// Per connected component: no pin — the component keeps its rest pose;
+    /// one distinct pin point, turning only if it is that pin's (a single
+    /// position, advanced or bend pin) — it follows the pin rigidly
+    /// (translated to its target, turned and scaled about it; a bend pin
+    /// stays at its rest point); otherwise the two-step solve. In a
+    /// component whose pins are all bend pins, the last of them holds its
+    /// rest point.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] for more than [`MAX_HANDLES`] pins;
+    /// [`Error::HandleVertexOutOfRange`], [`Error::HandleTriangleOutOfRange`]
+    /// or [`Error::BadBarycentric`] for a pin that does not fit the mesh;
+    /// [`Error::Factorization`] if a factorisation fails (a bug, reported
+    /// instead of panicking). On error the previous pin set stays in force.
+    pub fn set_pins(&mut self, pins: &[Pin]) -> Result<(), Error> {
+        if pins.len() > MAX_HANDLES {
+            return Err(Error::TooLarge { what: "handles", count: pins.len(), limit: MAX_HANDLES });
+        }
+        // Validate against the mesh as given, so that errors use its numbering.
+        for (i, pin) in pins.iter().enumerate() {
+            pin.handle.validate(i, &self.mesh)?;
+        }
+        let system = self.build_system(pins)?;
+        self.system = system;
+        self.pins = pins.to_vec();
+        self.handles = pins.iter().map(|p| p.handle).collect();
+        Ok(())
+    }
+
+    /// Solves for the deformed vertex positions given one target position
+    /// per pin (in the order of [`Deformer::set_pins`]), with no rotation
+    /// and scale 1 for turning pins, in the [`Deformer::mode`].
     ///
     /// # Errors
     /// [`Error::TargetCount`] or [`Error::NonFiniteTarget`].
@@ -278,24 +399,50 @@ impl Deformer {
     /// # Errors
     /// As [`Deformer::solve`]; `out` is unspecified on error.
     pub fn solve_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
-        self.solve_steps(targets, out, true)
+        self.solve_mode(targets, out, self.options.mode)
     }
 
-    /// Step 1 alone: the similarity solution, which lets parts scale as well
-    /// as rotate. Useful to see what the scale adjustment removes.
+    /// Step 1 alone ([`DeformMode::Distort`] whatever the mode): the
+    /// similarity solution, which lets parts scale as well as rotate.
     ///
     /// # Errors
     /// As [`Deformer::solve`].
     pub fn solve_similarity_into(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>) -> Result<(), Error> {
-        self.solve_steps(targets, out, false)
+        self.solve_mode(targets, out, DeformMode::Distort)
     }
 
-    fn solve_steps(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, adjust_scale: bool) -> Result<(), Error> {
-        if targets.len() != self.handles.len() {
-            return Err(Error::TargetCount { expected: self.handles.len(), got: targets.len() });
+    /// Solves with a full target per pin: position, rotation and scale (see
+    /// [`PinTarget`]), in the [`Deformer::mode`]. Turning a pin costs what
+    /// moving it does.
+    ///
+    /// # Errors
+    /// [`Error::TargetCount`], [`Error::NonFiniteTarget`] or
+    /// [`Error::BadPinTarget`] (see [`PinTarget::validate`]); `out` is
+    /// unspecified on error.
+    pub fn solve_pins_into(&mut self, targets: &[PinTarget], out: &mut Vec<DVec2>) -> Result<(), Error> {
+        let mut buffer = std::mem::take(&mut self.work.targets);
+        buffer.clear();
+        buffer.extend_from_slice(targets);
+        let result = self.solve_targets(&buffer, out, self.options.mode);
+        self.work.targets = buffer;
+        result
+    }
+
+    fn solve_mode(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
+        let mut buffer = std::mem::take(&mut self.work.targets);
+        buffer.clear();
+        buffer.extend(targets.iter().map(|&p| PinTarget::at(p)));
+        let result = self.solve_targets(&buffer, out, mode);
+        self.work.targets = buffer;
+        result
+    }
+
+    fn solve_targets(&mut self, targets: &[PinTarget], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
+        if targets.len() != self.pins.len() {
+            return Err(Error::TargetCount { expected: self.pins.len(), got: targets.len() });
         }
-        if let Some(handle) = targets.iter().position(|t| !t.is_finite()) {
-            return Err(Error::NonFiniteTarget { handle });
+        for (i, (target, pin)) in targets.iter().zip(&self.pins).enumerate() {
+            target.validate(i, pin.kind)?;
         }
         let origin = self.origin;
         let system = &self.system;
@@ -304,10 +451,16 @@ impl Deformer {
         out.clear();
         out.extend(system.roles.iter().zip(positions).map(|(role, &p)| match *role {
             VertexRole::Rest | VertexRole::Solved => p,
-            VertexRole::Translate(h) => p + (targets[h as usize] - origin) - system.rest_points[h as usize],
+            VertexRole::Follow(h) => {
+                let (h, kind) = (h as usize, system.kinds[h as usize]);
+                let rest = system.rest_points[h];
+                let to = if kind.holds_position() { targets[h].position - origin } else { rest };
+                let lambda = if kind.holds_rotation() { targets[h].similarity() } else { DVec2::X };
+                to + step2::rotate(lambda, p - origin - rest) + origin
+            }
         }));
         if !matches!(system.method, Method::Nothing) {
-            self.solve_two_steps(targets, out, adjust_scale);
+            self.solve_two_steps(targets, out, mode);
         }
         // Back to the mesh as given: split vertices show their chosen copy.
         for &(original, copy) in &self.system.copy_outputs {
