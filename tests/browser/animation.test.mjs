@@ -211,6 +211,39 @@ test('export an animated GIF: one frame per time step, at the frame size', async
   assert.equal(after.error, null);
 });
 
+test('export glTF: a valid .glb with the picture, one weights key per frame, that glTF-Transform reads', async () => {
+  // The Node tests' packages (tests/js, installed by `cargo xtask test` with these).
+  const js = path.join(root, 'tests', 'js', 'node_modules');
+  const validator = (await import(path.join(js, 'gltf-validator', 'index.js'))).default;
+  const { NodeIO } = await import(path.join(js, '@gltf-transform', 'core', 'dist', 'index.js'));
+  const { KHRONOS_EXTENSIONS } = await import(path.join(js, '@gltf-transform', 'extensions', 'dist', 'index.js'));
+  const s = await state();
+  const want = expectedFrames(s);
+  const download = page.waitForEvent('download', { timeout: 180_000 });
+  await page.keyboard.press('Shift+G');
+  const saved = await download;
+  assert.match(saved.suggestedFilename(), /\.glb$/);
+  const bytes = new Uint8Array(fs.readFileSync(await saved.path()));
+  const report = await validator.validateBytes(bytes, { uri: saved.suggestedFilename(), maxIssues: 50 });
+  const problems = report.issues.messages.filter((m) => m.severity <= 1);
+  assert.equal(report.issues.numErrors, 0, JSON.stringify(problems));
+  const doc = await new NodeIO().registerExtensions(KHRONOS_EXTENSIONS).readBinary(bytes);
+  const [mesh] = doc.getRoot().listMeshes();
+  const [primitive] = mesh.listPrimitives();
+  assert.ok(primitive.getAttribute('POSITION').getCount() >= s.vertices.length, 'every vertex (seams may split)');
+  assert.equal(primitive.getIndices().getCount(), 3 * s.triangles.length);
+  const texture = primitive.getMaterial().getBaseColorTexture();
+  assert.ok(texture, 'the picture is the texture');
+  assert.equal(texture.getMimeType(), 'image/png');
+  const [animation] = doc.getRoot().listAnimations();
+  const sampler = animation.listChannels()[0].getSampler();
+  assert.equal(sampler.getInput().getCount(), want, 'one weights key per exported frame');
+  assert.ok(primitive.listTargets().length >= 2, 'the animation moves');
+  console.log(`# glTF: ${want} frames as ${primitive.listTargets().length} morph targets, ${bytes.length} bytes`);
+  const after = await waitState((s) => s.export_progress === null, 'the end of the export');
+  assert.equal(after.error, null);
+});
+
 test('save the scene, open another mesh, drop the scene back: the work returns', async () => {
   const s = await state();
   const download = page.waitForEvent('download', { timeout: 30_000 });

@@ -1,13 +1,16 @@
 //! Exporting the animation: every frame from the first key to the last is
-//! solved and written into one file: an animated GIF, or a ZIP of PNG or
-//! OBJ frames (the `zip` crate's writer; OBJ text is deflated, PNGs are
-//! stored as they are, already compressed). The work is done a few frames
+//! solved and written into one file: an animated GIF, a ZIP of PNG or OBJ
+//! frames (the `zip` crate's writer; OBJ text is deflated, PNGs are stored
+//! as they are, already compressed), or a glTF binary (`.glb`,
+//! [`arap::io::gltf`]: the rest mesh with its picture and one morph target
+//! per frame, for Blender, three.js and game engines). The work is done a few frames
 //! at a time ([`Export::step`]) so that the UI stays live, shows progress
 //! and can cancel, on the web too (no threads). No egui here.
 
 use std::io::{Cursor, Write as _};
 
 use arap::animation::{Animation, Interpolation};
+use arap::io::gltf::GltfWriter;
 use arap::io::obj::{ObjMesh, write_obj};
 use arap::picture::{GifWriter, TexturedMesh, View, encode_png};
 use arap::{DVec2, Handle};
@@ -25,6 +28,8 @@ pub(crate) enum ExportKind {
     PngFrames,
     /// A ZIP of `frame_0000.obj`, ...
     ObjFrames,
+    /// A glTF binary: the mesh, its texture and one morph target per frame.
+    Gltf,
 }
 
 impl ExportKind {
@@ -33,6 +38,7 @@ impl ExportKind {
             Self::Gif => "GIF",
             Self::PngFrames => "PNG frames",
             Self::ObjFrames => "OBJ frames",
+            Self::Gltf => "glTF (.glb)",
         }
     }
 
@@ -41,12 +47,13 @@ impl ExportKind {
             Self::Gif => format!("{stem}.gif"),
             Self::PngFrames => format!("{stem}-png-frames.zip"),
             Self::ObjFrames => format!("{stem}-obj-frames.zip"),
+            Self::Gltf => format!("{stem}.glb"),
         }
     }
 
     /// Whether frames are drawn (and so need a [`Drawing`]).
     pub fn draws(self) -> bool {
-        !matches!(self, Self::ObjFrames)
+        matches!(self, Self::Gif | Self::PngFrames)
     }
 }
 
@@ -114,6 +121,7 @@ enum Output {
     Gif(GifWriter<Vec<u8>>),
     /// Boxed: the zip crate's writer is some hundred bytes.
     Zip(Box<ZipWriter<Cursor<Vec<u8>>>>),
+    Gltf(Box<GltfWriter>),
 }
 
 /// Adds `bytes` to `zip` as `name`, deflated or stored.
@@ -163,11 +171,12 @@ pub(crate) enum Step {
 impl Export {
     /// Prepares the export of `animation` at `fps` as `kind`, named after
     /// `stem`. Drawn kinds need `drawing`; OBJ frames need `obj` (the
-    /// mesh's file, to write each frame with its faces and `vt`).
+    /// mesh's file, to write each frame with its faces and `vt`); glTF
+    /// needs `gltf`, the writer made for the mesh (see [`Export::gltf`]).
     ///
     /// # Errors
-    /// A readable message: no drawing or mesh for the kind, a bad frame rate,
-    /// or more than [`arap::animation::MAX_FRAMES`] frames.
+    /// A readable message: no drawing, mesh or writer for the kind, a bad
+    /// frame rate, or more than [`arap::animation::MAX_FRAMES`] frames.
     pub fn new(
         kind: ExportKind,
         stem: &str,
@@ -176,6 +185,35 @@ impl Export {
         fps: f64,
         drawing: Option<Drawing>,
         obj: Option<ObjMesh>,
+    ) -> Result<Self, String> {
+        Self::with_writer(kind, stem, animation, interpolation, fps, drawing, obj, None)
+    }
+
+    /// Prepares a glTF export of `animation` at `fps` into `writer` (made
+    /// for the mesh at the same frame rate, textured or not).
+    ///
+    /// # Errors
+    /// As [`Export::new`].
+    pub fn gltf(
+        stem: &str,
+        animation: Animation,
+        interpolation: Interpolation,
+        fps: f64,
+        writer: GltfWriter,
+    ) -> Result<Self, String> {
+        Self::with_writer(ExportKind::Gltf, stem, animation, interpolation, fps, None, None, Some(writer))
+    }
+
+    #[allow(clippy::too_many_arguments)] // the two public constructors above name what each kind needs
+    fn with_writer(
+        kind: ExportKind,
+        stem: &str,
+        animation: Animation,
+        interpolation: Interpolation,
+        fps: f64,
+        drawing: Option<Drawing>,
+        obj: Option<ObjMesh>,
+        gltf: Option<GltfWriter>,
     ) -> Result<Self, String> {
         let times = animation.frame_times(fps).map_err(|e| e.to_string())?;
         if kind.draws() && drawing.is_none() {
@@ -189,6 +227,7 @@ impl Export {
             ExportKind::PngFrames | ExportKind::ObjFrames => {
                 Output::Zip(Box::new(ZipWriter::new(Cursor::new(Vec::new()))))
             }
+            ExportKind::Gltf => Output::Gltf(Box::new(gltf.ok_or("a glTF export needs its writer")?)),
         };
         let stem = if stem.is_empty() { "animation" } else { stem };
         Ok(Self {
@@ -245,6 +284,7 @@ impl Export {
         let bytes = match self.output.take() {
             Some(Output::Gif(gif)) => gif.finish().map_err(|e| e.to_string())?,
             Some(Output::Zip(zip)) => zip.finish().map_err(|e| format!("ZIP: {e}"))?.into_inner(),
+            Some(Output::Gltf(gltf)) => gltf.finish().map_err(|e| format!("glTF: {e}"))?,
             None => return Err("the export has already finished".into()),
         };
         Ok(Step::Done {
@@ -269,6 +309,9 @@ impl Export {
             (ExportKind::ObjFrames, Some(Output::Zip(zip))) => {
                 let obj = self.obj.as_ref().ok_or("no mesh")?;
                 add_to_zip(zip, &format!("frame_{k:04}.obj"), write_obj(obj, &self.positions).as_bytes(), true)
+            }
+            (ExportKind::Gltf, Some(Output::Gltf(gltf))) => {
+                gltf.add_frame(&self.positions).map_err(|e| format!("glTF: {e}"))
             }
             _ => Err("the export has already finished".into()),
         }
@@ -409,6 +452,58 @@ mod tests {
         let opaque = |f: &image::Frame| f.buffer().pixels().filter(|p| p[3] > 128).count();
         assert!(opaque(&decoded[0]) > 100);
         assert_ne!(decoded[0].buffer().as_raw(), decoded[8].buffer().as_raw());
+    }
+
+    /// The GLB's JSON and its binary chunk.
+    fn read_glb(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
+        assert_eq!(&glb[..4], b"glTF");
+        let word = |at: usize| u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+        assert_eq!(word(8), glb.len(), "the header states the file's length");
+        let json_len = word(12);
+        assert_eq!(&glb[16..20], b"JSON");
+        let json = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+        let bin_at = 20 + json_len;
+        assert_eq!(&glb[bin_at + 4..bin_at + 8], b"BIN\0");
+        (json, glb[bin_at + 8..bin_at + 8 + word(bin_at)].to_vec())
+    }
+
+    /// The `VEC3` float accessor `index` of the document, as points.
+    fn vec3s(json: &serde_json::Value, bin: &[u8], index: u64) -> Vec<[f32; 3]> {
+        let accessor = &json["accessors"][index as usize];
+        let view = &json["bufferViews"][accessor["bufferView"].as_u64().unwrap() as usize];
+        let at = (view["byteOffset"].as_u64().unwrap_or(0) + accessor["byteOffset"].as_u64().unwrap_or(0)) as usize;
+        let f = |i: usize| f32::from_le_bytes(bin[at + 4 * i..at + 4 * i + 4].try_into().unwrap());
+        (0..accessor["count"].as_u64().unwrap() as usize).map(|v| [f(3 * v), f(3 * v + 1), f(3 * v + 2)]).collect()
+    }
+
+    #[test]
+    fn gltf_has_the_mesh_and_a_morph_target_per_changing_frame_with_the_solved_poses() {
+        let (_, mut deformer, animation) = setup();
+        let mesh = deformer.mesh().clone();
+        let writer = GltfWriter::new(&mesh, 10.0, &arap::io::gltf::GltfOptions::default()).unwrap();
+        let mut export = Export::gltf("bar", animation.clone(), Interpolation::Linear, 10.0, writer).unwrap();
+        assert_eq!(export.kind(), ExportKind::Gltf);
+        let (name, glb, frames) = run(&mut export, &mut deformer);
+        assert_eq!((name.as_str(), frames), ("bar.glb", 11));
+        let (json, bin) = read_glb(&glb);
+        let primitive = &json["meshes"][0]["primitives"][0];
+        let rest = vec3s(&json, &bin, primitive["attributes"]["POSITION"].as_u64().unwrap());
+        assert_eq!(rest.len(), mesh.vertex_count());
+        let targets = primitive["targets"].as_array().unwrap();
+        assert!(!targets.is_empty() && targets.len() <= frames, "{} morph targets", targets.len());
+        let sampler = &json["animations"][0]["samplers"][0];
+        let times = &json["accessors"][sampler["input"].as_u64().unwrap() as usize];
+        assert_eq!(times["count"].as_u64(), Some(frames as u64), "one key of the weights per frame");
+        // The last frame is the last key's pose: some target holds its displacement.
+        let pose = deformer.solve(&animation.keys()[1].targets).unwrap();
+        let matches = targets.iter().any(|t| {
+            let moved = vec3s(&json, &bin, t["POSITION"].as_u64().unwrap());
+            moved.iter().zip(&rest).zip(&pose).all(|((d, r), p)| {
+                ((r[0] + d[0]) as f64 - p.x).abs() < 1e-5 && ((r[1] + d[1]) as f64 - p.y).abs() < 1e-5
+            })
+        });
+        assert!(matches, "no morph target is the last key's pose");
+        assert!(Export::new(ExportKind::Gltf, "x", animation, Interpolation::Linear, 10.0, None, None).is_err());
     }
 
     #[test]

@@ -31,6 +31,7 @@ pub(crate) enum Action {
     AddKey,
     Rewind,
     ExportGif,
+    ExportGltf,
 }
 
 /// The heading a binding is listed under.
@@ -81,6 +82,10 @@ pub(crate) struct PointerBinding {
 
 const fn plain(key: Key) -> KeyboardShortcut {
     KeyboardShortcut::new(Modifiers::NONE, key)
+}
+
+const fn shift(key: Key) -> KeyboardShortcut {
+    KeyboardShortcut::new(Modifiers::SHIFT, key)
 }
 
 /// Ctrl, or Cmd on macOS.
@@ -202,6 +207,12 @@ pub(crate) const BINDINGS: &[Binding] = &[
         group: Group::Animation,
         keys: &[plain(Key::G)],
         description: "export the animation as an animated GIF",
+    },
+    Binding {
+        action: Action::ExportGltf,
+        group: Group::Animation,
+        keys: &[shift(Key::G)],
+        description: "export the animation as glTF (.glb: the mesh, its picture and one morph target per frame)",
     },
 ];
 

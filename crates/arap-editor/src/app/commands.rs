@@ -86,6 +86,7 @@ impl App {
                 self.anim.timeline.set_time(start);
             }
             Action::ExportGif => self.start_export(ExportKind::Gif),
+            Action::ExportGltf => self.start_export(ExportKind::Gltf),
         }
     }
 }

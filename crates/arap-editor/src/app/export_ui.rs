@@ -3,6 +3,7 @@
 //! and written per app frame ([`crate::export`] does the work, without egui).
 
 use arap::DVec2;
+use arap::io::gltf::{GltfOptions, GltfTexture, GltfWriter};
 use eframe::egui;
 use web_time::Duration;
 
@@ -58,13 +59,48 @@ impl App {
         };
         let obj = (kind == ExportKind::ObjFrames).then(|| doc.obj.clone());
         let t = &self.anim.timeline;
-        match Export::new(kind, &file_stem(&doc.name), animation, t.interpolation, t.fps(), drawing, obj) {
+        let stem = file_stem(&doc.name);
+        let export = if kind == ExportKind::Gltf {
+            self.gltf_writer(&stem, t.fps()).and_then(|w| Export::gltf(&stem, animation, t.interpolation, t.fps(), w))
+        } else {
+            Export::new(kind, &stem, animation, t.interpolation, t.fps(), drawing, obj)
+        };
+        match export {
             Ok(export) => {
                 self.anim.timeline.playing = false;
                 self.exporter.export = Some(export);
             }
             Err(e) => self.error = Some(format!("export: {e}")),
         }
+    }
+
+    /// The glTF writer for the open mesh at `fps`: textured with the
+    /// document's picture when it has one (whether or not the canvas shows
+    /// it: a file for Blender or a game wants its texture), else in the
+    /// mesh's flat colour.
+    fn gltf_writer(&self, stem: &str, fps: f64) -> Result<GltfWriter, String> {
+        let doc = self.doc.as_ref().ok_or("no mesh is open")?;
+        // glTF colours are linear; the canvas colour is sRGB.
+        let linear = |c: u8| ((f32::from(c) / 255.0 + 0.055) / 1.055).powf(2.4);
+        let [r, g, b, _] = FLAT_COLOUR.map(linear);
+        let name = if stem.is_empty() { "arap" } else { stem };
+        let options = GltfOptions::default().with_name(name).with_base_color([r, g, b, 1.0]);
+        let obj = &doc.obj;
+        let writer = match &self.texture_image {
+            Some(image) if !obj.texcoords.is_empty() => {
+                let texture = GltfTexture::from_rgba(&rgba_image(image)?).map_err(|e| e.to_string())?;
+                GltfWriter::textured(
+                    &obj.mesh,
+                    &obj.texcoords,
+                    obj.texcoord_triangles.as_deref(),
+                    texture,
+                    fps,
+                    &options,
+                )
+            }
+            _ => GltfWriter::new(&obj.mesh, fps, &options),
+        };
+        writer.map_err(|e| e.to_string())
     }
 
     /// Frames show what the canvas shows, fitted to the frame size, with the
@@ -130,11 +166,11 @@ impl App {
                     if compact {
                         crate::layout::touch_style(ui);
                     }
-                    for kind in [ExportKind::Gif, ExportKind::PngFrames, ExportKind::ObjFrames] {
-                        let hover = if kind == ExportKind::Gif {
-                            tooltip(Action::ExportGif, mac)
-                        } else {
-                            "A ZIP of one file per frame".into()
+                    for kind in [ExportKind::Gif, ExportKind::PngFrames, ExportKind::ObjFrames, ExportKind::Gltf] {
+                        let hover = match kind {
+                            ExportKind::Gif => tooltip(Action::ExportGif, mac),
+                            ExportKind::Gltf => tooltip(Action::ExportGltf, mac),
+                            _ => "A ZIP of one file per frame".into(),
                         };
                         if ui.add_enabled(has_keys, egui::Button::new(kind.label())).on_hover_text(hover).clicked() {
                             self.start_export(kind);
