@@ -82,6 +82,34 @@ function expectedFrames(s) {
   return Math.floor((last - first) * s.fps + 1e-9) + 1;
 }
 
+/**
+ * The length of the scene autosaved in the page's IndexedDB (0 when there
+ * is none), polled until `pred(length)` holds: the write runs in the
+ * background after the editor counts the autosave.
+ */
+async function waitAutosaved(pred, timeout = 30_000) {
+  const start = Date.now();
+  for (;;) {
+    const length = await page.evaluate(
+      () =>
+        new Promise((resolve) => {
+          const open = indexedDB.open('arap-editor', 1);
+          open.onerror = () => resolve(0);
+          open.onsuccess = () => {
+            const db = open.result;
+            if (!db.objectStoreNames.contains('autosave')) return resolve(0);
+            const get = db.transaction('autosave').objectStore('autosave').get('scene');
+            get.onsuccess = () => resolve(get.result ? get.result.length : 0);
+            get.onerror = () => resolve(0);
+          };
+        }),
+    );
+    if (pred(length)) return length;
+    assert.ok(Date.now() - start < timeout, `the autosave in IndexedDB stayed at ${length} characters`);
+    await frames(5);
+  }
+}
+
 // ------------------------------------------------------------------ setup --
 
 before(async () => {
@@ -279,8 +307,8 @@ test('autosave: a reload restores the pins and key frames', async () => {
   // A change to save (the wireframe toggle), then wait for the autosave.
   await page.keyboard.press('w');
   s = await waitState((s) => s.autosaves > saves, 'an autosave', 20_000);
-  const stored = await page.evaluate(() => localStorage.getItem('arap-editor-autosave').length);
-  console.log(`# autosaved scene: ${(stored / 1e6).toFixed(2)} M characters in localStorage`);
+  const stored = await waitAutosaved((n) => n > 0);
+  console.log(`# autosaved scene: ${(stored / 1e6).toFixed(2)} M characters in IndexedDB`);
   await page.reload();
   await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
   const back = await waitState(
@@ -351,4 +379,64 @@ test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF', a
   console.log(`# web export: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF in ${seconds.toFixed(1)} s (${(seconds * 10).toFixed(0)} ms per frame, ${fs.statSync(file).size} bytes)`);
   assert.equal(gif.images.length, 100);
   assert.deepEqual([gif.width, gif.height], [512, 512]);
+});
+
+test('autosave of a scene too big for localStorage (a 10k mesh with a 2048 x 2048 texture) survives a reload', async () => {
+  let s = await state();
+  // A noisy texture (PNG barely compresses it) makes the scene tens of megabytes.
+  const png = await page.evaluate(async () => {
+    const canvas = new OffscreenCanvas(2048, 2048);
+    const context = canvas.getContext('2d');
+    const pixels = context.createImageData(2048, 2048);
+    for (let i = 0; i < pixels.data.length; i += 65536) crypto.getRandomValues(pixels.data.subarray(i, i + 65536));
+    for (let i = 3; i < pixels.data.length; i += 4) pixels.data[i] = 255;
+    context.putImageData(pixels, 0, 0);
+    const blob = await canvas.convertToBlob({ type: 'image/png' });
+    const bytes = new Uint8Array(await blob.arrayBuffer());
+    let binary = '';
+    for (let i = 0; i < bytes.length; i += 0x8000) binary += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+    return btoa(binary);
+  });
+  assert.ok(png.length > 10e6, `the texture is ${png.length} characters`);
+  // A 10k grid scene with that texture, dropped as a file.
+  const cols = 125;
+  const rows = 80;
+  const lines = [];
+  for (let j = 0; j <= rows; j++) for (let i = 0; i <= cols; i++) lines.push(`v ${i / 10} ${j / 10} 0`);
+  for (let j = 0; j <= rows; j++) for (let i = 0; i <= cols; i++) lines.push(`vt ${i / cols} ${j / rows}`);
+  const at = (i, j) => j * (cols + 1) + i + 1;
+  for (let j = 0; j < rows; j++) {
+    for (let i = 0; i < cols; i++) {
+      const [a, b, c, d] = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+      lines.push(`f ${a}/${a} ${b}/${b} ${c}/${c}`, `f ${a}/${a} ${c}/${c} ${d}/${d}`);
+    }
+  }
+  const big = {
+    format: 'arap-scene',
+    version: 1,
+    mesh: { name: 'noisy.obj', obj: lines.join('\n') + '\n' },
+    texture: { png_base64: png },
+    pins: [
+      { vertex: 0, position: [0, 0] },
+      { vertex: cols, position: [11, 3] },
+    ],
+    view: { wireframe: false, texture: true, pins: true },
+  };
+  const saves = s.autosaves;
+  await dropFile('noisy.arap.json', JSON.stringify(big));
+  s = await waitState((s) => !s.busy && s.vertices.length === 10_206 && s.handles.length === 2 && s.keyframes === 0, 'the big scene', 120_000);
+  await page.keyboard.press('w');
+  s = await waitState((t) => t.autosaves > saves, 'an autosave of the big scene', 60_000);
+  const stored = await waitAutosaved((n) => n > 10e6, 60_000);
+  console.log(`# big autosave: ${(stored / 1e6).toFixed(1)} M characters in IndexedDB (localStorage holds about 5)`);
+  assert.equal(s.error, null, 'the autosave reports no failure');
+  await page.reload();
+  await page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  const back = await waitState(
+    (t) => !t.busy && t.frames > 2 && t.vertices.length === 10_206 && t.handles.length === 2,
+    'the restored big scene',
+    120_000,
+  );
+  assert.equal(back.error, null);
+  assert.ok(poseDistance(back.vertices, s.vertices) < 1e-9, 'the same pose after the reload');
 });

@@ -127,7 +127,7 @@ pub trait Platform {
     /// Whether [`Platform::autosave`] keeps anything. When it does, the
     /// editor saves the scene a second after each change and restores it at
     /// start. The desktop build keeps no autosave (its files are on disk; see
-    /// the editor's `SCENE.md`); the web build uses `localStorage`.
+    /// the editor's `SCENE.md`); the web build uses IndexedDB.
     fn autosaves(&self) -> bool {
         false
     }

@@ -107,7 +107,9 @@ pub async fn start(
     let options = eframe::WebOptions::default();
     // A restart re-opens the last files with their pins itself: the
     // autosave (up to a second older) would only race with them.
-    let platform = platform::WebPlatform { restore_autosave: files.as_ref().is_none_or(|f| f.length() == 0) };
+    let restore = files.as_ref().is_none_or(|f| f.length() == 0);
+    let autosaved = if restore { autosave::load().await } else { None };
+    let platform = platform::WebPlatform { autosaved: std::cell::RefCell::new(autosaved) };
     runner
         .start(
             canvas,

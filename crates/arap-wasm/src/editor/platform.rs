@@ -8,10 +8,11 @@ use super::{autosave, browser_files, picture_worker};
 use crate::js::describe;
 
 /// The browser [`Platform`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Default)]
 pub(super) struct WebPlatform {
-    /// Whether to open the autosave at start (not on a restart).
-    pub restore_autosave: bool,
+    /// The autosave to open at start (read before the app starts, as
+    /// IndexedDB answers asynchronously; `None` on a restart), taken once.
+    pub autosaved: std::cell::RefCell<Option<String>>,
 }
 
 impl Platform for WebPlatform {
@@ -52,13 +53,10 @@ impl Platform for WebPlatform {
     }
 
     fn autosave(&self, scene_json: &str) -> Result<(), String> {
-        autosave::store(scene_json)
+        autosave::store_scene(scene_json)
     }
 
     fn restore_autosave(&self) -> Option<String> {
-        if !self.restore_autosave {
-            return None;
-        }
-        autosave::load()
+        self.autosaved.borrow_mut().take()
     }
 }
