@@ -33,10 +33,11 @@ mod intake;
 mod jobs;
 mod paint;
 mod panels;
+mod pins_ui;
 mod scenes;
 mod timeline_panel;
 
-use gestures::Gesture;
+use gestures::{Gesture, Tool};
 use jobs::Jobs;
 
 /// How the app is hosted.
@@ -78,6 +79,24 @@ pub struct App {
     /// since (a resized window then fits again).
     fitted: Option<View>,
     gesture: Gesture,
+    /// What the mouse is over (nothing for touch input).
+    hover: crate::pick::Hover,
+    /// The last pointer input came from a touch screen (no hover marks).
+    touch_input: bool,
+    /// The keyboard modifiers held this frame (Shift scales a turning pin).
+    modifiers: egui::Modifiers,
+    /// The pin the context menu was opened on, if any.
+    context_pin: Option<usize>,
+    /// The kind of the pins added next.
+    new_pin_kind: arap::PinKind,
+    /// Colour triangles by their distortion.
+    show_distortion: bool,
+    /// What the primary button does on the canvas.
+    tool: Tool,
+    /// The starch brush's settings.
+    brush: crate::starch::Brush,
+    /// Where the brush outline is drawn (the mouse, with the starch tool).
+    brush_at: Option<egui::Pos2>,
     show_wireframe: bool,
     show_texture: bool,
     show_pins: bool,
@@ -138,6 +157,15 @@ impl App {
             needs_fit: true,
             fitted: None,
             gesture: Gesture::Idle,
+            hover: crate::pick::Hover::Nothing,
+            touch_input: false,
+            modifiers: egui::Modifiers::NONE,
+            context_pin: None,
+            new_pin_kind: arap::PinKind::Position,
+            show_distortion: false,
+            tool: Tool::Pins,
+            brush: crate::starch::Brush::default(),
+            brush_at: None,
             show_wireframe: true,
             show_texture: true,
             show_pins: true,
@@ -206,7 +234,7 @@ impl App {
 
     fn fit(&mut self) {
         if let Some(doc) = &self.doc {
-            let points = doc.positions.iter().copied().chain(doc.pins.iter().map(|p| p.target));
+            let points = doc.positions.iter().copied().chain((0..doc.pins.len()).filter_map(|i| doc.pin_point(i)));
             if let Some((lo, hi)) = geometry::bounds(points) {
                 // Keep the figure clear of the first-visit card.
                 let mut area = self.canvas;
@@ -310,6 +338,7 @@ impl eframe::App for App {
                 self.needs_fit = false;
             }
             self.canvas_input(ui, &response);
+            response.context_menu(|ui| self.pin_menu(ui));
             self.animation_frame(&ctx);
             self.solve(&ctx);
             self.paint(ui);
@@ -329,6 +358,9 @@ impl eframe::App for App {
                 }
             }
         });
+        if let Some(rect) = self.starch_box(&ctx) {
+            self.layout.overlays.push(("starch", rect));
+        }
         self.pictures.overlay(&ctx, self.canvas);
         if let Some(rect) = help::window(&ctx, &mut self.show_help, Self::mac(&ctx)) {
             self.layout.overlays.push(("help", rect));

@@ -1,13 +1,15 @@
 //! The open document: the mesh, its pins, the undo history and the solver.
 
 use std::collections::BTreeSet;
+use std::sync::Arc;
 
 use arap::io::obj::ObjMesh;
-use arap::{Deformer, Handle};
+use arap::{DeformMode, Deformer, Handle, PinKind, PinTarget};
 use eframe::egui::Pos2;
 use glam::DVec2;
 use web_time::Instant;
 
+use crate::distortion::Distortion;
 use crate::input::base_name;
 use crate::model::Model;
 use crate::picture::PictureSource;
@@ -28,13 +30,15 @@ pub(crate) struct Document {
     pub positions: Vec<DVec2>,
     pub pins: Vec<Pin>,
     pub selected: BTreeSet<usize>,
-    undo: Vec<Vec<Pin>>,
-    redo: Vec<Vec<Pin>>,
+    /// The starch (stiffness) of each vertex, in `[0, 1]`.
+    stiffness: Arc<[f64]>,
+    undo: Vec<Step>,
+    redo: Vec<Step>,
     handles_dirty: bool,
     targets_dirty: bool,
     /// The last factorisation failed: no solves until the pins change.
     solver_broken: bool,
-    targets: Vec<DVec2>,
+    targets: Vec<PinTarget>,
     /// Duration of the last solve, in milliseconds.
     pub solve_ms: Option<f64>,
     /// Duration of the last factorisation (`set_handles`), in milliseconds.
@@ -43,12 +47,26 @@ pub(crate) struct Document {
     pub prepare_ms: f64,
     /// The picture the mesh was made from, for picture documents.
     pub picture: Option<PictureSource>,
+    /// The distortion of the shown pose (per triangle, and the turned-over count).
+    pub distortion: Distortion,
+}
+
+/// What an undo step restores: the pins and the starch field (shared
+/// between steps that did not paint).
+#[derive(Clone, Debug)]
+struct Step {
+    pins: Vec<Pin>,
+    stiffness: Arc<[f64]>,
 }
 
 impl Document {
     pub fn new(model: Model) -> Self {
         let positions = model.deformer.mesh().positions().to_vec();
+        let stiffness: Arc<[f64]> = model.deformer.stiffness().into();
+        let distortion = Distortion::new(&positions, model.deformer.mesh().triangles(), &positions);
         Self {
+            stiffness,
+            distortion,
             name: model.name,
             obj: model.obj,
             deformer: model.deformer,
@@ -89,7 +107,12 @@ impl Document {
 
     /// Records `pins` (a state before an edit already made) for undo.
     pub fn push_undo(&mut self, pins: Vec<Pin>) {
-        self.undo.push(pins);
+        let step = Step { pins, stiffness: self.stiffness.clone() };
+        self.push_step(step);
+    }
+
+    fn push_step(&mut self, step: Step) {
+        self.undo.push(step);
         if self.undo.len() > UNDO_LIMIT {
             self.undo.remove(0);
         }
@@ -105,17 +128,62 @@ impl Document {
     }
 
     pub fn undo(&mut self) -> bool {
-        let Some(pins) = self.undo.pop() else { return false };
-        self.redo.push(std::mem::replace(&mut self.pins, pins));
-        self.pins_replaced();
+        let Some(step) = self.undo.pop() else { return false };
+        let current = self.restore(step);
+        self.redo.push(current);
         true
     }
 
     pub fn redo(&mut self) -> bool {
-        let Some(pins) = self.redo.pop() else { return false };
-        self.undo.push(std::mem::replace(&mut self.pins, pins));
-        self.pins_replaced();
+        let Some(step) = self.redo.pop() else { return false };
+        let current = self.restore(step);
+        self.undo.push(current);
         true
+    }
+
+    /// Puts `step` in force and returns the state it replaced.
+    fn restore(&mut self, step: Step) -> Step {
+        let pins = std::mem::replace(&mut self.pins, step.pins);
+        let stiffness = self.stiffness.clone();
+        if !Arc::ptr_eq(&stiffness, &step.stiffness) {
+            // Values from an earlier field of this mesh: valid.
+            let _ = self.apply_stiffness(step.stiffness);
+        }
+        self.pins_replaced();
+        Step { pins, stiffness }
+    }
+
+    /// The starch of every vertex, in `[0, 1]`.
+    pub fn stiffness(&self) -> &[f64] {
+        &self.stiffness
+    }
+
+    /// Sets the starch field (one value in `[0, 1]` per vertex) as one undo
+    /// step. Refactors the solver (a few frames on big meshes).
+    ///
+    /// # Errors
+    /// The solver's error for a field of the wrong length or bad values
+    /// (nothing changes then).
+    pub fn set_stiffness(&mut self, field: Vec<f64>) -> Result<(), arap::Error> {
+        let before = self.stiffness.clone();
+        self.apply_stiffness(field.into())?;
+        self.push_step(Step { pins: self.pins.clone(), stiffness: before });
+        Ok(())
+    }
+
+    /// Sets the starch field of a document just opened (not an undo step).
+    ///
+    /// # Errors
+    /// As [`Self::set_stiffness`].
+    pub fn load_stiffness(&mut self, field: Vec<f64>) -> Result<(), arap::Error> {
+        self.apply_stiffness(field.into())
+    }
+
+    fn apply_stiffness(&mut self, field: Arc<[f64]>) -> Result<(), arap::Error> {
+        self.deformer.set_stiffness(&field)?;
+        self.stiffness = field;
+        self.targets_changed();
+        Ok(())
     }
 
     fn pins_replaced(&mut self) {
@@ -125,9 +193,71 @@ impl Document {
 
     /// Adds a pin (after a [`Self::checkpoint`]) and returns its index.
     pub fn add_pin(&mut self, handle: Handle, target: DVec2) -> usize {
-        self.pins.push(Pin { handle, target });
+        self.pins.push(Pin::new(handle, target));
         self.handles_changed();
         self.pins.len() - 1
+    }
+
+    /// Gives the pins at `indices` the kind `kind` (after a
+    /// [`Self::checkpoint`]); returns whether any changed. A pin that
+    /// becomes a bend pin keeps its target where its point is drawn now.
+    pub fn set_kind(&mut self, indices: &BTreeSet<usize>, kind: PinKind) -> bool {
+        let mut changed = false;
+        for &i in indices {
+            let point = self.pin_point(i);
+            let Some(pin) = self.pins.get_mut(i) else { continue };
+            if pin.kind != kind {
+                if let Some(p) = point {
+                    pin.target = p;
+                }
+                pin.kind = kind;
+                changed = true;
+            }
+        }
+        if changed {
+            self.handles_changed();
+        }
+        changed
+    }
+
+    /// Where pin `i` is drawn: its target when it holds a position, else
+    /// (a bend pin) where the solve put its point.
+    pub fn pin_point(&self, i: usize) -> Option<DVec2> {
+        let pin = self.pins.get(i)?;
+        if pin.kind.holds_position() {
+            return Some(pin.target);
+        }
+        let at = pin.handle.position(self.mesh(), &self.positions).ok().filter(|p| p.is_finite());
+        Some(at.unwrap_or(pin.target))
+    }
+
+    /// What the solver computes (Photoshop's Mode).
+    pub fn mode(&self) -> DeformMode {
+        self.deformer.mode()
+    }
+
+    /// Solves in `mode` from the next update on (no factorisation).
+    pub fn set_mode(&mut self, mode: DeformMode) {
+        if mode != self.deformer.mode() {
+            self.deformer.set_mode(mode);
+            self.targets_changed();
+        }
+    }
+
+    /// The name to show for the document: the picture's file for a picture
+    /// (`character.png`), else the mesh's.
+    pub fn display_name(&self) -> &str {
+        match &self.picture {
+            Some(p) => base_name(&p.file.name),
+            None => base_name(&self.name),
+        }
+    }
+
+    /// Whether the wireframe is on when the document opens: only when the
+    /// mesh is drawn flat (an untextured mesh), where the edges are the only
+    /// way to see its shape; a picture, or a textured mesh, shows its own.
+    pub fn wireframe_by_default(&self, has_texture: bool) -> bool {
+        self.picture.is_none() && !(has_texture && self.has_uvs())
     }
 
     /// Removes the pins at `indices` (after a [`Self::checkpoint`]).
@@ -196,30 +326,41 @@ impl Document {
             self.positions.clear();
             self.positions.extend_from_slice(self.deformer.mesh().positions());
             self.handles_dirty = false;
+            self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
             return Ok(());
         }
         if self.handles_dirty {
             self.handles_dirty = false;
-            let handles: Vec<Handle> = self.pins.iter().map(|p| p.handle).collect();
+            let pins: Vec<arap::Pin> = self.pins.iter().map(Pin::solver_pin).collect();
             let start = Instant::now();
-            if let Err(e) = self.deformer.set_handles(&handles) {
+            if let Err(e) = self.deformer.set_pins(&pins) {
                 self.solver_broken = true;
                 return Err(e);
             }
             self.factor_ms = Some(start.elapsed().as_secs_f64() * 1e3);
         }
         self.targets.clear();
-        self.targets.extend(self.pins.iter().map(|p| p.target));
+        self.targets.extend(self.pins.iter().map(Pin::solver_target));
         let start = Instant::now();
         let mut out = std::mem::take(&mut self.positions);
-        let result = self.deformer.solve_into(&self.targets, &mut out);
+        let result = self.deformer.solve_pins_into(&self.targets, &mut out);
         if result.is_ok() && out.len() == self.rest().len() {
             self.positions = out;
+            // A bend pin goes where the solve puts it: keep its target there
+            // (for the fit, the box selection, key frames and the scene).
+            for pin in self.pins.iter_mut().filter(|p| !p.kind.holds_position()) {
+                if let Ok(p) = pin.handle.position(self.deformer.mesh(), &self.positions)
+                    && p.is_finite()
+                {
+                    pin.target = p;
+                }
+            }
         } else {
             // Keep showing the last good pose.
             self.positions = self.deformer.mesh().positions().to_vec();
         }
         self.solve_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
         result
     }
 
@@ -242,12 +383,25 @@ impl Document {
     pub fn adopt_pins(&mut self, old: &Document) {
         let mesh = self.deformer.mesh();
         let transfer = |pins: &[Pin]| crate::picture::transfer_pins(old.mesh(), pins, mesh);
-        let (pins, undo, redo) = (
-            transfer(&old.pins),
-            old.undo.iter().map(|pins| transfer(pins)).collect(),
-            old.redo.iter().map(|pins| transfer(pins)).collect(),
-        );
-        (self.pins, self.undo, self.redo) = (pins, undo, redo);
+        // The starch moves by nearest rest vertex; each field once.
+        let nearest = crate::starch::nearest_vertices(old.rest(), mesh.positions());
+        // (old field, the same on this mesh)
+        let mut fields: Vec<[Arc<[f64]>; 2]> = Vec::new();
+        let mut field = |f: &Arc<[f64]>| -> Arc<[f64]> {
+            if let Some([_, new]) = fields.iter().find(|[o, _]| Arc::ptr_eq(o, f)) {
+                return new.clone();
+            }
+            let new: Arc<[f64]> = nearest.iter().map(|&v| f.get(v as usize).copied().unwrap_or(0.0)).collect();
+            fields.push([f.clone(), new.clone()]);
+            new
+        };
+        let mut step = |s: &Step| Step { pins: transfer(&s.pins), stiffness: field(&s.stiffness) };
+        let current = step(&Step { pins: old.pins.clone(), stiffness: old.stiffness.clone() });
+        let undo = old.undo.iter().map(&mut step).collect();
+        let redo = old.redo.iter().map(&mut step).collect();
+        (self.pins, self.undo, self.redo) = (current.pins, undo, redo);
+        let _ = self.apply_stiffness(current.stiffness);
+        self.deformer.set_mode(old.mode());
         self.selected.clear();
         self.handles_changed();
     }
@@ -258,9 +412,10 @@ impl Document {
     }
 
     /// Solves the mesh for `handles` at `targets` into `out` without
-    /// changing the pose shown (for key frames and exports). Handles other
-    /// than the pins' are factorised for this call, and the pins' again at
-    /// the next [`Self::update`].
+    /// changing the pose shown (for key frames and exports). When `handles`
+    /// are the pins' own, the pins' kinds, rotations and scales are used;
+    /// other handles are solved as position pins, factorised for this call,
+    /// and the pins are factorised again at the next [`Self::update`].
     ///
     /// # Errors
     /// The solver's error for bad handles or targets.
@@ -275,66 +430,30 @@ impl Document {
             out.extend_from_slice(self.rest());
             return Ok(());
         }
-        if self.deformer.handles() != handles {
-            let result = self.deformer.set_handles(handles);
-            let pins_match =
-                self.pins.len() == handles.len() && self.pins.iter().zip(handles).all(|(p, h)| p.handle == *h);
+        let own = self.pins.len() == handles.len() && self.pins.iter().zip(handles).all(|(p, h)| p.handle == *h);
+        let pins: Vec<arap::Pin> = if own {
+            self.pins.iter().map(Pin::solver_pin).collect()
+        } else {
+            handles.iter().copied().map(arap::Pin::position).collect()
+        };
+        if self.deformer.pins() != pins.as_slice() {
+            let result = self.deformer.set_pins(&pins);
             // Factorise for the pins again (or for the first time) before the next solve.
-            self.handles_dirty = !(pins_match && result.is_ok());
+            self.handles_dirty = !(own && result.is_ok());
             self.targets_dirty = true;
             result?;
         }
-        self.deformer.solve_into(targets, out)
+        let full: Vec<PinTarget> = if own {
+            self.pins.iter().zip(targets).map(|(p, &t)| PinTarget { position: t, ..p.solver_target() }).collect()
+        } else {
+            targets.iter().copied().map(PinTarget::at).collect()
+        };
+        if full.len() != targets.len() {
+            return Err(arap::Error::TargetCount { expected: handles.len(), got: targets.len() });
+        }
+        self.deformer.solve_pins_into(&full, out)
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::default_model;
-
-    #[test]
-    fn default_model_solves() {
-        let model = default_model().unwrap();
-        let mut doc = Document::new(model);
-        let n = doc.rest().len();
-        doc.checkpoint();
-        doc.add_pin(Handle::Vertex(0), doc.rest()[0] + DVec2::new(0.5, 0.0));
-        doc.update().unwrap();
-        assert_eq!(doc.positions.len(), n);
-        // One pin: a rigid translation.
-        let d = doc.positions[n - 1] - doc.rest()[n - 1];
-        assert!((d - DVec2::new(0.5, 0.0)).length() < 1e-6, "{d}");
-        assert!(doc.undo());
-        doc.update().unwrap();
-        assert!(doc.pins.is_empty());
-        assert!(doc.positions[0].distance(doc.rest()[0]) < 1e-12);
-        assert!(doc.redo());
-        assert_eq!(doc.pins.len(), 1);
-    }
-
-    #[test]
-    fn posing_other_handles_leaves_the_pins_pose_alone() {
-        let mut doc = Document::new(default_model().unwrap());
-        let (a, b) = (doc.rest()[0], doc.rest()[50]);
-        doc.add_pin(Handle::Vertex(0), a);
-        doc.add_pin(Handle::Vertex(50), b + DVec2::new(0.4, 0.2));
-        doc.update().unwrap();
-        let shown = doc.positions.clone();
-        // A key's pose with one handle only (as when a pin joins old keys).
-        let mut pose = Vec::new();
-        doc.solve_pose(&[Handle::Vertex(0)], &[a + DVec2::new(1.0, 0.0)], &mut pose).unwrap();
-        assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
-        assert_eq!(doc.positions, shown, "the shown pose is untouched");
-        // The next update factorises for the pins again and gives the same pose.
-        assert!(doc.needs_update());
-        doc.update().unwrap();
-        assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
-        // The pins' own handles: no refactorisation, the same solve as update.
-        let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
-        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
-        doc.solve_pose(&handles, &targets, &mut pose).unwrap();
-        assert_eq!(pose, doc.positions);
-        assert!(doc.solve_pose(&[Handle::Vertex(1_000_000)], &[a], &mut pose).is_err());
-    }
-}
+mod tests;

@@ -24,6 +24,12 @@ pub(crate) enum Action {
     Fit,
     ToggleWireframe,
     ToggleHelp,
+    KindPosition,
+    KindAdvanced,
+    KindBend,
+    StarchTool,
+    ToggleDistortion,
+    CycleMode,
     DensityDown,
     DensityUp,
     PlayPause,
@@ -144,6 +150,30 @@ pub(crate) const BINDINGS: &[Binding] = &[
         description: "cancel the picture meshing under way, else clear the selection",
     },
     Binding {
+        action: Action::KindPosition,
+        group: Group::Edit,
+        keys: &[plain(Key::P)],
+        description: "position pins: the selected pins and those added next hold their point (a filled dot)",
+    },
+    Binding {
+        action: Action::KindAdvanced,
+        group: Group::Edit,
+        keys: &[plain(Key::A)],
+        description: "advanced pins: hold their point and turn and scale the mesh around it (a dot in a ring)",
+    },
+    Binding {
+        action: Action::KindBend,
+        group: Group::Edit,
+        keys: &[plain(Key::B)],
+        description: "bend pins: turn and scale the mesh around them and go where it takes them (a hollow dot)",
+    },
+    Binding {
+        action: Action::StarchTool,
+        group: Group::Edit,
+        keys: &[plain(Key::S)],
+        description: "the starch brush on or off: painted parts stay stiff while the rest bends",
+    },
+    Binding {
         action: Action::Fit,
         group: Group::View,
         keys: &[plain(Key::F)],
@@ -154,6 +184,18 @@ pub(crate) const BINDINGS: &[Binding] = &[
         group: Group::View,
         keys: &[plain(Key::W)],
         description: "show or hide the wireframe",
+    },
+    Binding {
+        action: Action::ToggleDistortion,
+        group: Group::View,
+        keys: &[plain(Key::D)],
+        description: "colour the triangles by how much they are stretched; flipped ones in magenta",
+    },
+    Binding {
+        action: Action::CycleMode,
+        group: Group::View,
+        keys: &[plain(Key::M)],
+        description: "next mode: Normal, Rigid (parts keep their shape), Distort (parts may grow and shrink)",
     },
     Binding {
         action: Action::ToggleHelp,
@@ -227,7 +269,28 @@ pub(crate) const POINTER: &[PointerBinding] = &[
         input: "Shift-drag on empty space",
         description: "select the pins in a box",
     },
-    PointerBinding { group: Group::Canvas, input: "right-click or Alt-click a pin", description: "remove it" },
+    PointerBinding {
+        group: Group::Canvas,
+        input: "drag the ring of a selected advanced or bend pin",
+        description: "turn the pin, and the mesh around it; with Shift, scale it",
+    },
+    PointerBinding {
+        group: Group::Canvas,
+        input: "drag a bend pin",
+        description: "turn it like a dial: left turns counter-clockwise, right clockwise; hold Shift during the drag to scale it (up: larger) \
+                      (a bend pin has no position of its own: the other pins move it)",
+    },
+    PointerBinding {
+        group: Group::Canvas,
+        input: "right-click a pin",
+        description: "its menu: kind, reset rotation and scale, remove",
+    },
+    PointerBinding { group: Group::Canvas, input: "Alt-click a pin", description: "remove it" },
+    PointerBinding {
+        group: Group::Canvas,
+        input: "drag with the starch brush",
+        description: "paint starch (with Alt, erase); the stroke is one undo step",
+    },
     PointerBinding {
         group: Group::Canvas,
         input: "drag on empty space, or with the middle button",

@@ -14,6 +14,11 @@
 //! F1, or the toolbar's `?`), and README.md's list of controls is checked
 //! against it by a test.
 //!
+//! Pins have the kinds of After Effects' Puppet (position, advanced, bend;
+//! `pin.rs`), turned and scaled by the rotation ring of the selected pin;
+//! the solver's mode (Rigid / Normal / Distort), a starch brush and a
+//! distortion view complete them (README.md describes them).
+//!
 //! The editor opens on the bundled character (`assets/character.png`,
 //! meshed at load) with its feet and a hand pinned, ready for a first drag.
 //!
@@ -34,13 +39,17 @@
 //! `"help"` (the list of controls is shown),
 //! `"picture"` (`{"width", "height", "density", "mesh_ms"}` for a picture
 //! document, else `null`) and `"progress"` (`{"label", "fraction"}` while a
-//! picture is meshed, else `null`).
+//! picture is meshed, else `null`), and the pins' part: `"kind"`,
+//! `"rotation"` and `"scale"` in each handle, `"selected"`, `"hovered"`,
+//! `"mode"`, `"inverted"` (flipped triangles), `"distortion_view"`, `"tool"`
+//! and `"starch"` (see `SCENE.md`).
 //!
 //! The panels' rectangles ([`Layout`]) are served apart: `globalThis.arapLayout()`
 //! on the web, and natively the file named by `ARAP_LAYOUT_REPORT`, rewritten
 //! when the layout changes.
 
 mod app;
+mod distortion;
 mod document;
 mod export;
 mod geometry;
@@ -50,6 +59,7 @@ mod layout;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
+mod pick;
 mod picture;
 mod picture_ui;
 mod pin;
@@ -57,6 +67,7 @@ mod platform;
 mod recorder;
 mod restore;
 mod scene;
+mod starch;
 mod state;
 mod timeline;
 mod view;

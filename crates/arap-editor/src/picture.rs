@@ -132,7 +132,7 @@ pub fn transfer_pins(old: &Mesh, pins: &[Pin], new: &Mesh) -> Vec<Pin> {
             .iter()
             .any(|p| p.handle.position(new, new.positions()).ok() == handle.position(new, new.positions()).ok());
         if !repeated {
-            out.push(Pin { handle, target: pin.target });
+            out.push(Pin { handle, ..pin.clone() });
         }
     }
     out

@@ -6,8 +6,8 @@
 //! A bad scene is an error message; the caller keeps its current work.
 
 use arap::animation::{Interpolation, KeyFrame};
-use arap::io::handles::{HandleTarget, handles_to_json, parse_handles};
-use arap::{DVec2, Handle};
+use arap::io::handles::{HandlesFile, handles_file_to_json, parse_handles_file};
+use arap::{DVec2, DeformMode, Handle};
 use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 
@@ -53,6 +53,10 @@ pub(crate) struct Scene {
     /// Key frames (one target per pin), interpolation, fps, loop, time.
     pub timeline: Timeline,
     pub view: SceneView,
+    /// The solver's mode.
+    pub mode: DeformMode,
+    /// The starch of each vertex, or empty for none.
+    pub stiffness: Vec<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -65,6 +69,11 @@ struct File {
     texture: Option<TexturePart>,
     #[serde(default)]
     pins: Vec<serde_json::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mode: Option<String>,
+    /// One stiffness in `[0, 1]` per vertex of the mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    starch: Option<Vec<f64>>,
     #[serde(default)]
     animation: AnimationPart,
     #[serde(default)]
@@ -148,10 +157,13 @@ fn point(p: DVec2) -> [f64; 2] {
 impl Scene {
     /// The scene as JSON text.
     pub fn to_json(&self) -> String {
-        let targets: Vec<HandleTarget> =
-            self.pins.iter().map(|p| HandleTarget { handle: p.handle, position: p.target }).collect();
-        // The pins are written as the handles file writes them.
-        let pins = serde_json::from_str::<serde_json::Value>(&handles_to_json(&targets))
+        let handles = HandlesFile::new(
+            self.pins.iter().map(Pin::solver_pin).collect(),
+            self.pins.iter().map(Pin::solver_target).collect(),
+        );
+        // The pins are written as the handles file writes them (kind,
+        // rotation and scale included).
+        let pins = serde_json::from_str::<serde_json::Value>(&handles_file_to_json(&handles))
             .ok()
             .and_then(|v| v.get("handles").and_then(|h| h.as_array().cloned()))
             .unwrap_or_default();
@@ -165,6 +177,8 @@ impl Scene {
                 .as_ref()
                 .map(|png| TexturePart { png_base64: base64::engine::general_purpose::STANDARD.encode(png) }),
             pins,
+            mode: (self.mode != DeformMode::Normal).then(|| self.mode.name().to_owned()),
+            starch: self.stiffness.iter().any(|&s| s != 0.0).then(|| self.stiffness.clone()),
             animation: AnimationPart {
                 interpolation: interpolation_name(t.interpolation).into(),
                 fps: t.fps(),
@@ -218,11 +232,29 @@ impl Scene {
         }
         let file: File = serde_json::from_value(value).map_err(|e| format!("bad scene: {e}"))?;
         let handles_json = serde_json::json!({ "handles": file.pins }).to_string();
-        let pins: Vec<Pin> = parse_handles(&handles_json)
-            .map_err(|e| format!("bad scene pins: {e}"))?
-            .into_iter()
-            .map(|t| Pin { handle: t.handle, target: t.position })
+        let handles = parse_handles_file(&handles_json).map_err(|e| format!("bad scene pins: {e}"))?;
+        // A bend pin has no position in the file: `open` puts it on its point.
+        let pins: Vec<Pin> = handles
+            .pins
+            .iter()
+            .zip(&handles.targets)
+            .map(|(p, t)| Pin {
+                handle: p.handle,
+                kind: p.kind,
+                target: if t.position.is_finite() { t.position } else { DVec2::ZERO },
+                rotation: t.rotation,
+                scale: t.scale,
+            })
             .collect();
+        let mode = match &file.mode {
+            None => DeformMode::Normal,
+            Some(name) => DeformMode::from_name(name)
+                .ok_or_else(|| format!("bad scene: mode {name:?} is not \"rigid\", \"normal\" or \"distort\""))?,
+        };
+        let stiffness = file.starch.unwrap_or_default();
+        if let Some(bad) = stiffness.iter().position(|s| !(0.0..=1.0).contains(s)) {
+            return Err(format!("bad scene: starch value {} of vertex {bad} is not in [0, 1]", stiffness[bad]));
+        }
         let texture_png = match file.texture {
             Some(t) => Some(
                 base64::engine::general_purpose::STANDARD
@@ -274,6 +306,8 @@ impl Scene {
             pins,
             timeline,
             view: SceneView { wireframe: v.wireframe, texture: v.texture, pins: v.pins, camera },
+            mode,
+            stiffness,
         })
     }
 }
@@ -286,8 +320,14 @@ impl Scene {
 pub(crate) fn open(file: &InputFile) -> Result<(Model, Scene), String> {
     let name = base_name(&file.name).to_string();
     let text = std::str::from_utf8(&file.bytes).map_err(|_| format!("{name}: not a scene file (not UTF-8 text)"))?;
-    let scene = Scene::from_json(text).map_err(|e| format!("{name}: {e}"))?;
+    let mut scene = Scene::from_json(text).map_err(|e| format!("{name}: {e}"))?;
     let model = model_of(&scene).map_err(|e| format!("{name}: {e}"))?;
+    let mesh = model.deformer.mesh();
+    for pin in scene.pins.iter_mut().filter(|p| !p.kind.holds_position()) {
+        if let Ok(p) = pin.handle.position(mesh, mesh.positions()) {
+            pin.target = p;
+        }
+    }
     Ok((model, scene))
 }
 
@@ -313,6 +353,10 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
     }
     for (i, pin) in scene.pins.iter().enumerate() {
         pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
+    }
+    let vertices = model.deformer.mesh().vertex_count();
+    if !scene.stiffness.is_empty() && scene.stiffness.len() != vertices {
+        return Err(format!("bad scene: starch has {} values for {vertices} vertices", scene.stiffness.len()));
     }
     Ok(model)
 }
@@ -352,6 +396,8 @@ mod tests {
                 pins: false,
                 camera: Some((DVec2::new(0.5, -1.0), 123.5)),
             },
+            mode: DeformMode::Normal,
+            stiffness: Vec::new(),
         };
         (doc, scene)
     }
@@ -402,6 +448,8 @@ mod tests {
             pins: Vec::new(),
             timeline: Timeline::default(),
             view: SceneView::default(),
+            mode: DeformMode::Normal,
+            stiffness: Vec::new(),
         };
         let (model, loaded) = open(&InputFile::new("pic.arap.json", scene.to_json().into_bytes())).unwrap();
         assert_eq!(loaded.texture_png, scene.texture_png);
@@ -444,6 +492,11 @@ mod tests {
             ("texture", Box::new(|v| v["texture"] = serde_json::json!({"png_base64": "aGVsbG8="}))),
             ("zoom", Box::new(|v| v["view"]["zoom"] = (-1.0).into())),
             ("figure.obj", Box::new(|v| v["mesh"]["obj"] = "v 0 0 0\nf 1 2 3\n".into())),
+            ("mode", Box::new(|v| v["mode"] = "stiff".into())),
+            ("starch value", Box::new(|v| v["starch"] = serde_json::json!([0.5, 1.5]))),
+            ("starch has 2 values", Box::new(|v| v["starch"] = serde_json::json!([0.5, 0.5]))),
+            ("scale", Box::new(|v| v["pins"][1] = serde_json::json!({"vertex": 3, "kind": "bend", "scale": 0}))),
+            ("kind", Box::new(|v| v["pins"][1]["kind"] = "starch".into())),
         ];
         for (needle, edit) in &cases {
             let e = with(edit.as_ref());
@@ -451,6 +504,39 @@ mod tests {
         }
         assert!(open(&InputFile::new("x.json", b"{\"a\": ".to_vec())).unwrap_err().contains("invalid JSON"));
         assert!(open(&InputFile::new("x.json", vec![0xff, 0xfe])).unwrap_err().contains("UTF-8"));
+    }
+
+    #[test]
+    fn kinds_turns_mode_and_starch_travel_in_the_scene() {
+        let (mut doc, mut scene) = scene_of_work();
+        doc.pins[0].kind = arap::PinKind::Advanced;
+        (doc.pins[0].rotation, doc.pins[0].scale) = (0.75, 1.5);
+        doc.pins[1].kind = arap::PinKind::Bend;
+        doc.pins[1].rotation = -0.5;
+        scene.pins = doc.pins.clone();
+        scene.mode = DeformMode::Rigid;
+        scene.stiffness = (0..doc.rest().len()).map(|v| if v % 3 == 0 { 0.25 } else { 0.0 }).collect();
+        let json = scene.to_json();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["pins"][0]["kind"], "advanced");
+        assert_eq!(v["pins"][1]["kind"], "bend");
+        assert!(v["pins"][1].get("position").is_none(), "a bend pin has no position");
+        assert_eq!(v["mode"], "rigid");
+        let (model, loaded) = open(&InputFile::new("k.arap.json", json.into_bytes())).unwrap();
+        assert_eq!(loaded.mode, DeformMode::Rigid);
+        assert_eq!(loaded.stiffness, scene.stiffness);
+        assert_eq!(loaded.pins[0], doc.pins[0]);
+        let (a, b) = (&loaded.pins[1], &doc.pins[1]);
+        assert_eq!((a.handle, a.kind, a.rotation, a.scale), (b.handle, b.kind, b.rotation, b.scale));
+        // The bend pin stands on its point of the rest mesh until solved.
+        let rest_point = b.handle.position(model.deformer.mesh(), model.deformer.mesh().positions()).unwrap();
+        assert!(a.target.distance(rest_point) < 1e-12);
+        // An old scene (no kinds, no mode): position pins, normal mode.
+        let (_, old) = scene_of_work();
+        let (_, reread) = open(&InputFile::new("o.arap.json", old.to_json().into_bytes())).unwrap();
+        assert!(reread.pins.iter().all(|p| p.kind == arap::PinKind::Position && p.rotation == 0.0));
+        assert_eq!(reread.mode, DeformMode::Normal);
+        assert!(reread.stiffness.is_empty());
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::sync::{Arc, Mutex};
 
-use arap::Handle;
+use arap::{Handle, PinKind};
 use glam::DVec2;
 
 /// What the editor shows, for tests and scripts.
@@ -19,6 +19,30 @@ pub struct Snapshot {
     pub triangles: Vec<[u32; 3]>,
     /// Pins in order: the handle and its target (mesh coordinates).
     pub handles: Vec<(Handle, DVec2)>,
+    /// Each pin's kind, rotation (radians, counter-clockwise) and scale, in
+    /// the order of `handles` (written into each handle's JSON as `"kind"`,
+    /// `"rotation"` and `"scale"`).
+    pub pin_turns: Vec<(PinKind, f64, f64)>,
+    /// The indices of the selected pins.
+    pub selected: Vec<usize>,
+    /// What the mouse is over: `("pin", i)`, `("ring", i)` (the rotation
+    /// ring of pin `i`), `("vertex", v)` or `("triangle", t)` (where a click
+    /// would pin), or `None`.
+    pub hovered: Option<(&'static str, u32)>,
+    /// The solver's mode: `"rigid"`, `"normal"` or `"distort"`.
+    pub mode: &'static str,
+    /// How many triangles the shown pose turns over.
+    pub inverted: usize,
+    /// Whether the distortion colours are shown.
+    pub distortion_view: bool,
+    /// Whether the wireframe is shown.
+    pub wireframe: bool,
+    /// The canvas tool: `"pins"` or `"starch"`.
+    pub tool: &'static str,
+    /// The largest starch value, and how many vertices have some.
+    pub starch: (f64, usize),
+    /// How long the document took to load and prepare, in milliseconds.
+    pub load_ms: Option<f64>,
     /// `vertices` in egui points relative to the top-left of the canvas
     /// (CSS pixels on the web).
     pub screen_vertices: Vec<[f32; 2]>,
@@ -115,6 +139,34 @@ fn push_list<T>(out: &mut String, items: &[T], mut each: impl FnMut(&mut String,
 }
 
 impl Snapshot {
+    /// The JSON of `globalThis.arapStats()` (`docs/formats.md`): the
+    /// document's numbers, without any per-vertex list.
+    pub fn stats_json(&mut self) -> String {
+        let mut out = format!(
+            "{{\"vertices\":{},\"triangles\":{},\"pins\":{},\"mode\":\"{}\",\"ready\":{},\"inverted\":{}",
+            self.rest.len(),
+            self.triangles.len(),
+            self.handles.len(),
+            self.mode,
+            !self.busy,
+            self.inverted
+        );
+        for (name, value) in [("solve_ms", self.solve_ms), ("frame_ms", self.frame_ms), ("load_ms", self.load_ms)] {
+            let _ = write!(out, ",\"{name}\":");
+            match value {
+                Some(ms) => push_f64(&mut out, ms),
+                None => out.push_str("null"),
+            }
+        }
+        out.push_str(",\"error\":");
+        match &self.error {
+            Some(e) => out.push_str(&serde_json::Value::String(e.clone()).to_string()),
+            None => out.push_str("null"),
+        }
+        out.push('}');
+        out
+    }
+
     /// The JSON of `docs/formats.md`, with the screen positions shifted by
     /// `offset` (the canvas's position on the page).
     ///
@@ -137,6 +189,9 @@ impl Snapshot {
         push_list(&mut out, &self.vertices, |o, p| push_point(o, *p));
         out.push_str(static_part);
         out.push_str(",\"handles\":");
+        // Each entry is a handles file entry (`arap::io::handles`): a kind,
+        // a turning pin's rotation and scale, and no position for a bend pin.
+        let mut turns = self.pin_turns.iter();
         push_list(&mut out, &self.handles, |o, (handle, target)| {
             match handle {
                 Handle::Vertex(v) => {
@@ -148,10 +203,38 @@ impl Snapshot {
                     o.push(',');
                 }
             }
-            o.push_str("\"position\":");
-            push_point(o, *target);
+            let (kind, rotation, scale) = turns.next().copied().unwrap_or((PinKind::Position, 0.0, 1.0));
+            let _ = write!(o, "\"kind\":\"{}\"", kind.name());
+            if kind.holds_rotation() {
+                o.push_str(",\"rotation\":");
+                push_f64(o, rotation);
+                o.push_str(",\"scale\":");
+                push_f64(o, scale);
+            }
+            if kind.holds_position() {
+                o.push_str(",\"position\":");
+                push_point(o, *target);
+            }
             o.push('}');
         });
+        out.push_str(",\"selected\":");
+        push_list(&mut out, &self.selected, |o, i| {
+            let _ = write!(o, "{i}");
+        });
+        out.push_str(",\"hovered\":");
+        match self.hovered {
+            Some((what, i)) => {
+                let _ = write!(out, "{{\"{what}\":{i}}}");
+            }
+            None => out.push_str("null"),
+        }
+        let _ = write!(
+            out,
+            ",\"mode\":\"{}\",\"inverted\":{},\"distortion_view\":{},\"wireframe\":{},\"tool\":\"{}\",\"starch\":{{\"max\":",
+            self.mode, self.inverted, self.distortion_view, self.wireframe, self.tool
+        );
+        push_f64(&mut out, self.starch.0);
+        let _ = write!(out, ",\"vertices\":{}}}", self.starch.1);
         out.push_str(",\"screen_vertices\":");
         // Screen positions are f32: print them as such (shortest form that
         // reads back as the same f32, a tenth of a micro-pixel at 1000 px).
@@ -241,7 +324,18 @@ mod tests {
             handles: vec![
                 (Handle::Vertex(3), DVec2::new(1.0, 2.0)),
                 (Handle::Point { triangle: 4, bary: [0.2, 0.3, 0.5] }, DVec2::new(-1.0, 0.0)),
+                (Handle::Vertex(5), DVec2::new(2.0, 2.0)),
             ],
+            pin_turns: vec![(PinKind::Position, 0.0, 1.0), (PinKind::Advanced, 0.5, 2.0), (PinKind::Bend, -0.25, 1.0)],
+            selected: vec![1],
+            hovered: Some(("ring", 1)),
+            mode: "rigid",
+            inverted: 4,
+            distortion_view: true,
+            wireframe: true,
+            tool: "starch",
+            starch: (0.75, 12),
+            load_ms: Some(20.0),
             screen_vertices: vec![[10.0, 20.0]],
             solve_ms: Some(0.5),
             error: Some("bad \"file\"".into()),
@@ -268,6 +362,29 @@ mod tests {
         assert_eq!(v["handles"][0]["vertex"], 3);
         assert_eq!(v["handles"][1]["bary"][2], 0.5);
         assert_eq!(v["handles"][1]["position"][0], -1.0);
+        assert_eq!(v["handles"][1]["kind"], "advanced");
+        assert_eq!(v["handles"][2]["kind"], "bend");
+        assert_eq!(v["handles"][1]["rotation"], 0.5);
+        assert_eq!(v["handles"][1]["scale"], 2.0);
+        assert!(v["handles"][2].get("position").is_none(), "a bend pin has no position");
+        assert_eq!(v["handles"][0]["kind"], "position");
+        assert!(v["handles"][0].get("rotation").is_none());
+        // The handles are a handles file (the web page's restart reads them so).
+        let file = format!("{{\"handles\":{}}}", v["handles"]);
+        let parsed = arap::io::handles::parse_handles_file(&file).unwrap();
+        assert_eq!(parsed.pins[1], arap::Pin::advanced(Handle::Point { triangle: 4, bary: [0.2, 0.3, 0.5] }));
+        assert_eq!((parsed.targets[1].rotation, parsed.targets[1].scale), (0.5, 2.0));
+        assert_eq!(parsed.pins[2], arap::Pin::bend(Handle::Vertex(5)));
+        assert_eq!(parsed.targets[2].rotation, -0.25);
+        assert_eq!(v["selected"][0], 1);
+        assert_eq!(v["hovered"]["ring"], 1);
+        assert_eq!(v["mode"], "rigid");
+        assert_eq!(v["inverted"], 4);
+        assert_eq!(v["distortion_view"], true);
+        assert_eq!(v["wireframe"], true);
+        assert_eq!(v["tool"], "starch");
+        assert_eq!(v["starch"]["max"], 0.75);
+        assert_eq!(v["starch"]["vertices"], 12);
         assert_eq!(v["screen_vertices"][0][1], 22.0);
         assert_eq!(v["error"], "bad \"file\"");
         assert_eq!(v["rest"][0][0], 0.0);
@@ -284,6 +401,15 @@ mod tests {
         assert_eq!(v["key_times"][1], 2.0);
         assert_eq!(v["export_progress"][1], 10);
         assert_eq!(v["playing"], false);
+        let stats: serde_json::Value = serde_json::from_str(&s.stats_json()).unwrap();
+        assert_eq!(stats["vertices"], 1);
+        assert_eq!(stats["pins"], 3);
+        assert_eq!(stats["mode"], "rigid");
+        assert_eq!(stats["inverted"], 4);
+        assert_eq!(stats["ready"], true);
+        assert_eq!(stats["load_ms"], 20.0);
+        assert!(stats["frame_ms"].is_null());
+        assert_eq!(stats["error"], "bad \"file\"");
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];
         s.mesh_version = 2;
@@ -293,5 +419,6 @@ mod tests {
         assert!(empty["error"].is_null());
         assert_eq!(empty["help"], false);
         assert!(empty["picture"].is_null() && empty["progress"].is_null());
+        assert!(empty["hovered"].is_null());
     }
 }

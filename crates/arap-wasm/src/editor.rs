@@ -101,6 +101,7 @@ pub async fn start(
     let state: SharedState = Arc::new(Mutex::new(Snapshot::default()));
     hooks::install_state_hook(&state, canvas.clone())?;
     hooks::install_layout_hook(&state, canvas.clone())?;
+    hooks::install_stats_hook(&state, canvas.clone())?;
 
     let test_panic = window.location().search().is_ok_and(|q| q.contains("test-panic"));
     let runner = eframe::WebRunner::new();
@@ -115,9 +116,16 @@ pub async fn start(
             Box::new(move |cc| {
                 let app = App::new(cc, EditorOptions { platform: Box::new(platform), state: Some(state) });
                 let messenger = app.messenger();
-                let pins = pins.and_then(|json| arap::io::handles::parse_handles(&json).ok()).unwrap_or_default();
+                // The pins that hold a position come back (as position pins:
+                // a restart keeps where they are, not their kinds).
+                let pins = pins
+                    .and_then(|json| arap::io::handles::parse_handles_file(&json).ok())
+                    .map(|file| {
+                        let held = file.pins.iter().zip(&file.targets).filter(|(p, _)| p.kind.holds_position());
+                        held.map(|(p, t)| (p.handle, t.position)).collect::<Vec<_>>()
+                    })
+                    .unwrap_or_default();
                 if !pins.is_empty() || density.is_some() {
-                    let pins = pins.into_iter().map(|p| (p.handle, p.position)).collect();
                     messenger.send(Message::Restore(arap_editor::Restore { pins, density }));
                 }
                 if let Some(files) = files {

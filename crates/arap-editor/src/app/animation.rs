@@ -112,7 +112,8 @@ impl App {
             self.anim.timeline.selected = None;
         }
         self.sync_keys();
-        let dragging = matches!(self.gesture, Gesture::DragPins { .. });
+        let dragging =
+            matches!(self.gesture, Gesture::DragPins { .. } | Gesture::TurnPin { .. } | Gesture::PaintStarch { .. });
         let Some(doc) = self.doc.as_mut() else { return };
 
         if let Some(recorder) = &mut self.anim.recorder {

@@ -1,8 +1,11 @@
 //! The automation snapshot ([`crate::Snapshot`], served on the web as
 //! `globalThis.arapState()`): refreshed at the end of every frame.
 
+use arap::Handle;
+
 use super::App;
 use crate::export::Export;
+use crate::pick::Hover;
 use crate::state::{AnimationSnapshot, PictureState};
 
 impl App {
@@ -37,6 +40,28 @@ impl App {
         }
         s.handles.clear();
         s.handles.extend(doc.pins.iter().map(|p| (p.handle, p.target)));
+        s.pin_turns.clear();
+        s.pin_turns.extend(doc.pins.iter().map(|p| (p.kind, p.rotation, p.scale)));
+        s.selected.clear();
+        s.selected.extend(doc.selected.iter().copied());
+        s.hovered = match self.hover {
+            Hover::Nothing => None,
+            Hover::Pin(i) => Some(("pin", i as u32)),
+            Hover::Ring(i) => Some(("ring", i as u32)),
+            Hover::NewPin(Handle::Vertex(v), _) => Some(("vertex", v)),
+            Hover::NewPin(Handle::Point { triangle, .. }, _) => Some(("triangle", triangle)),
+        };
+        s.mode = doc.mode().name();
+        s.load_ms = Some(doc.prepare_ms);
+        s.inverted = doc.distortion.inverted;
+        s.distortion_view = self.show_distortion;
+        s.wireframe = self.show_wireframe;
+        s.tool = match self.tool {
+            super::Tool::Pins => "pins",
+            super::Tool::Starch => "starch",
+        };
+        let field = doc.stiffness();
+        s.starch = (field.iter().copied().fold(0.0, f64::max), field.iter().filter(|&&x| x > 0.0).count());
         s.screen_vertices.clear();
         s.screen_vertices.extend(doc.positions.iter().map(|&p| {
             let q = self.view.to_screen(self.canvas, p);

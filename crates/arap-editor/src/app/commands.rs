@@ -69,6 +69,18 @@ impl App {
                     doc.selected.clear();
                 }
             }
+            Action::KindPosition => self.apply_kind(arap::PinKind::Position),
+            Action::KindAdvanced => self.apply_kind(arap::PinKind::Advanced),
+            Action::KindBend => self.apply_kind(arap::PinKind::Bend),
+            Action::StarchTool => {
+                self.tool = if self.tool == super::Tool::Starch { super::Tool::Pins } else { super::Tool::Starch };
+            }
+            Action::ToggleDistortion => self.show_distortion = !self.show_distortion,
+            Action::CycleMode => {
+                if let Some(doc) = &mut self.doc {
+                    doc.set_mode(super::pins_ui::next_mode(doc.mode()));
+                }
+            }
             Action::Fit => self.fit(),
             Action::ToggleWireframe => self.show_wireframe = !self.show_wireframe,
             Action::ToggleHelp => self.show_help = !self.show_help,

@@ -1,21 +1,28 @@
 //! Pointer and touch input on the canvas: a press starts a [`Gesture`]
-//! (add or drag pins, pan, box selection, two-finger pan and zoom) that the
-//! moves update and the release ends (with one undo step for a drag).
+//! (add, drag or turn pins, pan, box selection, two-finger pan and zoom)
+//! that the moves update and the release ends (with one undo step for a
+//! drag or a turn). What is under the pointer is decided by `pick.rs`.
+//!
+//! A bend pin has no position to drag (After Effects moves it only by the
+//! solve, and turns it from its rotation handle): dragging its dot turns it
+//! like a dial, [`SLIDE_RADIANS_PER_POINT`] per point to the left
+//! (counter-clockwise) or right, and with Shift scales it up or down, so a
+//! bend pin can be turned with one finger on a phone, ring or not.
 
 use std::collections::BTreeSet;
 
-use arap::Handle;
+use arap::{Handle, PinKind};
 use eframe::egui::{self, CursorIcon, Event, Modifiers, PointerButton, Pos2, Rect};
 use glam::DVec2;
 
 use super::App;
-use crate::geometry;
-use crate::pin::Pin;
+use crate::pick::{self, Hover};
+use crate::pin::{Pin, SCALE_RANGE, screen_stretch, screen_turn};
 
-/// Screen radius (points) within which a press grabs a pin.
-const PIN_GRAB_RADIUS: f32 = 10.0;
-/// Screen radius (points) within which a new pin snaps to a vertex.
-const VERTEX_SNAP_RADIUS: f64 = 6.0;
+/// How fast dragging a bend pin's dot sideways turns it.
+const SLIDE_RADIANS_PER_POINT: f64 = 0.01;
+/// How fast dragging a bend pin's dot up (with Shift) scales it: `e` per this many points.
+const SLIDE_POINTS_PER_E: f64 = 200.0;
 
 /// What a pointer press started.
 #[derive(Debug)]
@@ -39,54 +46,85 @@ pub(super) enum Gesture {
         origin: Pos2,
         current: Pos2,
     },
+    /// Turning (or, with Shift, scaling) a pin about its point, by its
+    /// ring or, for a bend pin, its dot.
+    TurnPin {
+        index: usize,
+        /// The pin's screen point at the press.
+        centre: Pos2,
+        /// The pointer at the previous move (the angle is accumulated move
+        /// by move, so that several full turns add up).
+        last: Pos2,
+        before: Vec<Pin>,
+        changed: bool,
+        /// Turning by the dot of a bend pin (sideways moves), not the ring.
+        slide: bool,
+    },
+    /// A stroke of the starch brush: the field as painted so far (put in
+    /// force, one undo step, at the release).
+    PaintStarch {
+        field: Vec<f64>,
+        last: Pos2,
+        erase: bool,
+        changed: bool,
+    },
     /// Two or more fingers: pan and zoom until they all lift.
     Touch,
 }
 
+/// Which tool the primary button uses on the canvas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Tool {
+    /// Add, drag and turn pins.
+    Pins,
+    /// Paint starch (Alt: erase).
+    Starch,
+}
+
 impl App {
     /// The pin under the screen point `pos`, if any (the nearest).
-    fn pin_at(&self, pos: Pos2) -> Option<usize> {
-        let doc = self.doc.as_ref()?;
-        let mut best: Option<(usize, f32)> = None;
-        for (i, pin) in doc.pins.iter().enumerate() {
-            let d = self.view.to_screen(self.canvas, pin.target).distance(pos);
-            if d <= PIN_GRAB_RADIUS && best.is_none_or(|(_, bd)| d <= bd) {
-                best = Some((i, d));
-            }
-        }
-        best.map(|(i, _)| i)
+    pub(super) fn pin_at(&self, pos: Pos2) -> Option<usize> {
+        pick::pin_at(self.doc.as_ref()?, self.view, self.canvas, pos)
     }
 
-    /// The handle for a new pin at the screen point `pos`: the nearest
-    /// vertex when it is within a few pixels, else the point of the mesh
-    /// there, if any.
+    /// The handle for a new pin at the screen point `pos` (see [`pick::new_pin_at`]).
     fn handle_at(&self, pos: Pos2) -> Option<(Handle, DVec2)> {
-        let doc = self.doc.as_ref()?;
-        let p = self.view.to_mesh(self.canvas, pos);
-        if let Some((v, dist)) = geometry::nearest_vertex(&doc.positions, p)
-            && dist * self.view.scale <= VERTEX_SNAP_RADIUS
-        {
-            return Some((Handle::Vertex(v), doc.positions[v as usize]));
-        }
-        let (triangle, bary) = geometry::locate(&doc.positions, doc.triangles(), p)?;
-        Some((Handle::Point { triangle, bary }, p))
+        pick::new_pin_at(self.doc.as_ref()?, self.view, self.canvas, pos)
+    }
+
+    /// What the pointer is over, for the hover highlight and the cursor.
+    fn hover_at(&self, pos: Pos2) -> Hover {
+        self.doc.as_ref().map_or(Hover::Nothing, |doc| pick::hover_at(doc, self.view, self.canvas, pos))
     }
 
     fn press(&mut self, pos: Pos2, button: PointerButton, modifiers: Modifiers) {
         self.welcome = false;
+        let ring = self.doc.as_ref().and_then(|doc| pick::ring_at(doc, self.view, self.canvas, pos));
         let hit = self.pin_at(pos);
         match button {
             PointerButton::Secondary => {
-                if let (Some(i), Some(doc)) = (hit, self.doc.as_mut()) {
-                    doc.checkpoint();
-                    doc.remove_pins(&BTreeSet::from([i]));
+                // The context menu (kind, remove) acts on this pin.
+                self.context_pin = hit;
+                if let (Some(i), Some(doc)) = (hit, self.doc.as_mut())
+                    && !doc.selected.contains(&i)
+                {
+                    doc.selected = BTreeSet::from([i]);
                 }
             }
             PointerButton::Middle => {
                 self.gesture = Gesture::Pan { last: pos, origin: pos, clears_selection: false };
             }
+            PointerButton::Primary if self.tool == Tool::Starch => {
+                let Some(doc) = &self.doc else { return };
+                let erase = self.brush.erase != modifiers.alt;
+                self.gesture =
+                    Gesture::PaintStarch { field: doc.stiffness().to_vec(), last: pos, erase, changed: false };
+                self.dab(pos, pos);
+            }
             PointerButton::Primary => {
-                if modifiers.alt {
+                if let Some(i) = ring.filter(|_| !modifiers.alt) {
+                    self.start_turn(i, pos, false);
+                } else if modifiers.alt {
                     if let (Some(i), Some(doc)) = (hit, self.doc.as_mut()) {
                         doc.checkpoint();
                         doc.remove_pins(&BTreeSet::from([i]));
@@ -100,7 +138,11 @@ impl App {
                     } else if !doc.selected.contains(&i) {
                         doc.selected = BTreeSet::from([i]);
                     }
-                    if doc.selected.contains(&i) {
+                    let bend = doc.pins[i].kind == PinKind::Bend;
+                    if bend && !modifiers.shift {
+                        doc.selected = BTreeSet::from([i]);
+                        self.start_turn(i, pos, true);
+                    } else if doc.selected.contains(&i) {
                         self.start_drag(pos, None);
                     }
                 } else if modifiers.shift {
@@ -109,8 +151,14 @@ impl App {
                     let Some(doc) = self.doc.as_mut() else { return };
                     let before = doc.pins.clone();
                     let i = doc.add_pin(handle, target);
+                    let kind = self.new_pin_kind;
+                    doc.set_kind(&BTreeSet::from([i]), kind);
                     doc.selected = BTreeSet::from([i]);
-                    self.start_drag(pos, Some(before));
+                    if kind == PinKind::Bend {
+                        doc.push_undo(before);
+                    } else {
+                        self.start_drag(pos, Some(before));
+                    }
                 } else {
                     self.gesture = Gesture::Pan { last: pos, origin: pos, clears_selection: true };
                 }
@@ -127,8 +175,62 @@ impl App {
         self.gesture = Gesture::DragPins { origin, start, before, changed };
     }
 
+    /// Starts turning pin `index` from the pointer at `pos`.
+    fn start_turn(&mut self, index: usize, pos: Pos2, slide: bool) {
+        let Some(doc) = &self.doc else { return };
+        let Some(point) = doc.pin_point(index) else { return };
+        let centre = self.view.to_screen(self.canvas, point);
+        let before = doc.pins.clone();
+        self.gesture = Gesture::TurnPin { index, centre, last: pos, before, changed: false, slide };
+    }
+
+    /// Paints the stroke from `from` to `to` (screen points) into the
+    /// brush gesture's field, a dab every third of the radius.
+    fn dab(&mut self, from: Pos2, to: Pos2) {
+        let (Some(doc), Gesture::PaintStarch { field, erase, changed, .. }) = (&self.doc, &mut self.gesture) else {
+            return;
+        };
+        let brush = crate::starch::Brush { erase: *erase, ..self.brush };
+        let radius = f64::from(brush.radius) / self.view.scale;
+        let steps = ((to - from).length() / (brush.radius / 3.0).max(1.0)).ceil().max(1.0) as usize;
+        for k in 1..=steps {
+            let at = from + (to - from) * (k as f32 / steps as f32);
+            let centre = self.view.to_mesh(self.canvas, at);
+            *changed |= crate::starch::dab(field, &doc.positions, centre, radius, &brush);
+        }
+    }
+
     fn pointer_moved(&mut self, pos: Pos2) {
+        let shift = self.modifiers.shift;
+        if let Gesture::PaintStarch { last, .. } = &mut self.gesture {
+            let from = std::mem::replace(last, pos);
+            if from != pos {
+                self.dab(from, pos);
+            }
+            return;
+        }
         match &mut self.gesture {
+            Gesture::TurnPin { index, centre, last, changed, slide, .. } => {
+                let Some(doc) = self.doc.as_mut() else { return };
+                let Some(pin) = doc.pins.get_mut(*index) else { return };
+                let (c, from, to) = ([centre.x, centre.y], [last.x, last.y], [pos.x, pos.y]);
+                let d = pos - *last;
+                if *slide && shift {
+                    let factor = (-f64::from(d.y) / SLIDE_POINTS_PER_E).exp();
+                    pin.scale = (pin.scale * factor).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+                } else if *slide {
+                    pin.rotation -= f64::from(d.x) * SLIDE_RADIANS_PER_POINT;
+                } else if shift {
+                    pin.scale = (pin.scale * screen_stretch(c, from, to)).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+                } else {
+                    pin.rotation += screen_turn(c, from, to);
+                }
+                if pos != *last {
+                    *changed = true;
+                    *last = pos;
+                    doc.targets_changed();
+                }
+            }
             Gesture::DragPins { origin, start, changed, .. } => {
                 let Some(doc) = self.doc.as_mut() else { return };
                 let delta = self.view.delta_to_mesh(pos - *origin);
@@ -151,15 +253,22 @@ impl App {
                 self.view.pan(d);
             }
             Gesture::BoxSelect { current, .. } => *current = pos,
-            Gesture::Idle | Gesture::Touch => {}
+            Gesture::Idle | Gesture::Touch | Gesture::PaintStarch { .. } => {}
         }
     }
 
     fn release(&mut self) {
         match std::mem::replace(&mut self.gesture, Gesture::Idle) {
-            Gesture::DragPins { before, changed: true, .. } => {
+            Gesture::DragPins { before, changed: true, .. } | Gesture::TurnPin { before, changed: true, .. } => {
                 if let Some(doc) = &mut self.doc {
                     doc.push_undo(before);
+                }
+            }
+            Gesture::PaintStarch { field, changed: true, .. } => {
+                if let Some(doc) = &mut self.doc
+                    && let Err(e) = doc.set_stiffness(field)
+                {
+                    self.error = Some(format!("starch: {e}"));
                 }
             }
             Gesture::Pan { clears_selection: true, .. } => {
@@ -170,8 +279,8 @@ impl App {
             Gesture::BoxSelect { origin, current } => {
                 let rect = Rect::from_two_pos(origin, current);
                 if let Some(doc) = &mut self.doc {
-                    for (i, pin) in doc.pins.iter().enumerate() {
-                        if rect.contains(self.view.to_screen(self.canvas, pin.target)) {
+                    for i in 0..doc.pins.len() {
+                        if doc.pin_point(i).is_some_and(|p| rect.contains(self.view.to_screen(self.canvas, p))) {
                             doc.selected.insert(i);
                         }
                     }
@@ -183,7 +292,8 @@ impl App {
 
     /// Cancels a pin drag (when a second finger lands).
     fn cancel_drag(&mut self) {
-        if let Gesture::DragPins { before, .. } = std::mem::replace(&mut self.gesture, Gesture::Touch)
+        if let Gesture::DragPins { before, .. } | Gesture::TurnPin { before, .. } =
+            std::mem::replace(&mut self.gesture, Gesture::Touch)
             && let Some(doc) = &mut self.doc
         {
             doc.pins = before;
@@ -196,6 +306,16 @@ impl App {
         let (events, multi_touch, scroll, zoom, hover) = ui.input(|i| {
             (i.events.clone(), i.multi_touch(), i.smooth_scroll_delta, i.zoom_delta(), i.pointer.hover_pos())
         });
+        self.modifiers = ui.input(|i| i.modifiers);
+        // Hover marks are for a mouse: a touch has no hover (its last
+        // position would keep a mark where the finger lifted).
+        if events.iter().any(|e| matches!(e, Event::Touch { .. })) {
+            self.touch_input = true;
+        } else if events.iter().any(|e| matches!(e, Event::PointerMoved(_))) {
+            self.touch_input = false;
+        }
+        // A press that closes the context menu does nothing else.
+        let menu_open = response.context_menu_opened();
         if let Some(touch) = multi_touch.filter(|t| t.num_touches >= 2) {
             self.cancel_drag();
             self.gesture = Gesture::Touch;
@@ -207,7 +327,10 @@ impl App {
         for event in events {
             match event {
                 Event::PointerButton { pos, button, pressed: true, modifiers }
-                    if matches!(self.gesture, Gesture::Idle) && self.canvas.contains(pos) && response.hovered() =>
+                    if matches!(self.gesture, Gesture::Idle)
+                        && self.canvas.contains(pos)
+                        && response.hovered()
+                        && !menu_open =>
                 {
                     self.press(pos, button, modifiers);
                 }
@@ -230,15 +353,26 @@ impl App {
                 self.view.zoom(self.canvas, anchor, f64::from(zoom), fit);
             }
         }
+        self.hover = match hover.filter(|_| response.hovered() && !self.touch_input) {
+            Some(pos) if matches!(self.gesture, Gesture::Idle) && self.tool == Tool::Pins => self.hover_at(pos),
+            _ => Hover::Nothing,
+        };
+        self.brush_at = hover.filter(|_| response.hovered() && !self.touch_input && self.tool == Tool::Starch);
         // Cursor feedback.
         if let Some(pos) = hover.filter(|_| response.hovered()) {
             let icon = match self.gesture {
                 Gesture::DragPins { .. } => CursorIcon::Grabbing,
+                Gesture::TurnPin { .. } => CursorIcon::Alias,
+                Gesture::PaintStarch { .. } => CursorIcon::Crosshair,
+                Gesture::Idle if self.tool == Tool::Starch => CursorIcon::Crosshair,
                 Gesture::Pan { .. } | Gesture::Touch => CursorIcon::Move,
                 Gesture::BoxSelect { .. } => CursorIcon::Crosshair,
-                Gesture::Idle if self.pin_at(pos).is_some() => CursorIcon::Grab,
-                Gesture::Idle if self.handle_at(pos).is_some() => CursorIcon::Crosshair,
-                Gesture::Idle => CursorIcon::Default,
+                Gesture::Idle => match self.hover_at(pos) {
+                    Hover::Ring(_) => CursorIcon::Alias,
+                    Hover::Pin(_) => CursorIcon::Grab,
+                    Hover::NewPin(..) => CursorIcon::Crosshair,
+                    Hover::Nothing => CursorIcon::Default,
+                },
             };
             ui.ctx().set_cursor_icon(icon);
         }

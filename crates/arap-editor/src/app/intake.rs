@@ -123,7 +123,9 @@ impl App {
         if let Some(note) = model.texture_note.take() {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
-        self.doc = Some(Document::new(model));
+        let doc = Document::new(model);
+        self.show_wireframe = doc.wireframe_by_default(self.texture.is_some());
+        self.doc = Some(doc);
         if let (Some(restore), Some(doc)) = (self.restore.take(), self.doc.as_mut()) {
             crate::restore::apply(doc, &restore);
         }
@@ -147,12 +149,13 @@ impl App {
                 .is_some_and(|(a, b)| Arc::ptr_eq(&a.file.bytes, &b.file.bytes))
         };
         let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
-        let (view, show_texture) = (self.view, self.show_texture);
+        let (view, show_texture, show_wireframe) = (self.view, self.show_texture, self.show_wireframe);
         let density = model.picture.as_ref().map_or(0, |p| p.density);
         self.open_model(ctx, model);
         self.view = view;
         self.needs_fit = false;
         self.show_texture = show_texture;
+        self.show_wireframe = show_wireframe;
         if let Some(doc) = &mut self.doc {
             doc.adopt_pins(&old);
             let note = format!("density {density}: {} vertices", doc.mesh().vertex_count());

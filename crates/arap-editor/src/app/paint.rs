@@ -1,10 +1,16 @@
 //! Drawing the canvas, one egui mesh for the fill and one for the
 //! wireframe, with the pins and the notes over them.
 
-use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Shape, Stroke, vec2};
+use arap::PinKind;
+use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Shape, Stroke, Vec2, vec2};
 
 use super::gestures::Gesture;
 use super::{App, CANVAS_COLOUR};
+use crate::pick::{self, Hover, RING_RADIUS};
+
+/// A pin's fill, and a selected pin's.
+const PIN_COLOUR: Color32 = Color32::from_rgb(255, 214, 10);
+const SELECTED_COLOUR: Color32 = Color32::from_rgb(255, 72, 56);
 
 /// The colour of meshes without a texture (the animation export draws them
 /// in it too).
@@ -83,17 +89,33 @@ impl App {
             painter.add(Shape::mesh(wire));
         }
 
+        self.paint_overlays(&painter, doc, &screen);
+
         // Pins.
         if self.show_pins {
+            if let Hover::NewPin(_, at) = self.hover {
+                // Where a click would pin, faintly.
+                let p = self.view.to_screen(self.canvas, at);
+                painter.circle_stroke(p, 5.0, Stroke::new(1.5, Color32::from_white_alpha(140)));
+                painter.circle_filled(p, 1.5, Color32::from_white_alpha(140));
+            }
+            let turning = match self.gesture {
+                Gesture::TurnPin { index, .. } => Some(index),
+                _ => None,
+            };
             for (i, pin) in doc.pins.iter().enumerate() {
-                let p = self.view.to_screen(self.canvas, pin.target);
-                if doc.selected.contains(&i) {
-                    painter.circle_stroke(p, 10.0, Stroke::new(2.0, Color32::WHITE));
-                    painter.circle(p, 6.5, Color32::from_rgb(255, 72, 56), Stroke::new(1.5, Color32::BLACK));
-                } else {
-                    painter.circle(p, 6.0, Color32::from_rgb(255, 214, 10), Stroke::new(1.5, Color32::BLACK));
-                }
-                painter.circle_filled(p, 1.5, Color32::BLACK);
+                let Some(point) = doc.pin_point(i) else { continue };
+                let p = self.view.to_screen(self.canvas, point);
+                let hovered = matches!(self.hover, Hover::Pin(h) if h == i);
+                let selected = doc.selected.contains(&i);
+                draw_pin(&painter, p, pin.kind, pin.rotation, selected, hovered || turning == Some(i));
+            }
+            if let Some(i) = pick::ring_pin(doc)
+                && let Some(point) = doc.pin_point(i)
+            {
+                let hot = turning == Some(i) || matches!(self.hover, Hover::Ring(h) if h == i);
+                let pin = &doc.pins[i];
+                draw_ring(&painter, self.view.to_screen(self.canvas, point), pin.rotation, pin.scale, hot);
             }
         }
 
@@ -110,7 +132,7 @@ impl App {
 
         let text = Color32::from_gray(200);
         if doc.pins.is_empty() && !self.welcome {
-            let hint = "Click the figure to add pins, drag a pin to deform. Right-click or Alt-click removes a pin.";
+            let hint = "Click the figure to add pins, drag a pin to deform. Alt-click removes a pin; right-click a pin for its kind.";
             let galley = painter.layout(
                 hint.to_string(),
                 FontId::proportional(14.0),
@@ -135,6 +157,163 @@ impl App {
             painter.rect_filled(Rect::from_center_size(centre, vec2(260.0, 56.0)), 8.0, Color32::from_black_alpha(190));
             painter.text(centre, Align2::CENTER_CENTER, label, FontId::proportional(18.0), Color32::WHITE);
         }
+    }
+}
+
+impl App {
+    /// The distortion colours (with their legend) and the starch tint,
+    /// each when switched on, and the brush outline.
+    fn paint_overlays(&self, painter: &egui::Painter, doc: &crate::document::Document, screen: &[Pos2]) {
+        if self.show_distortion && doc.distortion.ratios.len() == doc.triangles().len() {
+            let mut mesh = egui::Mesh::default();
+            mesh.reserve_vertices(3 * doc.triangles().len());
+            for (tri, &ratio) in doc.triangles().iter().zip(&doc.distortion.ratios) {
+                let colour = distortion_colour(ratio);
+                let base = mesh.vertices.len() as u32;
+                for &v in tri {
+                    mesh.colored_vertex(screen[v as usize], colour);
+                }
+                mesh.add_triangle(base, base + 1, base + 2);
+            }
+            painter.add(Shape::mesh(mesh));
+            self.paint_legend(painter, doc.distortion.inverted);
+        }
+        let painting = match &self.gesture {
+            Gesture::PaintStarch { field, .. } => Some(field.as_slice()),
+            _ => None,
+        };
+        if self.tool == super::Tool::Starch {
+            let field = painting.unwrap_or(doc.stiffness());
+            let mut mesh = egui::Mesh::default();
+            mesh.vertices.extend(screen.iter().zip(field).map(|(&pos, &s)| egui::epaint::Vertex {
+                pos,
+                uv: egui::epaint::WHITE_UV,
+                color: starch_colour(s),
+            }));
+            mesh.indices.extend(doc.triangles().iter().flatten());
+            if field.len() == screen.len() {
+                painter.add(Shape::mesh(mesh));
+            }
+            if let Some(at) = self.brush_at {
+                painter.circle_stroke(at, self.brush.radius, Stroke::new(2.5, Color32::from_black_alpha(120)));
+                painter.circle_stroke(at, self.brush.radius, Stroke::new(1.0, Color32::WHITE));
+            }
+        }
+    }
+
+    /// The distortion view's key, at the canvas's lower left.
+    fn paint_legend(&self, painter: &egui::Painter, inverted: usize) {
+        let size = vec2(190.0, 58.0);
+        let origin = self.canvas.left_bottom() + vec2(10.0, -size.y - 10.0);
+        let rect = Rect::from_min_size(origin, size);
+        painter.rect_filled(rect, 6.0, Color32::from_black_alpha(170));
+        let font = FontId::proportional(12.0);
+        let text = Color32::from_gray(220);
+        painter.text(origin + vec2(8.0, 6.0), Align2::LEFT_TOP, "Distortion (stretch ratio)", font.clone(), text);
+        let bar = Rect::from_min_size(origin + vec2(8.0, 24.0), vec2(120.0, 10.0));
+        let mut mesh = egui::Mesh::default();
+        for k in 0..=8 {
+            let t = k as f32 / 8.0;
+            let x = bar.left() + t * bar.width();
+            let c = distortion_colour(1.0 + 2.0 * t).to_opaque();
+            mesh.colored_vertex(egui::pos2(x, bar.top()), c);
+            mesh.colored_vertex(egui::pos2(x, bar.bottom()), c);
+            if k > 0 {
+                let b = 2 * k as u32;
+                mesh.add_triangle(b - 2, b - 1, b);
+                mesh.add_triangle(b - 1, b + 1, b);
+            }
+        }
+        painter.add(Shape::mesh(mesh));
+        let inv = Rect::from_min_size(bar.right_top() + vec2(12.0, 0.0), vec2(10.0, 10.0));
+        painter.rect_filled(inv, 0.0, distortion_colour(crate::distortion::INVERTED).to_opaque());
+        let small = FontId::proportional(11.0);
+        painter.text(bar.left_bottom() + vec2(0.0, 3.0), Align2::LEFT_TOP, "1", small.clone(), text);
+        painter.text(bar.center_bottom() + vec2(0.0, 3.0), Align2::CENTER_TOP, "2", small.clone(), text);
+        painter.text(bar.right_bottom() + vec2(0.0, 3.0), Align2::RIGHT_TOP, "3+", small.clone(), text);
+        painter.text(
+            inv.center_bottom() + vec2(0.0, 3.0),
+            Align2::CENTER_TOP,
+            format!("{inverted} flipped"),
+            small,
+            text,
+        );
+    }
+}
+
+/// The colour of a triangle of stretch ratio `ratio` (1 green, 2 yellow,
+/// 3 and above red; turned over: magenta).
+pub(super) fn distortion_colour(ratio: f32) -> Color32 {
+    if ratio == crate::distortion::INVERTED {
+        return Color32::from_rgba_unmultiplied(255, 0, 220, 210);
+    }
+    let t = if ratio.is_finite() { ((ratio - 1.0) / 2.0).clamp(0.0, 1.0) } else { 1.0 };
+    let (r, g) = if t < 0.5 { (60.0 + 390.0 * t, 200.0) } else { (255.0, 200.0 - 300.0 * (t - 0.5)) };
+    Color32::from_rgba_unmultiplied(r.min(255.0) as u8, g as u8, 60, (90.0 + 100.0 * t) as u8)
+}
+
+/// The starch tint of a vertex of stiffness `s` (transparent at 0).
+fn starch_colour(s: f64) -> Color32 {
+    let alpha = (170.0 * s.clamp(0.0, 1.0)) as u8;
+    Color32::from_rgba_unmultiplied(70, 150, 255, alpha)
+}
+
+/// The screen direction of the mesh angle `angle` (counter-clockwise, y up).
+fn direction(angle: f64) -> Vec2 {
+    vec2(angle.cos() as f32, -angle.sin() as f32)
+}
+
+/// A pin as After Effects draws its kinds: a position pin is a filled dot;
+/// an advanced pin a filled dot in a ring with a tick at its angle; a bend
+/// pin a hollow dot with an arc about its angle. Selected pins are red with
+/// a white ring; the hovered pin has a bright halo.
+fn draw_pin(painter: &egui::Painter, p: Pos2, kind: PinKind, rotation: f64, selected: bool, hovered: bool) {
+    let colour = if selected { SELECTED_COLOUR } else { PIN_COLOUR };
+    let outline = Stroke::new(1.5, Color32::BLACK);
+    if hovered {
+        painter.circle_filled(p, 14.0, Color32::from_white_alpha(70));
+    }
+    if selected {
+        painter.circle_stroke(p, 13.0, Stroke::new(2.0, Color32::WHITE));
+    }
+    let dir = direction(rotation);
+    match kind {
+        PinKind::Position => {
+            painter.circle(p, 6.0, colour, outline);
+            painter.circle_filled(p, 1.5, Color32::BLACK);
+        }
+        PinKind::Advanced => {
+            painter.circle_stroke(p, 9.5, Stroke::new(3.5, Color32::BLACK));
+            painter.circle_stroke(p, 9.5, Stroke::new(2.0, colour));
+            painter.circle(p, 5.0, colour, outline);
+            painter.line_segment([p + dir * 5.0, p + dir * 15.0], Stroke::new(3.5, Color32::BLACK));
+            painter.line_segment([p + dir * 5.0, p + dir * 15.0], Stroke::new(2.0, colour));
+        }
+        PinKind::Bend => {
+            painter.circle_stroke(p, 5.5, Stroke::new(4.5, Color32::BLACK));
+            painter.circle_stroke(p, 5.5, Stroke::new(2.5, colour));
+            let arc: Vec<Pos2> =
+                (0..=12).map(|k| p + direction(rotation - 0.9 + 1.8 * f64::from(k) / 12.0) * 11.0).collect();
+            painter.add(Shape::line(arc.clone(), Stroke::new(3.5, Color32::BLACK)));
+            painter.add(Shape::line(arc, Stroke::new(2.0, colour)));
+        }
+    }
+}
+
+/// The rotation ring of the selected advanced or bend pin: drag it to turn
+/// the pin, with Shift to scale it. Its knob sits at the pin's angle; a
+/// scale other than 1 is written beside it.
+fn draw_ring(painter: &egui::Painter, p: Pos2, rotation: f64, scale: f64, hot: bool) {
+    let alpha = if hot { 230 } else { 150 };
+    let width = if hot { 2.5 } else { 1.5 };
+    painter.circle_stroke(p, RING_RADIUS, Stroke::new(width + 2.0, Color32::from_black_alpha(alpha / 2)));
+    painter.circle_stroke(p, RING_RADIUS, Stroke::new(width, Color32::from_white_alpha(alpha)));
+    let knob = p + direction(rotation) * RING_RADIUS;
+    painter.line_segment([p, knob], Stroke::new(1.0, Color32::from_white_alpha(alpha / 2)));
+    painter.circle(knob, 5.0, SELECTED_COLOUR, Stroke::new(1.5, Color32::WHITE));
+    if (scale - 1.0).abs() > 1e-3 {
+        let at = p + direction(rotation) * (RING_RADIUS + 16.0);
+        painter.text(at, Align2::CENTER_CENTER, format!("x{scale:.2}"), FontId::proportional(12.0), Color32::WHITE);
     }
 }
 

@@ -10,7 +10,6 @@
 use eframe::egui::{self, Color32};
 
 use super::App;
-use crate::input::base_name;
 use crate::keys::{Action, tooltip};
 use crate::layout::touch_style;
 
@@ -43,7 +42,11 @@ impl App {
                 self.perform(&ctx, Action::Redo);
             }
             if !compact {
-                self.pose_buttons(ui);
+                ui.separator();
+            }
+            self.pins_menu(ui, mac);
+            if !compact {
+                self.starch_toggle(ui, mac);
                 ui.separator();
             }
             ui.menu_button("View", |ui| {
@@ -53,7 +56,7 @@ impl App {
                 self.view_menu(ui, &ctx, mac);
                 if compact {
                     ui.separator();
-                    self.pose_buttons(ui);
+                    self.starch_toggle(ui, mac);
                     self.density_control(ui, &ctx, mac);
                 }
             });
@@ -108,7 +111,20 @@ impl App {
         });
     }
 
-    fn pose_buttons(&mut self, ui: &mut egui::Ui) {
+    /// The starch brush on or off.
+    fn starch_toggle(&mut self, ui: &mut egui::Ui, mac: bool) {
+        let on = self.tool == super::Tool::Starch;
+        let enabled = self.doc.is_some();
+        if ui
+            .add_enabled(enabled, egui::Button::selectable(on, "Starch"))
+            .on_hover_text(tooltip(Action::StarchTool, mac))
+            .clicked()
+        {
+            self.perform(&ui.ctx().clone(), Action::StarchTool);
+        }
+    }
+
+    pub(super) fn pose_buttons(&mut self, ui: &mut egui::Ui) {
         let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
         if ui
             .add_enabled(has_pins, egui::Button::new("Reset pose"))
@@ -134,6 +150,8 @@ impl App {
         let has_texture = self.texture.is_some();
         ui.add_enabled(has_texture, egui::Checkbox::new(&mut self.show_texture, "Texture"));
         ui.checkbox(&mut self.show_pins, "Pins");
+        ui.checkbox(&mut self.show_distortion, "Distortion").on_hover_text(tooltip(Action::ToggleDistortion, mac));
+        self.mode_menu(ui);
     }
 
     /// The picture's density slider (picture documents only).
@@ -158,7 +176,7 @@ impl App {
             }
             if let Some(doc) = &self.doc {
                 if !compact {
-                    ui.label(base_name(&doc.name));
+                    ui.label(doc.display_name());
                     ui.separator();
                 }
                 ui.label(format!("{} vertices", doc.mesh().vertex_count()))
@@ -170,7 +188,19 @@ impl App {
                 };
                 ui.label(pins);
                 ui.separator();
-                ui.label(self.mode_label());
+                ui.label(format!("{} mode", super::pins_ui::mode_label(doc.mode())))
+                    .on_hover_text("The solver's mode (View menu): Rigid, Normal or Distort");
+                let inverted = doc.distortion.inverted;
+                if inverted > 0 || self.show_distortion {
+                    ui.separator();
+                    let text = match inverted {
+                        1 => "1 flipped triangle".to_string(),
+                        n => format!("{n} flipped triangles"),
+                    };
+                    ui.label(text).on_hover_text("Triangles turned over by the pose (View > Distortion shows them)");
+                }
+                ui.separator();
+                ui.label(self.activity_label());
                 if let Some(ms) = doc.solve_ms {
                     ui.separator();
                     ui.label(format!("{ms:.1} ms a frame")).on_hover_text(format!(
@@ -200,8 +230,10 @@ impl App {
     }
 
     /// What a press on the canvas does now, in plain words.
-    fn mode_label(&self) -> &'static str {
-        if self.anim.recorder.is_some() {
+    fn activity_label(&self) -> &'static str {
+        if self.tool == super::Tool::Starch {
+            "Paint starch"
+        } else if self.anim.recorder.is_some() {
             "Recording"
         } else if self.anim.timeline.playing {
             "Playing"

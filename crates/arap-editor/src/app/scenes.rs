@@ -71,6 +71,12 @@ impl App {
         self.open_model(ctx, model);
         if let Some(doc) = &mut self.doc {
             doc.pins = scene.pins;
+            doc.set_mode(scene.mode);
+            if !scene.stiffness.is_empty()
+                && let Err(e) = doc.load_stiffness(scene.stiffness)
+            {
+                self.error = Some(format!("scene starch: {e}"));
+            }
             doc.handles_changed();
         }
         self.anim.timeline = scene.timeline;
@@ -118,6 +124,8 @@ impl App {
                 pins: self.show_pins,
                 camera: Some((self.view.center, self.view.scale)),
             },
+            mode: doc.mode(),
+            stiffness: doc.stiffness().to_vec(),
         };
         Ok(scene.to_json())
     }
@@ -148,7 +156,10 @@ impl App {
                     Handle::Point { triangle, bary } => (triangle, bary.map(f64::to_bits)).hash(&mut hash),
                 }
                 (pin.target.x.to_bits(), pin.target.y.to_bits()).hash(&mut hash);
+                (pin.kind, pin.rotation.to_bits(), pin.scale.to_bits()).hash(&mut hash);
             }
+            doc.mode().hash(&mut hash);
+            doc.stiffness().as_ptr().hash(&mut hash);
         }
         hash.finish()
     }

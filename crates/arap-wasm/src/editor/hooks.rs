@@ -1,6 +1,7 @@
 //! The functions the editor defines on `globalThis` for tests and scripts:
 //! `arapState()` (the editor's `Snapshot` as JSON, see `docs/formats.md`),
-//! `arapLayout()` (the panels' rectangles, `arap_editor::Layout` as JSON) and, on
+//! `arapLayout()` (the panels' rectangles, `arap_editor::Layout` as JSON),
+//! `arapStats()` (a few numbers, cheap at any mesh size) and, on
 //! pages opened with `?test-panic`, `arapDebugPanic()`.
 
 use arap_editor::{Message, Messenger, SharedState, Snapshot};
@@ -16,6 +17,11 @@ pub(super) fn install_state_hook(state: &SharedState, canvas: web_sys::HtmlCanva
 /// pixels from the page's top-left (`arap_editor::Layout::to_json`).
 pub(super) fn install_layout_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
     install_snapshot_hook("arapLayout", state, canvas, |snapshot, origin| snapshot.layout.to_json(origin))
+}
+
+/// Defines `globalThis.arapStats()`: the document's numbers (`Snapshot::stats_json`).
+pub(super) fn install_stats_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
+    install_snapshot_hook("arapStats", state, canvas, |snapshot, _| snapshot.stats_json())
 }
 
 /// Defines `globalThis[name]()`: `json` of the latest snapshot, given the

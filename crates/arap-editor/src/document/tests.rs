@@ -1,0 +1,150 @@
+//! The document's tests: solving, undo, kinds, turns, modes and starch.
+
+use super::*;
+use crate::model::default_model;
+
+#[test]
+fn default_model_solves() {
+    let model = default_model().unwrap();
+    let mut doc = Document::new(model);
+    let n = doc.rest().len();
+    doc.checkpoint();
+    doc.add_pin(Handle::Vertex(0), doc.rest()[0] + DVec2::new(0.5, 0.0));
+    doc.update().unwrap();
+    assert_eq!(doc.positions.len(), n);
+    // One pin: a rigid translation.
+    let d = doc.positions[n - 1] - doc.rest()[n - 1];
+    assert!((d - DVec2::new(0.5, 0.0)).length() < 1e-6, "{d}");
+    assert!(doc.undo());
+    doc.update().unwrap();
+    assert!(doc.pins.is_empty());
+    assert!(doc.positions[0].distance(doc.rest()[0]) < 1e-12);
+    assert!(doc.redo());
+    assert_eq!(doc.pins.len(), 1);
+}
+
+#[test]
+fn posing_other_handles_leaves_the_pins_pose_alone() {
+    let mut doc = Document::new(default_model().unwrap());
+    let (a, b) = (doc.rest()[0], doc.rest()[50]);
+    doc.add_pin(Handle::Vertex(0), a);
+    doc.add_pin(Handle::Vertex(50), b + DVec2::new(0.4, 0.2));
+    doc.update().unwrap();
+    let shown = doc.positions.clone();
+    // A key's pose with one handle only (as when a pin joins old keys).
+    let mut pose = Vec::new();
+    doc.solve_pose(&[Handle::Vertex(0)], &[a + DVec2::new(1.0, 0.0)], &mut pose).unwrap();
+    assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
+    assert_eq!(doc.positions, shown, "the shown pose is untouched");
+    // The next update factorises for the pins again and gives the same pose.
+    assert!(doc.needs_update());
+    doc.update().unwrap();
+    assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
+    // The pins' own handles: no refactorisation, the same solve as update.
+    let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+    let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+    doc.solve_pose(&handles, &targets, &mut pose).unwrap();
+    assert_eq!(pose, doc.positions);
+    assert!(doc.solve_pose(&[Handle::Vertex(1_000_000)], &[a], &mut pose).is_err());
+}
+
+/// The mean angle by which the edges at vertex `v` turned from rest.
+fn turn_at(doc: &Document, v: u32) -> f64 {
+    let (mut sum, mut n) = (0.0, 0);
+    for &[i, j] in &doc.edges {
+        if i == v || j == v {
+            let rest = doc.rest()[j as usize] - doc.rest()[i as usize];
+            let now = doc.positions[j as usize] - doc.positions[i as usize];
+            sum += rest.angle_to(now);
+            n += 1;
+        }
+    }
+    sum / f64::from(n)
+}
+
+#[test]
+fn an_advanced_pin_turns_its_region_without_refactoring() {
+    let mut doc = Document::new(default_model().unwrap());
+    let (a, b) = (0, doc.rest().len() as u32 - 1);
+    doc.add_pin(Handle::Vertex(a), doc.rest()[a as usize]);
+    doc.add_pin(Handle::Vertex(b), doc.rest()[b as usize]);
+    doc.checkpoint();
+    assert!(doc.set_kind(&BTreeSet::from([0]), PinKind::Advanced));
+    doc.update().unwrap();
+    assert!(turn_at(&doc, a).abs() < 1e-6, "no rotation yet");
+    // Turn: only the right-hand side changes.
+    let before = doc.pins.clone();
+    doc.pins[0].rotation = 0.5;
+    doc.targets_changed();
+    assert!(!doc.needs_factorisation());
+    doc.update().unwrap();
+    doc.push_undo(before);
+    let turned = turn_at(&doc, a);
+    assert!((turned - 0.5).abs() < 0.1, "the edges at the pin turned by {turned}");
+    assert!(doc.positions[a as usize].distance(doc.rest()[a as usize]) < 1e-6, "it stays on its target");
+    // Undo takes back the turn, then the kind.
+    assert!(doc.undo());
+    assert_eq!((doc.pins[0].kind, doc.pins[0].rotation), (PinKind::Advanced, 0.0));
+    assert!(doc.undo());
+    assert_eq!(doc.pins[0].kind, PinKind::Position);
+    assert!(doc.redo() && doc.redo());
+    assert_eq!((doc.pins[0].kind, doc.pins[0].rotation), (PinKind::Advanced, 0.5));
+}
+
+#[test]
+fn a_bend_pin_goes_where_the_solve_puts_it() {
+    let mut doc = Document::new(default_model().unwrap());
+    let n = doc.rest().len() as u32;
+    let (a, b, c) = (0, n / 2, n - 1);
+    for v in [a, b, c] {
+        doc.add_pin(Handle::Vertex(v), doc.rest()[v as usize]);
+    }
+    doc.set_kind(&BTreeSet::from([1]), PinKind::Bend);
+    doc.pins[2].target += DVec2::new(0.5, 0.3);
+    doc.pins[1].rotation = 0.3;
+    doc.update().unwrap();
+    let at = doc.positions[b as usize];
+    assert!(at.distance(doc.rest()[b as usize]) > 1e-3, "the bend pin moved with the mesh");
+    assert!(doc.pins[1].target.distance(at) < 1e-12 && doc.pin_point(1) == Some(at));
+    assert!((turn_at(&doc, b) - 0.3).abs() < 0.25, "and turned its region");
+}
+
+#[test]
+fn modes_and_starch_change_the_pose_and_starch_undoes() {
+    let mut doc = Document::new(default_model().unwrap());
+    let n = doc.rest().len();
+    doc.add_pin(Handle::Vertex(0), doc.rest()[0]);
+    doc.add_pin(Handle::Vertex(n as u32 - 1), doc.rest()[n - 1] + DVec2::new(1.5, 1.0));
+    doc.update().unwrap();
+    let normal = doc.positions.clone();
+    doc.set_mode(DeformMode::Distort);
+    assert!(doc.needs_update() && !doc.needs_factorisation());
+    doc.update().unwrap();
+    assert_eq!(doc.mode(), DeformMode::Distort);
+    assert!(doc.positions.iter().zip(&normal).any(|(p, q)| p.distance(*q) > 1e-3));
+    doc.set_mode(DeformMode::Normal);
+    doc.update().unwrap();
+    assert!(doc.positions.iter().zip(&normal).all(|(p, q)| p.distance(*q) < 1e-9));
+
+    let stiff: Vec<f64> = doc.rest().iter().map(|p| if p.y > 0.5 { 1.0 } else { 0.0 }).collect();
+    doc.set_stiffness(stiff.clone()).unwrap();
+    doc.update().unwrap();
+    assert!(doc.positions.iter().zip(&normal).any(|(p, q)| p.distance(*q) > 1e-3), "starch changes the pose");
+    assert!(doc.set_stiffness(vec![2.0; n]).is_err() && doc.stiffness() == stiff.as_slice());
+    assert!(doc.undo());
+    assert!(doc.stiffness().iter().all(|&s| s == 0.0));
+    doc.update().unwrap();
+    assert!(doc.positions.iter().zip(&normal).all(|(p, q)| p.distance(*q) < 1e-9), "undo takes it back");
+    assert!(doc.redo());
+    assert_eq!(doc.stiffness(), stiff.as_slice());
+}
+
+#[test]
+fn a_picture_is_named_by_its_picture_and_shown_without_wireframe() {
+    let picture = Document::new(crate::model::default_character().unwrap());
+    assert_eq!(picture.display_name(), "character.png");
+    assert!(!picture.wireframe_by_default(true));
+    let figure = Document::new(default_model().unwrap());
+    assert_eq!(figure.display_name(), "figure.obj");
+    assert!(figure.wireframe_by_default(false), "an untextured mesh shows its edges");
+}
