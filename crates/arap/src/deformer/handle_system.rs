@@ -429,8 +429,7 @@ impl Deformer {
             self.threads,
         )?;
         let step2_terms: Vec<PointTerm> = terms.iter().copied().chain(spokes.iter().map(|s| s.term)).collect();
-        let step2 =
-            Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), &self.options, &coords, self.threads)?;
+        let step2 = Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), &self.options, &coords, self.threads)?;
         Ok(Method::Direct { step1, step2 })
     }
 }

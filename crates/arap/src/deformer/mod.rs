@@ -185,8 +185,7 @@ impl Deformer {
         let edge_weights = vec![1.0; fits.len()];
         let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
-        let base1 =
-            Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), &options, &coords, threads)?;
+        let base1 = Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), &options, &coords, threads)?;
         let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), &options, &coords, threads)?;
         let mut work = Workspace::default();
         let anchors = anchor_terms
