@@ -203,7 +203,7 @@ impl App {
 
     /// The distortion view's key, at the canvas's lower left.
     fn paint_legend(&self, painter: &egui::Painter, inverted: usize) {
-        let size = vec2(190.0, 58.0);
+        let size = vec2(230.0, 58.0);
         let origin = self.canvas.left_bottom() + vec2(10.0, -size.y - 10.0);
         let rect = Rect::from_min_size(origin, size);
         painter.rect_filled(rect, 6.0, Color32::from_black_alpha(170));
@@ -225,15 +225,15 @@ impl App {
             }
         }
         painter.add(Shape::mesh(mesh));
-        let inv = Rect::from_min_size(bar.right_top() + vec2(12.0, 0.0), vec2(10.0, 10.0));
+        let inv = Rect::from_min_size(bar.right_top() + vec2(18.0, 0.0), vec2(10.0, 10.0));
         painter.rect_filled(inv, 0.0, distortion_colour(crate::distortion::INVERTED).to_opaque());
         let small = FontId::proportional(11.0);
         painter.text(bar.left_bottom() + vec2(0.0, 3.0), Align2::LEFT_TOP, "1", small.clone(), text);
         painter.text(bar.center_bottom() + vec2(0.0, 3.0), Align2::CENTER_TOP, "2", small.clone(), text);
         painter.text(bar.right_bottom() + vec2(0.0, 3.0), Align2::RIGHT_TOP, "3+", small.clone(), text);
         painter.text(
-            inv.center_bottom() + vec2(0.0, 3.0),
-            Align2::CENTER_TOP,
+            inv.right_center() + vec2(4.0, 0.0),
+            Align2::LEFT_CENTER,
             format!("{inverted} flipped"),
             small,
             text,
