@@ -241,7 +241,7 @@ test('drop a picture: its opaque region becomes a textured mesh', async () => {
   await screenshotNotBlank('picture.png');
 });
 
-test('box selection moves several pins; undo, redo, right-click removal, OBJ export', async () => {
+test('box selection moves several pins; undo, redo, Alt-click removal, OBJ export', async () => {
   const cols = 21;
   const rows = 5;
   const objText = gridObj(cols, rows, 4, 0.8);
@@ -284,9 +284,11 @@ test('box selection moves several pins; undo, redo, right-click removal, OBJ exp
   await page.keyboard.press('Control+Shift+z');
   s = await waitState((s) => dist2(at(s, 2), [p[2][0], p[2][1] + 60]) <= 2, 'redo');
 
-  // Right-click removes a pin.
-  await page.mouse.click(q[0][0], q[0][1], { button: 'right' });
-  s = await waitState((s) => s.handles.length === 2, 'the right-click removal');
+  // Alt-click removes a pin (right-click opens its menu).
+  await page.keyboard.down('Alt');
+  await page.mouse.click(q[0][0], q[0][1]);
+  await page.keyboard.up('Alt');
+  s = await waitState((s) => s.handles.length === 2, 'the Alt-click removal');
 
   // Ctrl+S downloads the deformed mesh.
   const download = page.waitForEvent('download', { timeout: 30_000 });

@@ -91,7 +91,7 @@ test('drop the bundled picture, pin and drag: the picture moves on screen', asyn
   assert.equal(s.welcome, false, 'the hint goes away after a load');
   assert.deepEqual([s.picture.width, s.picture.height], [source.width, source.height]);
   console.log(`# character.png: ${s.vertices.length} vertices at density ${s.picture.density}, meshed in ${s.picture.mesh_ms?.toFixed(0)} ms (worker, request to result)`);
-  await h.page.keyboard.press('w'); // wireframe off: compare the texture alone
+  assert.equal(s.wireframe, false, 'a picture opens without its wireframe (compare the texture alone)');
   await h.frames(4);
   s = await h.state();
   const restState = s;
