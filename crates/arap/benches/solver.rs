@@ -591,6 +591,43 @@ fn main() {
             mode_times.push((mode.name(), drag_mode));
         }
         deformer.set_mode(arap::DeformMode::Normal);
+        // A turning pin: the first of the six handles made advanced (one
+        // pin-set change) and turned a little more each frame, which changes
+        // only right-hand sides, against the same six as position pins with
+        // the first dragged, timed in turn (the machine's noise is larger
+        // than the difference).
+        let six = handles(&mesh, 6);
+        let plain: Vec<arap::Pin> = six.iter().map(|&h| arap::Pin::position(h)).collect();
+        let mut turning = plain.clone();
+        turning[0] = arap::Pin::advanced(six[0]);
+        let rest_targets: Vec<arap::PinTarget> =
+            six.iter().map(|h| arap::PinTarget::at(h.position(&mesh, mesh.positions()).expect("on mesh"))).collect();
+        let mut pin_targets = rest_targets.clone();
+        let mut posed = Vec::new();
+        let mut frame = 0usize;
+        let (mut plain_ms, mut turning_ms) = (Vec::new(), Vec::new());
+        for _ in 0..3 {
+            deformer.set_pins(&plain).expect("pins");
+            pin_targets.clone_from(&rest_targets);
+            plain_ms.push(median_ms(reps, || {
+                frame += 1;
+                pin_targets[0].position = rest_targets[0].position + DVec2::new(0.002, 0.001) * frame as f64;
+                deformer.solve_pins_into(&pin_targets, &mut posed).expect("solve");
+            }));
+            deformer.set_pins(&turning).expect("pins");
+            pin_targets.clone_from(&rest_targets);
+            turning_ms.push(median_ms(reps, || {
+                frame += 1;
+                pin_targets[0] = rest_targets[0].with_rotation(0.002 * frame as f64);
+                deformer.solve_pins_into(&pin_targets, &mut posed).expect("solve");
+            }));
+        }
+        black_box(&posed);
+        let median3 = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[1]
+        };
+        let (drag_plain, drag_turning) = (median3(plain_ms), median3(turning_ms));
         let field = arap::starch_field(
             &mesh,
             &[arap::StarchPin { vertex: mesh.nearest_vertex(DVec2::ZERO), amount: 1.0, extent: 0.3 }],
@@ -599,7 +636,7 @@ fn main() {
         let (_, t_starch) = once_ms(|| deformer.set_stiffness(&field).expect("starch"));
         let (drag_starch, _, _, _) = deformer_times(&mut deformer, reps);
         deformer_lines.push(format!(
-            "{label:>5}: drag frame by mode: distort {:.2} ms, normal {drag:.2} ms, rigid {:.2} ms; set starch {t_starch:.1} ms, drag with starch {drag_starch:.2} ms",
+            "{label:>5}: drag frame by mode: distort {:.2} ms, normal {drag:.2} ms, rigid {:.2} ms; turning an advanced pin {drag_turning:.2} ms (dragging a position pin {drag_plain:.2} ms); set starch {t_starch:.1} ms, drag with starch {drag_starch:.2} ms",
             mode_times[0].1, mode_times[1].1
         ));
         if label == "10k" || label == "100k" {
@@ -607,6 +644,7 @@ fn main() {
                 summary.push((format!("drag_ms_{label}_{name}"), *t));
             }
             summary.push((format!("starch_change_ms_{label}"), t_starch));
+            summary.push((format!("turning_pin_ratio_{label}"), drag_turning / drag_plain));
         }
         if label == "10k" {
             summary.push(("drag_ms_10k".into(), drag));
