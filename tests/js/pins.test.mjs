@@ -125,3 +125,34 @@ test('overlap pins reorder the triangles, from the handles file too', () => {
   assert.ok([0, 1, 2].some((k) => triangles[3 * back[0] + k] === v(10, 2)), 'the far end was not sent back');
   d.free();
 });
+
+test('a rigid frame in pieces ends where the whole frame does', () => {
+  const { positions, triangles, v } = bar(16, 3);
+  const targets = new Float64Array([0, 1, 0, 1, 9, 7, 0, 1]);
+  const pins = new Uint32Array([v(0, 1), v(16, 1)]);
+  const whole = new Deformer(positions, triangles);
+  whole.setMode('rigid');
+  whole.setPins(pins, ['position', 'position']);
+  const want = new Float64Array(positions.length);
+  whole.solvePinsInto(targets, want);
+
+  const d = new Deformer(positions, triangles);
+  d.setMode('rigid');
+  d.setPins(pins, ['position', 'position']);
+  const out = new Float64Array(positions.length);
+  assert.equal(d.solvePinsPartlyInto(targets, 1, out), false, 'one iteration is not all of them');
+  const first = Float64Array.from(out);
+  assert.ok(maxDiff(first, want) > 1e-6);
+  let pieces = 1;
+  while (!d.refineInto(1, out)) pieces++;
+  assert.ok(pieces >= 3, `${pieces} pieces`);
+  assert.deepEqual(Array.from(out), Array.from(want));
+  // Nothing left to do: out is left alone, and the answer is true.
+  const untouched = new Float64Array(positions.length);
+  assert.equal(d.refineInto(4, untouched), true);
+  assert.ok(untouched.every((x) => x === 0));
+  assert.throws(() => d.refineInto(1, new Float64Array(3)), /out must have length/);
+  // Outside rigid mode a partial solve is the whole one.
+  d.setMode('normal');
+  assert.equal(d.solvePinsPartlyInto(targets, 0, out), true);
+});

@@ -154,3 +154,85 @@ fn rigid_keeps_the_invariants() {
         assert!(max_distance(&a, &b) <= 1e-7 * mesh.diagonal(), "{name}: {}", max_distance(&a, &b));
     }
 }
+
+/// A rigid frame done in pieces (a drag frame's budget, then refinement)
+/// ends exactly where the whole frame does, on the bar with an advanced pin
+/// (a ring of fixed rotations), and with both factorisation methods.
+#[test]
+fn rigid_iterations_in_pieces_end_where_the_whole_frame_does() {
+    let (mesh, handles, targets) = bent_bar();
+    let pins = [arap::Pin::position(handles[0]), arap::Pin::advanced(handles[1])];
+    let targets = [arap::PinTarget::at(targets[0]), arap::PinTarget::at(targets[1]).with_rotation(0.8)];
+    for max_low_rank_handles in [0, 16] {
+        let options =
+            DeformOptions::default().with_mode(DeformMode::Rigid).with_max_low_rank_handles(max_low_rank_handles);
+        let mut whole = Deformer::new(mesh.clone(), options.clone()).unwrap();
+        whole.set_pins(&pins).unwrap();
+        let mut want = Vec::new();
+        whole.solve_pins_into(&targets, &mut want).unwrap();
+        assert!(whole.rigid_progress().complete);
+        let iterations = whole.rigid_progress().iterations;
+        assert_eq!(iterations, options.rigid_iterations, "the bent bar should use every iteration");
+        let energies = whole.debug_rigid_energies().to_vec();
+
+        for pieces in [vec![0, 1, 1, 1, 1, 1, 1, 1, 1], vec![2, 3, 100], vec![7, 1]] {
+            let mut d = Deformer::new(mesh.clone(), options.clone()).unwrap();
+            d.set_pins(&pins).unwrap();
+            let mut out = Vec::new();
+            let mut progress = d.solve_pins_partly_into(&targets, pieces[0], &mut out).unwrap();
+            assert_eq!(progress.iterations, pieces[0].min(iterations));
+            let mut done = progress.iterations;
+            let mut previous_energy = f64::INFINITY;
+            for &piece in &pieces[1..] {
+                assert!(!progress.complete);
+                // Each piece lowers the energy and keeps the pins.
+                let energy = triangle_energy(&mesh, &out);
+                assert!(energy <= previous_energy * (1.0 + 1e-9), "{pieces:?}: {energy} after {previous_energy}");
+                previous_energy = energy;
+                progress = d.refine_into(piece, &mut out).unwrap();
+                done = (done + piece).min(iterations);
+                assert_eq!(progress.iterations, done, "{pieces:?}");
+            }
+            assert!(progress.complete, "{pieces:?}: {progress:?}");
+            assert_eq!(out, want, "{pieces:?}: the pieces differ from the whole frame");
+            assert_eq!(d.debug_rigid_energies(), &energies[..]);
+            // Nothing more to do: the result is left alone.
+            let mut untouched = vec![DVec2::ZERO; 3];
+            assert!(d.refine_into(5, &mut untouched).unwrap().complete);
+            assert_eq!(untouched, vec![DVec2::ZERO; 3]);
+        }
+    }
+}
+
+/// A budget of 0 is the two-step result; refinement has nothing to continue
+/// after the pins, the stiffness or the mode change, or outside rigid mode.
+#[test]
+fn partial_rigid_frames_start_from_the_two_steps_and_stop_at_changes() {
+    let (mesh, handles, targets) = bent_bar();
+    let pin_targets: Vec<arap::PinTarget> = targets.iter().map(|&p| arap::PinTarget::at(p)).collect();
+    let normal = deform(&mesh, &handles, &targets);
+    let mut d = deformer(&mesh, DeformMode::Rigid, &handles);
+    let mut out = Vec::new();
+    let progress = d.solve_pins_partly_into(&pin_targets, 0, &mut out).unwrap();
+    assert_eq!(progress, arap::RigidProgress { iterations: 0, complete: false });
+    assert!(max_distance(&out, &normal) <= 1e-12 * mesh.diagonal());
+
+    let changes: [&dyn Fn(&mut Deformer); 3] =
+        [&|d| d.set_handles(&handles).unwrap(), &|d| d.set_stiffness(&vec![0.5; mesh.vertex_count()]).unwrap(), &|d| {
+            d.set_mode(DeformMode::Rigid)
+        }];
+    for change in changes {
+        d.solve_pins_partly_into(&pin_targets, 1, &mut out).unwrap();
+        assert!(!d.rigid_progress().complete);
+        change(&mut d);
+        let before = out.clone();
+        assert!(d.refine_into(3, &mut out).unwrap().complete);
+        assert_eq!(out, before);
+    }
+
+    // Normal mode: the partial solve is the whole one.
+    let mut n = deformer(&mesh, DeformMode::Normal, &handles);
+    let progress = n.solve_pins_partly_into(&pin_targets, 0, &mut out).unwrap();
+    assert!(progress.complete);
+    assert_eq!(out, normal);
+}

@@ -230,6 +230,10 @@ impl App {
         if let Err(e) = doc.update() {
             self.error = Some(format!("solver: {e}"));
         }
+        if doc.refining() {
+            // The rigid iterations go on over the next frames.
+            ctx.request_repaint();
+        }
     }
 
     fn fit(&mut self) {

@@ -18,6 +18,17 @@ use crate::pin::Pin;
 /// The most undo steps kept.
 const UNDO_LIMIT: usize = 500;
 
+/// The solve time a rigid-mode frame aims for: the two steps plus the
+/// iterations that fit; the others follow on the next frames.
+const RIGID_FRAME_BUDGET_MS: f64 = 20.0;
+
+/// How many iterations of `iteration_ms` fit in `budget_ms` (at least one,
+/// so that a pose always gets closer).
+fn iterations_within(budget_ms: f64, iteration_ms: f64) -> usize {
+    let fit = budget_ms / iteration_ms.max(1e-6);
+    if fit.is_finite() && fit >= 1.0 { fit as usize } else { 1 }
+}
+
 /// The open document.
 #[derive(Debug)]
 pub(crate) struct Document {
@@ -41,6 +52,10 @@ pub(crate) struct Document {
     targets: Vec<PinTarget>,
     /// Duration of the last solve, in milliseconds.
     pub solve_ms: Option<f64>,
+    /// The shown pose's rigid iterations are not finished (see `solve_frame`).
+    refining: bool,
+    /// The measured cost of one rigid iteration, in milliseconds.
+    rigid_iteration_ms: Option<f64>,
     /// Duration of the last factorisation (`set_handles`), in milliseconds.
     pub factor_ms: Option<f64>,
     /// Duration of the load and precomputation, in milliseconds.
@@ -82,6 +97,8 @@ impl Document {
             solver_broken: false,
             targets: Vec::new(),
             solve_ms: None,
+            refining: false,
+            rigid_iteration_ms: None,
             factor_ms: None,
             prepare_ms: model.prepare_ms,
             picture: model.picture,
@@ -311,39 +328,55 @@ impl Document {
         self.handles_dirty && !self.pins.is_empty()
     }
 
-    /// Whether [`Self::update`] has work to do.
+    /// Whether [`Self::update`] has work to do: targets moved, or the
+    /// rigid iterations of the shown pose are not finished.
     pub fn needs_update(&self) -> bool {
-        self.targets_dirty && !self.solver_broken
+        (self.targets_dirty || self.refining) && !self.solver_broken
     }
 
-    /// Factorises if the pin set changed and solves if targets moved.
+    /// Whether the shown pose is a rigid-mode pose still being refined.
+    pub fn refining(&self) -> bool {
+        self.refining && !self.solver_broken
+    }
+
+    /// Factorises if the pin set changed and solves if targets moved; else
+    /// continues the rigid iterations of the shown pose.
     pub fn update(&mut self) -> Result<(), arap::Error> {
         if !self.needs_update() {
             return Ok(());
         }
-        self.targets_dirty = false;
-        if self.pins.is_empty() {
-            self.positions.clear();
-            self.positions.extend_from_slice(self.deformer.mesh().positions());
-            self.handles_dirty = false;
-            self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
-            return Ok(());
-        }
-        if self.handles_dirty {
-            self.handles_dirty = false;
-            let pins: Vec<arap::Pin> = self.pins.iter().map(Pin::solver_pin).collect();
-            let start = Instant::now();
-            if let Err(e) = self.deformer.set_pins(&pins) {
-                self.solver_broken = true;
-                return Err(e);
-            }
-            self.factor_ms = Some(start.elapsed().as_secs_f64() * 1e3);
-        }
-        self.targets.clear();
-        self.targets.extend(self.pins.iter().map(Pin::solver_target));
-        let start = Instant::now();
+        let mut solve_start = Instant::now();
         let mut out = std::mem::take(&mut self.positions);
-        let result = self.deformer.solve_pins_into(&self.targets, &mut out);
+        let result = if self.targets_dirty {
+            self.targets_dirty = false;
+            if self.pins.is_empty() {
+                self.refining = false;
+                self.positions = out;
+                self.positions.clear();
+                self.positions.extend_from_slice(self.deformer.mesh().positions());
+                self.handles_dirty = false;
+                self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
+                return Ok(());
+            }
+            if self.handles_dirty {
+                self.handles_dirty = false;
+                let pins: Vec<arap::Pin> = self.pins.iter().map(Pin::solver_pin).collect();
+                let factor_start = Instant::now();
+                if let Err(e) = self.deformer.set_pins(&pins) {
+                    self.solver_broken = true;
+                    self.positions = out;
+                    return Err(e);
+                }
+                self.factor_ms = Some(factor_start.elapsed().as_secs_f64() * 1e3);
+            }
+            self.targets.clear();
+            self.targets.extend(self.pins.iter().map(Pin::solver_target));
+            solve_start = Instant::now();
+            self.solve_frame(&mut out)
+        } else {
+            let budget = self.rigid_iteration_ms.map_or(usize::MAX, |ms| iterations_within(RIGID_FRAME_BUDGET_MS, ms));
+            self.refine_frame(budget, &mut out)
+        };
         if result.is_ok() && out.len() == self.rest().len() {
             self.positions = out;
             // A bend pin goes where the solve puts it: keep its target there
@@ -357,11 +390,45 @@ impl Document {
             }
         } else {
             // Keep showing the last good pose.
+            self.refining = false;
             self.positions = self.deformer.mesh().positions().to_vec();
         }
-        self.solve_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+        self.solve_ms = Some(solve_start.elapsed().as_secs_f64() * 1e3);
         self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
         result
+    }
+
+    /// Solves the current targets. In rigid mode on a mesh whose iterations
+    /// do not all fit in [`RIGID_FRAME_BUDGET_MS`], the frame gets the two
+    /// steps and as many iterations as fit, and the next updates finish
+    /// them while the targets hold still (the finished pose is exactly the
+    /// one-call solve's, which exports use). Until one iteration has been
+    /// timed, a frame does them all.
+    fn solve_frame(&mut self, out: &mut Vec<DVec2>) -> Result<(), arap::Error> {
+        self.refining = false;
+        if self.deformer.mode() != DeformMode::Rigid {
+            return self.deformer.solve_pins_into(&self.targets, out);
+        }
+        let start = Instant::now();
+        self.deformer.solve_pins_partly_into(&self.targets, 0, out)?;
+        let two_steps_ms = start.elapsed().as_secs_f64() * 1e3;
+        let budget = self
+            .rigid_iteration_ms
+            .map_or(usize::MAX, |ms| iterations_within(RIGID_FRAME_BUDGET_MS - two_steps_ms, ms));
+        self.refine_frame(budget, out)
+    }
+
+    /// At most `budget` more rigid iterations of the shown pose, timed.
+    fn refine_frame(&mut self, budget: usize, out: &mut Vec<DVec2>) -> Result<(), arap::Error> {
+        let start = Instant::now();
+        let before = self.deformer.rigid_progress().iterations;
+        let progress = self.deformer.refine_into(budget, out)?;
+        let done = progress.iterations.saturating_sub(before);
+        if done > 0 {
+            self.rigid_iteration_ms = Some(start.elapsed().as_secs_f64() * 1e3 / done as f64);
+        }
+        self.refining = !progress.complete;
+        Ok(())
     }
 
     /// The deformed mesh as OBJ text.

@@ -259,13 +259,57 @@ impl Deformer {
     /// not above 0.
     #[wasm_bindgen(js_name = solvePinsInto)]
     pub fn solve_pins_into(&mut self, targets: &[f64], out: &mut [f64]) -> Result<(), JsError> {
-        if out.len() != 2 * self.vertex_count() {
-            return Err(JsError::new(&format!(
-                "out must have length 2 * vertexCount = {}, not {}",
-                2 * self.vertex_count(),
-                out.len()
-            )));
+        self.read_pin_targets(targets, out)?;
+        self.inner.solve_pins_into(&self.pin_targets, &mut self.scratch).map_err(to_js)?;
+        write_points(&self.scratch, out);
+        Ok(())
+    }
+
+    /// Like `solvePinsInto`, but in rigid mode with at most
+    /// `maxRigidIterations` of the iterations (a drag frame that must stay
+    /// fast on a big mesh); `refineInto` does the others. Returns true when
+    /// the result is already the whole solve's (always outside rigid mode).
+    ///
+    /// # Errors
+    /// As `solvePinsInto`.
+    #[wasm_bindgen(js_name = solvePinsPartlyInto)]
+    pub fn solve_pins_partly_into(
+        &mut self,
+        targets: &[f64],
+        max_rigid_iterations: u32,
+        out: &mut [f64],
+    ) -> Result<bool, JsError> {
+        self.read_pin_targets(targets, out)?;
+        let progress = self
+            .inner
+            .solve_pins_partly_into(&self.pin_targets, max_rigid_iterations as usize, &mut self.scratch)
+            .map_err(to_js)?;
+        write_points(&self.scratch, out);
+        Ok(progress.complete)
+    }
+
+    /// Continues the last solve's rigid iterations (at most `maxIterations`
+    /// more) and writes the result into `out`; returns true once it is the
+    /// whole solve's, exactly. With nothing to continue it returns true and
+    /// leaves `out` alone.
+    ///
+    /// # Errors
+    /// An `Error` when `out` does not have length `2 * vertexCount`.
+    #[wasm_bindgen(js_name = refineInto)]
+    pub fn refine_into(&mut self, max_iterations: u32, out: &mut [f64]) -> Result<bool, JsError> {
+        check_out_length(out, self.vertex_count())?;
+        if self.inner.rigid_progress().complete {
+            return Ok(true);
         }
+        let progress = self.inner.refine_into(max_iterations as usize, &mut self.scratch).map_err(to_js)?;
+        write_points(&self.scratch, out);
+        Ok(progress.complete)
+    }
+
+    /// Reads `targets` (x, y, rotation, scale per pin) into `pin_targets`
+    /// after checking both lengths.
+    fn read_pin_targets(&mut self, targets: &[f64], out: &[f64]) -> Result<(), JsError> {
+        check_out_length(out, self.vertex_count())?;
         if !targets.len().is_multiple_of(4) {
             return Err(JsError::new(&format!(
                 "targets must hold x, y, rotation, scale per pin, but has length {}",
@@ -276,8 +320,6 @@ impl Deformer {
         self.pin_targets.extend(
             targets.chunks_exact(4).map(|t| PinTarget::at(DVec2::new(t[0], t[1])).with_rotation(t[2]).with_scale(t[3])),
         );
-        self.inner.solve_pins_into(&self.pin_targets, &mut self.scratch).map_err(to_js)?;
-        write_points(&self.scratch, out);
         Ok(())
     }
 
@@ -373,13 +415,7 @@ impl Deformer {
     /// An `Error` for a wrong `out` length, or as `solve`.
     #[wasm_bindgen(js_name = solveInto)]
     pub fn solve_into(&mut self, targets: &[f64], out: &mut [f64]) -> Result<(), JsError> {
-        if out.len() != 2 * self.vertex_count() {
-            return Err(JsError::new(&format!(
-                "out must have length 2 * vertexCount = {}, not {}",
-                2 * self.vertex_count(),
-                out.len()
-            )));
-        }
+        check_out_length(out, self.vertex_count())?;
         let targets = points(targets, "targets")?;
         self.inner.solve_into(&targets, &mut self.scratch).map_err(to_js)?;
         write_points(&self.scratch, out);
@@ -463,4 +499,13 @@ pub fn mesh_picture(bytes: &[u8], density: Option<u32>) -> Result<PictureMesh, J
 #[wasm_bindgen(js_name = memoryBytes)]
 pub fn memory_bytes() -> usize {
     core::arch::wasm32::memory_size(0) * 65536
+}
+
+/// An `Error` unless `out` has room for `vertex_count` points (x, y each).
+fn check_out_length(out: &[f64], vertex_count: usize) -> Result<(), JsError> {
+    if out.len() == 2 * vertex_count {
+        Ok(())
+    } else {
+        Err(JsError::new(&format!("out must have length 2 * vertexCount = {}, not {}", 2 * vertex_count, out.len())))
+    }
 }

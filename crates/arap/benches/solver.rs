@@ -590,6 +590,23 @@ fn main() {
             let (drag_mode, _, _, _) = deformer_times(&mut deformer, reps);
             mode_times.push((mode.name(), drag_mode));
         }
+        // A rigid drag frame as the editor makes it on big meshes: the two
+        // steps and one iteration (the others follow once the pins hold still).
+        let rigid_one = {
+            let six = handles(&mesh, 6);
+            deformer.set_handles(&six).expect("handles");
+            let rest: Vec<arap::PinTarget> = six
+                .iter()
+                .map(|h| arap::PinTarget::at(h.position(&mesh, mesh.positions()).expect("on mesh")))
+                .collect();
+            let (mut targets, mut out, mut frame) = (rest.clone(), Vec::new(), 0usize);
+            median_ms(reps * 3, || {
+                frame += 1;
+                targets[0].position = rest[0].position + DVec2::new(0.002, 0.001) * frame as f64;
+                deformer.solve_pins_partly_into(&targets, 1, &mut out).expect("solve");
+            })
+        };
+        mode_times.push(("rigid_one_iteration", rigid_one));
         deformer.set_mode(arap::DeformMode::Normal);
         // A turning pin: the first of the six handles made advanced (one
         // pin-set change) and turned a little more each frame, which changes
@@ -636,8 +653,8 @@ fn main() {
         let (_, t_starch) = once_ms(|| deformer.set_stiffness(&field).expect("starch"));
         let (drag_starch, _, _, _) = deformer_times(&mut deformer, reps);
         deformer_lines.push(format!(
-            "{label:>5}: drag frame by mode: distort {:.2} ms, normal {drag:.2} ms, rigid {:.2} ms; turning an advanced pin {drag_turning:.2} ms (dragging a position pin {drag_plain:.2} ms); set starch {t_starch:.1} ms, drag with starch {drag_starch:.2} ms",
-            mode_times[0].1, mode_times[1].1
+            "{label:>5}: drag frame by mode: distort {:.2} ms, normal {drag:.2} ms, rigid {:.2} ms (with one iteration, as the editor drags big meshes: {:.2} ms); turning an advanced pin {drag_turning:.2} ms (dragging a position pin {drag_plain:.2} ms); set starch {t_starch:.1} ms, drag with starch {drag_starch:.2} ms",
+            mode_times[0].1, mode_times[1].1, mode_times[2].1
         ));
         if label == "10k" || label == "100k" {
             for (name, t) in &mode_times {

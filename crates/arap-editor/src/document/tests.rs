@@ -148,3 +148,47 @@ fn a_picture_is_named_by_its_picture_and_shown_without_wireframe() {
     assert_eq!(figure.display_name(), "figure.obj");
     assert!(figure.wireframe_by_default(false), "an untextured mesh shows its edges");
 }
+
+/// In rigid mode a frame whose iterations do not fit the budget shows the
+/// iterations that fit, and the next updates finish them: the settled pose
+/// is the one-call solve's, and a new drag starts a new frame.
+#[test]
+fn rigid_frames_over_budget_are_finished_on_the_next_updates() {
+    let mut doc = Document::new(default_model().unwrap());
+    doc.set_mode(DeformMode::Rigid);
+    let (a, b) = (doc.rest()[0], doc.rest()[50]);
+    doc.add_pin(Handle::Vertex(0), a);
+    doc.add_pin(Handle::Vertex(50), b + DVec2::new(0.6, 0.9));
+    // No iteration timed yet: the first frame does them all.
+    doc.update().unwrap();
+    assert!(!doc.refining() && doc.rigid_iteration_ms.is_some());
+    let mut reference =
+        Deformer::new(doc.mesh().clone(), arap::DeformOptions::default().with_mode(DeformMode::Rigid)).unwrap();
+    reference.set_pins(&[arap::Pin::position(Handle::Vertex(0)), arap::Pin::position(Handle::Vertex(50))]).unwrap();
+    let settled = |doc: &Document, reference: &mut Deformer| {
+        let targets: Vec<PinTarget> = doc.pins.iter().map(|p| PinTarget::at(p.target)).collect();
+        let mut out = Vec::new();
+        reference.solve_pins_into(&targets, &mut out).unwrap();
+        out
+    };
+    assert_eq!(doc.positions, settled(&doc, &mut reference));
+
+    // Iterations as slow as a second: one per frame.
+    doc.rigid_iteration_ms = Some(1000.0);
+    doc.pins[1].target += DVec2::new(-0.3, 0.2);
+    doc.targets_changed();
+    doc.update().unwrap();
+    assert!(doc.refining() && doc.needs_update() && !doc.needs_factorisation());
+    let first = doc.positions.clone();
+    assert_ne!(first, settled(&doc, &mut reference), "one iteration is not the settled pose");
+    let mut frames = 1;
+    while doc.refining() {
+        doc.rigid_iteration_ms = Some(1000.0);
+        doc.update().unwrap();
+        frames += 1;
+        assert!(frames < 100, "the refinement never ends");
+    }
+    assert!(frames > 2, "{frames} frames");
+    assert_eq!(doc.positions, settled(&doc, &mut reference));
+    assert!(!doc.needs_update());
+}

@@ -36,7 +36,15 @@ impl Deformer {
     /// Overwrites the solved vertices of `out` (solver-mesh numbering) with
     /// the step-1 result ([`DeformMode::Distort`]), the step-2 result
     /// ([`DeformMode::Normal`]) or the rigid iterations' ([`DeformMode::Rigid`]).
-    pub(super) fn solve_two_steps(&mut self, targets: &[PinTarget], out: &mut [DVec2], mode: DeformMode) {
+    /// In rigid mode, at most `rigid_budget` iterations are done (the rest
+    /// can follow with [`Deformer::refine_into`]).
+    pub(super) fn solve_two_steps(
+        &mut self,
+        targets: &[PinTarget],
+        out: &mut [DVec2],
+        mode: DeformMode,
+        rigid_budget: usize,
+    ) {
         let origin = self.origin;
         let system = &mut self.system;
         let work = &mut self.work;
@@ -133,12 +141,19 @@ impl Deformer {
         }
         solve_step2(system, &self.base2, targets, origin, &mut work.g, &mut work.rhs2, &mut work.factor, self.threads);
         if mode == DeformMode::Rigid {
-            self.rigid_iterations(targets);
+            self.start_rigid(targets);
+            self.advance_rigid(targets, rigid_budget);
         }
+        self.write_step2_result(out);
+    }
+
+    /// Overwrites the solved vertices of `out` with the solution in `rhs2`.
+    pub(super) fn write_step2_result(&self, out: &mut [DVec2]) {
         let (system, work) = (&self.system, &self.work);
+        let n = self.solvable_vertices.len();
         for (a, &v) in self.solvable_vertices.iter().enumerate() {
             if system.roles[v as usize] == VertexRole::Solved {
-                out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + origin;
+                out[v as usize] = DVec2::new(work.rhs2[a], work.rhs2[n + a]) + self.origin;
             }
         }
     }

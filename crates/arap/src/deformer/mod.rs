@@ -64,6 +64,7 @@ use factor::{Step1Factor, Step2Factor, TermColumns};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
+pub use rigid::RigidProgress;
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;
@@ -264,6 +265,7 @@ impl Deformer {
     /// mode uses the same factorisations.
     pub fn set_mode(&mut self, mode: DeformMode) {
         self.options.mode = mode;
+        self.work.rigid.resumable = false;
     }
 
     /// The stiffness field (one value in `[0, 1]` per vertex; all 0 unless
@@ -305,6 +307,7 @@ impl Deformer {
             .map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1])))
             .collect();
         self.stiffness = stiffness.to_vec();
+        self.work.rigid.resumable = false;
         self.refactor_bases()
     }
 
@@ -376,6 +379,7 @@ impl Deformer {
         }
         let system = self.build_system(pins)?;
         self.system = system;
+        self.work.rigid.resumable = false;
         self.pins = pins.to_vec();
         self.handles = pins.iter().map(|p| p.handle).collect();
         Ok(())
@@ -428,6 +432,67 @@ impl Deformer {
         result
     }
 
+    /// Like [`Deformer::solve_pins_into`], but in [`DeformMode::Rigid`] with
+    /// at most `max_rigid_iterations` of the local-global iterations, so that
+    /// a drag frame on a big mesh stays within a frame's time; the others
+    /// follow with [`Deformer::refine_into`] once the targets hold still.
+    /// The result is already free of new inverted triangles after any number
+    /// of iterations (each one's line search keeps upright triangles
+    /// upright), and the energy is lower after each. In the other modes it
+    /// is `solve_pins_into` (and the progress is complete).
+    ///
+    /// # Errors
+    /// As [`Deformer::solve_pins_into`].
+    pub fn solve_pins_partly_into(
+        &mut self,
+        targets: &[PinTarget],
+        max_rigid_iterations: usize,
+        out: &mut Vec<DVec2>,
+    ) -> Result<RigidProgress, Error> {
+        let mut buffer = std::mem::take(&mut self.work.targets);
+        buffer.clear();
+        buffer.extend_from_slice(targets);
+        let result = self.solve_targets_budget(&buffer, out, self.options.mode, max_rigid_iterations);
+        self.work.targets = buffer;
+        result.map(|()| self.rigid_progress())
+    }
+
+    /// Continues the rigid iterations of the last solve (its targets, at most
+    /// `max_iterations` more) and writes the result into `out`. Once the
+    /// progress is complete, `out` is exactly what [`Deformer::solve_pins_into`]
+    /// gives for those targets: the iterations done in pieces are the same
+    /// iterations. When there is nothing to continue (complete already, not
+    /// in rigid mode, or the pins, stiffness or mode changed since the last
+    /// solve) it returns a complete progress and leaves `out` alone.
+    ///
+    /// # Errors
+    /// None today (the targets were checked by the solve that began the
+    /// frame); the `Result` keeps room for it.
+    pub fn refine_into(&mut self, max_iterations: usize, out: &mut Vec<DVec2>) -> Result<RigidProgress, Error> {
+        let rigid = &self.work.rigid;
+        if !rigid.resumable || rigid.progress.complete || self.options.mode != DeformMode::Rigid {
+            return Ok(RigidProgress { complete: true, ..self.rigid_progress() });
+        }
+        let targets = std::mem::take(&mut self.work.targets);
+        self.advance_rigid(&targets, max_iterations);
+        self.write_output(&targets, out);
+        self.write_step2_result(out);
+        self.finish_output(out);
+        self.work.targets = targets;
+        Ok(self.rigid_progress())
+    }
+
+    /// Where the last solve's rigid iterations stand (complete outside
+    /// [`DeformMode::Rigid`]).
+    pub fn rigid_progress(&self) -> RigidProgress {
+        let rigid = &self.work.rigid;
+        if rigid.resumable && self.options.mode == DeformMode::Rigid {
+            rigid.progress
+        } else {
+            RigidProgress { iterations: 0, complete: true }
+        }
+    }
+
     fn solve_mode(&mut self, targets: &[DVec2], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
         let mut buffer = std::mem::take(&mut self.work.targets);
         buffer.clear();
@@ -438,16 +503,37 @@ impl Deformer {
     }
 
     fn solve_targets(&mut self, targets: &[PinTarget], out: &mut Vec<DVec2>, mode: DeformMode) -> Result<(), Error> {
+        self.solve_targets_budget(targets, out, mode, usize::MAX)
+    }
+
+    fn solve_targets_budget(
+        &mut self,
+        targets: &[PinTarget],
+        out: &mut Vec<DVec2>,
+        mode: DeformMode,
+        rigid_budget: usize,
+    ) -> Result<(), Error> {
         if targets.len() != self.pins.len() {
             return Err(Error::TargetCount { expected: self.pins.len(), got: targets.len() });
         }
         for (i, (target, pin)) in targets.iter().zip(&self.pins).enumerate() {
             target.validate(i, pin.kind)?;
         }
+        self.work.rigid.resumable = false;
+        self.write_output(targets, out);
+        if !matches!(self.system.method, Method::Nothing) {
+            self.solve_two_steps(targets, out, mode, rigid_budget);
+        }
+        self.finish_output(out);
+        Ok(())
+    }
+
+    /// Fills `out` (solver-mesh numbering) with what needs no solve: rest
+    /// vertices, and those that follow a pin rigidly.
+    fn write_output(&self, targets: &[PinTarget], out: &mut Vec<DVec2>) {
         let origin = self.origin;
         let system = &self.system;
         let positions = self.solver_mesh.positions();
-
         out.clear();
         out.extend(system.roles.iter().zip(positions).map(|(role, &p)| match *role {
             VertexRole::Rest | VertexRole::Solved => p,
@@ -459,15 +545,14 @@ impl Deformer {
                 to + step2::rotate(lambda, p - origin - rest) + origin
             }
         }));
-        if !matches!(system.method, Method::Nothing) {
-            self.solve_two_steps(targets, out, mode);
-        }
-        // Back to the mesh as given: split vertices show their chosen copy.
+    }
+
+    /// Back to the mesh as given: split vertices show their chosen copy.
+    fn finish_output(&self, out: &mut Vec<DVec2>) {
         for &(original, copy) in &self.system.copy_outputs {
             out[original as usize] = out[copy as usize];
         }
         out.truncate(self.mesh.vertex_count());
-        Ok(())
     }
 
     /// The rest positions (centred) of the unknowns, for nested dissection.
