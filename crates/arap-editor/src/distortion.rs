@@ -1,9 +1,10 @@
 //! The distortion view's numbers: per triangle, how far its deformation is
 //! from a rotation (the ratio of the singular values of its deformation
-//! gradient), and which triangles are turned over. The same math as
-//! [`arap::DeformationReport`] (checked against it in the tests), kept per
+//! gradient), and which triangles are turned over: the library's
+//! [`TriangleStrain`] (what [`arap::DeformationReport`] sums), kept per
 //! triangle for colouring.
 
+use arap::TriangleStrain;
 use glam::DVec2;
 
 /// Per-triangle distortion of a pose.
@@ -21,10 +22,6 @@ pub(crate) struct Distortion {
 /// The ratio recorded for a turned-over triangle.
 pub(crate) const INVERTED: f32 = -1.0;
 
-fn cross(a: DVec2, b: DVec2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
 impl Distortion {
     /// The distortion of `deformed` against `rest` (one position per vertex
     /// each); empty when the lengths differ.
@@ -34,26 +31,13 @@ impl Distortion {
         }
         let mut out = Self { ratios: Vec::with_capacity(triangles.len()), inverted: 0 };
         for t in triangles {
-            let [p0, p1, p2] = t.map(|v| rest[v as usize]);
-            let [q0, q1, q2] = t.map(|v| deformed[v as usize]);
-            let (e1, e2, f1, f2) = (p1 - p0, p2 - p0, q1 - q0, q2 - q0);
-            let det_e = cross(e1, e2);
-            // J = F E⁻¹ (row-major a b / c d); its conformal part has length
-            // Q, its anti-conformal part R: singular values Q + R, |Q - R|,
-            // det J = Q² - R².
-            let a = (f1.x * e2.y - f2.x * e1.y) / det_e;
-            let b = (-f1.x * e2.x + f2.x * e1.x) / det_e;
-            let c = (f1.y * e2.y - f2.y * e1.y) / det_e;
-            let d = (-f1.y * e2.x + f2.y * e1.x) / det_e;
-            let q = 0.5 * (a + d).hypot(c - b);
-            let r = 0.5 * (a - d).hypot(c + b);
-            let area_ratio = cross(f1, f2) / det_e;
+            let strain = TriangleStrain::new(t.map(|v| rest[v as usize]), t.map(|v| deformed[v as usize]));
             // NaN (a degenerate rest triangle) counts as turned over too.
-            let ratio = if area_ratio.is_nan() || area_ratio <= 0.0 {
+            let ratio = if strain.is_inverted() {
                 out.inverted += 1;
                 INVERTED
             } else {
-                ((q + r) / (q - r).abs()) as f32
+                strain.distortion() as f32
             };
             out.ratios.push(ratio);
         }

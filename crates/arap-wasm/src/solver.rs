@@ -193,19 +193,9 @@ impl Deformer {
     /// not finite or a negative extent (nothing is changed then).
     #[wasm_bindgen(js_name = setOverlap)]
     pub fn set_overlap(&mut self, vertices: &[u32], depths: &[f64], extents: &[f64]) -> Result<(), JsError> {
-        if depths.len() != vertices.len() || extents.len() != vertices.len() {
-            return Err(JsError::new(&format!(
-                "{} vertices, {} depths and {} extents: one of each per overlap pin",
-                vertices.len(),
-                depths.len(),
-                extents.len()
-            )));
-        }
-        let pins: Vec<OverlapPin> = vertices
-            .iter()
-            .zip(depths.iter().zip(extents))
-            .map(|(&vertex, (&depth, &extent))| OverlapPin { vertex, depth, extent })
-            .collect();
+        let pins = field_pins(vertices, ("depths", depths), extents, "overlap")?
+            .map(|(vertex, depth, extent)| OverlapPin { vertex, depth, extent })
+            .collect::<Vec<_>>();
         let depth = arap::depth_field(self.inner.mesh(), &pins).map_err(to_js)?;
         self.depth = if pins.is_empty() { Vec::new() } else { depth };
         Ok(())
@@ -365,19 +355,9 @@ impl Deformer {
     /// An `Error` for mismatched lengths or a bad entry, naming it.
     #[wasm_bindgen(js_name = setStarch)]
     pub fn set_starch(&mut self, vertices: &[u32], amounts: &[f64], extents: &[f64]) -> Result<(), JsError> {
-        if amounts.len() != vertices.len() || extents.len() != vertices.len() {
-            return Err(JsError::new(&format!(
-                "{} vertices, {} amounts and {} extents: one of each per starch pin",
-                vertices.len(),
-                amounts.len(),
-                extents.len()
-            )));
-        }
-        let pins: Vec<StarchPin> = vertices
-            .iter()
-            .zip(amounts.iter().zip(extents))
-            .map(|(&vertex, (&amount, &extent))| StarchPin { vertex, amount, extent })
-            .collect();
+        let pins = field_pins(vertices, ("amounts", amounts), extents, "starch")?
+            .map(|(vertex, amount, extent)| StarchPin { vertex, amount, extent })
+            .collect::<Vec<_>>();
         let field = arap::starch_field(self.inner.mesh(), &pins).map_err(to_js)?;
         self.inner.set_stiffness(&field).map_err(to_js)
     }
@@ -508,4 +488,23 @@ fn check_out_length(out: &[f64], vertex_count: usize) -> Result<(), JsError> {
     } else {
         Err(JsError::new(&format!("out must have length 2 * vertexCount = {}, not {}", 2 * vertex_count, out.len())))
     }
+}
+
+/// The `(vertex, value, extent)` of each pin of a field (starch, overlap)
+/// given as three arrays, or an `Error` naming the lengths when they differ.
+fn field_pins<'a>(
+    vertices: &'a [u32],
+    (name, values): (&str, &'a [f64]),
+    extents: &'a [f64],
+    kind: &str,
+) -> Result<impl Iterator<Item = (u32, f64, f64)> + 'a, JsError> {
+    if values.len() != vertices.len() || extents.len() != vertices.len() {
+        return Err(JsError::new(&format!(
+            "{} vertices, {} {name} and {} extents: one of each per {kind} pin",
+            vertices.len(),
+            values.len(),
+            extents.len()
+        )));
+    }
+    Ok(vertices.iter().zip(values.iter().zip(extents)).map(|(&v, (&value, &extent))| (v, value, extent)))
 }

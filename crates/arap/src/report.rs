@@ -39,10 +39,12 @@ pub struct DeformationReport {
     pub arap_energy: f64,
 }
 
-/// One triangle's figures.
+/// One triangle's figures (see the module docs), from
+/// [`TriangleStrain::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct TriangleStrain {
-    /// `Q + R` and `|Q - R|`.
+#[non_exhaustive]
+pub struct TriangleStrain {
+    /// The singular values of the deformation gradient: `Q + R`, then `|Q - R|`.
     pub singular_values: [f64; 2],
     /// Deformed signed area over rest signed area.
     pub area_ratio: f64,
@@ -54,23 +56,39 @@ fn cross(a: DVec2, b: DVec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// The figures of a triangle with rest corners `p` and deformed corners `q`
-/// (`p` not degenerate).
-pub(crate) fn triangle_strain(p: [DVec2; 3], q: [DVec2; 3]) -> TriangleStrain {
-    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
-    let (f1, f2) = (q[1] - q[0], q[2] - q[0]);
-    let det_e = cross(e1, e2);
-    // E⁻¹ = [[e2.y, -e2.x], [-e1.y, e1.x]] / det E; J = F E⁻¹.
-    let a = (f1.x * e2.y - f2.x * e1.y) / det_e;
-    let b = (-f1.x * e2.x + f2.x * e1.x) / det_e;
-    let c = (f1.y * e2.y - f2.y * e1.y) / det_e;
-    let d = (-f1.y * e2.x + f2.y * e1.x) / det_e;
-    let conformal = 0.5 * (a + d).hypot(c - b);
-    let anti = 0.5 * (a - d).hypot(c + b);
-    TriangleStrain {
-        singular_values: [conformal + anti, (conformal - anti).abs()],
-        area_ratio: cross(f1, f2) / det_e,
-        rigidity_error: 2.0 * (conformal - 1.0).powi(2) + 2.0 * anti * anti,
+impl TriangleStrain {
+    /// The figures of a triangle with rest corners `p` and deformed corners
+    /// `q`. For a degenerate rest triangle (zero area) they are not finite
+    /// (NaN or infinite); nothing panics.
+    pub fn new(p: [DVec2; 3], q: [DVec2; 3]) -> Self {
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let (f1, f2) = (q[1] - q[0], q[2] - q[0]);
+        let det_e = cross(e1, e2);
+        // E⁻¹ = [[e2.y, -e2.x], [-e1.y, e1.x]] / det E; J = F E⁻¹.
+        let a = (f1.x * e2.y - f2.x * e1.y) / det_e;
+        let b = (-f1.x * e2.x + f2.x * e1.x) / det_e;
+        let c = (f1.y * e2.y - f2.y * e1.y) / det_e;
+        let d = (-f1.y * e2.x + f2.y * e1.x) / det_e;
+        let conformal = 0.5 * (a + d).hypot(c - b);
+        let anti = 0.5 * (a - d).hypot(c + b);
+        TriangleStrain {
+            singular_values: [conformal + anti, (conformal - anti).abs()],
+            area_ratio: cross(f1, f2) / det_e,
+            rigidity_error: 2.0 * (conformal - 1.0).powi(2) + 2.0 * anti * anti,
+        }
+    }
+
+    /// `σ_max / σ_min` (1: turned and uniformly scaled only; infinite for
+    /// a collapsed triangle).
+    pub fn distortion(&self) -> f64 {
+        self.singular_values[0] / self.singular_values[1]
+    }
+
+    /// Whether the triangle is turned over: its signed area has the
+    /// opposite sign of its rest area, or is zero (or the figures are NaN),
+    /// as [`DeformationReport::inverted_triangles`] counts them.
+    pub fn is_inverted(&self) -> bool {
+        !(self.area_ratio > 0.0)
     }
 }
 
@@ -97,8 +115,8 @@ impl DeformationReport {
         for t in mesh.triangles() {
             let p = t.map(|v| rest[v as usize]);
             let q = t.map(|v| deformed[v as usize]);
-            let strain = triangle_strain(p, q);
-            if strain.area_ratio <= 0.0 {
+            let strain = TriangleStrain::new(p, q);
+            if strain.is_inverted() {
                 report.inverted_triangles += 1;
             }
             let [largest, smallest] = strain.singular_values;
@@ -127,19 +145,19 @@ mod tests {
         let p = [DVec2::ZERO, DVec2::new(2.0, 0.0), DVec2::new(0.5, 1.5)];
         let turn = DVec2::from_angle(0.8);
         let turned = p.map(|x| turn.rotate(x) + DVec2::new(3.0, 1.0));
-        let s = triangle_strain(p, turned);
+        let s = TriangleStrain::new(p, turned);
         assert!((s.singular_values[0] - 1.0).abs() < 1e-12 && (s.singular_values[1] - 1.0).abs() < 1e-12);
         assert!(s.rigidity_error < 1e-24 && (s.area_ratio - 1.0).abs() < 1e-12);
         // J = [[2, 1], [0, 1]]: singular values √(3 ± √5), det 2.
         let sheared = p.map(|x| DVec2::new(2.0 * x.x + x.y, x.y));
-        let s = triangle_strain(p, sheared);
+        let s = TriangleStrain::new(p, sheared);
         let five = 5f64.sqrt();
         assert!((s.singular_values[0] - (3.0 + five).sqrt()).abs() < 1e-12);
         assert!((s.singular_values[1] - (3.0 - five).sqrt()).abs() < 1e-12);
         assert!((s.area_ratio - 2.0).abs() < 1e-12);
         // A mirror: det -1, singular values 1 and 1, distance² to the closest rotation 4.
         let mirrored = p.map(|x| DVec2::new(-x.x, x.y));
-        let s = triangle_strain(p, mirrored);
+        let s = TriangleStrain::new(p, mirrored);
         assert!((s.area_ratio + 1.0).abs() < 1e-12 && (s.rigidity_error - 4.0).abs() < 1e-12);
     }
 }
