@@ -31,6 +31,7 @@ mod gestures;
 mod help;
 mod intake;
 mod jobs;
+mod mask_ui;
 mod paint;
 mod panels;
 mod pins_ui;
@@ -95,6 +96,8 @@ pub struct App {
     tool: Tool,
     /// The starch brush's settings.
     brush: crate::starch::Brush,
+    /// The mask tool's settings and overlay.
+    mask_ui: mask_ui::MaskUi,
     /// Where the brush outline is drawn (the mouse, with the starch tool).
     brush_at: Option<egui::Pos2>,
     show_wireframe: bool,
@@ -115,6 +118,8 @@ pub struct App {
     pictures: PictureUi,
     /// The first-visit hint is shown until the first press on the canvas or load.
     welcome: bool,
+    /// The next picture opened gets starting pins (the card's "Try a drawing").
+    pin_next_picture: bool,
     /// Pins for the next mesh opened (after a restart).
     restore: Option<crate::Restore>,
     /// Key frames, playback and recording.
@@ -165,6 +170,7 @@ impl App {
             show_distortion: false,
             tool: Tool::Pins,
             brush: crate::starch::Brush::default(),
+            mask_ui: mask_ui::MaskUi::default(),
             brush_at: None,
             show_wireframe: true,
             show_texture: true,
@@ -180,6 +186,7 @@ impl App {
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             welcome: true,
+            pin_next_picture: false,
             restore: None,
             anim: animation::Animator::default(),
             track_drag: None,
@@ -234,8 +241,14 @@ impl App {
 
     fn fit(&mut self) {
         if let Some(doc) = &self.doc {
+            // The mask tool shows the picture's frame at rest.
+            let frame = doc
+                .picture
+                .as_ref()
+                .filter(|_| self.tool == Tool::Mask)
+                .map(|p| (glam::DVec2::ZERO, glam::DVec2::new(f64::from(p.width), f64::from(p.height))));
             let points = doc.positions.iter().copied().chain((0..doc.pins.len()).filter_map(|i| doc.pin_point(i)));
-            if let Some((lo, hi)) = geometry::bounds(points) {
+            if let Some((lo, hi)) = frame.or_else(|| geometry::bounds(points)) {
                 // Keep the figure clear of the first-visit card.
                 let mut area = self.canvas;
                 if self.welcome && area.height() > 3.0 * crate::welcome::BAND {
@@ -312,6 +325,7 @@ impl eframe::App for App {
             self.platform.read_dropped_files(dropped, self.messenger.clone());
         }
         self.shortcuts(&ctx);
+        self.remesh_for_mask();
 
         self.layout.clear();
         let window = ui.max_rect();
@@ -342,16 +356,27 @@ impl eframe::App for App {
             self.animation_frame(&ctx);
             self.solve(&ctx);
             self.paint(ui);
+            if self.tool == Tool::Mask {
+                self.paint_mask(&ctx, &ui.painter_at(self.canvas));
+            }
             self.layout.mesh = self.mesh_screen_bounds();
             if self.welcome && !self.pictures.is_running() {
                 let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
                 let (choice, card) =
                     crate::welcome::show(ui, self.canvas, self.layout.compact, has_pins, Self::mac(&ctx));
-                self.layout.overlays.push(("welcome", card));
+                self.layout.overlays.push(("welcome", card.rect));
+                if card.try_drawing.is_finite() {
+                    self.layout.overlays.push(("try-drawing", card.try_drawing));
+                }
                 match choice {
                     crate::welcome::Choice::Open => {
                         self.welcome = false;
                         self.open_dialog();
+                    }
+                    crate::welcome::Choice::TryDrawing => {
+                        self.welcome = false;
+                        self.pin_next_picture = true;
+                        self.messenger.send(crate::platform::Message::Files(vec![crate::model::drawing_file()]));
                     }
                     crate::welcome::Choice::Dismiss => self.welcome = false,
                     crate::welcome::Choice::None => {}
@@ -360,6 +385,9 @@ impl eframe::App for App {
         });
         if let Some(rect) = self.starch_box(&ctx) {
             self.layout.overlays.push(("starch", rect));
+        }
+        if let Some(rect) = self.mask_box(&ctx) {
+            self.layout.overlays.push(("mask", rect));
         }
         self.pictures.overlay(&ctx, self.canvas);
         if let Some(rect) = help::window(&ctx, &mut self.show_help, Self::mac(&ctx)) {

@@ -11,6 +11,7 @@ use web_time::Instant;
 
 use crate::distortion::Distortion;
 use crate::input::base_name;
+use crate::mask::MaskSettings;
 use crate::model::Model;
 use crate::picture::PictureSource;
 use crate::pin::Pin;
@@ -49,14 +50,23 @@ pub(crate) struct Document {
     pub picture: Option<PictureSource>,
     /// The distortion of the shown pose (per triangle, and the turned-over count).
     pub distortion: Distortion,
+    /// The silhouette settings wanted for a picture document (ahead of
+    /// [`PictureSource::mask`], the mesh's, while a remesh runs).
+    mask: Arc<MaskSettings>,
+    /// The wanted settings changed (a correction, its undo or redo): the
+    /// picture must be meshed again.
+    mask_changed: bool,
+    /// The mesh's outline (edges of one triangle), computed when first drawn.
+    boundary: std::sync::OnceLock<Vec<[u32; 2]>>,
 }
 
-/// What an undo step restores: the pins and the starch field (shared
-/// between steps that did not paint).
+/// What an undo step restores: the pins, the starch field (shared
+/// between steps that did not paint) and a picture's silhouette settings.
 #[derive(Clone, Debug)]
 struct Step {
     pins: Vec<Pin>,
     stiffness: Arc<[f64]>,
+    mask: Arc<MaskSettings>,
 }
 
 impl Document {
@@ -84,8 +94,59 @@ impl Document {
             solve_ms: None,
             factor_ms: None,
             prepare_ms: model.prepare_ms,
+            mask: Arc::new(model.picture.as_ref().map(|p| p.mask.clone()).unwrap_or_default()),
             picture: model.picture,
+            mask_changed: false,
+            boundary: std::sync::OnceLock::new(),
         }
+    }
+
+    /// The silhouette settings wanted (a picture document's corrections).
+    pub fn mask(&self) -> &MaskSettings {
+        &self.mask
+    }
+
+    /// Changes the silhouette settings as one undo step (pins and starch
+    /// unchanged); the app then meshes the picture again
+    /// ([`Self::take_mask_change`]).
+    pub fn set_mask(&mut self, mask: MaskSettings) {
+        if mask == *self.mask {
+            return;
+        }
+        let before = std::mem::replace(&mut self.mask, Arc::new(mask));
+        self.push_step(Step { pins: self.pins.clone(), stiffness: self.stiffness.clone(), mask: before });
+        self.mask_changed = true;
+    }
+
+    /// Asks for the picture to be meshed again with the settings wanted
+    /// (to find the silhouette of a picture restored from a scene).
+    pub fn request_remesh(&mut self) {
+        self.mask_changed = self.picture.is_some();
+    }
+
+    /// Whether the wanted silhouette settings changed since the last call
+    /// (so the picture must be meshed again with [`Self::mask`]).
+    pub fn take_mask_change(&mut self) -> bool {
+        std::mem::take(&mut self.mask_changed)
+    }
+
+    /// A meshing with the wanted settings failed: go back to the mesh's
+    /// settings, dropping the undo step that asked for them.
+    pub fn mask_failed(&mut self) {
+        let Some(current) = self.picture.as_ref().map(|p| p.mask.clone()) else { return };
+        if *self.mask == current {
+            return;
+        }
+        if self.undo.last().is_some_and(|s| *s.mask == current) {
+            self.undo.pop();
+        }
+        self.mask = Arc::new(current);
+        self.mask_changed = false;
+    }
+
+    /// The mesh's outline: the edges of one triangle.
+    pub fn boundary_edges(&self) -> &[[u32; 2]] {
+        self.boundary.get_or_init(|| crate::mask::boundary_edges(self.triangles()))
     }
 
     pub fn mesh(&self) -> &arap::Mesh {
@@ -107,7 +168,7 @@ impl Document {
 
     /// Records `pins` (a state before an edit already made) for undo.
     pub fn push_undo(&mut self, pins: Vec<Pin>) {
-        let step = Step { pins, stiffness: self.stiffness.clone() };
+        let step = Step { pins, stiffness: self.stiffness.clone(), mask: self.mask.clone() };
         self.push_step(step);
     }
 
@@ -149,8 +210,12 @@ impl Document {
             // Values from an earlier field of this mesh: valid.
             let _ = self.apply_stiffness(step.stiffness);
         }
+        let mask = std::mem::replace(&mut self.mask, step.mask);
+        if *mask != *self.mask {
+            self.mask_changed = true;
+        }
         self.pins_replaced();
-        Step { pins, stiffness }
+        Step { pins, stiffness, mask }
     }
 
     /// The starch of every vertex, in `[0, 1]`.
@@ -167,7 +232,7 @@ impl Document {
     pub fn set_stiffness(&mut self, field: Vec<f64>) -> Result<(), arap::Error> {
         let before = self.stiffness.clone();
         self.apply_stiffness(field.into())?;
-        self.push_step(Step { pins: self.pins.clone(), stiffness: before });
+        self.push_step(Step { pins: self.pins.clone(), stiffness: before, mask: self.mask.clone() });
         Ok(())
     }
 
@@ -395,11 +460,17 @@ impl Document {
             fields.push([f.clone(), new.clone()]);
             new
         };
-        let mut step = |s: &Step| Step { pins: transfer(&s.pins), stiffness: field(&s.stiffness) };
-        let current = step(&Step { pins: old.pins.clone(), stiffness: old.stiffness.clone() });
+        let mut step =
+            |s: &Step| Step { pins: transfer(&s.pins), stiffness: field(&s.stiffness), mask: s.mask.clone() };
+        let current = step(&Step { pins: old.pins.clone(), stiffness: old.stiffness.clone(), mask: old.mask.clone() });
         let undo = old.undo.iter().map(&mut step).collect();
         let redo = old.redo.iter().map(&mut step).collect();
         (self.pins, self.undo, self.redo) = (current.pins, undo, redo);
+        // The settings wanted may be ahead of this mesh's (a correction or
+        // an undo not yet meshed): then it is meshed again.
+        self.mask = current.mask;
+        let meshed_with = self.picture.as_ref().map(|p| &p.mask);
+        self.mask_changed = old.mask_changed || meshed_with.is_some_and(|m| *m != *self.mask);
         let _ = self.apply_stiffness(current.stiffness);
         self.deformer.set_mode(old.mode());
         self.selected.clear();

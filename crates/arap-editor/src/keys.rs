@@ -32,6 +32,7 @@ pub(crate) enum Action {
     CycleMode,
     DensityDown,
     DensityUp,
+    MaskTool,
     PlayPause,
     Record,
     AddKey,
@@ -221,6 +222,13 @@ pub(crate) const BINDINGS: &[Binding] = &[
         description: "remesh the picture at a higher density, keeping the pins",
     },
     Binding {
+        action: Action::MaskTool,
+        group: Group::Picture,
+        keys: &[plain(Key::C)],
+        description: "the mask tool on or off: the picture's silhouette with its background choice, threshold, \
+                      brush (add / remove) and cut, each correction remeshing and keeping the pins",
+    },
+    Binding {
         action: Action::PlayPause,
         group: Group::Animation,
         keys: &[plain(Key::Space)],
@@ -301,6 +309,12 @@ pub(crate) const POINTER: &[PointerBinding] = &[
         group: Group::Canvas,
         input: "drag with the starch brush",
         description: "paint starch (with Alt, erase); the stroke is one undo step",
+    },
+    PointerBinding {
+        group: Group::Canvas,
+        input: "drag with the mask tool",
+        description: "add to the silhouette or remove from it (with Alt, the other), or draw a cut between parts \
+                      that touch; each stroke is one undo step",
     },
     PointerBinding {
         group: Group::Canvas,

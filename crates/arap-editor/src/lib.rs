@@ -56,6 +56,7 @@ mod geometry;
 mod input;
 mod keys;
 mod layout;
+pub mod mask;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
@@ -81,7 +82,7 @@ pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
 pub use platform::{Cancel, Message, Messenger, PictureRequest, Platform, SavedKind};
 pub use restore::Restore;
-pub use state::{PictureState, SharedState, Snapshot};
+pub use state::{MaskState, PictureState, SharedState, Snapshot};
 
 /// The egui/eframe version the editor is built with, re-exported so the web
 /// entry point uses the very same one.

@@ -10,6 +10,7 @@ use web_time::Instant;
 
 use crate::geometry;
 use crate::input::{InputFile, base_name};
+use crate::mask::MaskSettings;
 use crate::picture::{MAX_TEXTURE_SIDE, MeshedPicture, PictureSource};
 
 /// A mesh loaded and prepared (the product of a load job, which may run on
@@ -77,8 +78,18 @@ const DEFAULT_CHARACTER: &[u8] = include_bytes!("../../../assets/character.png")
 pub(crate) fn default_character() -> Result<Model, String> {
     let file = InputFile::new("character.png", DEFAULT_CHARACTER);
     let density = crate::picture::DEFAULT_DENSITY;
-    let meshed = crate::picture::mesh_picture_file(&file, density, &mut |_| true)?;
-    model_from_picture(file, density, meshed)
+    let mask = MaskSettings::default();
+    let meshed = crate::picture::mesh_picture_file(&file, density, &mask, true, &mut |_| true)?;
+    model_from_picture(file, density, mask, meshed)
+}
+
+/// The bundled photo of a drawing on paper (`assets/drawing.jpg`), opened
+/// by the first-visit card's "Try a drawing".
+const DRAWING: &[u8] = include_bytes!("../../../assets/drawing.jpg");
+
+/// [`DRAWING`] as a file to open.
+pub fn drawing_file() -> InputFile {
+    InputFile::new("drawing.jpg", DRAWING)
 }
 
 /// Pins that make a shape ready to drag: the lowest vertex of its left and
@@ -107,26 +118,34 @@ pub(crate) fn starting_pins(rest: &[glam::DVec2]) -> Vec<(arap::Handle, glam::DV
 #[cfg(test)]
 pub(crate) fn picture_model(file: &InputFile) -> Result<Model, String> {
     let density = crate::picture::DEFAULT_DENSITY;
-    let meshed = crate::picture::mesh_picture_file(file, density, &mut |_| true)?;
-    model_from_picture(file.clone(), density, meshed)
+    let mask = MaskSettings::default();
+    let meshed = crate::picture::mesh_picture_file(file, density, &mask, true, &mut |_| true)?;
+    model_from_picture(file.clone(), density, mask, meshed)
 }
 
 /// Opens a meshed picture textured with the picture (the solver's
-/// precomputation runs here).
-pub(crate) fn model_from_picture(file: InputFile, density: u32, meshed: MeshedPicture) -> Result<Model, String> {
+/// precomputation runs here); without a texture when `meshed` has none (a
+/// remesh keeps the document's). `mask`: the settings it was meshed with.
+pub(crate) fn model_from_picture(
+    file: InputFile,
+    density: u32,
+    mask: MaskSettings,
+    meshed: MeshedPicture,
+) -> Result<Model, String> {
     let start = Instant::now();
     let name = base_name(&file.name).to_string();
-    let MeshedPicture { picture, texture } = meshed;
+    let MeshedPicture { picture, texture, silhouette } = meshed;
     let (width, height) = (picture.width, picture.height);
     let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
     let corner_uvs = corner_uvs(&obj);
-    let texture = color_image(image::DynamicImage::ImageRgba8(texture));
+    let texture = texture.map(|t| color_image(image::DynamicImage::ImageRgba8(t)));
     let name = match name.rsplit_once('.') {
         Some((stem, _)) => format!("{stem}.obj"),
         None => format!("{name}.obj"),
     };
-    let model = prepare(name, obj, corner_uvs, Some(texture), start)?;
-    Ok(Model { picture: Some(PictureSource { file, width, height, density }), ..model })
+    let model = prepare(name, obj, corner_uvs, texture, start)?;
+    let silhouette = Some(std::sync::Arc::new(silhouette));
+    Ok(Model { picture: Some(PictureSource { file, width, height, density, mask, silhouette }), ..model })
 }
 
 fn prepare(
@@ -260,6 +279,20 @@ mod tests {
         assert!((doc.positions[v as usize] - hand).length() < 1e-6 * size.length());
         let arap::Handle::Vertex(foot) = pins[0].0 else { unreachable!() };
         assert!((doc.positions[foot as usize] - pins[0].1).length() < 1e-6 * size.length());
+    }
+
+    #[test]
+    fn the_bundled_drawing_opens_background_removed() {
+        let file = drawing_file();
+        let meshed =
+            crate::picture::mesh_picture_file(&file, 40, &MaskSettings::default(), true, &mut |_| true).unwrap();
+        let s = &meshed.silhouette;
+        assert_eq!(s.source, arap::picture::SilhouetteSource::RemovedBackground);
+        let inside = s.inside_fraction();
+        assert!((0.05..0.7).contains(&inside), "{inside}");
+        let model = model_from_picture(file, 40, MaskSettings::default(), meshed).unwrap();
+        assert!(model.texture.is_some());
+        assert_eq!(starting_pins(model.deformer.mesh().positions()).len(), 3);
     }
 
     #[test]

@@ -15,14 +15,15 @@ pub fn mesh_picture_on_thread(request: PictureRequest, messenger: Messenger) -> 
     std::thread::spawn(move || {
         let id = request.id;
         let mut last = -1.0f32;
-        let result = mesh_picture_file(&request.file, request.density, &mut |fraction| {
-            // At most about a hundred progress messages.
-            if fraction - last >= 0.01 || fraction >= 1.0 {
-                last = fraction;
-                messenger.send(Message::PictureProgress { id, fraction });
-            }
-            !flag.load(Ordering::Relaxed)
-        });
+        let result =
+            mesh_picture_file(&request.file, request.density, &request.mask, request.texture, &mut |fraction| {
+                // At most about a hundred progress messages.
+                if fraction - last >= 0.01 || fraction >= 1.0 {
+                    last = fraction;
+                    messenger.send(Message::PictureProgress { id, fraction });
+                }
+                !flag.load(Ordering::Relaxed)
+            });
         if !flag.load(Ordering::Relaxed) {
             messenger.send(Message::Picture { id, result: result.map(Box::new) });
         }
@@ -137,6 +138,10 @@ mod tests {
         InputFile::new("disc.png", png)
     }
 
+    fn request(id: u64) -> PictureRequest {
+        PictureRequest { id, file: disc(), density: 30, mask: Default::default(), texture: true }
+    }
+
     /// Waits up to 20 s for the job's end; returns every message seen.
     fn messages_until_done(messenger: &Messenger) -> Vec<Message> {
         let mut seen = Vec::new();
@@ -153,7 +158,7 @@ mod tests {
     #[test]
     fn a_thread_meshes_a_picture_with_progress() {
         let messenger = Messenger::new(eframe::egui::Context::default());
-        let _running = mesh_picture_on_thread(PictureRequest { id: 7, file: disc(), density: 30 }, messenger.clone());
+        let _running = mesh_picture_on_thread(request(7), messenger.clone());
         let seen = messages_until_done(&messenger);
         let progress: Vec<f32> = seen
             .iter()
@@ -172,11 +177,11 @@ mod tests {
     #[test]
     fn a_cancelled_thread_sends_no_result() {
         let messenger = Messenger::new(eframe::egui::Context::default());
-        let running = mesh_picture_on_thread(PictureRequest { id: 8, file: disc(), density: 30 }, messenger.clone());
+        let running = mesh_picture_on_thread(request(8), messenger.clone());
         running.cancel();
         // The same job, not cancelled, to know how long it takes.
         let witness = Messenger::new(eframe::egui::Context::default());
-        let _other = mesh_picture_on_thread(PictureRequest { id: 9, file: disc(), density: 30 }, witness.clone());
+        let _other = mesh_picture_on_thread(request(9), witness.clone());
         assert!(messages_until_done(&witness).iter().any(|m| matches!(m, Message::Picture { id: 9, .. })));
         std::thread::sleep(std::time::Duration::from_millis(300));
         let seen = messenger.drain();

@@ -7,11 +7,14 @@
 //! point of one mesh of a picture is the same *image* point in any other
 //! mesh of that picture.
 
-use arap::picture::{PictureMesh, PictureMeshOptions, TexturedMesh, View};
+use std::sync::{Arc, Mutex};
+
+use arap::picture::{PictureMesh, PictureMeshOptions, Silhouette, SilhouetteOptions, TexturedMesh, View};
 use arap::{Handle, Mesh};
 use glam::DVec2;
 
 use crate::input::{InputFile, base_name};
+use crate::mask::{MaskSettings, SilhouetteInfo};
 use crate::pin::Pin;
 
 /// The density a dropped picture is meshed at first
@@ -32,6 +35,11 @@ pub struct PictureSource {
     pub height: u32,
     /// The [`PictureMeshOptions::density`] of the current mesh.
     pub density: u32,
+    /// The silhouette's settings and corrections the current mesh was made with.
+    pub mask: MaskSettings,
+    /// What the meshing found (`None` for a picture restored from a scene
+    /// until it is meshed again).
+    pub silhouette: Option<Arc<SilhouetteInfo>>,
 }
 
 /// A meshed picture: the product of [`mesh_picture_file`], made on a worker.
@@ -40,8 +48,11 @@ pub struct MeshedPicture {
     /// The mesh in the picture's pixel coordinates.
     pub picture: PictureMesh,
     /// The texture: the picture as RGBA, scaled down to at most
-    /// [`MAX_TEXTURE_SIDE`] on its longer side.
-    pub texture: image::RgbaImage,
+    /// [`MAX_TEXTURE_SIDE`] on its longer side; `None` when not asked for
+    /// (a remesh of the open picture keeps its texture).
+    pub texture: Option<image::RgbaImage>,
+    /// The silhouette the mesh was made from.
+    pub silhouette: SilhouetteInfo,
 }
 
 /// The largest texture side uploaded; bigger pictures are scaled down
@@ -50,30 +61,57 @@ pub const MAX_TEXTURE_SIDE: u32 = 4096;
 
 /// The part of [`mesh_picture_file`] done at `fraction` (0 to 1), in words.
 pub fn stage_label(fraction: f32) -> &'static str {
-    // The bands of `mesh_picture_file`: decoding to 0.1, the library's
-    // stages (mask and margin to 0.5, outline to 0.65, triangulation to 0.95
-    // of its own range) mapped to 0.1..0.9, then the texture.
+    // The bands of `mesh_picture_file`: decoding to 0.1, finding the
+    // silhouette to 0.3, the library's meshing stages (margin to 0.5,
+    // outline to 0.6, triangulation to 0.95 of its own range) mapped to
+    // 0.3..0.9, then the texture.
     match fraction {
         f if f < 0.1 => "Decoding",
-        f if f < 0.5 => "Finding the opaque region",
-        f if f < 0.62 => "Tracing the outline",
-        f if f < 0.86 => "Triangulating",
+        f if f < 0.3 => "Finding the silhouette",
+        f if f < 0.6 => "Tracing the outline",
+        f if f < 0.87 => "Triangulating",
         f if f < 0.9 => "Building the mesh",
         _ => "Preparing the texture",
     }
 }
 
-/// Decodes a picture file, meshes its opaque region at `density` (as
-/// `arap mesh-image` does) and prepares its texture. Slow for big pictures:
-/// run it on a worker. `progress` gets the fraction done (see
+/// The last picture decoded and analysed, so that a correction of its
+/// silhouette (or a new density) does not decode it again: one per process
+/// (per worker on the web).
+struct Analysed {
+    /// The file's name, length and hash.
+    key: (String, usize, u64),
+    /// Found with the default background and threshold.
+    silhouette: Silhouette,
+    texture: image::RgbaImage,
+}
+
+static LAST_PICTURE: Mutex<Option<Arc<Analysed>>> = Mutex::new(None);
+
+fn file_key(file: &InputFile) -> (String, usize, u64) {
+    use std::hash::{Hash as _, Hasher as _};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    file.bytes.hash(&mut hasher);
+    (file.name.clone(), file.bytes.len(), hasher.finish())
+}
+
+/// Decodes a picture file, finds its silhouette (background removed as
+/// `mask` says, its corrections replayed), meshes it at `density` (as
+/// `arap mesh-image` does) and, if `texture`, prepares its texture. Slow
+/// for big pictures: run it on a worker. The decoded picture and its
+/// analysis are kept for the next call with the same file, so corrections
+/// cost only the meshing. `progress` gets the fraction done (see
 /// [`stage_label`]) and returns `false` to cancel.
 ///
 /// # Errors
-/// A message naming the file: not a picture, too big, fully transparent, a
-/// density out of range, or `"cancelled"`.
+/// A message naming the file: not a picture, too big, fully transparent,
+/// nothing found on the background, everything removed, a density out of
+/// range, or `"cancelled"`.
 pub fn mesh_picture_file(
     file: &InputFile,
     density: u32,
+    mask: &MaskSettings,
+    texture: bool,
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<MeshedPicture, String> {
     let name = base_name(&file.name).to_string();
@@ -87,26 +125,51 @@ pub fn mesh_picture_file(
     if !progress(0.0) {
         return Err(fail(arap::Error::Cancelled));
     }
-    let rgba = arap::picture::decode_image(&file.bytes).map_err(fail)?;
     let options = PictureMeshOptions::default().with_density(density);
-    let picture = arap::picture::mesh_from_rgba(rgba.width(), rgba.height(), rgba.as_raw(), &options, &mut |f| {
-        progress(0.1 + 0.8 * f)
-    })
-    .map_err(fail)?;
+    options.validate().map_err(fail)?;
+    let key = file_key(file);
+    let cached = LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
+    let analysed = match cached.filter(|a| a.key == key) {
+        Some(analysed) => analysed,
+        None => {
+            let picture = arap::picture::decode_picture(&file.bytes).map_err(fail)?;
+            if !progress(0.1) {
+                return Err(fail(arap::Error::Cancelled));
+            }
+            let silhouette =
+                Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |f| progress(0.1 + 0.2 * f))
+                    .map_err(fail)?;
+            let rgba = picture.into_rgba8();
+            let (w, h) = rgba.dimensions();
+            let texture = if w.max(h) > MAX_TEXTURE_SIDE {
+                // Area averaging: fast, and right for shrinking.
+                let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
+                let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
+                image::imageops::thumbnail(&rgba, side(w), side(h))
+            } else {
+                rgba
+            };
+            let analysed = Arc::new(Analysed { key, silhouette, texture });
+            *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
+            analysed
+        }
+    };
+    let mut silhouette = analysed.silhouette.clone();
+    silhouette.set_background(mask.background);
+    silhouette.set_threshold(mask.threshold).map_err(fail)?;
+    silhouette.set_edits(mask.edits.clone()).map_err(fail)?;
+    if !progress(0.3) {
+        return Err(fail(arap::Error::Cancelled));
+    }
+    let picture =
+        arap::picture::mesh_silhouette(&silhouette, &options, &mut |f| progress(0.3 + 0.6 * f)).map_err(fail)?;
     if !progress(0.9) {
         return Err(fail(arap::Error::Cancelled));
     }
-    let (w, h) = rgba.dimensions();
-    let texture = if w.max(h) > MAX_TEXTURE_SIDE {
-        // Area averaging: fast, and right for shrinking.
-        let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
-        let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
-        image::imageops::thumbnail(&rgba, side(w), side(h))
-    } else {
-        rgba
-    };
+    let info = SilhouetteInfo::of(&silhouette);
+    let texture = texture.then(|| analysed.texture.clone());
     progress(1.0);
-    Ok(MeshedPicture { picture, texture })
+    Ok(MeshedPicture { picture, texture, silhouette: info })
 }
 
 /// The pins of a document moved onto a new mesh of the same picture: each
@@ -192,6 +255,7 @@ mod tests {
     use super::*;
     use crate::document::Document;
     use crate::model::model_from_picture;
+    use arap::picture::MaskEdit;
 
     fn character() -> InputFile {
         let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/character.png")).unwrap();
@@ -199,15 +263,15 @@ mod tests {
     }
 
     fn open(file: &InputFile, density: u32) -> Document {
-        let meshed = mesh_picture_file(file, density, &mut |_| true).unwrap();
-        Document::new(model_from_picture(file.clone(), density, meshed).unwrap())
+        let meshed = mesh_picture_file(file, density, &MaskSettings::default(), true, &mut |_| true).unwrap();
+        Document::new(model_from_picture(file.clone(), density, MaskSettings::default(), meshed).unwrap())
     }
 
     #[test]
     fn progress_is_monotonic_and_cancel_stops() {
         let file = character();
         let mut seen = Vec::new();
-        mesh_picture_file(&file, 30, &mut |f| {
+        mesh_picture_file(&file, 30, &MaskSettings::default(), true, &mut |f| {
             seen.push(f);
             true
         })
@@ -215,7 +279,7 @@ mod tests {
         assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
         assert_eq!(seen.last(), Some(&1.0));
         let mut calls = 0;
-        let cancelled = mesh_picture_file(&file, 30, &mut |_| {
+        let cancelled = mesh_picture_file(&file, 30, &MaskSettings::default(), true, &mut |_| {
             calls += 1;
             calls < 3
         });
@@ -227,9 +291,11 @@ mod tests {
         let picture = image::RgbaImage::from_fn(4300, 40, |x, _| image::Rgba([(x % 256) as u8, 90, 30, 255]));
         let mut png = Vec::new();
         picture.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
-        let meshed = mesh_picture_file(&InputFile::new("wide.png", png), 20, &mut |_| true).unwrap();
+        let meshed =
+            mesh_picture_file(&InputFile::new("wide.png", png), 20, &MaskSettings::default(), true, &mut |_| true)
+                .unwrap();
         assert_eq!((meshed.picture.width, meshed.picture.height), (4300, 40));
-        assert_eq!(meshed.texture.dimensions(), (MAX_TEXTURE_SIDE, 38));
+        assert_eq!(meshed.texture.map(|t| t.dimensions()), Some((MAX_TEXTURE_SIDE, 38)));
     }
 
     #[test]
@@ -295,6 +361,140 @@ mod tests {
             "undo restored the rest pose"
         );
         assert!(new.redo());
+    }
+
+    /// A photo of a drawing: two ink discs that touch (at x = 120) on
+    /// noisy paper, as a JPEG.
+    fn touching_blobs() -> InputFile {
+        let picture = image::RgbImage::from_fn(240, 160, |x, y| {
+            let (fx, fy) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let ink = (fx - 88.0).hypot(fy - 80.0) < 34.0 || (fx - 152.0).hypot(fy - 80.0) < 34.0;
+            let noise = ((x * 7919 + y * 104_729) % 13) as u8;
+            if ink { image::Rgb([40 + noise, 36, 60]) } else { image::Rgb([232 + noise, 228 + noise / 2, 214]) }
+        });
+        let mut jpeg = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90).encode_image(&picture).unwrap();
+        InputFile::new("blobs.jpg", jpeg)
+    }
+
+    /// How many connected parts the triangles of `mesh` make.
+    fn mesh_parts(mesh: &Mesh) -> usize {
+        let mut parent: Vec<usize> = (0..mesh.vertex_count()).collect();
+        fn root(parent: &mut [usize], mut v: usize) -> usize {
+            while parent[v] != v {
+                parent[v] = parent[parent[v]];
+                v = parent[v];
+            }
+            v
+        }
+        for t in mesh.triangles() {
+            for k in 1..3 {
+                let (a, b) = (root(&mut parent, t[0] as usize), root(&mut parent, t[k] as usize));
+                parent[a] = b;
+            }
+        }
+        let mut roots: Vec<usize> = (0..parent.len()).map(|v| root(&mut parent, v)).collect();
+        roots.sort_unstable();
+        roots.dedup();
+        roots.len()
+    }
+
+    /// What the app does when a document's mask changed: mesh the picture
+    /// again with the wanted settings and move the pins onto the new mesh.
+    fn remesh(doc: &mut Document) -> Document {
+        assert!(doc.take_mask_change(), "the correction asks for a remesh");
+        let source = doc.picture.clone().unwrap();
+        let mask = doc.mask().clone();
+        let meshed = mesh_picture_file(&source.file, source.density, &mask, false, &mut |_| true).unwrap();
+        assert!(meshed.texture.is_none());
+        let mut new = Document::new(model_from_picture(source.file, source.density, mask, meshed).unwrap());
+        new.adopt_pins(doc);
+        new.update().unwrap();
+        new
+    }
+
+    fn rest_points(doc: &Document) -> Vec<DVec2> {
+        doc.pins.iter().map(|p| p.handle.position(doc.mesh(), doc.rest()).unwrap()).collect()
+    }
+
+    #[test]
+    fn a_cut_separates_touching_parts_and_the_pins_keep_their_picture_points() {
+        let file = touching_blobs();
+        let mut doc = open(&file, 40);
+        let info = doc.picture.as_ref().unwrap().silhouette.clone().unwrap();
+        assert_eq!(info.source, arap::picture::SilhouetteSource::RemovedBackground);
+        assert_eq!((info.parts, mesh_parts(doc.mesh())), (1, 1), "the discs touch");
+        let inside = info.inside_fraction();
+        // Two discs of radius 34 in 240 x 160, a little less where they overlap.
+        assert!((0.16..0.2).contains(&inside), "{inside}");
+        // A pin in each disc, the right one dragged.
+        for x in [88.0, 152.0] {
+            let p = DVec2::new(x, 80.0);
+            let (triangle, bary) = doc.mesh().locate(p).unwrap();
+            doc.add_pin(Handle::Point { triangle, bary }, p);
+        }
+        doc.pins[1].target += DVec2::new(30.0, 10.0);
+        doc.update().unwrap();
+        let before = rest_points(&doc);
+
+        // The cut, drawn top to bottom where they touch (picture coordinates, y up).
+        let mut mask = doc.mask().clone();
+        mask.edits.push(MaskEdit::Cut { points: vec![DVec2::new(120.0, 150.0), DVec2::new(120.0, 10.0)], width: 2.0 });
+        doc.set_mask(mask);
+        let mut cut = remesh(&mut doc);
+        let info = cut.picture.as_ref().unwrap().silhouette.clone().unwrap();
+        assert_eq!(info.parts, 2);
+        assert_eq!(mesh_parts(cut.mesh()), 2, "two parts of the mesh");
+        assert!(cut.rest().iter().all(|p| (p.x - 120.0).abs() >= 0.9), "no vertex on the cut line");
+        for (p, q) in rest_points(&cut).iter().zip(&before) {
+            assert!(p.distance(*q) < 1e-6, "a pin moved on the picture: {p} vs {q}");
+        }
+        assert_eq!(cut.pins[1].target, doc.pins[1].target, "the pose is kept");
+        // Apart now, the dragged disc no longer pulls the other.
+        let left = cut.mesh().locate(DVec2::new(70.0, 80.0)).unwrap();
+        let at = Handle::Point { triangle: left.0, bary: left.1 }.position(cut.mesh(), &cut.positions).unwrap();
+        assert!(at.distance(DVec2::new(70.0, 80.0)) < 1e-6, "the left disc moved to {at}");
+
+        // A threshold below the paper's noise takes paper too.
+        let mut mask = cut.mask().clone();
+        mask.threshold = Some(0.02);
+        cut.set_mask(mask);
+        let mut loose = remesh(&mut cut);
+        let loose_info = loose.picture.as_ref().unwrap().silhouette.clone().unwrap();
+        let (more, before_fraction) = (loose_info.inside_fraction(), info.inside_fraction());
+        assert!(more > before_fraction + 0.05, "{more} vs {before_fraction}");
+        assert_eq!(loose_info.threshold, Some(0.02));
+        assert!(loose_info.automatic_threshold.is_some_and(|a| a > 0.1));
+
+        // Undo: the threshold, then the cut, each a remesh with the pins kept.
+        assert!(loose.undo());
+        let mut undone = remesh(&mut loose);
+        assert_eq!(undone.picture.as_ref().unwrap().silhouette.as_ref().unwrap().parts, 2);
+        assert!(undone.undo());
+        let mut whole = remesh(&mut undone);
+        assert!(whole.mask().edits.is_empty());
+        assert_eq!(mesh_parts(whole.mesh()), 1);
+        for (p, q) in rest_points(&whole).iter().zip(&before) {
+            assert!(p.distance(*q) < 1e-6, "a pin moved on the picture: {p} vs {q}");
+        }
+        // And redo brings the cut back.
+        assert!(whole.redo());
+        let again = remesh(&mut whole);
+        assert_eq!(mesh_parts(again.mesh()), 2);
+    }
+
+    #[test]
+    fn a_failed_correction_is_dropped() {
+        let file = touching_blobs();
+        let mut doc = open(&file, 30);
+        // Everything painted out: nothing left to mesh.
+        let mut mask = doc.mask().clone();
+        mask.edits.push(MaskEdit::Remove { points: vec![DVec2::new(120.0, 80.0)], radius: 400.0 });
+        doc.set_mask(mask.clone());
+        assert!(doc.take_mask_change() && doc.can_undo());
+        assert!(mesh_picture_file(&file, 30, &mask, false, &mut |_| true).unwrap_err().contains("blobs.jpg"));
+        doc.mask_failed();
+        assert!(doc.mask().is_default() && !doc.can_undo());
     }
 
     #[test]

@@ -8,6 +8,7 @@ use web_time::Instant;
 use crate::document::Document;
 use crate::input::{InputFile, base_name};
 use crate::keys;
+use crate::mask::MaskSettings;
 use crate::model::{Model, model_from_picture};
 use crate::picture::{DENSITY_RANGE, MeshedPicture, stage_label};
 use crate::platform::{Cancel, Messenger, PictureRequest, Platform};
@@ -33,6 +34,7 @@ struct Running {
     name: String,
     file: InputFile,
     density: u32,
+    mask: MaskSettings,
     purpose: Purpose,
     fraction: f32,
     started: Instant,
@@ -51,23 +53,27 @@ pub(crate) struct PictureUi {
 }
 
 impl PictureUi {
-    /// Meshes `file` at `density` on a worker, cancelling any meshing under way.
+    /// Meshes `file` at `density` with the silhouette settings `mask` on a
+    /// worker, cancelling any meshing under way. A remesh does not ask for
+    /// the texture again (the document keeps its own).
     pub fn start(
         &mut self,
         platform: &dyn Platform,
         messenger: &Messenger,
         file: InputFile,
         density: u32,
+        mask: MaskSettings,
         purpose: Purpose,
     ) {
         self.cancel();
         self.next_id += 1;
         let id = self.next_id;
-        let request = PictureRequest { id, file: file.clone(), density };
+        let texture = purpose == Purpose::Open;
+        let request = PictureRequest { id, file: file.clone(), density, mask: mask.clone(), texture };
         let cancel = platform.mesh_picture(request, messenger.clone());
         let name = base_name(&file.name).to_string();
         self.running =
-            Some(Running { id, name, file, density, purpose, fraction: 0.0, started: Instant::now(), cancel });
+            Some(Running { id, name, file, density, mask, purpose, fraction: 0.0, started: Instant::now(), cancel });
     }
 
     /// Stops the meshing under way, if any.
@@ -104,7 +110,7 @@ impl PictureUi {
     ) -> Option<(Purpose, Result<Model, String>)> {
         let running = self.running.take_if(|r| r.id == id)?;
         self.last_mesh_ms = Some(running.started.elapsed().as_secs_f64() * 1e3);
-        let model = result.and_then(|meshed| model_from_picture(running.file, running.density, *meshed));
+        let model = result.and_then(|meshed| model_from_picture(running.file, running.density, running.mask, *meshed));
         Some((running.purpose, model))
     }
 
@@ -155,6 +161,15 @@ impl PictureUi {
     /// The progress box over the canvas, with Cancel, while a meshing runs.
     pub fn overlay(&mut self, ctx: &egui::Context, canvas: Rect) {
         let Some((label, fraction)) = self.status() else { return };
+        // A quick remesh (a mask correction, a density step) shows no box:
+        // the canvas stays usable and the status bar says what runs.
+        let quick = self.running.as_ref().is_some_and(|r| {
+            r.purpose == Purpose::Remesh && r.started.elapsed() < std::time::Duration::from_millis(400)
+        });
+        if quick {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+            return;
+        }
         let mut cancel = false;
         egui::Area::new(egui::Id::unique("picture-progress"))
             .order(egui::Order::Foreground)

@@ -53,6 +53,11 @@ pub struct PictureRequest {
     pub file: InputFile,
     /// About this many triangle edges across the longer side.
     pub density: u32,
+    /// The silhouette's background choice, threshold and corrections.
+    pub mask: crate::mask::MaskSettings,
+    /// Whether the answer needs the texture (a remesh of the open picture
+    /// keeps its own).
+    pub texture: bool,
 }
 
 /// Stops a job started by [`Platform::mesh_picture`] (its result, if any,

@@ -12,7 +12,9 @@ use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 
 use crate::input::{InputFile, base_name};
+use crate::mask::MaskSettings;
 use crate::model::{Model, decode_image, load_model};
+use crate::picture::PictureSource;
 use crate::pin::Pin;
 use crate::timeline::{FPS_RANGE, Timeline};
 
@@ -57,6 +59,24 @@ pub(crate) struct Scene {
     pub mode: DeformMode,
     /// The starch of each vertex, or empty for none.
     pub stiffness: Vec<f64>,
+    /// For a picture document: the picture and how its silhouette was
+    /// found and corrected, so that it can be corrected and remeshed again.
+    pub picture: Option<ScenePicture>,
+}
+
+/// The picture of a picture document's scene.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct ScenePicture {
+    /// The picture file's name.
+    pub name: String,
+    /// The picture file as it was opened.
+    pub bytes: Vec<u8>,
+    pub width: u32,
+    pub height: u32,
+    /// The density the mesh was made at.
+    pub density: u32,
+    /// The silhouette's settings and corrections the mesh was made with.
+    pub mask: MaskSettings,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -78,6 +98,20 @@ struct File {
     animation: AnimationPart,
     #[serde(default)]
     view: ViewPart,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    picture: Option<PicturePart>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PicturePart {
+    name: String,
+    file_base64: String,
+    width: u32,
+    height: u32,
+    density: u32,
+    #[serde(default)]
+    mask: serde_json::Value,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -197,6 +231,14 @@ impl Scene {
                 center: self.view.camera.map(|(c, _)| point(c)),
                 zoom: self.view.camera.map(|(_, s)| s),
             },
+            picture: self.picture.as_ref().map(|p| PicturePart {
+                name: p.name.clone(),
+                file_base64: base64::engine::general_purpose::STANDARD.encode(&p.bytes),
+                width: p.width,
+                height: p.height,
+                density: p.density,
+                mask: p.mask.to_json_value(),
+            }),
         };
         serde_json::to_string(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
     }
@@ -264,6 +306,11 @@ impl Scene {
             None => None,
         };
 
+        let picture = match file.picture {
+            Some(p) => Some(scene_picture(p)?),
+            None => None,
+        };
+
         let a = file.animation;
         let interpolation = match a.interpolation.as_str() {
             "linear" => Interpolation::Linear,
@@ -308,8 +355,29 @@ impl Scene {
             view: SceneView { wireframe: v.wireframe, texture: v.texture, pins: v.pins, camera },
             mode,
             stiffness,
+            picture,
         })
     }
+}
+
+/// The scene's picture part, checked.
+fn scene_picture(p: PicturePart) -> Result<ScenePicture, String> {
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(p.file_base64.trim())
+        .map_err(|e| format!("bad scene picture (base64): {e}"))?;
+    let pixels = u64::from(p.width) * u64::from(p.height);
+    if pixels == 0 || pixels > arap::picture::MAX_PICTURE_PIXELS {
+        return Err(format!("bad scene picture: {} x {} pixels", p.width, p.height));
+    }
+    if !crate::picture::DENSITY_RANGE.contains(&p.density) {
+        return Err(format!("bad scene picture: density {} is out of range", p.density));
+    }
+    let mask = if p.mask.is_null() {
+        MaskSettings::default()
+    } else {
+        MaskSettings::from_json_value(&p.mask).map_err(|e| format!("bad scene picture: {e}"))?
+    };
+    Ok(ScenePicture { name: p.name, bytes, width: p.width, height: p.height, density: p.density, mask })
 }
 
 /// Reads and prepares a scene file: its mesh and texture, and checks that
@@ -353,6 +421,16 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
     }
     for (i, pin) in scene.pins.iter().enumerate() {
         pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
+    }
+    if let Some(p) = &scene.picture {
+        model.picture = Some(PictureSource {
+            file: InputFile::new(p.name.clone(), p.bytes.clone()),
+            width: p.width,
+            height: p.height,
+            density: p.density,
+            mask: p.mask.clone(),
+            silhouette: None,
+        });
     }
     let vertices = model.deformer.mesh().vertex_count();
     if !scene.stiffness.is_empty() && scene.stiffness.len() != vertices {
@@ -398,6 +476,7 @@ mod tests {
             },
             mode: DeformMode::Normal,
             stiffness: Vec::new(),
+            picture: None,
         };
         (doc, scene)
     }
@@ -450,6 +529,7 @@ mod tests {
             view: SceneView::default(),
             mode: DeformMode::Normal,
             stiffness: Vec::new(),
+            picture: None,
         };
         let (model, loaded) = open(&InputFile::new("pic.arap.json", scene.to_json().into_bytes())).unwrap();
         assert_eq!(loaded.texture_png, scene.texture_png);
@@ -537,6 +617,73 @@ mod tests {
         assert!(reread.pins.iter().all(|p| p.kind == arap::PinKind::Position && p.rotation == 0.0));
         assert_eq!(reread.mode, DeformMode::Normal);
         assert!(reread.stiffness.is_empty());
+    }
+
+    #[test]
+    fn a_picture_scene_keeps_its_silhouette_corrections() {
+        let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/drawing.jpg")).unwrap();
+        let file = InputFile::new("drawing.jpg", bytes);
+        let (w, h) = image::load_from_memory(&file.bytes).map(|i| (i.width(), i.height())).unwrap();
+        let edit = |x: f64| arap::picture::MaskEdit::Cut {
+            points: vec![DVec2::new(x, 0.0), DVec2::new(x, f64::from(h))],
+            width: 3.0,
+        };
+        let mask = MaskSettings {
+            background: arap::picture::Background::Remove,
+            threshold: Some(0.2),
+            edits: vec![
+                edit(0.5 * f64::from(w)),
+                arap::picture::MaskEdit::Add { points: vec![DVec2::new(10.0, 10.0)], radius: 6.0 },
+            ],
+        };
+        let meshed = crate::picture::mesh_picture_file(&file, 24, &mask, true, &mut |_| true).unwrap();
+        let model = crate::model::model_from_picture(file.clone(), 24, mask.clone(), meshed).unwrap();
+        let doc = Document::new(model);
+        let scene = Scene {
+            mesh_name: doc.name.clone(),
+            obj: arap::io::obj::write_obj(&doc.obj, doc.rest()),
+            texture_png: None,
+            pins: Vec::new(),
+            timeline: Timeline::default(),
+            view: SceneView::default(),
+            mode: DeformMode::Normal,
+            stiffness: Vec::new(),
+            picture: Some(ScenePicture {
+                name: "drawing.jpg".into(),
+                bytes: file.bytes.to_vec(),
+                width: w,
+                height: h,
+                density: 24,
+                mask: mask.clone(),
+            }),
+        };
+        let json = scene.to_json();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["picture"]["mask"]["background"], "remove");
+        assert_eq!(v["picture"]["mask"]["edits"][0]["kind"], "cut");
+        let (model, loaded) = open(&InputFile::new("d.arap.json", json.into_bytes())).unwrap();
+        assert_eq!(loaded.picture, scene.picture);
+        let source = model.picture.clone().expect("a picture document again");
+        assert_eq!((source.width, source.height, source.density), (w, h, 24));
+        assert_eq!(source.mask, mask);
+        assert!(source.silhouette.is_none(), "found again when the mask tool opens");
+        // The same mesh, read back and meshed again from the saved settings.
+        let mesh = model.deformer.mesh();
+        let again = crate::picture::mesh_picture_file(&source.file, source.density, &source.mask, false, &mut |_| true)
+            .unwrap();
+        for other in [mesh, &again.picture.mesh] {
+            assert_eq!(other.triangles(), doc.triangles());
+            let worst = other.positions().iter().zip(doc.rest()).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+            assert!(worst < 1e-5, "{worst}");
+        }
+        // Old scenes have no picture part and open as a mesh, as before.
+        let (old, _) = scene_of_work();
+        let (model, reread) = open(&InputFile::new("o.arap.json", scene_of_work().1.to_json().into_bytes())).unwrap();
+        assert!(reread.picture.is_none() && model.picture.is_none() && old.picture.is_none());
+        // A bad mask in the file is an error naming it.
+        let bad = scene.to_json().replace("\"remove\"", "\"paper\"");
+        let e = open(&InputFile::new("b.arap.json", bad.into_bytes())).unwrap_err();
+        assert!(e.contains("bad scene picture"), "{e}");
     }
 
     #[test]

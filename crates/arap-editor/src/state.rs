@@ -97,6 +97,12 @@ pub struct AnimationSnapshot {
 /// The `"picture"` field of the snapshot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PictureState {
+    /// The picture's frame on screen: left, top, right, bottom, in egui
+    /// points from the canvas's top-left (CSS pixels on the web), as the
+    /// rest mesh is drawn (the mask tool's strokes go there).
+    pub screen_frame: [f32; 4],
+    /// The silhouette the mesh was made from (`None` until it is known).
+    pub mask: Option<MaskState>,
     /// The picture's size in pixels.
     pub width: u32,
     /// The picture's height in pixels.
@@ -106,6 +112,25 @@ pub struct PictureState {
     /// How long the last meshing took from request to result (worker
     /// included), in milliseconds.
     pub mesh_ms: Option<f64>,
+}
+
+/// The `"mask"` field of a picture's snapshot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MaskState {
+    /// Where the silhouette comes from: `"alpha"`, `"removed-background"` or `"whole-picture"`.
+    pub source: &'static str,
+    /// How many separate parts it has.
+    pub parts: usize,
+    /// The fraction of the picture inside it.
+    pub inside: f64,
+    /// The threshold in use, and the automatic one.
+    pub threshold: Option<f32>,
+    /// The automatic threshold of the source.
+    pub automatic_threshold: Option<f32>,
+    /// The background choice wanted: `"auto"`, `"remove"` or `"keep"`.
+    pub background: &'static str,
+    /// How many corrections (brush strokes and cuts) are wanted.
+    pub edits: usize,
 }
 
 /// A [`Snapshot`] shared between the app and its host.
@@ -274,6 +299,32 @@ impl Snapshot {
                     Some(ms) => push_f64(&mut out, ms),
                     None => out.push_str("null"),
                 }
+                // Shifted like the other screen positions.
+                let [l, t, r, b] = p.screen_frame.map(f64::from);
+                let (x, y) = (offset[0], offset[1]);
+                out.push_str(",\"screen_frame\":");
+                push_list(&mut out, &[l + x, t + y, r + x, b + y], |o, v| push_f64(o, *v));
+                out.push_str(",\"mask\":");
+                match &p.mask {
+                    Some(m) => {
+                        let _ = write!(
+                            out,
+                            "{{\"source\":\"{}\",\"parts\":{},\"background\":\"{}\",\"edits\":{},\"inside\":",
+                            m.source, m.parts, m.background, m.edits
+                        );
+                        push_f64(&mut out, m.inside);
+                        for (key, value) in [("threshold", m.threshold), ("automatic_threshold", m.automatic_threshold)]
+                        {
+                            let _ = write!(out, ",\"{key}\":");
+                            match value {
+                                Some(t) => push_f64(&mut out, f64::from(t)),
+                                None => out.push_str("null"),
+                            }
+                        }
+                        out.push('}');
+                    }
+                    None => out.push_str("null"),
+                }
                 out.push('}');
             }
             None => out.push_str("null"),
@@ -343,7 +394,13 @@ mod tests {
             frames: 3,
             busy: false,
             mesh_version: 1,
-            picture: Some(PictureState { width: 64, height: 48, density: 40, mesh_ms: Some(12.5) }),
+            picture: Some(PictureState {
+                width: 64,
+                height: 48,
+                density: 40,
+                mesh_ms: Some(12.5),
+                ..Default::default()
+            }),
             progress: Some(("Meshing \"a\"".into(), 0.25)),
             welcome: true,
             help: true,

@@ -1,5 +1,7 @@
 //! The first-visit card in the canvas's bottom-left corner: it invites the
-//! visitor to open a picture or a mesh of their own, and is small enough to
+//! visitor to try the bundled drawing (a photo of a drawing on paper:
+//! background removed, meshed, ready to drag) or to open a picture or a mesh
+//! of their own, and is small enough to
 //! leave the figure in view (the first fit keeps the figure above it, see
 //! [`BAND`]).
 
@@ -16,14 +18,23 @@ pub(crate) const BAND: f32 = 96.0;
 pub(crate) enum Choice {
     None,
     Open,
+    /// Open the bundled `assets/drawing.jpg`.
+    TryDrawing,
     Dismiss,
+}
+
+/// What the card drew: its rectangle and its "Try a drawing" button's.
+pub(crate) struct Card {
+    pub rect: Rect,
+    pub try_drawing: Rect,
 }
 
 /// Draws the card in the bottom-left corner of `canvas` (`has_pins`: the
 /// document has pins to drag; `mac`: name macOS's keys); returns what was
-/// clicked and the card's rectangle.
-pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, mac: bool) -> (Choice, Rect) {
+/// clicked and where the card is.
+pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, mac: bool) -> (Choice, Card) {
     let mut choice = Choice::None;
+    let mut try_drawing = Rect::NOTHING;
     let margin = 8.0;
     let response = egui::Area::new(egui::Id::unique("welcome"))
         .order(egui::Order::Middle)
@@ -49,6 +60,14 @@ pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, m
                     });
                 });
                 ui.horizontal_wrapped(|ui| {
+                    let button = ui.button("Try a drawing").on_hover_text(
+                        "Open a photo of a drawing on paper: the paper is removed and the character meshed, \
+                         ready to pin and drag (Mask corrects its silhouette)",
+                    );
+                    try_drawing = button.rect;
+                    if button.clicked() {
+                        choice = Choice::TryDrawing;
+                    }
                     if ui.button("Open your own...").on_hover_text(tooltip(Action::Open, mac)).clicked() {
                         choice = Choice::Open;
                     }
@@ -56,5 +75,5 @@ pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, m
                 });
             });
         });
-    (choice, response.response.rect)
+    (choice, Card { rect: response.response.rect, try_drawing })
 }

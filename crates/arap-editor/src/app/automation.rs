@@ -20,11 +20,25 @@ impl App {
         s.progress = self.pictures.status();
         s.picture = self.doc.as_ref().and_then(|doc| {
             let p = doc.picture.as_ref()?;
+            let (w, h) = (f64::from(p.width), f64::from(p.height));
+            let corner = |x, y| self.view.to_screen(self.canvas, glam::DVec2::new(x, y));
+            let (top_left, bottom_right) = (corner(0.0, h), corner(w, 0.0));
+            let mask = doc.mask();
             Some(PictureState {
                 width: p.width,
                 height: p.height,
                 density: p.density,
                 mesh_ms: self.pictures.last_mesh_ms,
+                screen_frame: [top_left.x, top_left.y, bottom_right.x, bottom_right.y],
+                mask: p.silhouette.as_ref().map(|s| crate::state::MaskState {
+                    source: crate::mask::source_name(s.source),
+                    parts: s.parts,
+                    inside: s.inside_fraction(),
+                    threshold: s.threshold,
+                    automatic_threshold: s.automatic_threshold,
+                    background: crate::mask::background_name(mask.background),
+                    edits: mask.edits.len(),
+                }),
             })
         });
         s.welcome = self.welcome;
@@ -59,6 +73,7 @@ impl App {
         s.tool = match self.tool {
             super::Tool::Pins => "pins",
             super::Tool::Starch => "starch",
+            super::Tool::Mask => "mask",
         };
         let field = doc.stiffness();
         s.starch = (field.iter().copied().fold(0.0, f64::max), field.iter().filter(|&&x| x > 0.0).count());

@@ -73,8 +73,12 @@ impl App {
             Action::KindAdvanced => self.apply_kind(arap::PinKind::Advanced),
             Action::KindBend => self.apply_kind(arap::PinKind::Bend),
             Action::StarchTool => {
+                if self.tool == super::Tool::Mask {
+                    self.needs_fit = true;
+                }
                 self.tool = if self.tool == super::Tool::Starch { super::Tool::Pins } else { super::Tool::Starch };
             }
+            Action::MaskTool => self.toggle_mask_tool(),
             Action::ToggleDistortion => self.show_distortion = !self.show_distortion,
             Action::CycleMode => {
                 if let Some(doc) = &mut self.doc {

@@ -68,6 +68,12 @@ pub(super) enum Gesture {
         erase: bool,
         changed: bool,
     },
+    /// A stroke of the mask tool, in picture coordinates (one correction
+    /// at the release).
+    MaskStroke {
+        stroke: super::mask_ui::StrokeKind,
+        points: Vec<DVec2>,
+    },
     /// Two or more fingers: pan and zoom until they all lift.
     Touch,
 }
@@ -79,6 +85,8 @@ pub(super) enum Tool {
     Pins,
     /// Paint starch (Alt: erase).
     Starch,
+    /// Correct a picture's silhouette (brush, cut), shown at rest.
+    Mask,
 }
 
 impl App {
@@ -114,6 +122,7 @@ impl App {
             PointerButton::Middle => {
                 self.gesture = Gesture::Pan { last: pos, origin: pos, clears_selection: false };
             }
+            PointerButton::Primary if self.tool == Tool::Mask => self.start_mask_stroke(pos, modifiers.alt),
             PointerButton::Primary if self.tool == Tool::Starch => {
                 let Some(doc) = &self.doc else { return };
                 let erase = self.brush.erase != modifiers.alt;
@@ -209,6 +218,10 @@ impl App {
             }
             return;
         }
+        if matches!(self.gesture, Gesture::MaskStroke { .. }) {
+            self.extend_mask_stroke(pos);
+            return;
+        }
         match &mut self.gesture {
             Gesture::TurnPin { index, centre, last, changed, slide, .. } => {
                 let Some(doc) = self.doc.as_mut() else { return };
@@ -253,7 +266,7 @@ impl App {
                 self.view.pan(d);
             }
             Gesture::BoxSelect { current, .. } => *current = pos,
-            Gesture::Idle | Gesture::Touch | Gesture::PaintStarch { .. } => {}
+            Gesture::Idle | Gesture::Touch | Gesture::PaintStarch { .. } | Gesture::MaskStroke { .. } => {}
         }
     }
 
@@ -271,6 +284,7 @@ impl App {
                     self.error = Some(format!("starch: {e}"));
                 }
             }
+            Gesture::MaskStroke { stroke, points } => self.finish_mask_stroke(stroke, points),
             Gesture::Pan { clears_selection: true, .. } => {
                 if let Some(doc) = &mut self.doc {
                     doc.selected.clear();
@@ -357,14 +371,15 @@ impl App {
             Some(pos) if matches!(self.gesture, Gesture::Idle) && self.tool == Tool::Pins => self.hover_at(pos),
             _ => Hover::Nothing,
         };
-        self.brush_at = hover.filter(|_| response.hovered() && !self.touch_input && self.tool == Tool::Starch);
+        let brush_tool = matches!(self.tool, Tool::Starch | Tool::Mask);
+        self.brush_at = hover.filter(|_| response.hovered() && !self.touch_input && brush_tool);
         // Cursor feedback.
         if let Some(pos) = hover.filter(|_| response.hovered()) {
             let icon = match self.gesture {
                 Gesture::DragPins { .. } => CursorIcon::Grabbing,
                 Gesture::TurnPin { .. } => CursorIcon::Alias,
-                Gesture::PaintStarch { .. } => CursorIcon::Crosshair,
-                Gesture::Idle if self.tool == Tool::Starch => CursorIcon::Crosshair,
+                Gesture::PaintStarch { .. } | Gesture::MaskStroke { .. } => CursorIcon::Crosshair,
+                Gesture::Idle if matches!(self.tool, Tool::Starch | Tool::Mask) => CursorIcon::Crosshair,
                 Gesture::Pan { .. } | Gesture::Touch => CursorIcon::Move,
                 Gesture::BoxSelect { .. } => CursorIcon::Crosshair,
                 Gesture::Idle => match self.hover_at(pos) {

@@ -27,9 +27,25 @@ impl App {
             Message::Files(files) => self.receive_files(ctx, files),
             Message::PictureProgress { id, fraction } => self.pictures.progress(id, fraction),
             Message::Picture { id, result } => match self.pictures.finish(id, result) {
-                Some((Purpose::Open, Ok(model))) => self.open_model(ctx, model),
+                Some((Purpose::Open, Ok(model))) => {
+                    self.open_model(ctx, model);
+                    if std::mem::take(&mut self.pin_next_picture)
+                        && let Some(doc) = &mut self.doc
+                    {
+                        // Ready to drag, as the start-up character is.
+                        for (handle, target) in crate::model::starting_pins(doc.rest()) {
+                            doc.add_pin(handle, target);
+                        }
+                    }
+                }
                 Some((Purpose::Remesh, Ok(model))) => self.remeshed(ctx, model),
-                Some((_, Err(e))) => self.error = Some(e),
+                Some((Purpose::Remesh, Err(e))) => {
+                    if let Some(doc) = &mut self.doc {
+                        doc.mask_failed();
+                    }
+                    self.error = Some(e);
+                }
+                Some((Purpose::Open, Err(e))) => self.error = Some(e),
                 None => {}
             },
             Message::Restore(restore) => self.restore = Some(restore),
@@ -84,7 +100,8 @@ impl App {
                 self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
             } else {
                 let density = self.restore.as_ref().and_then(|r| r.density).unwrap_or(crate::picture::DEFAULT_DENSITY);
-                self.pictures.start(&*self.platform, &self.messenger, image, density, Purpose::Open);
+                let mask = crate::mask::MaskSettings::default();
+                self.pictures.start(&*self.platform, &self.messenger, image, density, mask, Purpose::Open);
             }
         }
     }
@@ -124,6 +141,10 @@ impl App {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
         let doc = Document::new(model);
+        if self.tool == super::Tool::Mask {
+            self.tool = super::Tool::Pins;
+            self.needs_fit = true;
+        }
         self.show_wireframe = doc.wireframe_by_default(self.texture.is_some());
         self.doc = Some(doc);
         if let (Some(restore), Some(doc)) = (self.restore.take(), self.doc.as_mut()) {
@@ -151,14 +172,23 @@ impl App {
         let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
         let (view, show_texture, show_wireframe) = (self.view, self.show_texture, self.show_wireframe);
         let density = model.picture.as_ref().map_or(0, |p| p.density);
+        // A remesh comes without a texture: the picture's stays.
+        let kept_texture = model.texture.is_none().then(|| (self.texture.clone(), self.texture_image.clone()));
+        let (tool, mask_ui) = (self.tool, std::mem::take(&mut self.mask_ui));
         self.open_model(ctx, model);
+        if let Some((texture, image)) = kept_texture {
+            (self.texture, self.texture_image) = (texture, image);
+        }
+        (self.tool, self.mask_ui) = (tool, mask_ui);
         self.view = view;
         self.needs_fit = false;
         self.show_texture = show_texture;
         self.show_wireframe = show_wireframe;
         if let Some(doc) = &mut self.doc {
             doc.adopt_pins(&old);
-            let note = format!("density {density}: {} vertices", doc.mesh().vertex_count());
+            let parts = doc.picture.as_ref().and_then(|p| p.silhouette.as_ref()).map_or(1, |s| s.parts);
+            let parts = if parts == 1 { String::new() } else { format!(", {parts} parts") };
+            let note = format!("density {density}: {} vertices{parts}", doc.mesh().vertex_count());
             self.info = Some((note, ctx.input(|i| i.time)));
         }
     }
@@ -169,7 +199,8 @@ impl App {
         let Some(source) = doc.picture.clone() else { return };
         match action {
             picture_ui::Action::Remesh(density) => {
-                self.pictures.start(&*self.platform, &self.messenger, source.file, density, Purpose::Remesh);
+                let mask = doc.mask().clone();
+                self.pictures.start(&*self.platform, &self.messenger, source.file, density, mask, Purpose::Remesh);
             }
             picture_ui::Action::ExportPng => {
                 let (mesh, obj, positions) = (doc.mesh().clone(), doc.obj.clone(), doc.positions.clone());
@@ -187,6 +218,20 @@ impl App {
                 self.jobs.spawn("Rendering the PNG...".into(), job, ctx, self.frames);
             }
         }
+    }
+
+    /// Meshes the picture again when its wanted silhouette settings changed
+    /// (a correction, or its undo or redo), at the density shown, keeping
+    /// the pins (as the density slider does).
+    pub(super) fn remesh_for_mask(&mut self) {
+        let Some(doc) = &mut self.doc else { return };
+        if !doc.take_mask_change() {
+            return;
+        }
+        let Some(source) = doc.picture.clone() else { return };
+        let density = self.pictures.shown_density(doc).unwrap_or(source.density);
+        let mask = doc.mask().clone();
+        self.pictures.start(&*self.platform, &self.messenger, source.file, density, mask, Purpose::Remesh);
     }
 
     pub(super) fn open_dialog(&self) {

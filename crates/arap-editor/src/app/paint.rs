@@ -23,6 +23,10 @@ impl App {
         let painter = ui.painter_at(self.canvas);
         painter.rect_filled(self.canvas, 0.0, CANVAS_COLOUR);
         let Some(doc) = &self.doc else { return };
+        if self.tool == super::Tool::Mask && doc.picture.is_some() {
+            // `paint_mask` draws the picture at rest instead.
+            return;
+        }
         let screen: Vec<Pos2> = doc.positions.iter().map(|&p| self.view.to_screen(self.canvas, p)).collect();
 
         // Fill.

@@ -47,6 +47,7 @@ impl App {
             self.pins_menu(ui, mac);
             if !compact {
                 self.starch_toggle(ui, mac);
+                self.mask_toggle(ui, mac);
                 ui.separator();
             }
             ui.menu_button("View", |ui| {
@@ -57,6 +58,7 @@ impl App {
                 if compact {
                     ui.separator();
                     self.starch_toggle(ui, mac);
+                    self.mask_toggle(ui, mac);
                     self.density_control(ui, &ctx, mac);
                 }
             });
@@ -124,6 +126,19 @@ impl App {
         }
     }
 
+    /// The mask tool on or off (picture documents only).
+    fn mask_toggle(&mut self, ui: &mut egui::Ui, mac: bool) {
+        let on = self.tool == super::Tool::Mask;
+        let enabled = self.doc.as_ref().is_some_and(|d| d.picture.is_some());
+        if ui
+            .add_enabled(enabled, egui::Button::selectable(on, "Mask"))
+            .on_hover_text(tooltip(Action::MaskTool, mac))
+            .clicked()
+        {
+            self.perform(&ui.ctx().clone(), Action::MaskTool);
+        }
+    }
+
     pub(super) fn pose_buttons(&mut self, ui: &mut egui::Ui) {
         let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
         if ui
@@ -165,7 +180,11 @@ impl App {
         let now = ui.input(|i| i.time);
         let compact = self.layout.compact;
         ui.horizontal_wrapped(|ui| {
-            if let Some(label) = &self.jobs.label {
+            if let Some((label, _)) = self.pictures.status() {
+                ui.add(egui::Spinner::new());
+                ui.label(label);
+                ui.separator();
+            } else if let Some(label) = &self.jobs.label {
                 ui.add(egui::Spinner::new());
                 ui.label(label);
                 ui.separator();
@@ -233,6 +252,12 @@ impl App {
     fn activity_label(&self) -> &'static str {
         if self.tool == super::Tool::Starch {
             "Paint starch"
+        } else if self.tool == super::Tool::Mask {
+            match self.mask_ui.stroke {
+                super::mask_ui::StrokeKind::Add => "Paint the silhouette in",
+                super::mask_ui::StrokeKind::Remove => "Paint the silhouette out",
+                super::mask_ui::StrokeKind::Cut => "Drag a cut between parts",
+            }
         } else if self.anim.recorder.is_some() {
             "Recording"
         } else if self.anim.timeline.playing {

@@ -126,6 +126,14 @@ impl App {
             },
             mode: doc.mode(),
             stiffness: doc.stiffness().to_vec(),
+            picture: doc.picture.as_ref().map(|p| crate::scene::ScenePicture {
+                name: base_name(&p.file.name).to_string(),
+                bytes: p.file.bytes.to_vec(),
+                width: p.width,
+                height: p.height,
+                density: p.density,
+                mask: p.mask.clone(),
+            }),
         };
         Ok(scene.to_json())
     }

@@ -7,13 +7,22 @@
 //! and rebuilds the [`MeshedPicture`] from the arrays it sends back.
 //! Cancelling terminates the worker.
 //!
-//! Messages, worker to page: `{type: "progress", id, fraction}`, then
+//! Messages, page to worker: `{id, name, density, mask, texture, bytes}`
+//! (`mask`: the silhouette settings as JSON text, see
+//! `arap_editor::mask::MaskSettings`; `texture`: whether to send it back).
+//! Worker to page: `{type: "progress", id, fraction}`, then
 //! `{type: "done", id, positions, triangles, texcoords, width, height,
-//! texture, textureWidth, textureHeight}` or `{type: "error", id, message}`.
+//! texture, textureWidth, textureHeight, maskCells, source, threshold,
+//! automaticThreshold, canRemove, parts, insideCells}` (`texture` absent
+//! when not asked for) or `{type: "error", id, message}`. The worker keeps
+//! the last picture decoded and analysed, so a correction of its
+//! silhouette costs only the meshing.
 
 use std::cell::RefCell;
 
+use arap::picture::{Mask, SilhouetteSource};
 use arap::{DVec2, Mesh};
+use arap_editor::mask::{MaskSettings, SilhouetteInfo};
 use arap_editor::{Cancel, MeshedPicture, Message, Messenger, PictureRequest};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
@@ -39,12 +48,15 @@ pub fn mesh_picture_job(
     bytes: &[u8],
     name: String,
     density: u32,
+    mask: &str,
+    texture: bool,
     progress: &js_sys::Function,
 ) -> Result<js_sys::Object, JsError> {
     crate::install_panic_hook();
     let file = arap_editor::InputFile::new(name, bytes.to_vec());
+    let mask = MaskSettings::from_json(mask).map_err(|e| JsError::new(&format!("bad mask settings: {e}")))?;
     let mut last = -1.0f32;
-    let meshed = arap_editor::mesh_picture_file(&file, density, &mut |fraction| {
+    let meshed = arap_editor::mesh_picture_file(&file, density, &mask, texture, &mut |fraction| {
         if fraction - last >= 0.01 || fraction >= 1.0 {
             last = fraction;
             let _ = progress.call1(&JsValue::NULL, &JsValue::from_f64(f64::from(fraction)));
@@ -64,9 +76,25 @@ pub fn mesh_picture_job(
     set("texcoords", &js_sys::Float64Array::from(texcoords.as_slice()).into()).map_err(fail)?;
     set("width", &picture.width.into()).map_err(fail)?;
     set("height", &picture.height.into()).map_err(fail)?;
-    set("texture", &js_sys::Uint8Array::from(meshed.texture.as_raw().as_slice()).into()).map_err(fail)?;
-    set("textureWidth", &meshed.texture.width().into()).map_err(fail)?;
-    set("textureHeight", &meshed.texture.height().into()).map_err(fail)?;
+    if let Some(texture) = &meshed.texture {
+        set("texture", &js_sys::Uint8Array::from(texture.as_raw().as_slice()).into()).map_err(fail)?;
+        set("textureWidth", &texture.width().into()).map_err(fail)?;
+        set("textureHeight", &texture.height().into()).map_err(fail)?;
+    }
+    let s = &meshed.silhouette;
+    set("maskCells", &js_sys::Uint8Array::from(s.mask.cells()).into()).map_err(fail)?;
+    let source = match s.source {
+        SilhouetteSource::Alpha => 0,
+        SilhouetteSource::RemovedBackground => 1,
+        _ => 2,
+    };
+    set("source", &JsValue::from(source)).map_err(fail)?;
+    let optional = |t: Option<f32>| t.map_or(JsValue::NULL, |t| JsValue::from_f64(f64::from(t)));
+    set("threshold", &optional(s.threshold)).map_err(fail)?;
+    set("automaticThreshold", &optional(s.automatic_threshold)).map_err(fail)?;
+    set("canRemove", &JsValue::from_bool(s.can_remove_background)).map_err(fail)?;
+    set("parts", &JsValue::from(s.parts as u32)).map_err(fail)?;
+    set("insideCells", &JsValue::from(s.inside_cells as u32)).map_err(fail)?;
     Ok(out)
 }
 
@@ -143,6 +171,8 @@ fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
     js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
     js_sys::Reflect::set(&message, &"name".into(), &request.file.name.clone().into())?;
     js_sys::Reflect::set(&message, &"density".into(), &request.density.into())?;
+    js_sys::Reflect::set(&message, &"mask".into(), &request.mask.to_json().into())?;
+    js_sys::Reflect::set(&message, &"texture".into(), &JsValue::from_bool(request.texture))?;
     js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
     worker.post_message_with_transfer(&message, &js_sys::Array::of1(&bytes.buffer()))?;
     Ok(())
@@ -158,17 +188,39 @@ fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
     let texcoords = f64s("texcoords").map_err(|_| "worker answer lacks texcoords")?;
     let triangles =
         get("triangles").dyn_into::<js_sys::Uint32Array>().map_err(|_| "worker answer lacks triangles")?.to_vec();
-    let texture = get("texture").dyn_into::<js_sys::Uint8Array>().map_err(|_| "worker answer lacks texture")?.to_vec();
+    let texture = get("texture").dyn_into::<js_sys::Uint8Array>().ok().map(|t| t.to_vec());
     let points = |v: &[f64]| v.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect::<Vec<_>>();
     let mesh = Mesh::new(points(&positions), triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
         .map_err(|e| e.to_string())?;
-    let texture = image::RgbaImage::from_raw(number("textureWidth")?, number("textureHeight")?, texture)
-        .ok_or("the worker's texture has the wrong size")?;
+    let texture = match texture {
+        Some(t) => Some(
+            image::RgbaImage::from_raw(number("textureWidth")?, number("textureHeight")?, t)
+                .ok_or("the worker's texture has the wrong size")?,
+        ),
+        None => None,
+    };
     let picture = arap::picture::PictureMesh {
         mesh,
         texcoords: points(&texcoords),
         width: number("width")?,
         height: number("height")?,
     };
-    Ok(MeshedPicture { picture, texture })
+    let cells = get("maskCells").dyn_into::<js_sys::Uint8Array>().map_err(|_| "worker answer lacks the mask")?;
+    let mask = Mask::from_cells(picture.width, picture.height, cells.to_vec()).map_err(|e| e.to_string())?;
+    let source = match number("source")? {
+        0 => SilhouetteSource::Alpha,
+        1 => SilhouetteSource::RemovedBackground,
+        _ => SilhouetteSource::WholePicture,
+    };
+    let optional = |key: &str| get(key).as_f64().map(|t| t as f32);
+    let silhouette = SilhouetteInfo {
+        source,
+        threshold: optional("threshold"),
+        automatic_threshold: optional("automaticThreshold"),
+        can_remove_background: get("canRemove").as_bool().unwrap_or(false),
+        parts: number("parts")? as usize,
+        inside_cells: number("insideCells")? as usize,
+        mask,
+    };
+    Ok(MeshedPicture { picture, texture, silhouette })
 }
