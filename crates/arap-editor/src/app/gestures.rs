@@ -71,11 +71,23 @@ pub(super) enum Gesture {
     /// A stroke of the mask tool, in picture coordinates (one correction
     /// at the release).
     MaskStroke {
-        stroke: super::mask_ui::StrokeKind,
+        stroke: StrokeKind,
         points: Vec<DVec2>,
     },
     /// Two or more fingers: pan and zoom until they all lift.
     Touch,
+}
+
+/// What a stroke of the mask tool does.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) enum StrokeKind {
+    /// Paint the silhouette in.
+    #[default]
+    Add,
+    /// Paint it out.
+    Remove,
+    /// Draw a line that separates touching parts.
+    Cut,
 }
 
 /// Which tool the primary button uses on the canvas.

@@ -14,23 +14,11 @@ use arap::picture::{Background, MaskEdit, SilhouetteSource};
 use eframe::egui::{self, Color32, Pos2, Rect, Shape, Stroke, TextureOptions, pos2};
 use glam::DVec2;
 
-use super::gestures::Gesture;
+use super::gestures::{Gesture, StrokeKind};
 use super::{App, Tool};
 use crate::keys::{Action, tooltip};
 use crate::layout::touch_style;
 use crate::mask::{SilhouetteInfo, THRESHOLD_RANGE};
-
-/// What a stroke of the mask tool does.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(super) enum StrokeKind {
-    /// Paint the silhouette in.
-    #[default]
-    Add,
-    /// Paint it out.
-    Remove,
-    /// Draw a line that separates touching parts.
-    Cut,
-}
 
 /// The mask tool's settings and the overlay texture of the shown silhouette.
 pub(super) struct MaskUi {

@@ -254,9 +254,9 @@ impl App {
             "Paint starch"
         } else if self.tool == super::Tool::Mask {
             match self.mask_ui.stroke {
-                super::mask_ui::StrokeKind::Add => "Paint the silhouette in",
-                super::mask_ui::StrokeKind::Remove => "Paint the silhouette out",
-                super::mask_ui::StrokeKind::Cut => "Drag a cut between parts",
+                super::gestures::StrokeKind::Add => "Paint the silhouette in",
+                super::gestures::StrokeKind::Remove => "Paint the silhouette out",
+                super::gestures::StrokeKind::Cut => "Drag a cut between parts",
             }
         } else if self.anim.recorder.is_some() {
             "Recording"
