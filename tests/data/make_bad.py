@@ -8,8 +8,9 @@ test itself.
 
 The manifest `bad/cases.tsv` has one case per line:
     command <TAB> input <TAB> extra <TAB> exit code <TAB> text the message must contain
-`command` is `deform` (input = mesh, extra = handles file) or `mesh-image`
-(input = picture). Exit code 0 means a documented repair or a defined
+`command` is `deform` (input = mesh, extra = handles file), `animate`
+(input = mesh, extra = key frames file, at 4 fps) or `mesh-image` (input =
+picture). Exit code 0 means a documented repair or a defined
 result; the text is then looked for in the warnings (or is empty). `*`
 means either a clear error or a result is sensible (never a panic).
 """
@@ -164,6 +165,48 @@ case("deform", GRID, write("o_depth_overflow.json", '{"handles": [' + PIN + '],'
 case("deform", GRID, write("o_missing_vertex.json", '{"handles": [' + PIN + '],'
                            ' "overlap": [{"vertex": 99, "depth": 1, "extent": 1}]}'), 1,
      "overlap entry 0: vertex 99 does not exist")
+
+# Key frames files (for `arap animate GRID --keyframes FILE`): turning pins and top-level lists.
+def keys(first, second, top=""):
+    return ('{' + top + '"keyframes": [{"time": 0, "handles": [' + first + ']},'
+            ' {"time": 1, "handles": [' + second + ']}]}')
+
+
+ADV = '{"vertex": 5, "kind": "advanced", "position": [1, 1]'
+HOLD = '{"vertex": 15, "position": [3, 3]}, '
+case("animate", GRID, write("k_turns.json", keys(HOLD + ADV + '}', HOLD + ADV + ', "rotation": 3.2, "scale": 1.5}',
+                                                 '"mode": "rigid", "starch": [{"vertex": 6, "amount": 1, "extent": 1}], ')),
+     0, "")
+case("animate", GRID, write("k_bend.json", keys(HOLD + '{"vertex": 5, "kind": "bend"}',
+                                                HOLD + '{"vertex": 5, "kind": "bend", "rotation": -1}')), 0, "")
+case("animate", GRID, write("k_rotation_overflow.json", keys(ADV + '}', ADV + ', "rotation": 1e999}')), 1,
+     "key frames JSON")
+case("animate", GRID, write("k_rotation_nan.json", keys(ADV + '}', ADV + ', "rotation": NaN}')), 1, "key frames JSON")
+case("animate", GRID, write("k_scale_zero.json", keys(ADV + '}', ADV + ', "scale": 0}')), 1,
+     "key frame 1: handle 0: its scale 0")
+case("animate", GRID, write("k_scale_negative.json", keys(ADV + ', "scale": -0.5}', ADV + '}')), 1,
+     "key frame 0: handle 0: its scale -0.5")
+case("animate", GRID, write("k_kind_changes.json", keys(ADV + '}', '{"vertex": 5, "kind": "bend"}')), 1,
+     "key frame 1: handle 0 is a bend pin, but an advanced pin in key frame 0")
+case("animate", GRID, write("k_bend_position.json", keys('{"vertex": 5, "kind": "bend", "position": [1, 1]}',
+                                                         '{"vertex": 5, "kind": "bend"}')), 1, "no `position`")
+case("animate", GRID, write("k_rotation_on_position.json",
+                            keys('{"vertex": 5, "position": [1, 1], "rotation": 1}', '{"vertex": 5, "position": [1, 1]}')),
+     1, "advanced")
+case("animate", GRID, write("k_bend_follows.json",
+                            keys(HOLD + '{"vertex": 5, "kind": "bend"}', HOLD + '{"vertex": 5, "kind": "bend"}')[:-1]
+                            + ', "follow": [{"handle": 1, "leader": 0}]}'), 1, "follow entry 0: handle 1 is a bend pin")
+case("animate", GRID, write("k_mode_unknown.json", keys(ADV + '}', ADV + '}', '"mode": "stiff", ')), 1,
+     "unknown mode \"stiff\"")
+case("animate", GRID, write("k_starch_amount.json",
+                            keys(ADV + '}', ADV + '}', '"starch": [{"vertex": 5, "amount": 1.5, "extent": 1}], ')),
+     1, "starch entry 0: amount 1.5")
+case("animate", GRID, write("k_starch_vertex.json",
+                            keys(ADV + '}', ADV + '}', '"starch": [{"vertex": 16, "amount": 1, "extent": 1}], ')),
+     1, "starch entry 0: vertex 16 does not exist")
+case("animate", GRID, write("k_overlap_extent.json",
+                            keys(ADV + '}', ADV + '}', '"overlap": [{"vertex": 5, "depth": 1, "extent": -1}], ')),
+     1, "overlap entry 0: extent -1")
 
 # --- pictures (for `arap mesh-image`) -------------------------------------
 def png(width, height, rows_rgba):

@@ -18,7 +18,9 @@ const cases = readFileSync(join(corpus, 'cases.tsv'), 'utf8')
   .map((line) => {
     const [command, input, extra, exit, text] = line.split('\t');
     return { command, input, extra, exit, text: text ?? '' };
-  });
+  })
+  // The JavaScript module reads no key frames files: `arap animate` cases are the CLI's.
+  .filter((c) => c.command !== 'animate');
 
 // The CLI reads bytes; the JS API takes text, so bytes that are not UTF-8
 // cannot reach it as an OBJ (TextDecoder would replace them).

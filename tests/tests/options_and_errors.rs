@@ -95,7 +95,7 @@ fn mismatched_counts_are_count_errors_not_parse_errors() {
 
 #[test]
 fn a_bad_frame_rate_is_an_option_error() {
-    let keys = vec![arap::animation::KeyFrame { time: 0.0, targets: vec![DVec2::ZERO] }];
+    let keys = vec![arap::animation::KeyFrame::new(0.0, vec![DVec2::ZERO])];
     let animation = arap::animation::Animation::new(vec![Handle::Vertex(0)], keys).unwrap();
     for fps in [0.0, -30.0, f64::NAN] {
         let error = animation.frame_times(fps).unwrap_err();

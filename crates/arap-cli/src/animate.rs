@@ -25,6 +25,8 @@ pub(crate) struct AnimateArgs<'a> {
     pub weld: bool,
     pub verbose: bool,
     pub options: &'a arap::DeformOptions,
+    /// Whether `--mode` was given (it overrides the files' `mode`).
+    pub mode_given: bool,
 }
 
 /// `arap animate MESH.obj --keyframes KEYS.json --fps F -o OUTDIR [--texture IMAGE --gif OUT.gif] [--fit] [--margin PX] [--gltf OUT.glb]`.
@@ -32,24 +34,50 @@ pub(crate) struct AnimateArgs<'a> {
 /// The drawn frames share one canvas (a GIF's frames have one size): the
 /// picture's frame, grown by `--margin`, and with `--fit` to every frame's
 /// deformed mesh (found by solving the frames once more beforehand). The
-/// `overlap` list of `--handles` orders the triangles of the drawn frames
-/// and of the glTF; its `starch` list stiffens the mesh.
+/// pins keep their kinds, and the frames turn and scale them as keyed. The
+/// `overlap` list orders the triangles of the drawn frames and of the glTF;
+/// the `starch` list stiffens the mesh. Both come from the key frames file,
+/// or from `--handles` where its list is not empty; the mode is `--mode`,
+/// else the key frames file's, else the `--handles` file's.
 pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
     let start = Instant::now();
     if args.gif.is_some() && args.texture.is_none() {
         return Err(fail(args.gif.unwrap_or(args.mesh), "--gif needs --texture (the picture to draw the frames with)"));
     }
-    let animation = keyframes::parse_keyframes(&read_text(args.keyframes)?).map_err(|e| fail(args.keyframes, e))?;
+    let keys_file =
+        keyframes::parse_keyframes_file(&read_text(args.keyframes)?).map_err(|e| fail(args.keyframes, e))?;
+    let animation = &keys_file.animation;
     let times = animation.frame_times(args.fps).map_err(|e| fail(args.keyframes, e))?;
     let mut loaded = LoadedMesh::load(args.mesh, args.weld, args.options)?;
-    let order = crate::overlap_order(&loaded.file.mesh, args.handles)?;
-    if let Some(path) = args.handles {
-        let file = arap::io::handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?;
-        if !file.starch.is_empty() {
-            loaded.set_starch(&file.starch).map_err(|e| fail(path, e))?;
+    let handles_file = match args.handles {
+        Some(path) => {
+            Some((path, arap::io::handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?))
         }
+        None => None,
+    };
+    // Each list from `--handles` when it has one there, else from the key frames file.
+    let pick = |list: fn(&arap::io::handles::HandlesFile) -> bool| match &handles_file {
+        Some((path, file)) if list(file) => *path,
+        _ => args.keyframes,
+    };
+    let (starch_path, overlap_path) = (pick(|f| !f.starch.is_empty()), pick(|f| !f.overlap.is_empty()));
+    let starch = match &handles_file {
+        Some((_, file)) if !file.starch.is_empty() => &file.starch,
+        _ => &keys_file.starch,
+    };
+    let overlap = match &handles_file {
+        Some((_, file)) if !file.overlap.is_empty() => &file.overlap,
+        _ => &keys_file.overlap,
+    };
+    let order = crate::draw_order(&loaded.file.mesh, overlap).map_err(|e| fail(overlap_path, e))?;
+    if !starch.is_empty() {
+        loaded.set_starch(starch).map_err(|e| fail(starch_path, e))?;
     }
-    loaded.set_handles(animation.handles()).map_err(|e| fail(args.keyframes, e))?;
+    let mode = keys_file.mode.or_else(|| handles_file.as_ref().and_then(|(_, file)| file.mode));
+    if let (Some(mode), false) = (mode, args.mode_given) {
+        loaded.set_mode(mode);
+    }
+    loaded.set_pins(animation.pins()).map_err(|e| fail(args.keyframes, e))?;
     let interpolation = if args.linear { Interpolation::Linear } else { Interpolation::CatmullRom };
     let mut targets = Vec::new();
 
@@ -73,8 +101,8 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
             let mut deformed = None;
             if options.fit {
                 for &time in &times {
-                    animation.targets_at(time, interpolation, &mut targets);
-                    let positions = loaded.solve(&targets).map_err(|e| fail(args.keyframes, e))?;
+                    animation.pin_targets_at(time, interpolation, &mut targets);
+                    let positions = loaded.solve_pins(&targets).map_err(|e| fail(args.keyframes, e))?;
                     deformed = match (deformed, Bounds::of(&positions)) {
                         (Some(a), Some(b)) => Some(Bounds::union(a, b)),
                         (a, b) => a.or(b),
@@ -107,8 +135,8 @@ pub(crate) fn animate(args: &AnimateArgs<'_>) -> Result<(), Failure> {
         None => None,
     };
     for (k, &time) in times.iter().enumerate() {
-        animation.targets_at(time, interpolation, &mut targets);
-        let positions = loaded.solve(&targets).map_err(|e| fail(args.keyframes, e))?;
+        animation.pin_targets_at(time, interpolation, &mut targets);
+        let positions = loaded.solve_pins(&targets).map_err(|e| fail(args.keyframes, e))?;
         let name = args.output_dir.join(format!("frame_{k:04}.obj"));
         std::fs::write(&name, obj::write_obj(&loaded.file, &positions)).map_err(|e| fail(&name, e))?;
         if let Some((texture, textured, canvas)) = &drawing {

@@ -116,9 +116,11 @@ enum Command {
         /// rest mesh, the --texture picture, one morph target per frame.
         #[arg(long)]
         gltf: Option<PathBuf>,
-        /// A handles file whose `overlap` list sets the drawing order of the
-        /// PNG and GIF frames and the triangle order of the glTF (and whose
-        /// `starch` list stiffens the mesh); its handles are not used.
+        /// A handles file whose `overlap` and `starch` lists, where not empty,
+        /// replace the key frames file's (the drawing order of the frames and
+        /// the glTF's triangles; the stiffness), and whose `mode` applies when
+        /// neither `--mode` nor the key frames file gives one; its handles
+        /// are not used.
         #[arg(long)]
         handles: Option<PathBuf>,
         /// Move handles along straight lines between key frames (default: smooth curves).
@@ -264,6 +266,7 @@ fn main() -> ExitCode {
             weld: !no_weld,
             verbose,
             options: &options,
+            mode_given: cli.mode.is_some(),
         }),
         Command::MeshImage { image, density, background, threshold, output, verbose } => {
             picture::mesh_image(&picture::MeshImageArgs {
@@ -346,12 +349,6 @@ impl LoadedMesh {
         Ok(Self { file, welded, deformer })
     }
 
-    /// Sets handles given in the file's vertex numbering (as position pins).
-    pub fn set_handles(&mut self, handles: &[Handle]) -> Result<(), arap::Error> {
-        let pins: Vec<Pin> = handles.iter().copied().map(Pin::position).collect();
-        self.set_pins(&pins)
-    }
-
     /// Sets pins given in the file's vertex numbering.
     pub fn set_pins(&mut self, pins: &[Pin]) -> Result<(), arap::Error> {
         for (i, pin) in pins.iter().enumerate() {
@@ -378,11 +375,6 @@ impl LoadedMesh {
     /// Sets the mode of the solves that follow.
     pub fn set_mode(&mut self, mode: DeformMode) {
         self.deformer.set_mode(mode);
-    }
-
-    /// Deformed positions of the file's vertices.
-    pub fn solve(&mut self, targets: &[DVec2]) -> Result<Vec<DVec2>, arap::Error> {
-        Ok(self.welded.expand(&self.deformer.solve(targets)?))
     }
 
     /// Deformed positions of the file's vertices for full pin targets.
@@ -469,10 +461,12 @@ pub(crate) fn overlap_order(mesh: &arap::Mesh, handles: Option<&Path>) -> Result
         return Ok((0..mesh.triangle_count() as u32).collect());
     };
     let file = handles::parse_handles_file(&read_text(path)?).map_err(|e| fail(path, e))?;
-    let depth = if file.overlap.is_empty() {
-        Vec::new()
-    } else {
-        arap::depth_field(mesh, &file.overlap).map_err(|e| fail(path, e))?
-    };
-    arap::draw_order(mesh, &depth).map_err(|e| fail(path, e))
+    draw_order(mesh, &file.overlap).map_err(|e| fail(path, e))
+}
+
+/// The drawing order of `mesh`'s triangles for an `overlap` list (index
+/// order for an empty one).
+pub(crate) fn draw_order(mesh: &arap::Mesh, overlap: &[arap::OverlapPin]) -> Result<Vec<u32>, arap::Error> {
+    let depth = if overlap.is_empty() { Vec::new() } else { arap::depth_field(mesh, overlap)? };
+    arap::draw_order(mesh, &depth)
 }

@@ -218,3 +218,88 @@ fn bad_follow_and_gltf_arguments_give_one_line_errors() {
     one_line(&animate_bar(&dir, "keys", &bar_keys(""), "10", &["--gltf", nowhere.to_str().unwrap()]), "out.glb", "");
     one_line(&animate_bar(&dir, "keys", &bar_keys(""), "5000", &["--gltf", glb.to_str().unwrap()]), "out.glb", "fps");
 }
+
+/// The frames of a binary glTF written by `--gltf`: the rest positions plus
+/// the morph target that the weights sampler switches on at each frame.
+fn gltf_frames(bytes: &[u8]) -> Vec<Vec<[f64; 2]>> {
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    let json_len = word(12);
+    let json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin = &bytes[20 + json_len + 8..];
+    let floats = |accessor: &serde_json::Value| -> Vec<f32> {
+        let a = &json["accessors"][accessor.as_u64().unwrap() as usize];
+        let view = &json["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+        let start = (view["byteOffset"].as_u64().unwrap_or(0) + a["byteOffset"].as_u64().unwrap_or(0)) as usize;
+        let width = if a["type"] == "VEC3" { 3 } else { 1 };
+        let count = a["count"].as_u64().unwrap() as usize * width;
+        (0..count).map(|i| f32::from_le_bytes(bin[start + 4 * i..start + 4 * i + 4].try_into().unwrap())).collect()
+    };
+    let primitive = &json["meshes"][0]["primitives"][0];
+    let rest = floats(&primitive["attributes"]["POSITION"]);
+    let targets: Vec<Vec<f32>> =
+        primitive["targets"].as_array().unwrap().iter().map(|t| floats(&t["POSITION"])).collect();
+    let weights = floats(&json["animations"][0]["samplers"][0]["output"]);
+    weights
+        .chunks(targets.len())
+        .map(|w| {
+            let on = w.iter().position(|&x| x == 1.0).unwrap();
+            rest.chunks(3)
+                .zip(targets[on].chunks(3))
+                .map(|(p, d)| [f64::from(p[0] + d[0]), f64::from(p[1] + d[1])])
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn an_advanced_pin_keyed_to_turn_turns_the_mesh_around_it_in_every_export() {
+    let dir = temp_dir("animate-turn");
+    // The bar (4 x 1, 32 x 8 squares, vertex r * 33 + c): an advanced pin at
+    // the middle of the left end turns 0 -> 1 rad in a second, a position pin
+    // holds the middle of the right end.
+    let (pin, stride) = (4 * 33, 33);
+    let key = |t: f64, rotation: f64| {
+        format!(
+            r#"{{"time": {t}, "handles": [{{"vertex": {pin}, "kind": "advanced", "position": [0, 0.5], "rotation": {rotation}}},
+                {{"vertex": {}, "position": [4, 0.5]}}]}}"#,
+            pin + 32
+        )
+    };
+    let keys = |mode: &str| format!(r#"{{{mode} "keyframes": [{}, {}]}}"#, key(0.0, 0.0), key(1.0, 1.0));
+    let glb = dir.join("turn.glb");
+    ok(&animate_bar(&dir, "turn", &keys(""), "4", &["--gltf", glb.to_str().unwrap()]));
+    let frame = |name: &str, k: usize| vertices(&dir.join(name).join(format!("frame_{k:04}.obj")));
+    let rest = frame("turn", 0);
+    // Two keys: both Catmull-Rom tangents are 1 rad/s, so the middle frame (0.5 s) is at 0.5 rad.
+    let middle = frame("turn", 2);
+    let neighbours = [pin + 1, pin - stride, pin + stride, pin - stride + 1, pin + stride + 1];
+    let angle = |p: &[[f64; 2]], v: usize| (p[v][1] - p[pin][1]).atan2(p[v][0] - p[pin][0]);
+    let turns: Vec<f64> = neighbours
+        .iter()
+        .map(|&v| {
+            let d = angle(&middle, v) - angle(&rest, v);
+            (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        })
+        .collect();
+    let mean = turns.iter().sum::<f64>() / turns.len() as f64;
+    assert!((mean - 0.5).abs() < 0.03, "edges around the pin turned by {turns:?}");
+    let last = frame("turn", 4);
+    let end_turn = angle(&last, pin + 1) - angle(&rest, pin + 1);
+    assert!((end_turn - 1.0).abs() < 0.1, "at the last key: {end_turn}");
+    assert!(middle[pin].iter().zip([0.0, 0.5]).all(|(a, b)| (a - b).abs() < 1e-5), "the pin holds {:?}", middle[pin]);
+
+    // The glTF has the same frames as the OBJ files.
+    let gltf = gltf_frames(&std::fs::read(&glb).unwrap());
+    assert_eq!(gltf.len(), 5);
+    for (k, poses) in gltf.iter().enumerate() {
+        let obj = frame("turn", k);
+        let error = obj.iter().zip(poses).map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1])).fold(0.0, f64::max);
+        assert!(error < 1e-5, "frame {k}: {error}");
+    }
+
+    // The file's mode is used, and `--mode` overrides it.
+    ok(&animate_bar(&dir, "rigid", &keys(r#""mode": "rigid","#), "4", &[]));
+    ok(&animate_bar(&dir, "normal", &keys(r#""mode": "rigid","#), "4", &["--mode", "normal"]));
+    assert_ne!(frame("rigid", 2), middle);
+    assert_eq!(frame("normal", 2), middle);
+}

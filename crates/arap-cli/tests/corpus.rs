@@ -43,10 +43,23 @@ struct Case {
 
 fn run_case(case: &Case, out_dir: &Path) -> Result<String, String> {
     let output = out_dir.join("out");
+    let frames = out_dir.join("frames");
     let (input, out) = (case.input.to_str().unwrap(), output.to_str().unwrap());
     let args: Vec<&str> = match case.command.as_str() {
         "deform" => vec!["deform", input, "--handles", case.extra.as_ref().unwrap().to_str().unwrap(), "-o", out],
         "mesh-image" => vec!["mesh-image", input, "-o", out],
+        "animate" => {
+            vec![
+                "animate",
+                input,
+                "--keyframes",
+                case.extra.as_ref().unwrap().to_str().unwrap(),
+                "--fps",
+                "4",
+                "-o",
+                frames.to_str().unwrap(),
+            ]
+        }
         other => return Err(format!("unknown command {other}")),
     };
     let (result, elapsed) = run_limited(&args);

@@ -411,47 +411,36 @@ impl Document {
         self.corner_uvs.is_some()
     }
 
-    /// Solves the mesh for `handles` at `targets` into `out` without
-    /// changing the pose shown (for key frames and exports). When `handles`
-    /// are the pins' own, the pins' kinds, rotations and scales are used;
-    /// other handles are solved as position pins, factorised for this call,
-    /// and the pins are factorised again at the next [`Self::update`].
+    /// Solves the mesh for `pins` at `targets` into `out` without changing
+    /// the pose shown (for key frames and exports). When `pins` are not the
+    /// document's own (kinds included), they are factorised for this call,
+    /// and the document's pins are factorised again at the next [`Self::update`].
     ///
     /// # Errors
-    /// The solver's error for bad handles or targets.
+    /// The solver's error for bad pins or targets.
     pub fn solve_pose(
         &mut self,
-        handles: &[Handle],
-        targets: &[DVec2],
+        pins: &[arap::Pin],
+        targets: &[PinTarget],
         out: &mut Vec<DVec2>,
     ) -> Result<(), arap::Error> {
-        if handles.is_empty() {
+        if pins.is_empty() {
             out.clear();
             out.extend_from_slice(self.rest());
             return Ok(());
         }
-        let own = self.pins.len() == handles.len() && self.pins.iter().zip(handles).all(|(p, h)| p.handle == *h);
-        let pins: Vec<arap::Pin> = if own {
-            self.pins.iter().map(Pin::solver_pin).collect()
-        } else {
-            handles.iter().copied().map(arap::Pin::position).collect()
-        };
-        if self.deformer.pins() != pins.as_slice() {
-            let result = self.deformer.set_pins(&pins);
+        let own = self.pins.len() == pins.len() && self.pins.iter().zip(pins).all(|(p, q)| p.solver_pin() == *q);
+        if self.deformer.pins() != pins {
+            let result = self.deformer.set_pins(pins);
             // Factorise for the pins again (or for the first time) before the next solve.
             self.handles_dirty = !(own && result.is_ok());
             self.targets_dirty = true;
             result?;
         }
-        let full: Vec<PinTarget> = if own {
-            self.pins.iter().zip(targets).map(|(p, &t)| PinTarget { position: t, ..p.solver_target() }).collect()
-        } else {
-            targets.iter().copied().map(PinTarget::at).collect()
-        };
-        if full.len() != targets.len() {
-            return Err(arap::Error::TargetCount { expected: handles.len(), got: targets.len() });
+        if targets.len() != pins.len() {
+            return Err(arap::Error::TargetCount { expected: pins.len(), got: targets.len() });
         }
-        self.deformer.solve_pins_into(&full, out)
+        self.deformer.solve_pins_into(targets, out)
     }
 }
 

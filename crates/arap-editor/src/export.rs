@@ -13,7 +13,7 @@ use arap::animation::{Animation, Interpolation};
 use arap::io::gltf::GltfWriter;
 use arap::io::obj::{ObjMesh, write_obj};
 use arap::picture::{GifWriter, TexturedMesh, View, encode_png};
-use arap::{DVec2, Handle};
+use arap::{DVec2, PinTarget};
 use image::RgbaImage;
 use web_time::{Duration, Instant};
 use zip::CompressionMethod;
@@ -145,7 +145,7 @@ pub(crate) struct Export {
     drawing: Option<Drawing>,
     obj: Option<ObjMesh>,
     output: Option<Output>,
-    targets: Vec<DVec2>,
+    targets: Vec<PinTarget>,
     positions: Vec<DVec2>,
     started: Instant,
 }
@@ -156,8 +156,9 @@ impl std::fmt::Debug for Export {
     }
 }
 
-/// Poses the mesh: the handles' targets in, the vertex positions out.
-pub(crate) type SolveFn<'a> = dyn FnMut(&[DVec2], &mut Vec<DVec2>) -> Result<(), String> + 'a;
+/// Poses the mesh: the pins' targets (positions, rotations, scales) in, the
+/// vertex positions out.
+pub(crate) type SolveFn<'a> = dyn FnMut(&[PinTarget], &mut Vec<DVec2>) -> Result<(), String> + 'a;
 
 /// What [`Export::step`] reached.
 #[derive(Debug)]
@@ -250,9 +251,9 @@ impl Export {
         self.kind
     }
 
-    /// The handles the frames are solved for.
-    pub fn handles(&self) -> &[Handle] {
-        self.animation.handles()
+    /// The pins the frames are solved for, with their kinds.
+    pub fn pins(&self) -> &[arap::Pin] {
+        self.animation.pins()
     }
 
     /// `(frames done, frames in all)`.
@@ -262,7 +263,7 @@ impl Export {
 
     /// Solves and writes frames until `budget` has passed (at least one
     /// frame). `solve(targets, out)` poses the mesh for the animation's
-    /// handles.
+    /// pins ([`Export::pins`]).
     ///
     /// # Errors
     /// The solver's or encoder's message; the export is then over.
@@ -270,7 +271,7 @@ impl Export {
         let start = Instant::now();
         while self.next < self.times.len() {
             let k = self.next;
-            self.animation.targets_at(self.times[k], self.interpolation, &mut self.targets);
+            self.animation.pin_targets_at(self.times[k], self.interpolation, &mut self.targets);
             solve(&self.targets, &mut self.positions)?;
             self.write_frame(k)?;
             self.next += 1;
@@ -322,7 +323,7 @@ impl Export {
 mod tests {
     use super::*;
     use arap::animation::KeyFrame;
-    use arap::{DeformOptions, Deformer};
+    use arap::{DeformOptions, Deformer, Handle, Pin};
 
     /// A 2 x 1 bar and an animation of its right end going up.
     fn setup() -> (ObjMesh, Deformer, Animation) {
@@ -334,15 +335,13 @@ mod tests {
         let mut deformer = Deformer::new(mesh, DeformOptions::default()).unwrap();
         let handles = vec![Handle::Vertex(left), Handle::Vertex(right)];
         deformer.set_handles(&handles).unwrap();
-        let keys = vec![
-            KeyFrame { time: 0.0, targets: vec![p0, p1] },
-            KeyFrame { time: 1.0, targets: vec![p0, p1 + DVec2::new(0.0, 1.0)] },
-        ];
+        let keys = vec![KeyFrame::new(0.0, vec![p0, p1]), KeyFrame::new(1.0, vec![p0, p1 + DVec2::new(0.0, 1.0)])];
         (obj, deformer, Animation::new(handles, keys).unwrap())
     }
 
     fn run(export: &mut Export, deformer: &mut Deformer) -> (String, Vec<u8>, usize) {
-        let mut solve = |t: &[DVec2], out: &mut Vec<DVec2>| deformer.solve_into(t, out).map_err(|e| e.to_string());
+        let mut solve =
+            |t: &[PinTarget], out: &mut Vec<DVec2>| deformer.solve_pins_into(t, out).map_err(|e| e.to_string());
         let mut steps = 0;
         loop {
             steps += 1;
@@ -523,5 +522,50 @@ mod tests {
         // 1 s at 300 000 fps is more frames than an animation may have.
         let e = Export::new(ExportKind::ObjFrames, "x", a(), i, 300_000.0, None, Some(obj)).unwrap_err();
         assert!(e.contains("frames"), "{e}");
+    }
+
+    #[test]
+    fn turning_pins_are_exported_turned() {
+        let (obj, _, plain) = setup();
+        // The right end's pin is an advanced pin that turns a quarter turn and grows.
+        let pins = vec![Pin::position(plain.handles()[0]), Pin::advanced(plain.handles()[1])];
+        let keys: Vec<KeyFrame> = plain
+            .keys()
+            .iter()
+            .enumerate()
+            .map(|(k, key)| {
+                let turn = k as f64;
+                KeyFrame::new(key.time, key.targets.clone()).with_turns(vec![0.0, 1.5 * turn], vec![1.0, 1.0 + turn])
+            })
+            .collect();
+        let animation = Animation::with_pins(pins.clone(), keys).unwrap();
+        let mut deformer = Deformer::new(obj.mesh.clone(), DeformOptions::default()).unwrap();
+        deformer.set_pins(&pins).unwrap();
+        let mut export = Export::new(
+            ExportKind::ObjFrames,
+            "bar",
+            animation.clone(),
+            Interpolation::Linear,
+            4.0,
+            None,
+            Some(obj.clone()),
+        )
+        .unwrap();
+        assert_eq!(export.pins(), pins.as_slice());
+        let (_, zip, frames) = run(&mut export, &mut deformer);
+        let files = unzip(&zip);
+        let (mut targets, mut pose, mut unturned) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, time) in animation.frame_times(4.0).unwrap().into_iter().enumerate() {
+            animation.pin_targets_at(time, Interpolation::Linear, &mut targets);
+            deformer.solve_pins_into(&targets, &mut pose).unwrap();
+            assert_eq!(files[k].2, write_obj(&obj, &pose).into_bytes(), "frame {k}");
+            if k == frames - 1 {
+                assert!((targets[1].rotation - 1.5).abs() < 1e-12 && (targets[1].scale - 2.0).abs() < 1e-12);
+                let flat: Vec<PinTarget> = targets.iter().map(|t| PinTarget::at(t.position)).collect();
+                deformer.solve_pins_into(&flat, &mut unturned).unwrap();
+                let moved = pose.iter().zip(&unturned).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+                assert!(moved > 0.1, "the turn shows in the frame ({moved})");
+            }
+        }
     }
 }

@@ -1,6 +1,8 @@
 //! Record mode: the pins' motion sampled live into dense key frames, so that
 //! playback replays the performance. No egui here: the app calls
-//! [`Recorder::tick`] every frame with the wall clock and the pins' targets.
+//! [`Recorder::tick`] every frame with the wall clock and the pins' targets
+//! (positions, rotations and scales: turning a pin with its ring while
+//! recording is recorded like a drag).
 //!
 //! The recording clock starts with the first drag after Record is turned
 //! on, at the timeline's cursor. From then on it runs with the wall clock
@@ -11,7 +13,7 @@
 //! change is not stored again and again: a still stretch is kept as its two
 //! ends only.
 
-use arap::DVec2;
+use arap::PinTarget;
 
 /// A key frame to store.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,7 +21,7 @@ pub(crate) struct Sample {
     /// Timeline time in seconds.
     pub time: f64,
     /// The pins' targets.
-    pub targets: Vec<DVec2>,
+    pub targets: Vec<PinTarget>,
     /// Keys strictly between this time and [`Sample::time`] are replaced
     /// (recorded over); `None` for the first sample.
     pub replaces_after: Option<f64>,
@@ -34,10 +36,10 @@ pub(crate) struct Recorder {
     /// Wall-clock time of the first sample, once a drag started.
     clock_start: Option<f64>,
     last_slot: Option<u64>,
-    last_targets: Vec<DVec2>,
+    last_targets: Vec<PinTarget>,
     last_time: Option<f64>,
     /// The latest sample of a still stretch, not stored yet.
-    held: Option<(f64, Vec<DVec2>)>,
+    held: Option<(f64, Vec<PinTarget>)>,
     /// How many samples were emitted.
     samples: usize,
 }
@@ -73,7 +75,7 @@ impl Recorder {
         self.samples
     }
 
-    fn emit(&mut self, time: f64, targets: Vec<DVec2>, out: &mut Vec<Sample>) {
+    fn emit(&mut self, time: f64, targets: Vec<PinTarget>, out: &mut Vec<Sample>) {
         out.push(Sample { time, targets, replaces_after: self.last_time });
         self.last_time = Some(time);
         self.samples += 1;
@@ -82,7 +84,7 @@ impl Recorder {
     /// Called once per app frame at wall-clock `now` (seconds) with whether
     /// pins are being dragged and the pins' `targets`; returns the samples
     /// to store as key frames (none, one, or a held pose and one).
-    pub fn tick(&mut self, now: f64, dragging: bool, targets: &[DVec2]) -> Vec<Sample> {
+    pub fn tick(&mut self, now: f64, dragging: bool, targets: &[PinTarget]) -> Vec<Sample> {
         let mut out = Vec::new();
         if !now.is_finite() {
             return out;
@@ -128,9 +130,10 @@ impl Recorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arap::DVec2;
 
-    fn at(x: f64) -> Vec<DVec2> {
-        vec![DVec2::new(x, 0.0), DVec2::new(0.0, 1.0)]
+    fn at(x: f64) -> Vec<PinTarget> {
+        vec![PinTarget::at(DVec2::new(x, 0.0)), PinTarget::at(DVec2::new(0.0, 1.0))]
     }
 
     #[test]
@@ -156,7 +159,7 @@ mod tests {
         for (n, key) in keys.iter().enumerate() {
             assert!((key.time - n as f64 / 10.0).abs() < 1e-9, "slot {n} at {}", key.time);
             // The pose of the frame that opened the slot: within one app frame of the slot.
-            assert!((key.targets[0].x - 50.0 - key.time).abs() <= 1.0 / 60.0 + 1e-9);
+            assert!((key.targets[0].position.x - 50.0 - key.time).abs() <= 1.0 / 60.0 + 1e-9);
             if n > 0 {
                 assert_eq!(key.replaces_after, Some(keys[n - 1].time));
             }
@@ -208,5 +211,50 @@ mod tests {
         let mut r = Recorder::new(10.0, 0.0);
         assert!(r.tick(f64::NAN, true, &at(0.0)).is_empty());
         assert!(!r.started());
+    }
+
+    #[test]
+    fn a_pin_turned_while_recording_is_keyed_and_played_back_turned() {
+        use arap::animation::Interpolation;
+        use arap::{Handle, Pin};
+        let pins = [Pin::advanced(Handle::Vertex(3)), Pin::bend(Handle::Vertex(7))];
+        let mut r = Recorder::new(10.0, 0.0);
+        let mut timeline = crate::timeline::Timeline::default();
+        // A second of turning the advanced pin (0 -> 2 rad) while the bend pin
+        // shrinks (1 -> 0.5), both through their rings: positions still.
+        let pose = |u: f64| {
+            vec![
+                PinTarget::at(DVec2::new(1.0, 2.0)).with_rotation(2.0 * u),
+                PinTarget::at(DVec2::new(3.0, 0.0)).with_scale(1.0 - 0.5 * u),
+            ]
+        };
+        let store = |samples: Vec<Sample>, timeline: &mut crate::timeline::Timeline| {
+            for s in samples {
+                if let Some(after) = s.replaces_after {
+                    timeline.clear_between(after, s.time);
+                }
+                timeline.add_key(s.time, &pins, &s.targets).unwrap();
+            }
+        };
+        for f in 0..=60 {
+            let u = f64::from(f) / 60.0;
+            let samples = r.tick(u, true, &pose(u));
+            store(samples, &mut timeline);
+        }
+        store(r.stop(), &mut timeline);
+        assert_eq!(timeline.keys().len(), 11);
+        timeline.set_interpolation(Interpolation::CatmullRom);
+        let mut out = Vec::new();
+        for key in timeline.keys() {
+            // The pose of the app frame that opened the slot (u within 1/60 s of the key time).
+            timeline.targets_at(key.time, &mut out);
+            let u = out[0].rotation / 2.0;
+            assert!((u - key.time).abs() <= 1.0 / 60.0 + 1e-9, "at {}: {:?}", key.time, out[0]);
+            assert!((out[1].scale - (1.0 - 0.5 * u)).abs() < 1e-12, "the bend pin's scale at {}", key.time);
+            assert_eq!(out[0].position, DVec2::new(1.0, 2.0));
+        }
+        // Between keys the turn is on its curve, not at a key's value.
+        timeline.targets_at(0.55, &mut out);
+        assert!(out[0].rotation > timeline.keys()[5].rotation(0) && out[0].rotation < timeline.keys()[6].rotation(0));
     }
 }

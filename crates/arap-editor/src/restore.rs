@@ -2,8 +2,7 @@
 //! a panic, re-opening the last files): they are put back on the first mesh
 //! opened afterwards, if they fit it.
 
-use arap::Handle;
-use glam::DVec2;
+use arap::{Pin, PinTarget};
 
 use crate::document::Document;
 
@@ -11,23 +10,31 @@ use crate::document::Document;
 /// the pins' triangle and vertex numbers mean the same again).
 #[derive(Clone, Debug, Default)]
 pub struct Restore {
-    /// Each pin's handle and target.
-    pub pins: Vec<(Handle, DVec2)>,
+    /// Each pin (handle and kind) and its target: position (not used for a
+    /// bend pin, which may give NaN), rotation and scale.
+    pub pins: Vec<(Pin, PinTarget)>,
     /// The density the picture was meshed at, for a picture.
     pub density: Option<u32>,
 }
 
-/// Adds the pins to `doc` (one undo step) when every one is a valid point of
-/// its mesh; returns whether it did. Pins for another mesh are dropped.
+/// Adds the pins to `doc` (one undo step) with their kinds, rotations and
+/// scales when every one is a valid point of its mesh with valid values;
+/// returns whether it did. Pins for another mesh are dropped.
 pub(crate) fn apply(doc: &mut Document, restore: &Restore) -> bool {
-    if restore.pins.is_empty()
-        || !restore.pins.iter().all(|(h, t)| t.is_finite() && h.position(doc.mesh(), doc.rest()).is_ok())
-    {
+    let fits = |(i, (pin, target)): (usize, &(Pin, PinTarget))| {
+        target.validate(i, pin.kind).is_ok() && pin.handle.position(doc.mesh(), doc.rest()).is_ok()
+    };
+    if restore.pins.is_empty() || !restore.pins.iter().enumerate().all(fits) {
         return false;
     }
     doc.checkpoint();
-    for &(handle, target) in &restore.pins {
-        doc.add_pin(handle, target);
+    for (pin, target) in &restore.pins {
+        // A bend pin stands on its rest point until the solve places it.
+        let at =
+            if pin.kind.holds_position() { Ok(target.position) } else { pin.handle.position(doc.mesh(), doc.rest()) };
+        let i = doc.add_pin(pin.handle, at.unwrap_or(target.position));
+        let added = &mut doc.pins[i];
+        (added.kind, added.rotation, added.scale) = (pin.kind, target.rotation, target.scale);
     }
     true
 }
@@ -36,6 +43,7 @@ pub(crate) fn apply(doc: &mut Document, restore: &Restore) -> bool {
 mod tests {
     use super::*;
     use crate::model::default_model;
+    use arap::{DVec2, Handle, PinKind};
 
     #[test]
     fn pins_that_fit_come_back_and_others_are_dropped() {
@@ -48,13 +56,13 @@ mod tests {
         );
         let good = Restore {
             pins: vec![
-                (Handle::Vertex(0), p0 + DVec2::new(0.3, 0.2)),
-                (Handle::Point { triangle: far, bary: [0.2, 0.3, 0.5] }, p1),
+                (Pin::position(Handle::Vertex(0)), PinTarget::at(p0 + DVec2::new(0.3, 0.2))),
+                (Pin::position(Handle::Point { triangle: far, bary: [0.2, 0.3, 0.5] }), PinTarget::at(p1)),
             ],
             density: None,
         };
-        let bad =
-            Restore { pins: vec![(Handle::Vertex(0), DVec2::ZERO), (Handle::Vertex(n), DVec2::ZERO)], density: None };
+        let at_zero = |v: u32| (Pin::position(Handle::Vertex(v)), PinTarget::at(DVec2::ZERO));
+        let bad = Restore { pins: vec![at_zero(0), at_zero(n)], density: None };
         assert!(!apply(&mut doc, &bad));
         assert!(doc.pins.is_empty());
         assert!(apply(&mut doc, &good));
@@ -64,5 +72,22 @@ mod tests {
         let moved = doc.positions[0].distance(p0 + DVec2::new(0.3, 0.2));
         assert!(moved < 1e-3, "the pin is back on its target ({moved})");
         assert!(doc.undo() && doc.pins.is_empty());
+    }
+
+    #[test]
+    fn kinds_rotations_and_scales_come_back() {
+        let mut doc = Document::new(default_model().unwrap());
+        let p0 = doc.rest()[0];
+        let advanced = (Pin::advanced(Handle::Vertex(0)), PinTarget::at(p0).with_rotation(0.8).with_scale(1.5));
+        let bend = (Pin::bend(Handle::Vertex(30)), PinTarget::at(DVec2::NAN).with_rotation(-0.4));
+        let bad_scale = (Pin::bend(Handle::Vertex(30)), PinTarget::at(DVec2::NAN).with_scale(0.0));
+        assert!(!apply(&mut doc, &Restore { pins: vec![advanced, bad_scale], density: None }));
+        assert!(apply(&mut doc, &Restore { pins: vec![advanced, bend], density: None }));
+        let kinds: Vec<(PinKind, f64, f64)> = doc.pins.iter().map(|p| (p.kind, p.rotation, p.scale)).collect();
+        assert_eq!(kinds, [(PinKind::Advanced, 0.8, 1.5), (PinKind::Bend, -0.4, 1.0)]);
+        assert_eq!(doc.pins[1].target, doc.rest()[30], "a bend pin starts on its rest point");
+        doc.update().unwrap();
+        assert!(doc.positions.iter().all(|p| p.is_finite()));
+        assert!(doc.positions[0].distance(p0) < 1e-3, "the advanced pin holds its point");
     }
 }

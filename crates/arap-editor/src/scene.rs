@@ -7,7 +7,7 @@
 
 use arap::animation::{Interpolation, KeyFrame};
 use arap::io::handles::{HandlesFile, handles_file_to_json, parse_handles_file};
-use arap::{DVec2, DeformMode, Handle};
+use arap::{DVec2, DeformMode};
 use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 
@@ -122,6 +122,12 @@ impl Default for AnimationPart {
 struct KeyPart {
     time: f64,
     positions: Vec<[f64; 2]>,
+    /// One rotation per pin (radians), when some pin of the key turns.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    rotations: Vec<f64>,
+    /// One scale per pin, when some pin of the key is scaled.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    scales: Vec<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -187,7 +193,12 @@ impl Scene {
                 keyframes: t
                     .keys()
                     .iter()
-                    .map(|k| KeyPart { time: k.time, positions: k.targets.iter().copied().map(point).collect() })
+                    .map(|k| KeyPart {
+                        time: k.time,
+                        positions: k.targets.iter().copied().map(point).collect(),
+                        rotations: k.rotations.clone(),
+                        scales: k.scales.clone(),
+                    })
                     .collect(),
             },
             view: ViewPart {
@@ -276,10 +287,13 @@ impl Scene {
         let keys = a
             .keyframes
             .into_iter()
-            .map(|k| KeyFrame { time: k.time, targets: k.positions.iter().map(|p| DVec2::new(p[0], p[1])).collect() })
+            .map(|k| {
+                let positions = k.positions.iter().map(|p| DVec2::new(p[0], p[1])).collect();
+                KeyFrame::new(k.time, positions).with_turns(k.rotations, k.scales)
+            })
             .collect();
-        let handles: Vec<Handle> = pins.iter().map(|p| p.handle).collect();
-        let mut timeline = Timeline::with_keys(handles, keys).map_err(|e| format!("bad scene key frames: {e}"))?;
+        let solver_pins: Vec<arap::Pin> = pins.iter().map(Pin::solver_pin).collect();
+        let mut timeline = Timeline::with_keys(solver_pins, keys).map_err(|e| format!("bad scene key frames: {e}"))?;
         timeline.set_interpolation(interpolation);
         timeline.set_fps(a.fps);
         timeline.set_looping(a.looping);
@@ -365,6 +379,7 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
 mod tests {
     use super::*;
     use crate::document::Document;
+    use arap::{Handle, PinTarget};
 
     /// The default figure with two pins, one moved, and three keys.
     fn scene_of_work() -> (Document, Scene) {
@@ -374,11 +389,11 @@ mod tests {
         doc.add_pin(Handle::Point { triangle: 7, bary: [0.2, 0.3, 0.5] }, b + DVec2::new(0.3, -0.1));
         doc.pins[1].target = b + DVec2::new(0.25, 0.4);
         doc.update().unwrap();
-        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
+        let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
         let mut timeline = Timeline::default();
         for (k, t) in [0.0, 0.75, 2.0].into_iter().enumerate() {
             let d = DVec2::new(0.1 * k as f64, -0.2 * k as f64);
-            timeline.add_key(t, &handles, &[a, b + d]).unwrap();
+            timeline.add_key(t, &pins, &[PinTarget::at(a), PinTarget::at(b + d)]).unwrap();
         }
         timeline.set_interpolation(Interpolation::Linear);
         timeline.set_fps(30.0);
@@ -416,7 +431,7 @@ mod tests {
             assert_eq!(a.target, b.target);
         }
         assert_eq!(loaded.timeline.keys(), scene.timeline.keys());
-        assert_eq!(loaded.timeline.handles(), scene.timeline.handles());
+        assert_eq!(loaded.timeline.pins(), scene.timeline.pins());
         assert_eq!(loaded.timeline.interpolation, Interpolation::Linear);
         assert_eq!(loaded.timeline.fps(), 30.0);
         assert!(!loaded.timeline.looping);
@@ -497,6 +512,14 @@ mod tests {
             ("starch has 2 values", Box::new(|v| v["starch"] = serde_json::json!([0.5, 0.5]))),
             ("scale", Box::new(|v| v["pins"][1] = serde_json::json!({"vertex": 3, "kind": "bend", "scale": 0}))),
             ("kind", Box::new(|v| v["pins"][1]["kind"] = "starch".into())),
+            (
+                "key frame 1: the scale 0 of pin 1",
+                Box::new(|v| v["animation"]["keyframes"][1]["scales"] = serde_json::json!([1, 0])),
+            ),
+            (
+                "1 rotations for 2 pins",
+                Box::new(|v| v["animation"]["keyframes"][0]["rotations"] = serde_json::json!([1])),
+            ),
         ];
         for (needle, edit) in &cases {
             let e = with(edit.as_ref());
@@ -549,5 +572,38 @@ mod tests {
         assert_eq!(model.deformer.mesh().vertex_count(), 3);
         assert!(scene.pins.is_empty() && scene.timeline.is_empty());
         assert_eq!(scene.view, SceneView::default());
+    }
+
+    #[test]
+    fn keys_keep_their_rotations_scales_and_kinds_and_old_keys_read_unturned() {
+        let (mut doc, mut scene) = scene_of_work();
+        doc.pins[1].kind = arap::PinKind::Advanced;
+        scene.pins = doc.pins.clone();
+        let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+        let mut timeline = Timeline::default();
+        let (a, b) = (doc.pins[0].target, doc.pins[1].target);
+        for (k, t) in [0.0, 1.0].into_iter().enumerate() {
+            let turn = PinTarget::at(b).with_rotation(4.0 * k as f64).with_scale(1.0 + k as f64);
+            timeline.add_key(t, &pins, &[PinTarget::at(a), turn]).unwrap();
+        }
+        scene.timeline = timeline;
+        let json = scene.to_json();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(v["animation"]["keyframes"][0].get("rotations").is_none(), "an unturned key writes none");
+        assert_eq!(v["animation"]["keyframes"][1]["rotations"], serde_json::json!([0.0, 4.0]));
+        assert_eq!(v["animation"]["keyframes"][1]["scales"], serde_json::json!([1.0, 2.0]));
+        let (_, loaded) = open(&InputFile::new("t.arap.json", json.into_bytes())).unwrap();
+        assert_eq!(loaded.timeline.keys(), scene.timeline.keys());
+        assert_eq!(loaded.timeline.pins()[1].kind, arap::PinKind::Advanced);
+        let mut out = Vec::new();
+        let mut t = loaded.timeline.clone();
+        t.set_time(1.0);
+        assert!(t.targets_now(&mut out));
+        assert_eq!((out[1].rotation, out[1].scale), (4.0, 2.0));
+        assert_eq!(loaded.to_json(), scene.to_json());
+        // Keys of an older scene (positions only) read unturned.
+        let (_, old) = scene_of_work();
+        let (_, reread) = open(&InputFile::new("o.arap.json", old.to_json().into_bytes())).unwrap();
+        assert!(reread.timeline.keys().iter().all(|k| k.rotations.is_empty() && k.scales.is_empty()));
     }
 }

@@ -118,14 +118,10 @@ pub async fn start(
             Box::new(move |cc| {
                 let app = App::new(cc, EditorOptions { platform: Box::new(platform), state: Some(state) });
                 let messenger = app.messenger();
-                // The pins that hold a position come back (as position pins:
-                // a restart keeps where they are, not their kinds).
+                // The pins come back with their kinds, rotations and scales.
                 let pins = pins
                     .and_then(|json| arap::io::handles::parse_handles_file(&json).ok())
-                    .map(|file| {
-                        let held = file.pins.iter().zip(&file.targets).filter(|(p, _)| p.kind.holds_position());
-                        held.map(|(p, t)| (p.handle, t.position)).collect::<Vec<_>>()
-                    })
+                    .map(|file| file.pins.into_iter().zip(file.targets).collect::<Vec<_>>())
                     .unwrap_or_default();
                 if !pins.is_empty() || density.is_some() {
                     messenger.send(Message::Restore(arap_editor::Restore { pins, density }));

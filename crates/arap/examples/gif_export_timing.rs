@@ -20,11 +20,7 @@ fn main() -> Result<(), arap::Error> {
     let textured = TexturedMesh::new(sheet.mesh.vertex_count(), sheet.mesh.triangles(), &sheet.texcoords, None)?;
     let (texture, handles, lift) = (&sheet.texture, sheet.handles.clone(), |k| sheet.lift(k));
     let fps = 25.0;
-    let keys = vec![
-        KeyFrame { time: 0.0, targets: lift(0.0) },
-        KeyFrame { time: 2.0, targets: lift(1.0) },
-        KeyFrame { time: 99.0 / fps, targets: lift(0.2) },
-    ];
+    let keys = vec![KeyFrame::new(0.0, lift(0.0)), KeyFrame::new(2.0, lift(1.0)), KeyFrame::new(99.0 / fps, lift(0.2))];
     let animation = Animation::new(handles.clone(), keys)?;
     let times = animation.frame_times(fps)?;
     assert_eq!(times.len(), 100);

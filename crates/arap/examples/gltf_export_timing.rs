@@ -22,10 +22,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let handles = sheet.handles.clone();
     let fps = 25.0;
     let keys = vec![
-        KeyFrame { time: 0.0, targets: lift(0.0) },
-        KeyFrame { time: 1.5, targets: lift(1.0) },
-        KeyFrame { time: 2.5, targets: lift(1.0) },
-        KeyFrame { time: 99.0 / fps, targets: lift(0.2) },
+        KeyFrame::new(0.0, lift(0.0)),
+        KeyFrame::new(1.5, lift(1.0)),
+        KeyFrame::new(2.5, lift(1.0)),
+        KeyFrame::new(99.0 / fps, lift(0.2)),
     ];
     let animation = Animation::new(handles.clone(), keys)?;
     let times = animation.frame_times(fps)?;

@@ -1,24 +1,40 @@
-//! Key-frame animation of handle targets.
+//! Key-frame animation of pins.
 //!
-//! An [`Animation`] is a handle set plus key frames (a time and one target
-//! per handle). Between keys each target moves along a curve through the keys:
-//! a cubic Hermite spline with Catmull-Rom tangents
-//! `m_i = (p_{i+1} - p_{i-1}) / (t_{i+1} - t_{i-1})` (one-sided at the ends),
-//! which passes through every key with a continuous velocity, or straight
-//! lines ([`Interpolation::Linear`]). Every frame is then solved by the
-//! deformer, so in-between poses are as rigid as the keys.
+//! An [`Animation`] is a pin set ([`Pin`]: a handle and its kind) plus key
+//! frames: a time and, per pin, a target position, a rotation (radians,
+//! counter-clockwise) and a scale. Between keys each value moves along a
+//! curve through the keys (the [`curve`] module): a cubic Hermite spline with
+//! Catmull-Rom tangents `m_i = (p_{i+1} - p_{i-1}) / (t_{i+1} - t_{i-1})`
+//! (one-sided at the ends), which passes through every key with a continuous
+//! velocity, or straight lines ([`Interpolation::Linear`]). Every frame is
+//! then solved by the deformer, so in-between poses are as rigid as the keys.
+//!
+//! - Positions follow the curve as they are.
+//! - Rotations follow the same curve on the angle as keyed, not wrapped to
+//!   `(-π, π]`: keys 0 and 3π turn one and a half times, as an animator who
+//!   typed them means (a turn of more than half a revolution between two keys
+//!   would otherwise go the short way round, backwards).
+//! - Scales follow the curve on their logarithm, so that they stay positive
+//!   whatever the tangents do, and growing to 2 then shrinking to 1 is as
+//!   even as shrinking to ½ then growing back: with straight lines the scale
+//!   is geometric, `s_0^(1-u) · s_1^u`.
+//!
+//! Position pins ignore rotation and scale; a bend pin's key positions are
+//! not used (they may be NaN, and a bend pin cannot follow or lead another).
 //!
 //! A handle may also *follow* another with a delay and a springy lag
 //! ([`Follow`], hair or a tail trailing a moving hand): its target is its own
 //! keyed path plus a damped-spring response to its leader's motion. The
 //! model, its numerical integration and why scrubbing gives the same pose as
 //! playing are in the [`follow`] module's docs. [`Animation::targets_at`]
-//! includes it, so playback and every export do.
+//! and [`Animation::pin_targets_at`] include it, so playback and every export
+//! do. Rotations and scales do not follow.
 
 use glam::DVec2;
 
-use crate::{Error, Handle};
+use crate::{Error, Handle, Pin, PinTarget};
 
+mod curve;
 pub mod follow;
 
 pub use follow::Follow;
@@ -41,39 +57,95 @@ pub enum Interpolation {
     CatmullRom,
 }
 
-/// One key frame: a time and one target per handle.
+/// One key frame: a time and, per pin, a target position, a rotation and a
+/// scale.
+///
+/// Build with [`KeyFrame::new`] (no rotation, scale 1) and
+/// [`KeyFrame::with_turns`]. An empty `rotations` list means 0 for every
+/// pin, an empty `scales` list 1 for every pin, so key frames of position
+/// pins carry only their positions.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct KeyFrame {
     /// Time in seconds.
     pub time: f64,
-    /// One target per handle of the animation, in handle order.
+    /// One target position per pin of the animation, in pin order (a bend
+    /// pin's is not used).
     pub targets: Vec<DVec2>,
+    /// One rotation per pin (radians, counter-clockwise, finite), or empty
+    /// for none.
+    pub rotations: Vec<f64>,
+    /// One scale per pin (finite and above 0), or empty for 1.
+    pub scales: Vec<f64>,
 }
 
-/// A handle set and its key frames.
+impl KeyFrame {
+    /// A key at `time` with these target positions, no rotation and scale 1.
+    pub fn new(time: f64, targets: Vec<DVec2>) -> Self {
+        Self { time, targets, rotations: Vec::new(), scales: Vec::new() }
+    }
+
+    /// Sets the rotations and scales, one per pin (an empty list: the default
+    /// for every pin).
+    #[must_use]
+    pub fn with_turns(mut self, rotations: Vec<f64>, scales: Vec<f64>) -> Self {
+        self.rotations = rotations;
+        self.scales = scales;
+        self
+    }
+
+    /// Pin `pin`'s rotation (0 when the key has none).
+    pub fn rotation(&self, pin: usize) -> f64 {
+        self.rotations.get(pin).copied().unwrap_or(0.0)
+    }
+
+    /// Pin `pin`'s scale (1 when the key has none).
+    pub fn scale(&self, pin: usize) -> f64 {
+        self.scales.get(pin).copied().unwrap_or(1.0)
+    }
+}
+
+/// A pin set and its key frames.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Animation {
+    pins: Vec<Pin>,
+    /// The pins' handles (what [`Animation::handles`] lends).
     handles: Vec<Handle>,
     keys: Vec<KeyFrame>,
+    /// Whether any key turns or scales a pin (else every frame has rotation 0, scale 1).
+    turns: bool,
     follow: Vec<Follow>,
     /// The followers' responses, integrated on first use (one per interpolation).
     follow_cache: FollowCache,
 }
 
 impl Animation {
-    /// Builds an animation from key frames sorted by strictly increasing time.
+    /// Builds an animation of position pins on `handles` from key frames
+    /// sorted by strictly increasing time (see [`Animation::with_pins`]).
+    ///
+    /// # Errors
+    /// As [`Animation::with_pins`].
+    pub fn new(handles: Vec<Handle>, keys: Vec<KeyFrame>) -> Result<Self, Error> {
+        Self::with_pins(handles.into_iter().map(Pin::position).collect(), keys)
+    }
+
+    /// Builds an animation of `pins` (of any kind) from key frames sorted by
+    /// strictly increasing time.
     ///
     /// # Errors
     /// [`Error::NoKeyFrames`]; [`Error::BadKeyFrame`] when a time is not
     /// finite or does not increase, a key has the wrong number of targets,
-    /// or a target is not finite; [`Error::TooLarge`] above [`MAX_KEYFRAMES`].
-    pub fn new(handles: Vec<Handle>, keys: Vec<KeyFrame>) -> Result<Self, Error> {
+    /// rotations or scales, the target of a pin that holds a position is not
+    /// finite, a rotation is not finite, or a scale is not finite and above
+    /// 0; [`Error::TooLarge`] above [`MAX_KEYFRAMES`].
+    pub fn with_pins(pins: Vec<Pin>, mut keys: Vec<KeyFrame>) -> Result<Self, Error> {
         if keys.is_empty() {
             return Err(Error::NoKeyFrames);
         }
         if keys.len() > MAX_KEYFRAMES {
             return Err(Error::TooLarge { what: "key frames", count: keys.len(), limit: MAX_KEYFRAMES });
         }
+        let n = pins.len();
         for (k, key) in keys.iter().enumerate() {
             let bad = |message: String| Err(Error::BadKeyFrame { key: k, message });
             if !key.time.is_finite() {
@@ -82,14 +154,36 @@ impl Animation {
             if k > 0 && key.time <= keys[k - 1].time {
                 return bad(format!("its time {} is not after key frame {} at {}", key.time, k - 1, keys[k - 1].time));
             }
-            if key.targets.len() != handles.len() {
-                return bad(format!("it has {} targets for {} handles", key.targets.len(), handles.len()));
+            if key.targets.len() != n {
+                return bad(format!("it has {} targets for {n} handles", key.targets.len()));
             }
-            if let Some(h) = key.targets.iter().position(|t| !t.is_finite()) {
+            for (what, count) in [("rotations", key.rotations.len()), ("scales", key.scales.len())] {
+                if count != 0 && count != n {
+                    return bad(format!("it has {count} {what} for {n} pins (give one per pin, or none)"));
+                }
+            }
+            if let Some(h) = (0..n).find(|&h| pins[h].kind.holds_position() && !key.targets[h].is_finite()) {
                 return bad(format!("the target of handle {h} is not finite"));
             }
+            if let Some(h) = key.rotations.iter().position(|r| !r.is_finite()) {
+                return bad(format!("the rotation {} of pin {h} is not a finite number of radians", key.rotations[h]));
+            }
+            if let Some(h) = key.scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+                return bad(format!("the scale {} of pin {h} must be a finite number above 0", key.scales[h]));
+            }
         }
-        Ok(Self { handles, keys, follow: Vec::new(), follow_cache: FollowCache::default() })
+        // No rotation and scale 1 are the same as none, so equal animations compare equal.
+        for key in &mut keys {
+            if key.rotations.iter().all(|&r| r == 0.0) {
+                key.rotations.clear();
+            }
+            if key.scales.iter().all(|&s| s == 1.0) {
+                key.scales.clear();
+            }
+        }
+        let turns = keys.iter().any(|key| !key.rotations.is_empty() || !key.scales.is_empty());
+        let handles = pins.iter().map(|p| p.handle).collect();
+        Ok(Self { pins, handles, keys, turns, follow: Vec::new(), follow_cache: FollowCache::default() })
     }
 
     /// The same animation with handles following others (replacing any
@@ -98,12 +192,13 @@ impl Animation {
     /// # Errors
     /// [`Error::BadFollow`] when an entry names a handle that does not exist,
     /// makes a handle follow itself, gives a handle a second leader, closes a
-    /// circle of followers, or has a delay, damping or frequency outside the
+    /// circle of followers, makes a bend pin a follower or a leader (it has
+    /// no position path), or has a delay, damping or frequency outside the
     /// ranges documented on [`Follow`]; [`Error::TooLarge`] when the
     /// followers' responses over the key range would need more than
     /// [`follow::MAX_FOLLOW_SAMPLES`] samples.
     pub fn with_follow(mut self, follow: Vec<Follow>) -> Result<Self, Error> {
-        follow::validate(&follow, self.handles.len(), self.time_range())?;
+        follow::validate(&follow, &self.pins, self.time_range())?;
         self.follow = follow;
         self.follow_cache = FollowCache::default();
         Ok(self)
@@ -114,7 +209,12 @@ impl Animation {
         &self.follow
     }
 
-    /// The handles every key frame moves.
+    /// The pins every key frame moves, with their kinds.
+    pub fn pins(&self) -> &[Pin] {
+        &self.pins
+    }
+
+    /// The pins' handles.
     pub fn handles(&self) -> &[Handle] {
         &self.handles
     }
@@ -141,7 +241,27 @@ impl Animation {
     pub fn targets_at(&self, time: f64, interpolation: Interpolation, out: &mut Vec<DVec2>) {
         self.keyed_targets_at(time, interpolation, out);
         if !self.follow.is_empty() {
-            self.follow_cache.track(self, interpolation).add_offsets(time, &self.follow, out);
+            for (handle, offset) in self.follow_cache.track(self, interpolation).offsets(time, &self.follow) {
+                out[handle] += offset;
+            }
+        }
+    }
+
+    /// Everything the solver needs at `time`, written into `out` (one per
+    /// pin): the positions of [`targets_at`](Self::targets_at) (follow-through
+    /// included) and the rotations and scales on their curves (see the
+    /// module docs), for [`crate::Deformer::solve_pins_into`] with
+    /// [`Animation::pins`].
+    pub fn pin_targets_at(&self, time: f64, interpolation: Interpolation, out: &mut Vec<PinTarget>) {
+        out.clear();
+        out.extend((0..self.pins.len()).map(|pin| {
+            let (rotation, scale) = self.keyed_turn(pin, time, interpolation);
+            PinTarget { position: self.keyed_target(pin, time, interpolation), rotation, scale }
+        }));
+        if !self.follow.is_empty() {
+            for (handle, offset) in self.follow_cache.track(self, interpolation).offsets(time, &self.follow) {
+                out[handle].position += offset;
+            }
         }
     }
 
@@ -150,46 +270,22 @@ impl Animation {
     /// the last the targets hold still.
     pub fn keyed_targets_at(&self, time: f64, interpolation: Interpolation, out: &mut Vec<DVec2>) {
         out.clear();
-        out.extend((0..self.handles.len()).map(|handle| self.keyed_target(handle, time, interpolation)));
+        out.extend((0..self.pins.len()).map(|handle| self.keyed_target(handle, time, interpolation)));
     }
 
     /// The keyed path of one handle at `time`.
     fn keyed_target(&self, handle: usize, time: f64, interpolation: Interpolation) -> DVec2 {
-        let keys = &self.keys;
-        let last = keys.len() - 1;
-        if keys.len() == 1 || !(time > keys[0].time) {
-            return keys[0].targets[handle];
-        }
-        if time >= keys[last].time {
-            return keys[last].targets[handle];
-        }
-        // The segment [t_i, t_{i+1}) that contains `time`.
-        let i = keys.partition_point(|k| k.time <= time) - 1;
-        let (t0, t1) = (keys[i].time, keys[i + 1].time);
-        let h = t1 - t0;
-        let s = (time - t0) / h;
-        let (p0, p1) = (keys[i].targets[handle], keys[i + 1].targets[handle]);
-        match interpolation {
-            Interpolation::Linear => p0.lerp(p1, s),
-            Interpolation::CatmullRom => {
-                // Hermite basis on s ∈ [0, 1].
-                let (s2, s3) = (s * s, s * s * s);
-                let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-                let h10 = s3 - 2.0 * s2 + s;
-                let h01 = -2.0 * s3 + 3.0 * s2;
-                let h11 = s3 - s2;
-                let (m0, m1) = (self.tangent(i, handle), self.tangent(i + 1, handle));
-                p0 * h00 + m0 * (h10 * h) + p1 * h01 + m1 * (h11 * h)
-            }
-        }
+        curve::value_at(&self.keys, time, interpolation, |key| key.targets[handle])
     }
 
-    /// Catmull-Rom velocity of a handle at key `k`.
-    fn tangent(&self, k: usize, handle: usize) -> DVec2 {
-        let keys = &self.keys;
-        let (before, after) = (k.saturating_sub(1), (k + 1).min(keys.len() - 1));
-        let dt = keys[after].time - keys[before].time;
-        (keys[after].targets[handle] - keys[before].targets[handle]) / dt
+    /// The rotation and scale of one pin at `time`.
+    fn keyed_turn(&self, pin: usize, time: f64, interpolation: Interpolation) -> (f64, f64) {
+        if !self.turns {
+            return (0.0, 1.0);
+        }
+        let rotation = curve::value_at(&self.keys, time, interpolation, |key| key.rotation(pin));
+        let log_scale = curve::value_at(&self.keys, time, interpolation, |key| key.scale(pin).ln());
+        (rotation, log_scale.exp())
     }
 
     /// The frame times from the first key to the last at `fps` frames per
@@ -214,86 +310,4 @@ impl Animation {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn animation() -> Animation {
-        let keys = vec![
-            KeyFrame { time: 0.0, targets: vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0)] },
-            KeyFrame { time: 0.5, targets: vec![DVec2::new(1.0, 2.0), DVec2::new(1.0, 1.0)] },
-            KeyFrame { time: 2.0, targets: vec![DVec2::new(-1.0, 0.5), DVec2::new(3.0, 0.0)] },
-            KeyFrame { time: 2.25, targets: vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0)] },
-        ];
-        Animation::new(vec![Handle::Vertex(0), Handle::Vertex(1)], keys).unwrap()
-    }
-
-    #[test]
-    fn curves_pass_through_the_keys() {
-        let a = animation();
-        let mut out = Vec::new();
-        for interpolation in [Interpolation::Linear, Interpolation::CatmullRom] {
-            for key in a.keys() {
-                a.targets_at(key.time, interpolation, &mut out);
-                for (got, want) in out.iter().zip(&key.targets) {
-                    assert!(got.distance(*want) < 1e-12, "{interpolation:?} at {}: {got} vs {want}", key.time);
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn catmull_rom_is_continuous_with_continuous_velocity() {
-        let a = animation();
-        let (mut before, mut after, mut at) = (Vec::new(), Vec::new(), Vec::new());
-        let eps = 1e-6;
-        for key in &a.keys()[1..a.keys().len() - 1] {
-            let t = key.time;
-            a.targets_at(t, Interpolation::CatmullRom, &mut at);
-            a.targets_at(t - eps, Interpolation::CatmullRom, &mut before);
-            a.targets_at(t + eps, Interpolation::CatmullRom, &mut after);
-            for h in 0..2 {
-                let left = (at[h] - before[h]) / eps;
-                let right = (after[h] - at[h]) / eps;
-                assert!((left - right).length() < 1e-3 * (1.0 + left.length()), "{t}: {left} vs {right}");
-                assert!(before[h].distance(at[h]) < 1e-4 && after[h].distance(at[h]) < 1e-4);
-            }
-        }
-        // Linear has a velocity jump at the second key (the test can tell).
-        a.targets_at(0.5 - eps, Interpolation::Linear, &mut before);
-        a.targets_at(0.5 + eps, Interpolation::Linear, &mut after);
-        a.targets_at(0.5, Interpolation::Linear, &mut at);
-        assert!(((at[0] - before[0]) / eps - (after[0] - at[0]) / eps).length() > 1.0);
-    }
-
-    #[test]
-    fn frames_cover_the_key_range() {
-        let a = animation();
-        let times = a.frame_times(4.0).unwrap();
-        assert_eq!(times.len(), 10);
-        assert_eq!(times[0], 0.0);
-        assert!((times[9] - 2.25).abs() < 1e-12);
-        assert!(matches!(a.frame_times(0.0), Err(Error::BadOption { option: "fps", .. })));
-        assert!(matches!(a.frame_times(1e9), Err(Error::TooLarge { .. })));
-        let mut out = Vec::new();
-        a.targets_at(-5.0, Interpolation::CatmullRom, &mut out);
-        assert_eq!(out, a.keys()[0].targets);
-        a.targets_at(50.0, Interpolation::CatmullRom, &mut out);
-        assert_eq!(out, a.keys()[3].targets);
-    }
-
-    #[test]
-    fn bad_key_frames_are_refused() {
-        let key = |t: f64, n: usize| KeyFrame { time: t, targets: vec![DVec2::ZERO; n] };
-        let h = vec![Handle::Vertex(0)];
-        assert_eq!(Animation::new(h.clone(), vec![]), Err(Error::NoKeyFrames));
-        let repeated = Animation::new(h.clone(), vec![key(1.0, 1), key(1.0, 1)]).unwrap_err();
-        assert!(matches!(repeated, Error::BadKeyFrame { key: 1, .. }), "{repeated:?}");
-        assert!(repeated.to_string().contains("not after"));
-        let count = Animation::new(h.clone(), vec![key(0.0, 2)]).unwrap_err();
-        assert!(matches!(count, Error::BadKeyFrame { key: 0, .. }) && count.to_string().contains("2 targets"));
-        assert!(matches!(Animation::new(h.clone(), vec![key(f64::NAN, 1)]), Err(Error::BadKeyFrame { key: 0, .. })));
-        let mut nan = key(0.0, 1);
-        nan.targets[0].x = f64::INFINITY;
-        assert!(matches!(Animation::new(h, vec![key(-1.0, 1), nan]), Err(Error::BadKeyFrame { key: 1, .. })));
-    }
-}
+mod tests;

@@ -3,11 +3,12 @@
 //! posed from the timeline. The rules live in egui-free modules
 //! ([`crate::timeline`], [`crate::recorder`]); this file runs them each frame.
 
-use arap::{DVec2, Handle};
+use arap::{DVec2, PinTarget};
 use eframe::egui;
 
 use super::App;
 use super::gestures::Gesture;
+use crate::pin::Pin;
 use crate::recorder::{Recorder, Sample};
 use crate::timeline::Timeline;
 
@@ -19,7 +20,7 @@ pub(super) struct Animator {
     /// `(timeline revision, time)` the pins were last posed for.
     pub posed: Option<(u64, f64)>,
     last_tick: Option<f64>,
-    scratch: Vec<DVec2>,
+    scratch: Vec<PinTarget>,
 }
 
 impl Animator {
@@ -30,11 +31,11 @@ impl Animator {
         self.posed = None;
     }
 
-    fn store(&mut self, sample: Sample, handles: &[Handle]) -> Result<(), String> {
+    fn store(&mut self, sample: Sample, pins: &[arap::Pin]) -> Result<(), String> {
         if let Some(after) = sample.replaces_after {
             self.timeline.clear_between(after, sample.time);
         }
-        self.timeline.add_key(sample.time, handles, &sample.targets).map(|_| ())
+        self.timeline.add_key(sample.time, pins, &sample.targets).map(|_| ())
     }
 }
 
@@ -45,10 +46,10 @@ impl App {
             self.error = Some("pin the mesh first: a key frame holds the pins' positions".into());
             return;
         }
-        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
-        let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+        let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+        let targets: Vec<PinTarget> = doc.pins.iter().map(Pin::solver_target).collect();
         let timeline = &mut self.anim.timeline;
-        match timeline.add_key(timeline.time(), &handles, &targets) {
+        match timeline.add_key(timeline.time(), &pins, &targets) {
             // The pins are at this key already: nothing to pose.
             Ok(_) => self.anim.posed = Some((timeline.revision(), timeline.time())),
             Err(e) => self.error = Some(format!("cannot add a key frame: {e}")),
@@ -57,9 +58,9 @@ impl App {
 
     pub(super) fn toggle_record(&mut self, ctx: &egui::Context) {
         if let Some(mut recorder) = self.anim.recorder.take() {
-            let handles: Vec<Handle> = self.anim.timeline.handles().to_vec();
+            let pins = self.anim.timeline.pins().to_vec();
             for sample in recorder.stop() {
-                if let Err(e) = self.anim.store(sample, &handles) {
+                if let Err(e) = self.anim.store(sample, &pins) {
                     self.error = Some(format!("recording: {e}"));
                 }
             }
@@ -71,22 +72,24 @@ impl App {
         }
     }
 
-    /// Brings the key frames in line with the pins (see [`Timeline::sync_handles`]).
+    /// Brings the key frames in line with the pins (see [`Timeline::sync_pins`]).
     fn sync_keys(&mut self) {
         let Some(doc) = self.doc.as_mut() else { return };
-        if self.anim.timeline.handles().len() == doc.pins.len()
-            && self.anim.timeline.handles().iter().zip(&doc.pins).all(|(h, p)| *h == p.handle)
+        if self.anim.timeline.pins().len() == doc.pins.len()
+            && self.anim.timeline.pins().iter().zip(&doc.pins).all(|(t, p)| *t == p.solver_pin())
         {
             return;
         }
-        let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
-        let current: Vec<(Handle, DVec2)> = doc.pins.iter().map(|p| (p.handle, p.target)).collect();
-        let old = self.anim.timeline.handles().to_vec();
-        let mut pose = Vec::new();
+        let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+        let current: Vec<(arap::Handle, DVec2)> = doc.pins.iter().map(|p| (p.handle, p.target)).collect();
+        let old = self.anim.timeline.pins().to_vec();
+        let (mut pose, mut targets) = (Vec::new(), Vec::new());
         let mut failure = None;
-        self.anim.timeline.sync_handles(&handles, |key, handle| {
+        self.anim.timeline.sync_pins(&pins, |key, handle| {
             let fallback = current.iter().find(|(h, _)| *h == handle).map_or(DVec2::ZERO, |(_, t)| *t);
-            match doc.solve_pose(&old, &key.targets, &mut pose) {
+            targets.clear();
+            targets.extend((0..old.len()).map(|j| crate::timeline::target_in(key, j)));
+            match doc.solve_pose(&old, &targets, &mut pose) {
                 Ok(()) => handle.position(doc.mesh(), &pose).unwrap_or(fallback),
                 Err(e) => {
                     failure = Some(e);
@@ -117,12 +120,12 @@ impl App {
         let Some(doc) = self.doc.as_mut() else { return };
 
         if let Some(recorder) = &mut self.anim.recorder {
-            let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
-            let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
+            let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+            let targets: Vec<PinTarget> = doc.pins.iter().map(Pin::solver_target).collect();
             let samples = recorder.tick(now, dragging, &targets);
             let time = recorder.time(now);
             for sample in samples {
-                if let Err(e) = self.anim.store(sample, &handles) {
+                if let Err(e) = self.anim.store(sample, &pins) {
                     self.error = Some(format!("recording: {e}"));
                 }
             }
@@ -145,7 +148,11 @@ impl App {
                 && self.anim.scratch.len() == doc.pins.len()
             {
                 for (pin, target) in doc.pins.iter_mut().zip(&self.anim.scratch) {
-                    pin.target = *target;
+                    // A bend pin's keyed position is only where it was drawn: the solve places it.
+                    if pin.kind.holds_position() {
+                        pin.target = target.position;
+                    }
+                    (pin.rotation, pin.scale) = (target.rotation, target.scale);
                 }
                 doc.targets_changed();
             }

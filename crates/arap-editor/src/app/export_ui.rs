@@ -127,9 +127,10 @@ impl App {
     /// the file when the last is written.
     pub(super) fn export_tick(&mut self, ctx: &egui::Context, now: f64) {
         let (Some(export), Some(doc)) = (&mut self.exporter.export, self.doc.as_mut()) else { return };
-        let handles = export.handles().to_vec();
-        let mut solve =
-            |targets: &[DVec2], out: &mut Vec<DVec2>| doc.solve_pose(&handles, targets, out).map_err(|e| e.to_string());
+        let pins = export.pins().to_vec();
+        let mut solve = |targets: &[arap::PinTarget], out: &mut Vec<DVec2>| {
+            doc.solve_pose(&pins, targets, out).map_err(|e| e.to_string())
+        };
         match export.step(EXPORT_BUDGET, &mut solve) {
             Ok(Step::Running) => ctx.request_repaint(),
             Ok(Step::Done { name, bytes, frames, seconds }) => {

@@ -33,7 +33,8 @@ fn posing_other_handles_leaves_the_pins_pose_alone() {
     let shown = doc.positions.clone();
     // A key's pose with one handle only (as when a pin joins old keys).
     let mut pose = Vec::new();
-    doc.solve_pose(&[Handle::Vertex(0)], &[a + DVec2::new(1.0, 0.0)], &mut pose).unwrap();
+    let one = [arap::Pin::position(Handle::Vertex(0))];
+    doc.solve_pose(&one, &[PinTarget::at(a + DVec2::new(1.0, 0.0))], &mut pose).unwrap();
     assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
     assert_eq!(doc.positions, shown, "the shown pose is untouched");
     // The next update factorises for the pins again and gives the same pose.
@@ -41,11 +42,12 @@ fn posing_other_handles_leaves_the_pins_pose_alone() {
     doc.update().unwrap();
     assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
     // The pins' own handles: no refactorisation, the same solve as update.
-    let targets: Vec<DVec2> = doc.pins.iter().map(|p| p.target).collect();
-    let handles: Vec<Handle> = doc.pins.iter().map(|p| p.handle).collect();
-    doc.solve_pose(&handles, &targets, &mut pose).unwrap();
+    let targets: Vec<PinTarget> = doc.pins.iter().map(Pin::solver_target).collect();
+    let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+    doc.solve_pose(&pins, &targets, &mut pose).unwrap();
     assert_eq!(pose, doc.positions);
-    assert!(doc.solve_pose(&[Handle::Vertex(1_000_000)], &[a], &mut pose).is_err());
+    let far = [arap::Pin::position(Handle::Vertex(1_000_000))];
+    assert!(doc.solve_pose(&far, &[PinTarget::at(a)], &mut pose).is_err());
 }
 
 /// The mean angle by which the edges at vertex `v` turned from rest.

@@ -57,7 +57,7 @@ use std::sync::OnceLock;
 use glam::DVec2;
 
 use super::{Animation, Interpolation};
-use crate::Error;
+use crate::{Error, Pin};
 
 /// Grid points per second of the follow-through integration.
 pub const FOLLOW_RATE: f64 = 240.0;
@@ -144,9 +144,10 @@ impl Follow {
     }
 }
 
-/// Checks a follow list against `handle_count` handles keyed over `time_range`.
-pub(super) fn validate(follow: &[Follow], handle_count: usize, (start, end): (f64, f64)) -> Result<(), Error> {
+/// Checks a follow list against `pins` keyed over `time_range`.
+pub(super) fn validate(follow: &[Follow], pins: &[Pin], (start, end): (f64, f64)) -> Result<(), Error> {
     let bad = |entry: usize, message: String| Error::BadFollow { entry, message };
+    let handle_count = pins.len();
     let mut leader_of = vec![None; handle_count];
     for (e, f) in follow.iter().enumerate() {
         for (what, index) in [("handle", f.handle), ("leader", f.leader)] {
@@ -154,6 +155,14 @@ pub(super) fn validate(follow: &[Follow], handle_count: usize, (start, end): (f6
                 return Err(bad(
                     e,
                     format!("{what} {index} does not exist (the key frames have {handle_count} handles)"),
+                ));
+            }
+        }
+        for (what, index) in [("follower", f.handle), ("leader", f.leader)] {
+            if !pins[index].kind.holds_position() {
+                return Err(bad(
+                    e,
+                    format!("handle {index} is a bend pin, which has no position path, so it cannot be a {what}"),
                 ));
             }
         }
@@ -299,11 +308,9 @@ impl FollowTrack {
             + v1 * (h * (s3 - s2))
     }
 
-    /// Adds every follower's offset at `time` to its target in `targets`.
-    pub(super) fn add_offsets(&self, time: f64, follow: &[Follow], targets: &mut [DVec2]) {
-        for (e, f) in follow.iter().enumerate() {
-            targets[f.handle] += self.offset_of(e, time);
-        }
+    /// Every follower's handle and its offset at `time`.
+    pub(super) fn offsets<'a>(&'a self, time: f64, follow: &'a [Follow]) -> impl Iterator<Item = (usize, DVec2)> + 'a {
+        follow.iter().enumerate().map(move |(e, f)| (f.handle, self.offset_of(e, time)))
     }
 }
 

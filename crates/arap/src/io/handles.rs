@@ -86,7 +86,7 @@ struct File {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StarchEntry {
+pub(crate) struct StarchEntry {
     vertex: u64,
     amount: f64,
     extent: f64,
@@ -94,7 +94,7 @@ struct StarchEntry {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct OverlapEntry {
+pub(crate) struct OverlapEntry {
     vertex: u64,
     depth: f64,
     extent: f64,
@@ -102,7 +102,7 @@ struct OverlapEntry {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PinEntry {
+pub(crate) struct PinEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     vertex: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -163,14 +163,7 @@ pub fn parse_handles(json: &str) -> Result<Vec<HandleTarget>, Error> {
 /// finite and above 0; [`Error::TooLarge`] above [`MAX_HANDLES`].
 pub fn parse_handles_file(json: &str) -> Result<HandlesFile, Error> {
     let file: File = serde_json::from_str(json).map_err(|e| json_error(FORMAT, &e))?;
-    let mode = match file.mode {
-        None => None,
-        Some(name) => Some(DeformMode::from_name(&name).ok_or_else(|| Error::Parse {
-            format: FORMAT,
-            line: None,
-            message: format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")"),
-        })?),
-    };
+    let mode = mode_from_name(FORMAT, file.mode.as_deref())?;
     if file.handles.len() > MAX_HANDLES {
         return Err(Error::TooLarge { what: "handles", count: file.handles.len(), limit: MAX_HANDLES });
     }
@@ -180,20 +173,33 @@ pub fn parse_handles_file(json: &str) -> Result<HandlesFile, Error> {
         out.pins.push(pin);
         out.targets.push(target);
     }
-    let (starch, overlap) = field_lists(file.starch, file.overlap)?;
+    let (starch, overlap) = field_lists(FORMAT, file.starch, file.overlap)?;
     out.starch = starch;
     out.overlap = overlap;
     Ok(out)
 }
 
+/// The mode a file names, if any, checked.
+pub(crate) fn mode_from_name(format: &'static str, name: Option<&str>) -> Result<Option<DeformMode>, Error> {
+    name.map(|name| {
+        DeformMode::from_name(name).ok_or_else(|| Error::Parse {
+            format,
+            line: None,
+            message: format!("unknown mode {name:?} (use \"distort\", \"normal\" or \"rigid\")"),
+        })
+    })
+    .transpose()
+}
+
 /// Checks the `starch` and `overlap` lists' values (not their vertices,
-/// which need the mesh).
-fn field_lists(
+/// which need the mesh); errors are in the file `format`.
+pub(crate) fn field_lists(
+    format: &'static str,
     starch: Vec<StarchEntry>,
     overlap: Vec<OverlapEntry>,
 ) -> Result<(Vec<StarchPin>, Vec<OverlapPin>), Error> {
     let bad = |list: &str, index: usize, message: String| Error::Parse {
-        format: FORMAT,
+        format,
         line: None,
         message: format!("{list} entry {index}: {message}"),
     };
@@ -243,8 +249,8 @@ fn field_lists(
     Ok((starch, overlap))
 }
 
-/// Checks one parsed pin object.
-fn pin_from_entry(index: usize, entry: PinEntry) -> Result<(Pin, PinTarget), Error> {
+/// Checks one parsed pin object; `index` is its place in its list.
+pub(crate) fn pin_from_entry(index: usize, entry: PinEntry) -> Result<(Pin, PinTarget), Error> {
     let bad =
         |message: String| Error::Parse { format: FORMAT, line: None, message: format!("handle {index}: {message}") };
     let kind = match entry.kind.as_deref() {
@@ -318,38 +324,43 @@ pub fn handles_to_json(handles: &[HandleTarget]) -> String {
 /// Writes a handles file with its pin kinds and mode (rotation and scale
 /// are written for turning pins only, and only when not 0 and 1).
 pub fn handles_file_to_json(file: &HandlesFile) -> String {
-    let handles = file
-        .pins
-        .iter()
-        .zip(&file.targets)
-        .map(|(pin, target)| {
-            let plain = target_to_entry(&HandleTarget { handle: pin.handle, position: target.position });
-            let turning = pin.kind.holds_rotation();
-            PinEntry {
-                vertex: plain.vertex,
-                triangle: plain.triangle,
-                bary: plain.bary,
-                kind: (pin.kind != PinKind::Position).then(|| pin.kind.name().to_owned()),
-                position: pin.kind.holds_position().then_some(plain.position),
-                rotation: (turning && target.rotation != 0.0).then_some(target.rotation),
-                scale: (turning && target.scale != 1.0).then_some(target.scale),
-            }
-        })
-        .collect();
-    let starch = file
-        .starch
-        .iter()
-        .map(|p| StarchEntry { vertex: u64::from(p.vertex), amount: p.amount, extent: p.extent })
-        .collect();
-    let overlap = file
-        .overlap
-        .iter()
-        .map(|p| OverlapEntry { vertex: u64::from(p.vertex), depth: p.depth, extent: p.extent })
-        .collect();
+    let handles = file.pins.iter().zip(&file.targets).map(|(pin, target)| pin_to_entry(pin, target)).collect();
+    let (starch, overlap) = field_entries(&file.starch, &file.overlap);
     let file = File { mode: file.mode.map(|m| m.name().to_owned()), handles, starch, overlap };
     // Serialising plain numbers and arrays cannot fail, but NaN becomes null
     // rather than a panic.
     serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+}
+
+/// The file form of one pin and its target: the kind unless a position pin,
+/// a position unless a bend pin, and a turning pin's rotation and scale when
+/// not 0 and 1.
+pub(crate) fn pin_to_entry(pin: &Pin, target: &PinTarget) -> PinEntry {
+    let plain = target_to_entry(&HandleTarget { handle: pin.handle, position: target.position });
+    let turning = pin.kind.holds_rotation();
+    PinEntry {
+        vertex: plain.vertex,
+        triangle: plain.triangle,
+        bary: plain.bary,
+        kind: (pin.kind != PinKind::Position).then(|| pin.kind.name().to_owned()),
+        position: pin.kind.holds_position().then_some(plain.position),
+        rotation: (turning && target.rotation != 0.0).then_some(target.rotation),
+        scale: (turning && target.scale != 1.0).then_some(target.scale),
+    }
+}
+
+/// The file form of `starch` and `overlap` lists.
+pub(crate) fn field_entries(starch: &[StarchPin], overlap: &[OverlapPin]) -> (Vec<StarchEntry>, Vec<OverlapEntry>) {
+    (
+        starch
+            .iter()
+            .map(|p| StarchEntry { vertex: u64::from(p.vertex), amount: p.amount, extent: p.extent })
+            .collect(),
+        overlap
+            .iter()
+            .map(|p| OverlapEntry { vertex: u64::from(p.vertex), depth: p.depth, extent: p.extent })
+            .collect(),
+    )
 }
 
 /// A serde_json error as [`Error::Parse`].

@@ -82,9 +82,9 @@ fn grid_steps_are_exact_for_ramps_and_match_rk4_for_curves() {
 /// between t = 0 and 0.5 s, then holds until `end`; handle 1 is keyed still at (5, 5).
 fn leader_and_follower(end: f64) -> Animation {
     let keys = vec![
-        KeyFrame { time: 0.0, targets: vec![DVec2::ZERO, DVec2::splat(5.0)] },
-        KeyFrame { time: 0.5, targets: vec![DVec2::X, DVec2::splat(5.0)] },
-        KeyFrame { time: end, targets: vec![DVec2::X, DVec2::splat(5.0)] },
+        KeyFrame::new(0.0, vec![DVec2::ZERO, DVec2::splat(5.0)]),
+        KeyFrame::new(0.5, vec![DVec2::X, DVec2::splat(5.0)]),
+        KeyFrame::new(end, vec![DVec2::X, DVec2::splat(5.0)]),
     ];
     Animation::new(vec![Handle::Vertex(0), Handle::Vertex(1)], keys).unwrap()
 }
@@ -145,9 +145,8 @@ fn the_velocity_cross_correlation_peaks_at_the_delay() {
     // A smooth back-and-forth leader and a stiff, critically damped follower
     // (its own lag 2/ω ≈ 0.016 s): the lag is the set delay.
     let keys: Vec<KeyFrame> = (0..=8)
-        .map(|k| KeyFrame {
-            time: f64::from(k) * 0.25,
-            targets: vec![DVec2::new(if k % 2 == 1 { 1.0 } else { 0.0 }, 0.0), DVec2::ZERO],
+        .map(|k| {
+            KeyFrame::new(f64::from(k) * 0.25, vec![DVec2::new(if k % 2 == 1 { 1.0 } else { 0.0 }, 0.0), DVec2::ZERO])
         })
         .collect();
     let animation = Animation::new(vec![Handle::Vertex(0), Handle::Vertex(1)], keys).unwrap();
@@ -175,9 +174,9 @@ fn the_velocity_cross_correlation_peaks_at_the_delay() {
 fn chains_ripple_and_scrubbing_equals_playing() {
     // 0 leads 1, 1 leads 2: handle 2 starts after both delays.
     let keys = vec![
-        KeyFrame { time: 0.0, targets: vec![DVec2::ZERO; 3] },
-        KeyFrame { time: 0.5, targets: vec![DVec2::Y, DVec2::ZERO, DVec2::ZERO] },
-        KeyFrame { time: 6.0, targets: vec![DVec2::Y, DVec2::ZERO, DVec2::ZERO] },
+        KeyFrame::new(0.0, vec![DVec2::ZERO; 3]),
+        KeyFrame::new(0.5, vec![DVec2::Y, DVec2::ZERO, DVec2::ZERO]),
+        KeyFrame::new(6.0, vec![DVec2::Y, DVec2::ZERO, DVec2::ZERO]),
     ];
     let handles = vec![Handle::Vertex(0), Handle::Vertex(1), Handle::Vertex(2)];
     let follow = vec![Follow::new(2, 1).with_delay(0.3), Follow::new(1, 0).with_delay(0.2)];
@@ -227,12 +226,8 @@ fn no_follow_entries_leave_the_keyed_paths() {
 
 #[test]
 fn bad_follow_lists_are_refused_in_one_line() {
-    let keys = |count: usize| {
-        vec![
-            KeyFrame { time: 0.0, targets: vec![DVec2::ZERO; count] },
-            KeyFrame { time: 1.0, targets: vec![DVec2::ONE; count] },
-        ]
-    };
+    let keys =
+        |count: usize| vec![KeyFrame::new(0.0, vec![DVec2::ZERO; count]), KeyFrame::new(1.0, vec![DVec2::ONE; count])];
     let animation = Animation::new((0..4).map(Handle::Vertex).collect(), keys(4)).unwrap();
     let err = |follow: Vec<Follow>| animation.clone().with_follow(follow).unwrap_err().to_string();
     let cases: Vec<(Vec<Follow>, &str)> = vec![
@@ -257,10 +252,7 @@ fn bad_follow_lists_are_refused_in_one_line() {
     // A long animation with several followers is refused before it is integrated.
     let long = Animation::new(
         (0..3).map(Handle::Vertex).collect(),
-        vec![
-            KeyFrame { time: 0.0, targets: vec![DVec2::ZERO; 3] },
-            KeyFrame { time: 10_000.0, targets: vec![DVec2::ONE; 3] },
-        ],
+        vec![KeyFrame::new(0.0, vec![DVec2::ZERO; 3]), KeyFrame::new(10_000.0, vec![DVec2::ONE; 3])],
     )
     .unwrap();
     let too_many = long.with_follow(vec![Follow::new(1, 0), Follow::new(2, 0)]);
