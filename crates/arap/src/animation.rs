@@ -3,7 +3,7 @@
 //! An [`Animation`] is a pin set ([`Pin`]: a handle and its kind) plus key
 //! frames: a time and, per pin, a target position, a rotation (radians,
 //! counter-clockwise) and a scale. Between keys each value moves along a
-//! curve through the keys (the [`curve`] module): a cubic Hermite spline with
+//! curve through the keys (`animation/curve.rs`): a cubic Hermite spline with
 //! Catmull-Rom tangents `m_i = (p_{i+1} - p_{i-1}) / (t_{i+1} - t_{i-1})`
 //! (one-sided at the ends), which passes through every key with a continuous
 //! velocity, or straight lines ([`Interpolation::Linear`]). Every frame is
