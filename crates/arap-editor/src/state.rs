@@ -144,6 +144,22 @@ fn push_f64(out: &mut String, x: f64) {
     }
 }
 
+/// `x` (as [`push_f64`]), or `null` for `None`.
+fn push_optional_f64(out: &mut String, x: Option<f64>) {
+    match x {
+        Some(x) => push_f64(out, x),
+        None => out.push_str("null"),
+    }
+}
+
+/// `text` as a JSON string, or `null` for `None`.
+fn push_optional_str(out: &mut String, text: Option<&str>) {
+    match text {
+        Some(text) => out.push_str(&serde_json::Value::String(text.to_owned()).to_string()),
+        None => out.push_str("null"),
+    }
+}
+
 fn push_point(out: &mut String, p: DVec2) {
     out.push('[');
     push_f64(out, p.x);
@@ -178,16 +194,10 @@ impl Snapshot {
         );
         for (name, value) in [("solve_ms", self.solve_ms), ("frame_ms", self.frame_ms), ("load_ms", self.load_ms)] {
             let _ = write!(out, ",\"{name}\":");
-            match value {
-                Some(ms) => push_f64(&mut out, ms),
-                None => out.push_str("null"),
-            }
+            push_optional_f64(&mut out, value);
         }
         out.push_str(",\"error\":");
-        match &self.error {
-            Some(e) => out.push_str(&serde_json::Value::String(e.clone()).to_string()),
-            None => out.push_str("null"),
-        }
+        push_optional_str(&mut out, self.error.as_deref());
         out.push('}');
         out
     }
@@ -273,20 +283,11 @@ impl Snapshot {
             }
         });
         out.push_str(",\"solve_ms\":");
-        match self.solve_ms {
-            Some(ms) => push_f64(&mut out, ms),
-            None => out.push_str("null"),
-        }
+        push_optional_f64(&mut out, self.solve_ms);
         out.push_str(",\"error\":");
-        match &self.error {
-            Some(e) => out.push_str(&serde_json::Value::String(e.clone()).to_string()),
-            None => out.push_str("null"),
-        }
+        push_optional_str(&mut out, self.error.as_deref());
         out.push_str(",\"frame_ms\":");
-        match self.frame_ms {
-            Some(ms) => push_f64(&mut out, ms),
-            None => out.push_str("null"),
-        }
+        push_optional_f64(&mut out, self.frame_ms);
         out.push_str(",\"picture\":");
         match &self.picture {
             Some(p) => {
@@ -295,10 +296,7 @@ impl Snapshot {
                     "{{\"width\":{},\"height\":{},\"density\":{},\"mesh_ms\":",
                     p.width, p.height, p.density
                 );
-                match p.mesh_ms {
-                    Some(ms) => push_f64(&mut out, ms),
-                    None => out.push_str("null"),
-                }
+                push_optional_f64(&mut out, p.mesh_ms);
                 // Shifted like the other screen positions.
                 let [l, t, r, b] = p.screen_frame.map(f64::from);
                 let (x, y) = (offset[0], offset[1]);
@@ -316,10 +314,7 @@ impl Snapshot {
                         for (key, value) in [("threshold", m.threshold), ("automatic_threshold", m.automatic_threshold)]
                         {
                             let _ = write!(out, ",\"{key}\":");
-                            match value {
-                                Some(t) => push_f64(&mut out, f64::from(t)),
-                                None => out.push_str("null"),
-                            }
+                            push_optional_f64(&mut out, value.map(f64::from));
                         }
                         out.push('}');
                     }
