@@ -53,6 +53,9 @@ pub(crate) struct Document {
     targets: Vec<PinTarget>,
     /// Duration of the last solve, in milliseconds.
     pub solve_ms: Option<f64>,
+    /// Duration of the last solve that followed a pin move (no
+    /// factorisation before it: what a drag frame costs), in milliseconds.
+    pub drag_ms: Option<f64>,
     /// The shown pose's rigid iterations are not finished (see `solve_frame`).
     refining: bool,
     /// The measured cost of one rigid iteration, in milliseconds.
@@ -107,6 +110,7 @@ impl Document {
             solver_broken: false,
             targets: Vec::new(),
             solve_ms: None,
+            drag_ms: None,
             refining: false,
             rigid_iteration_ms: None,
             factor_ms: None,
@@ -411,6 +415,7 @@ impl Document {
             return Ok(());
         }
         let mut solve_start = Instant::now();
+        let factorises = self.needs_factorisation();
         let mut out = std::mem::take(&mut self.positions);
         let result = if self.targets_dirty {
             self.targets_dirty = false;
@@ -459,6 +464,9 @@ impl Document {
             self.positions = self.deformer.mesh().positions().to_vec();
         }
         self.solve_ms = Some(solve_start.elapsed().as_secs_f64() * 1e3);
+        if !factorises && result.is_ok() {
+            self.drag_ms = self.solve_ms;
+        }
         self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
         result
     }

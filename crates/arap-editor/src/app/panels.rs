@@ -220,7 +220,9 @@ impl App {
                 }
                 ui.separator();
                 ui.label(self.activity_label());
-                if let Some(ms) = doc.solve_ms {
+                // Only solves after a pin moved, as the tooltip says: the
+                // one after a pin-set change follows a factorisation.
+                if let Some(ms) = doc.drag_ms {
                     ui.separator();
                     ui.label(format!("{ms:.1} ms a frame")).on_hover_text(format!(
                         "Time to solve the pose after a pin moved; preparing the solver for these pins took {}, \

@@ -194,3 +194,18 @@ fn rigid_frames_over_budget_are_finished_on_the_next_updates() {
     assert_eq!(doc.positions, settled(&doc, &mut reference));
     assert!(!doc.needs_update());
 }
+
+/// The status bar's "ms a frame" is a drag frame's: not the solve that
+/// follows a new pin set.
+#[test]
+fn the_drag_time_counts_only_solves_after_a_pin_moved() {
+    let mut doc = Document::new(default_model().unwrap());
+    doc.add_pin(Handle::Vertex(0), doc.rest()[0]);
+    doc.add_pin(Handle::Vertex(50), doc.rest()[50]);
+    doc.update().unwrap();
+    assert!(doc.solve_ms.is_some() && doc.drag_ms.is_none());
+    doc.pins[1].target += DVec2::new(0.2, 0.1);
+    doc.targets_changed();
+    doc.update().unwrap();
+    assert!(doc.drag_ms.is_some());
+}
