@@ -586,6 +586,10 @@ impl Document {
         if targets.len() != pins.len() {
             return Err(arap::Error::TargetCount { expected: pins.len(), got: targets.len() });
         }
+        if self.refining {
+            // This solve ends the shown pose's rigid frame: solve it again.
+            self.targets_dirty = true;
+        }
         self.deformer.solve_pins_into(targets, out)
     }
 }

@@ -193,6 +193,22 @@ fn rigid_frames_over_budget_are_finished_on_the_next_updates() {
     assert!(frames > 2, "{frames} frames");
     assert_eq!(doc.positions, settled(&doc, &mut reference));
     assert!(!doc.needs_update());
+
+    // A key's pose solved in the middle of a refinement (the timeline does
+    // it) does not leave the shown pose half done.
+    doc.pins[1].target += DVec2::new(0.2, -0.1);
+    doc.targets_changed();
+    doc.rigid_iteration_ms = Some(1000.0);
+    doc.update().unwrap();
+    assert!(doc.refining());
+    let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
+    let targets: Vec<PinTarget> = doc.pins.iter().map(Pin::solver_target).collect();
+    doc.solve_pose(&pins, &targets, &mut Vec::new()).unwrap();
+    while doc.needs_update() {
+        doc.rigid_iteration_ms = Some(1000.0);
+        doc.update().unwrap();
+    }
+    assert_eq!(doc.positions, settled(&doc, &mut reference));
 }
 
 /// The status bar's "ms a frame" is a drag frame's: not the solve that
