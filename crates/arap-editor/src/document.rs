@@ -414,20 +414,21 @@ impl Document {
         if !self.needs_update() {
             return Ok(());
         }
+        if self.targets_dirty && self.pins.is_empty() {
+            // Nothing holds the mesh: it rests.
+            self.targets_dirty = false;
+            self.handles_dirty = false;
+            self.refining = false;
+            self.positions.clear();
+            self.positions.extend_from_slice(self.deformer.mesh().positions());
+            self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
+            return Ok(());
+        }
         let mut solve_start = Instant::now();
         let factorises = self.needs_factorisation();
         let mut out = std::mem::take(&mut self.positions);
         let result = if self.targets_dirty {
             self.targets_dirty = false;
-            if self.pins.is_empty() {
-                self.refining = false;
-                self.positions = out;
-                self.positions.clear();
-                self.positions.extend_from_slice(self.deformer.mesh().positions());
-                self.handles_dirty = false;
-                self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
-                return Ok(());
-            }
             if self.handles_dirty {
                 self.handles_dirty = false;
                 let pins: Vec<arap::Pin> = self.pins.iter().map(Pin::solver_pin).collect();

@@ -17,7 +17,6 @@ use glam::DVec2;
 use super::gestures::{Gesture, StrokeKind};
 use super::{App, Tool};
 use crate::keys::{Action, tooltip};
-use crate::layout::touch_style;
 use crate::mask::{SilhouetteInfo, THRESHOLD_RANGE};
 
 /// The mask tool's settings and the overlay texture of the shown silhouette.
@@ -116,113 +115,105 @@ impl App {
         let info = picture.silhouette.clone();
         let wanted = doc.mask().clone();
         let mac = Self::mac(ctx);
-        let at = self.canvas.left_top() + egui::vec2(8.0, 8.0);
-        let width = (self.canvas.width() - 16.0).clamp(120.0, 560.0);
         let mut new_mask = None;
         // Where the stroke buttons are (in the layout, for tests and scripts).
         let mut buttons: Vec<(&'static str, Rect)> = Vec::new();
-        let area = egui::Area::new(egui::Id::unique("arap-mask")).fixed_pos(at).show(ctx, |ui| {
-            egui::Frame::popup(ui.style()).show(ui, |ui| {
-                ui.set_max_width(width);
-                if self.layout.compact {
-                    touch_style(ui);
-                }
-                ui.horizontal_wrapped(|ui| {
-                    ui.strong("Mask");
-                    let opaque = info.as_ref().is_none_or(|i| i.can_remove_background);
-                    let mut background = wanted.background;
-                    let remove_label = if opaque { "Remove background" } else { "Use alpha" };
-                    ui.selectable_value(&mut background, Background::Auto, "Auto").on_hover_text(
-                        "Remove a plain or paper background when the picture has one, else use the whole picture \
+        let (rect, ()) = self.tool_box(ctx, "arap-mask", 560.0, |app, ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.strong("Mask");
+                let opaque = info.as_ref().is_none_or(|i| i.can_remove_background);
+                let mut background = wanted.background;
+                let remove_label = if opaque { "Remove background" } else { "Use alpha" };
+                ui.selectable_value(&mut background, Background::Auto, "Auto").on_hover_text(
+                    "Remove a plain or paper background when the picture has one, else use the whole picture \
                          (a picture with transparency uses its alpha)",
-                    );
-                    ui.selectable_value(&mut background, Background::Remove, remove_label)
-                        .on_hover_text("Keep only the drawing, found on its paper or plain background");
-                    ui.selectable_value(&mut background, Background::Keep, "Whole picture")
-                        .on_hover_text("Mesh the picture's whole rectangle");
-                    if background != wanted.background {
-                        new_mask = Some(crate::mask::MaskSettings { background, ..wanted.clone() });
-                    }
-                });
-                ui.horizontal_wrapped(|ui| {
-                    let shown = info.as_ref().and_then(|i| i.threshold);
-                    let automatic = info.as_ref().and_then(|i| i.automatic_threshold);
-                    let enabled = shown.is_some();
-                    let mut t = self.mask_ui.threshold_editing.or(wanted.threshold).or(shown).unwrap_or(0.5);
-                    let response = ui
-                        .add_enabled(
-                            enabled,
-                            egui::Slider::new(&mut t, THRESHOLD_RANGE).text("threshold").fixed_decimals(3),
-                        )
-                        .on_hover_text(
-                            "How different from the paper a pixel must be to belong to the drawing (for a picture \
-                             with transparency: the alpha); meshes again when released",
-                        );
-                    if response.dragged() {
-                        self.mask_ui.threshold_editing = Some(t);
-                    } else if response.drag_stopped() || response.changed() {
-                        self.mask_ui.threshold_editing = None;
-                        if Some(t) != wanted.threshold.or(shown) {
-                            new_mask = Some(crate::mask::MaskSettings { threshold: Some(t), ..wanted.clone() });
-                        }
-                    }
-                    let auto_label = match automatic {
-                        Some(a) => format!("Auto ({a:.3})"),
-                        None => "Auto".into(),
-                    };
-                    if ui
-                        .add_enabled(enabled && wanted.threshold.is_some(), egui::Button::new(auto_label))
-                        .on_hover_text("Back to the automatic threshold")
-                        .clicked()
-                    {
-                        new_mask = Some(crate::mask::MaskSettings { threshold: None, ..wanted.clone() });
-                    }
-                });
-                ui.horizontal_wrapped(|ui| {
-                    let s = &mut self.mask_ui.stroke;
-                    let add = ui.selectable_value(s, StrokeKind::Add, "Add").on_hover_text("Paint the silhouette in");
-                    let remove = ui
-                        .selectable_value(s, StrokeKind::Remove, "Remove")
-                        .on_hover_text("Paint the silhouette out (or hold Alt while adding)");
-                    let cut = ui
-                        .selectable_value(s, StrokeKind::Cut, "Cut")
-                        .on_hover_text("Drag a line between parts that touch (legs drawn close together)");
-                    buttons.extend([("mask-add", add.rect), ("mask-remove", remove.rect), ("mask-cut", cut.rect)]);
-                    ui.add_enabled(
-                        self.mask_ui.stroke != StrokeKind::Cut,
-                        egui::Slider::new(&mut self.mask_ui.radius, 2.0..=120.0).text("radius").integer(),
-                    );
-                    if ui
-                        .add_enabled(!wanted.edits.is_empty(), egui::Button::new("Clear"))
-                        .on_hover_text("Remove every brush stroke and cut (undoable)")
-                        .clicked()
-                    {
-                        new_mask = Some(crate::mask::MaskSettings { edits: Vec::new(), ..wanted.clone() });
-                    }
-                    if ui.button("Done").on_hover_text(tooltip(Action::MaskTool, mac)).clicked() {
-                        self.tool = Tool::Pins;
-                        self.needs_fit = true;
-                    }
-                });
-                let summary = match &info {
-                    Some(i) => {
-                        let parts = if i.parts == 1 { "1 part".to_string() } else { format!("{} parts", i.parts) };
-                        let source = match i.source {
-                            SilhouetteSource::Alpha => "from the picture's transparency",
-                            SilhouetteSource::RemovedBackground => "background removed",
-                            _ => "the whole picture",
-                        };
-                        format!("{parts}, {source}, {:.1} % of the picture", 100.0 * i.inside_fraction())
-                    }
-                    None => "Finding the silhouette...".into(),
-                };
-                let edits = match wanted.edits.len() {
-                    0 => String::new(),
-                    1 => ", 1 correction".into(),
-                    n => format!(", {n} corrections"),
-                };
-                ui.label(format!("{summary}{edits}"));
+                );
+                ui.selectable_value(&mut background, Background::Remove, remove_label)
+                    .on_hover_text("Keep only the drawing, found on its paper or plain background");
+                ui.selectable_value(&mut background, Background::Keep, "Whole picture")
+                    .on_hover_text("Mesh the picture's whole rectangle");
+                if background != wanted.background {
+                    new_mask = Some(crate::mask::MaskSettings { background, ..wanted.clone() });
+                }
             });
+            ui.horizontal_wrapped(|ui| {
+                let shown = info.as_ref().and_then(|i| i.threshold);
+                let automatic = info.as_ref().and_then(|i| i.automatic_threshold);
+                let enabled = shown.is_some();
+                let mut t = app.mask_ui.threshold_editing.or(wanted.threshold).or(shown).unwrap_or(0.5);
+                let response = ui
+                    .add_enabled(
+                        enabled,
+                        egui::Slider::new(&mut t, THRESHOLD_RANGE).text("threshold").fixed_decimals(3),
+                    )
+                    .on_hover_text(
+                        "How different from the paper a pixel must be to belong to the drawing (for a picture \
+                             with transparency: the alpha); meshes again when released",
+                    );
+                if response.dragged() {
+                    app.mask_ui.threshold_editing = Some(t);
+                } else if response.drag_stopped() || response.changed() {
+                    app.mask_ui.threshold_editing = None;
+                    if Some(t) != wanted.threshold.or(shown) {
+                        new_mask = Some(crate::mask::MaskSettings { threshold: Some(t), ..wanted.clone() });
+                    }
+                }
+                let auto_label = match automatic {
+                    Some(a) => format!("Auto ({a:.3})"),
+                    None => "Auto".into(),
+                };
+                if ui
+                    .add_enabled(enabled && wanted.threshold.is_some(), egui::Button::new(auto_label))
+                    .on_hover_text("Back to the automatic threshold")
+                    .clicked()
+                {
+                    new_mask = Some(crate::mask::MaskSettings { threshold: None, ..wanted.clone() });
+                }
+            });
+            ui.horizontal_wrapped(|ui| {
+                let s = &mut app.mask_ui.stroke;
+                let add = ui.selectable_value(s, StrokeKind::Add, "Add").on_hover_text("Paint the silhouette in");
+                let remove = ui
+                    .selectable_value(s, StrokeKind::Remove, "Remove")
+                    .on_hover_text("Paint the silhouette out (or hold Alt while adding)");
+                let cut = ui
+                    .selectable_value(s, StrokeKind::Cut, "Cut")
+                    .on_hover_text("Drag a line between parts that touch (legs drawn close together)");
+                buttons.extend([("mask-add", add.rect), ("mask-remove", remove.rect), ("mask-cut", cut.rect)]);
+                ui.add_enabled(
+                    app.mask_ui.stroke != StrokeKind::Cut,
+                    egui::Slider::new(&mut app.mask_ui.radius, 2.0..=120.0).text("radius").integer(),
+                );
+                if ui
+                    .add_enabled(!wanted.edits.is_empty(), egui::Button::new("Clear"))
+                    .on_hover_text("Remove every brush stroke and cut (undoable)")
+                    .clicked()
+                {
+                    new_mask = Some(crate::mask::MaskSettings { edits: Vec::new(), ..wanted.clone() });
+                }
+                if ui.button("Done").on_hover_text(tooltip(Action::MaskTool, mac)).clicked() {
+                    app.tool = Tool::Pins;
+                    app.needs_fit = true;
+                }
+            });
+            let summary = match &info {
+                Some(i) => {
+                    let parts = if i.parts == 1 { "1 part".to_string() } else { format!("{} parts", i.parts) };
+                    let source = match i.source {
+                        SilhouetteSource::Alpha => "from the picture's transparency",
+                        SilhouetteSource::RemovedBackground => "background removed",
+                        _ => "the whole picture",
+                    };
+                    format!("{parts}, {source}, {:.1} % of the picture", 100.0 * i.inside_fraction())
+                }
+                None => "Finding the silhouette...".into(),
+            };
+            let edits = match wanted.edits.len() {
+                0 => String::new(),
+                1 => ", 1 correction".into(),
+                n => format!(", {n} corrections"),
+            };
+            ui.label(format!("{summary}{edits}"));
         });
         if let Some(mask) = new_mask
             && let Some(doc) = &mut self.doc
@@ -230,7 +221,7 @@ impl App {
             doc.set_mask(mask);
         }
         self.layout.overlays.extend(buttons);
-        Some(area.response.rect)
+        Some(rect)
     }
 
     /// Draws the mask tool's canvas: the picture at rest, the silhouette's

@@ -76,6 +76,34 @@ impl App {
         });
     }
 
+    /// A tool's settings box over the canvas's top-left corner (the starch
+    /// brush's, the mask's): a popup frame at most `max_width` wide (less on
+    /// a narrow canvas), fingertip-sized in the compact layout. Returns the
+    /// box's rectangle, for the layout hook, and what `contents` returned.
+    pub(super) fn tool_box<R>(
+        &mut self,
+        ctx: &egui::Context,
+        id: &str,
+        max_width: f32,
+        contents: impl FnOnce(&mut Self, &mut egui::Ui) -> R,
+    ) -> (egui::Rect, R) {
+        let at = self.canvas.left_top() + egui::vec2(8.0, 8.0);
+        let width = (self.canvas.width() - 16.0).clamp(120.0, max_width);
+        let compact = self.layout.compact;
+        let area = egui::Area::new(egui::Id::unique(id)).fixed_pos(at).show(ctx, |ui| {
+            egui::Frame::popup(ui.style())
+                .show(ui, |ui| {
+                    ui.set_max_width(width);
+                    if compact {
+                        touch_style(ui);
+                    }
+                    contents(self, ui)
+                })
+                .inner
+        });
+        (area.response.rect, area.inner)
+    }
+
     /// Whether the timeline panel is shown: as the user last chose, else
     /// open except in the compact layout.
     pub(super) fn timeline_shown(&self) -> bool {

@@ -154,34 +154,25 @@ impl App {
             return None;
         }
         let mac = Self::mac(ctx);
-        let at = self.canvas.left_top() + egui::vec2(8.0, 8.0);
-        let width = (self.canvas.width() - 16.0).clamp(120.0, 520.0);
-        let area = egui::Area::new(egui::Id::unique("arap-starch")).fixed_pos(at).show(ctx, |ui| {
-            egui::Frame::popup(ui.style()).show(ui, |ui| {
-                ui.set_max_width(width);
-                if self.layout.compact {
-                    touch_style(ui);
+        let (rect, ()) = self.tool_box(ctx, "arap-starch", 520.0, |app, ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.strong("Starch");
+                ui.selectable_value(&mut app.brush.erase, false, "Paint");
+                ui.selectable_value(&mut app.brush.erase, true, "Erase").on_hover_text("Or hold Alt while painting");
+                ui.add(egui::Slider::new(&mut app.brush.radius, 4.0..=200.0).text("radius").integer());
+                ui.add(egui::Slider::new(&mut app.brush.amount, 0.05..=1.0).text("amount").fixed_decimals(2));
+                let any = app.doc.as_ref().is_some_and(|d| d.stiffness().iter().any(|&s| s > 0.0));
+                if ui.add_enabled(any, egui::Button::new("Clear")).clicked()
+                    && let Some(doc) = &mut app.doc
+                    && let Err(e) = doc.set_stiffness(vec![0.0; doc.rest().len()])
+                {
+                    app.error = Some(format!("starch: {e}"));
                 }
-                ui.horizontal_wrapped(|ui| {
-                    ui.strong("Starch");
-                    ui.selectable_value(&mut self.brush.erase, false, "Paint");
-                    ui.selectable_value(&mut self.brush.erase, true, "Erase")
-                        .on_hover_text("Or hold Alt while painting");
-                    ui.add(egui::Slider::new(&mut self.brush.radius, 4.0..=200.0).text("radius").integer());
-                    ui.add(egui::Slider::new(&mut self.brush.amount, 0.05..=1.0).text("amount").fixed_decimals(2));
-                    let any = self.doc.as_ref().is_some_and(|d| d.stiffness().iter().any(|&s| s > 0.0));
-                    if ui.add_enabled(any, egui::Button::new("Clear")).clicked()
-                        && let Some(doc) = &mut self.doc
-                        && let Err(e) = doc.set_stiffness(vec![0.0; doc.rest().len()])
-                    {
-                        self.error = Some(format!("starch: {e}"));
-                    }
-                    if ui.button("Done").on_hover_text(tooltip(Action::StarchTool, mac)).clicked() {
-                        self.tool = Tool::Pins;
-                    }
-                });
+                if ui.button("Done").on_hover_text(tooltip(Action::StarchTool, mac)).clicked() {
+                    app.tool = Tool::Pins;
+                }
             });
         });
-        Some(area.response.rect)
+        Some(rect)
     }
 }

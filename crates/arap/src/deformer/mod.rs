@@ -469,9 +469,9 @@ impl Deformer {
     /// None today (the targets were checked by the solve that began the
     /// frame); the `Result` keeps room for it.
     pub fn refine_into(&mut self, max_iterations: usize, out: &mut Vec<DVec2>) -> Result<RigidProgress, Error> {
-        let rigid = &self.work.rigid;
-        if !rigid.resumable || rigid.progress.complete || self.options.mode != DeformMode::Rigid {
-            return Ok(RigidProgress { complete: true, ..self.rigid_progress() });
+        let progress = self.rigid_progress();
+        if progress.complete {
+            return Ok(progress);
         }
         let targets = std::mem::take(&mut self.work.targets);
         self.advance_rigid(&targets, max_iterations);
