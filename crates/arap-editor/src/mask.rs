@@ -10,6 +10,7 @@
 
 use arap::DVec2;
 use arap::picture::{Background, Mask, MaskEdit, SilhouetteSource};
+use eframe::egui::{Color32, ColorImage};
 use serde_json::{Value, json};
 
 /// The threshold slider's range (a difference from the paper, or an alpha, of 1).
@@ -188,22 +189,27 @@ impl SilhouetteInfo {
         self.inside_cells as f64 / self.mask.cells().len().max(1) as f64
     }
 
-    /// The overlay drawn over the picture in the mask tool, one RGBA pixel
-    /// per grid cell (rows from the top): transparent inside, the outside
+    /// The overlay drawn over the picture in the mask tool, one pixel per
+    /// grid cell (rows from the top): transparent inside, the outside
     /// darkened and a cut's cells red.
-    pub fn overlay_rgba(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(4 * self.mask.cells().len());
-        for &cell in self.mask.cells() {
-            let pixel = if cell & Mask::CUT != 0 {
-                [230, 40, 40, 220]
-            } else if cell & Mask::INSIDE != 0 {
-                [0, 0, 0, 0]
-            } else {
-                [20, 24, 40, 170]
-            };
-            out.extend_from_slice(&pixel);
-        }
-        out
+    pub fn overlay_image(&self) -> ColorImage {
+        const CUT: Color32 = Color32::from_rgba_unmultiplied_const(230, 40, 40, 220);
+        const OUTSIDE: Color32 = Color32::from_rgba_unmultiplied_const(20, 24, 40, 170);
+        let pixels = self
+            .mask
+            .cells()
+            .iter()
+            .map(|&cell| {
+                if cell & Mask::CUT != 0 {
+                    CUT
+                } else if cell & Mask::INSIDE != 0 {
+                    Color32::TRANSPARENT
+                } else {
+                    OUTSIDE
+                }
+            })
+            .collect();
+        ColorImage::new([self.mask.columns(), self.mask.rows()], pixels)
     }
 }
 
@@ -260,6 +266,39 @@ mod tests {
         ] {
             assert!(MaskSettings::from_json_value(&bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_overlay_is_clear_inside_dark_outside_and_red_on_a_cut() {
+        // An opaque disc on a transparent picture, cut through the middle.
+        let (w, h) = (64u32, 48u32);
+        let rgba: Vec<u8> = (0..w * h)
+            .flat_map(|i| {
+                let (x, y) = (f64::from(i % w) - 32.0, f64::from(i / w) - 24.0);
+                [200, 100, 50, if x * x + y * y < 400.0 { 255 } else { 0 }]
+            })
+            .collect();
+        let mut silhouette = arap::picture::Silhouette::from_rgba(
+            w,
+            h,
+            &rgba,
+            &arap::picture::SilhouetteOptions::default(),
+            &mut |_| true,
+        )
+        .unwrap();
+        let cut = MaskEdit::Cut { points: vec![DVec2::new(32.0, 0.0), DVec2::new(32.0, 48.0)], width: 2.0 };
+        silhouette.set_edits(vec![cut]).unwrap();
+        let info = SilhouetteInfo::of(&silhouette);
+        let image = info.overlay_image();
+        assert_eq!(image.size, [info.mask.columns(), info.mask.rows()]);
+        let count = |c: Color32| image.pixels.iter().filter(|&&p| p == c).count();
+        assert_eq!(count(Color32::TRANSPARENT), info.inside_cells);
+        let cut_cells = info.mask.cells().iter().filter(|&&c| c & Mask::CUT != 0).count();
+        assert!(cut_cells > 0);
+        assert_eq!(count(Color32::from_rgba_unmultiplied(230, 40, 40, 220)), cut_cells);
+        let outside = image.pixels.len() - info.inside_cells - cut_cells;
+        assert!(outside > 0);
+        assert_eq!(count(Color32::from_rgba_unmultiplied(20, 24, 40, 170)), outside);
     }
 
     #[test]

@@ -138,7 +138,7 @@ pub(crate) fn model_from_picture(
     let (width, height) = (picture.width, picture.height);
     let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
     let corner_uvs = corner_uvs(&obj);
-    let texture = texture.map(|t| color_image(image::DynamicImage::ImageRgba8(t)));
+    let texture = texture.map(premultiplied_color_image);
     let name = match name.rsplit_once('.') {
         Some((stem, _)) => format!("{stem}.obj"),
         None => format!("{name}.obj"),
@@ -241,9 +241,36 @@ fn color_image(mut image: image::DynamicImage) -> egui::ColorImage {
     egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw())
 }
 
+/// An egui image of premultiplied RGBA bytes ([`MeshedPicture::texture`]),
+/// made without a pass over the pixels when the buffer allows it (a 12 MP
+/// photo's conversion cost the page 90 ms).
+fn premultiplied_color_image(rgba: image::RgbaImage) -> egui::ColorImage {
+    let size = [rgba.width() as usize, rgba.height() as usize];
+    match bytemuck::allocation::try_cast_vec::<u8, egui::Color32>(rgba.into_raw()) {
+        Ok(pixels) => egui::ColorImage::new(size, pixels),
+        Err((_, bytes)) => egui::ColorImage::from_rgba_premultiplied(size, &bytes),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_meshed_pictures_texture_is_egui_s_own_premultiplication_of_its_pixels() {
+        // Every alpha and a spread of colours, so each branch of the
+        // premultiplication (0, 255, between) is met.
+        let picture = image::RgbaImage::from_fn(256, 64, |x, y| {
+            image::Rgba([(x * 7 % 256) as u8, (y * 4) as u8, (255 - x) as u8, if y < 8 { 255 } else { x as u8 }])
+        });
+        let mut png = Vec::new();
+        picture.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+        let model = picture_model(&InputFile::new("alpha.png", png)).unwrap();
+        let expected = egui::ColorImage::from_rgba_unmultiplied([256, 64], picture.as_raw());
+        let texture = model.texture.unwrap();
+        assert_eq!(texture.size, expected.size);
+        assert!(texture.pixels == expected.pixels, "the page shows the colours egui would have made");
+    }
 
     #[test]
     fn the_default_character_is_textured_and_its_starting_pins_pose_it() {

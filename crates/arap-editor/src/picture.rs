@@ -47,9 +47,11 @@ pub struct PictureSource {
 pub struct MeshedPicture {
     /// The mesh in the picture's pixel coordinates.
     pub picture: PictureMesh,
-    /// The texture: the picture as RGBA, scaled down to at most
-    /// [`MAX_TEXTURE_SIDE`] on its longer side; `None` when not asked for
-    /// (a remesh of the open picture keeps its texture).
+    /// The texture: the picture as RGBA with premultiplied alpha (the bytes
+    /// of egui's `Color32`, so the page takes it in without a pass over its
+    /// pixels), scaled down to at most `MAX_TEXTURE_SIDE` on its longer
+    /// side; `None` when not asked for (a remesh of the open picture keeps
+    /// its texture).
     pub texture: Option<image::RgbaImage>,
     /// The silhouette the mesh was made from.
     pub silhouette: SilhouetteInfo,
@@ -149,6 +151,7 @@ pub fn mesh_picture_file(
             } else {
                 rgba
             };
+            let texture = premultiplied(texture);
             let analysed = Arc::new(Analysed { key, silhouette, texture });
             *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
             analysed
@@ -170,6 +173,18 @@ pub fn mesh_picture_file(
     let texture = texture.then(|| analysed.texture.clone());
     progress(1.0);
     Ok(MeshedPicture { picture, texture, silhouette: info })
+}
+
+/// `rgba` with its colours multiplied by their alpha as egui's `Color32`
+/// does it (opaque and fully transparent pixels the common, cheap cases).
+fn premultiplied(mut rgba: image::RgbaImage) -> image::RgbaImage {
+    for pixel in rgba.pixels_mut() {
+        let [r, g, b, a] = pixel.0;
+        if a != 255 {
+            pixel.0 = eframe::egui::Color32::from_rgba_unmultiplied(r, g, b, a).to_array();
+        }
+    }
+    rgba
 }
 
 /// The pins of a document moved onto a new mesh of the same picture: each

@@ -116,7 +116,9 @@ impl App {
             }
             JobOutput::Scene(Err(e)) => self.error = Some(e),
             JobOutput::Texture(Ok(image)) => {
-                self.texture_image = Some(Arc::new(image.clone()));
+                // Shared with the upload: a photo's pixels are not copied.
+                let image = Arc::new(image);
+                self.texture_image = Some(image.clone());
                 self.scenes.texture_changed();
                 self.texture = Some(ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
                 self.show_texture = true;
@@ -133,10 +135,11 @@ impl App {
         self.anim.mesh_opened();
         self.exporter.export = None;
         self.track_drag = None;
-        self.texture_image = model.texture.as_ref().map(|t| Arc::new(t.clone()));
+        // Shared with the upload: a photo's pixels are not copied.
+        self.texture_image = model.texture.take().map(Arc::new);
         self.scenes.texture_changed();
         self.texture =
-            model.texture.take().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
+            self.texture_image.clone().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
         if let Some(note) = model.texture_note.take() {
             self.info = Some((note, ctx.input(|i| i.time)));
         }

@@ -240,9 +240,7 @@ impl App {
         if let Some(info) = &picture.silhouette {
             let stale = self.mask_ui.overlay.as_ref().is_none_or(|(shown, _)| !Arc::ptr_eq(shown, info));
             if stale {
-                let m = &info.mask;
-                let image = egui::ColorImage::from_rgba_unmultiplied([m.columns(), m.rows()], &info.overlay_rgba());
-                let texture = ctx.load_texture("mask-overlay", image, TextureOptions::NEAREST);
+                let texture = ctx.load_texture("mask-overlay", info.overlay_image(), TextureOptions::NEAREST);
                 self.mask_ui.overlay = Some((info.clone(), texture));
             }
             if let Some((_, texture)) = &self.mask_ui.overlay {
