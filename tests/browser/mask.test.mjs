@@ -8,7 +8,8 @@
 // Chromium's canvas) is dropped: its silhouette is found (one part), a cut
 // drawn with the mask tool separates the two (two parts, undo and redo),
 // and pinning and dragging moves one part only. Each step watches the
-// page's frames (requestAnimationFrame) for gaps. Last, the worker's times
+// page's frames (requestAnimationFrame) for gaps. A panic's restart brings
+// the photo back with its cut and pose. Last, the worker's times
 // for 1000 x 1000 and 4000 x 3000 photos are printed with the largest gap.
 
 import { test, before, after } from 'node:test';
@@ -120,7 +121,8 @@ function leftOf(s) {
 }
 
 test('"Try a drawing" opens the bundled drawing, background removed and pinned', async () => {
-  await h.page.goto(h.baseUrl);
+  // (`?test-panic`: the restart test below makes the app panic.)
+  await h.page.goto(h.baseUrl + '?test-panic');
   await h.page.waitForFunction(() => typeof globalThis.arapLayout === 'function', null, { timeout: 60_000 });
   await h.waitState((s) => s.frames > 2 && s.welcome && !s.busy, 'the first-visit card');
   await h.waitState(() => true, 'a frame');
@@ -222,6 +224,31 @@ test('a photo of a drawing: silhouette found, a cut separates the legs, pin and 
   assert.ok(moved < 1e-6, `the left leg stayed (moved ${moved} px)`);
   const pin = s.handles[1];
   assert.ok(dist2(handlePoint(s.vertices, s.triangles, pin), pin.position) < 0.5, 'the dragged pin is on its target');
+});
+
+test('a restart after a panic brings the photo back with its cut, its pins and its pose', { timeout: 300_000 }, async () => {
+  const before = await h.state();
+  assert.equal(before.picture.mask.edits, 1, 'the legs test left a cut');
+  assert.equal(before.handles.length, 2);
+  await h.page.evaluate(() => globalThis.arapDebugPanic());
+  await h.page.locator('#crash').waitFor({ state: 'visible', timeout: 10_000 });
+  // The dead instance's hook goes; the restarted editor defines its own.
+  await h.page.evaluate(() => delete globalThis.arapState);
+  await h.page.locator('#crash-reload').click();
+  await h.page.locator('#crash').waitFor({ state: 'hidden', timeout: 10_000 });
+  await h.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  const s = await h.waitState(
+    (s) => s.picture?.mask && !s.busy && s.progress === null && s.handles.length === 2,
+    'the re-opened photo with its pins',
+    120_000,
+  );
+  assert.equal(s.error, null);
+  assert.deepEqual(s.picture.mask_settings, before.picture.mask_settings, 'the mask settings are back');
+  assert.equal(s.picture.mask.parts, 2, 'still cut in two');
+  assert.equal(s.rest.length, before.rest.length, 'the same mesh');
+  assert.deepEqual(s.handles, before.handles, 'the pins are back');
+  const worst = Math.max(...s.vertices.map((v, i) => dist2(v, before.vertices[i])));
+  assert.ok(worst < 1e-6, `the pose is back (${worst})`);
 });
 
 test('worker times for 1000 x 1000 and 4000 x 3000 drawing photos', { timeout: 600_000 }, async () => {

@@ -6,8 +6,9 @@ use arap::{Pin, PinTarget};
 
 use crate::document::Document;
 
-/// Pins to put back, and the density to mesh a re-opened picture at (so that
-/// the pins' triangle and vertex numbers mean the same again).
+/// Pins to put back, and the density and mask settings to mesh a re-opened
+/// picture with (so that the pins' triangle and vertex numbers mean the same
+/// again, and a corrected silhouette comes back corrected).
 #[derive(Clone, Debug, Default)]
 pub struct Restore {
     /// Each pin (handle and kind) and its target: position (not used for a
@@ -15,6 +16,8 @@ pub struct Restore {
     pub pins: Vec<(Pin, PinTarget)>,
     /// The density the picture was meshed at, for a picture.
     pub density: Option<u32>,
+    /// The picture's mask settings (background, threshold, corrections).
+    pub mask: Option<crate::mask::MaskSettings>,
 }
 
 /// Adds the pins to `doc` (one undo step) with their kinds, rotations and
@@ -60,9 +63,10 @@ mod tests {
                 (Pin::position(Handle::Point { triangle: far, bary: [0.2, 0.3, 0.5] }), PinTarget::at(p1)),
             ],
             density: None,
+            mask: None,
         };
         let at_zero = |v: u32| (Pin::position(Handle::Vertex(v)), PinTarget::at(DVec2::ZERO));
-        let bad = Restore { pins: vec![at_zero(0), at_zero(n)], density: None };
+        let bad = Restore { pins: vec![at_zero(0), at_zero(n)], density: None, mask: None };
         assert!(!apply(&mut doc, &bad));
         assert!(doc.pins.is_empty());
         assert!(apply(&mut doc, &good));
@@ -81,8 +85,8 @@ mod tests {
         let advanced = (Pin::advanced(Handle::Vertex(0)), PinTarget::at(p0).with_rotation(0.8).with_scale(1.5));
         let bend = (Pin::bend(Handle::Vertex(30)), PinTarget::at(DVec2::NAN).with_rotation(-0.4));
         let bad_scale = (Pin::bend(Handle::Vertex(30)), PinTarget::at(DVec2::NAN).with_scale(0.0));
-        assert!(!apply(&mut doc, &Restore { pins: vec![advanced, bad_scale], density: None }));
-        assert!(apply(&mut doc, &Restore { pins: vec![advanced, bend], density: None }));
+        assert!(!apply(&mut doc, &Restore { pins: vec![advanced, bad_scale], density: None, mask: None }));
+        assert!(apply(&mut doc, &Restore { pins: vec![advanced, bend], density: None, mask: None }));
         let kinds: Vec<(PinKind, f64, f64)> = doc.pins.iter().map(|p| (p.kind, p.rotation, p.scale)).collect();
         assert_eq!(kinds, [(PinKind::Advanced, 0.8, 1.5), (PinKind::Bend, -0.4, 1.0)]);
         assert_eq!(doc.pins[1].target, doc.rest()[30], "a bend pin starts on its rest point");

@@ -95,7 +95,7 @@ pub struct AnimationSnapshot {
 }
 
 /// The `"picture"` field of the snapshot.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct PictureState {
     /// The picture's frame on screen: left, top, right, bottom, in egui
     /// points from the canvas's top-left (CSS pixels on the web), as the
@@ -109,6 +109,10 @@ pub struct PictureState {
     pub height: u32,
     /// The density of the current mesh.
     pub density: u32,
+    /// The mask settings wanted (background, threshold, corrections), as a
+    /// scene saves them: the page hands them to the editor it restarts
+    /// after a panic, so a corrected silhouette comes back.
+    pub mask_settings: crate::mask::MaskSettings,
     /// How long the last meshing took from request to result (worker
     /// included), in milliseconds.
     pub mesh_ms: Option<f64>,
@@ -320,6 +324,8 @@ impl Snapshot {
                     }
                     None => out.push_str("null"),
                 }
+                out.push_str(",\"mask_settings\":");
+                out.push_str(&p.mask_settings.to_json_value().to_string());
                 out.push('}');
             }
             None => out.push_str("null"),
@@ -394,6 +400,14 @@ mod tests {
                 height: 48,
                 density: 40,
                 mesh_ms: Some(12.5),
+                mask_settings: crate::mask::MaskSettings {
+                    threshold: Some(0.25),
+                    edits: vec![arap::picture::MaskEdit::Cut {
+                        points: vec![DVec2::new(1.0, 2.0), DVec2::new(3.0, 4.0)],
+                        width: 2.0,
+                    }],
+                    ..Default::default()
+                },
                 ..Default::default()
             }),
             progress: Some(("Meshing \"a\"".into(), 0.25)),
@@ -442,6 +456,9 @@ mod tests {
         assert_eq!(v["rest"][0][0], 0.0);
         assert_eq!(v["triangles"][0][2], 2);
         assert_eq!(v["picture"]["width"], 64);
+        // The mask settings read back as a scene's (the page's restart hands them on).
+        let settings = crate::mask::MaskSettings::from_json_value(&v["picture"]["mask_settings"]).unwrap();
+        assert_eq!(Some(&settings), s.picture.as_ref().map(|p| &p.mask_settings));
         assert_eq!(v["picture"]["density"], 40);
         assert_eq!(v["picture"]["mesh_ms"], 12.5);
         assert_eq!(v["progress"]["label"], "Meshing \"a\"");

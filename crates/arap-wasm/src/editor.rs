@@ -66,7 +66,9 @@ impl Editor {
 ///
 /// `pins` (a handles file's JSON, `{"handles": [...]}`) are put back on the
 /// first mesh opened if they fit it, and a re-opened picture is meshed at
-/// `density`: so a restart keeps the pose. Bad `pins` are ignored.
+/// `density` with the mask settings `mask` (the JSON of `arapState()`'s
+/// `picture.mask_settings`): so a restart keeps the pose and a corrected
+/// silhouette. Bad `pins` or `mask` are ignored.
 ///
 /// Every batch of files the editor reads is kept in
 /// `globalThis.arapLastFiles`. With `?test-panic` in the page's address,
@@ -81,6 +83,7 @@ pub async fn start(
     files: Option<js_sys::Array>,
     pins: Option<String>,
     density: Option<u32>,
+    mask: Option<String>,
 ) -> Result<Editor, JsValue> {
     crate::install_panic_hook();
     let window = web_sys::window().ok_or_else(|| js_error("no window"))?;
@@ -123,8 +126,9 @@ pub async fn start(
                     .and_then(|json| arap::io::handles::parse_handles_file(&json).ok())
                     .map(|file| file.pins.into_iter().zip(file.targets).collect::<Vec<_>>())
                     .unwrap_or_default();
-                if !pins.is_empty() || density.is_some() {
-                    messenger.send(Message::Restore(arap_editor::Restore { pins, density }));
+                let mask = mask.and_then(|json| arap_editor::mask::MaskSettings::from_json(&json).ok());
+                if !pins.is_empty() || density.is_some() || mask.is_some() {
+                    messenger.send(Message::Restore(arap_editor::Restore { pins, density, mask }));
                 }
                 if let Some(files) = files {
                     let files: Vec<web_sys::File> = files.iter().filter_map(|f| f.dyn_into().ok()).collect();

@@ -28,6 +28,7 @@ impl App {
                 width: p.width,
                 height: p.height,
                 density: p.density,
+                mask_settings: mask.clone(),
                 mesh_ms: self.pictures.last_mesh_ms,
                 screen_frame: [top_left.x, top_left.y, bottom_right.x, bottom_right.y],
                 mask: p.silhouette.as_ref().map(|s| crate::state::MaskState {

@@ -100,7 +100,7 @@ impl App {
                 self.jobs.spawn(format!("Decoding {name}..."), job, ctx, self.frames);
             } else {
                 let density = self.restore.as_ref().and_then(|r| r.density).unwrap_or(crate::picture::DEFAULT_DENSITY);
-                let mask = crate::mask::MaskSettings::default();
+                let mask = self.restore.as_ref().and_then(|r| r.mask.clone()).unwrap_or_default();
                 self.pictures.start(&*self.platform, &self.messenger, image, density, mask, Purpose::Open);
             }
         }
