@@ -138,7 +138,6 @@ pub(crate) fn model_from_picture(
     let (width, height) = (picture.width, picture.height);
     let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
     let corner_uvs = corner_uvs(&obj);
-    let texture = texture.map(premultiplied_color_image);
     let name = match name.rsplit_once('.') {
         Some((stem, _)) => format!("{stem}.obj"),
         None => format!("{name}.obj"),
@@ -239,17 +238,6 @@ fn color_image(mut image: image::DynamicImage) -> egui::ColorImage {
     let rgba = image.into_rgba8();
     let size = [rgba.width() as usize, rgba.height() as usize];
     egui::ColorImage::from_rgba_unmultiplied(size, rgba.as_raw())
-}
-
-/// An egui image of premultiplied RGBA bytes ([`MeshedPicture::texture`]),
-/// made without a pass over the pixels when the buffer allows it (a 12 MP
-/// photo's conversion cost the page 90 ms).
-fn premultiplied_color_image(rgba: image::RgbaImage) -> egui::ColorImage {
-    let size = [rgba.width() as usize, rgba.height() as usize];
-    match bytemuck::allocation::try_cast_vec::<u8, egui::Color32>(rgba.into_raw()) {
-        Ok(pixels) => egui::ColorImage::new(size, pixels),
-        Err((_, bytes)) => egui::ColorImage::from_rgba_premultiplied(size, &bytes),
-    }
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use std::sync::{Arc, Mutex};
 
 use arap::picture::{PictureMesh, PictureMeshOptions, Silhouette, SilhouetteOptions, TexturedMesh, View};
 use arap::{Handle, Mesh};
+use eframe::egui::ColorImage;
 use glam::DVec2;
 
 use crate::input::{InputFile, base_name};
@@ -47,12 +48,11 @@ pub struct PictureSource {
 pub struct MeshedPicture {
     /// The mesh in the picture's pixel coordinates.
     pub picture: PictureMesh,
-    /// The texture: the picture as RGBA with premultiplied alpha (the bytes
-    /// of egui's `Color32`, so the page takes it in without a pass over its
-    /// pixels), scaled down to at most `MAX_TEXTURE_SIDE` on its longer
-    /// side; `None` when not asked for (a remesh of the open picture keeps
-    /// its texture).
-    pub texture: Option<image::RgbaImage>,
+    /// The texture: the picture as egui pixels (alpha premultiplied here,
+    /// on the worker, so the page takes it in with one copy), scaled down to
+    /// at most `MAX_TEXTURE_SIDE` on its longer side; `None` when not asked
+    /// for (a remesh of the open picture keeps its texture).
+    pub texture: Option<ColorImage>,
     /// The silhouette the mesh was made from.
     pub silhouette: SilhouetteInfo,
 }
@@ -85,7 +85,7 @@ struct Analysed {
     key: (String, usize, u64),
     /// Found with the default background and threshold.
     silhouette: Silhouette,
-    texture: image::RgbaImage,
+    texture: ColorImage,
 }
 
 static LAST_PICTURE: Mutex<Option<Arc<Analysed>>> = Mutex::new(None);
@@ -141,17 +141,7 @@ pub fn mesh_picture_file(
             let silhouette =
                 Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |f| progress(0.1 + 0.2 * f))
                     .map_err(fail)?;
-            let rgba = picture.into_rgba8();
-            let (w, h) = rgba.dimensions();
-            let texture = if w.max(h) > MAX_TEXTURE_SIDE {
-                // Area averaging: fast, and right for shrinking.
-                let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
-                let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
-                image::imageops::thumbnail(&rgba, side(w), side(h))
-            } else {
-                rgba
-            };
-            let texture = premultiplied(texture);
+            let texture = picture_texture(picture);
             let analysed = Arc::new(Analysed { key, silhouette, texture });
             *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
             analysed
@@ -175,16 +165,20 @@ pub fn mesh_picture_file(
     Ok(MeshedPicture { picture, texture, silhouette: info })
 }
 
-/// `rgba` with its colours multiplied by their alpha as egui's `Color32`
-/// does it (opaque and fully transparent pixels the common, cheap cases).
-fn premultiplied(mut rgba: image::RgbaImage) -> image::RgbaImage {
-    for pixel in rgba.pixels_mut() {
-        let [r, g, b, a] = pixel.0;
-        if a != 255 {
-            pixel.0 = eframe::egui::Color32::from_rgba_unmultiplied(r, g, b, a).to_array();
-        }
-    }
-    rgba
+/// A picture's texture: its pixels for egui (alpha premultiplied), scaled
+/// down to at most [`MAX_TEXTURE_SIDE`] on the longer side.
+pub(crate) fn picture_texture(picture: image::DynamicImage) -> ColorImage {
+    let rgba = picture.into_rgba8();
+    let (w, h) = rgba.dimensions();
+    let rgba = if w.max(h) > MAX_TEXTURE_SIDE {
+        // Area averaging: fast, and right for shrinking.
+        let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
+        let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
+        image::imageops::thumbnail(&rgba, side(w), side(h))
+    } else {
+        rgba
+    };
+    ColorImage::from_rgba_unmultiplied([rgba.width() as usize, rgba.height() as usize], rgba.as_raw())
 }
 
 /// The pins of a document moved onto a new mesh of the same picture: each
@@ -310,7 +304,7 @@ mod tests {
             mesh_picture_file(&InputFile::new("wide.png", png), 20, &MaskSettings::default(), true, &mut |_| true)
                 .unwrap();
         assert_eq!((meshed.picture.width, meshed.picture.height), (4300, 40));
-        assert_eq!(meshed.texture.map(|t| t.dimensions()), Some((MAX_TEXTURE_SIDE, 38)));
+        assert_eq!(meshed.texture.map(|t| t.size), Some([MAX_TEXTURE_SIDE as usize, 38]));
     }
 
     #[test]

@@ -437,6 +437,12 @@ pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
         pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
     }
     if let Some(p) = &scene.picture {
+        // A picture document's texture is its picture (scenes since the
+        // picture part do not store it twice).
+        if model.texture.is_none() && model.corner_uvs.is_some() {
+            let picture = arap::picture::decode_picture(&p.bytes).map_err(|e| format!("bad scene picture: {e}"))?;
+            model.texture = Some(crate::picture::picture_texture(picture));
+        }
         model.picture = Some(PictureSource {
             file: InputFile::new(p.name.clone(), p.bytes.clone()),
             width: p.width,
@@ -690,6 +696,13 @@ mod tests {
         assert_eq!((source.width, source.height, source.density), (w, h, 24));
         assert_eq!(source.mask, mask);
         assert!(source.silhouette.is_none(), "found again when the mask tool opens");
+        // Textured with the picture, which the scene does not store twice.
+        let texture = model.texture.as_ref().expect("the picture is the texture");
+        let picture = arap::picture::decode_picture(&file.bytes).unwrap().into_rgba8();
+        assert_eq!(texture.size, [w as usize, h as usize]);
+        assert!(
+            texture.pixels == eframe::egui::ColorImage::from_rgba_unmultiplied(texture.size, picture.as_raw()).pixels
+        );
         // The same mesh, read back and meshed again from the saved settings.
         let mesh = model.deformer.mesh();
         let again = crate::picture::mesh_picture_file(&source.file, source.density, &source.mask, false, &mut |_| true)

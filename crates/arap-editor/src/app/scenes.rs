@@ -106,7 +106,11 @@ impl App {
 
     /// The current work as a scene file.
     fn scene_json(&mut self) -> Result<String, String> {
-        let texture_png = self.texture_png()?;
+        // A picture document's texture is its picture, which the scene
+        // keeps as it came (encoding a 12 MP texture as PNG froze the page
+        // for half a second at each autosave).
+        let is_picture = self.doc.as_ref().is_some_and(|d| d.picture.is_some());
+        let texture_png = if is_picture { None } else { self.texture_png()? };
         let doc = self.doc.as_ref().ok_or("no mesh is open")?;
         if self.scenes.obj_text.as_ref().is_none_or(|(loads, _)| *loads != self.loads) {
             self.scenes.obj_text = Some((self.loads, arap::io::obj::write_obj(&doc.obj, doc.rest())));

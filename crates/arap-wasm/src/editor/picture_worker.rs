@@ -22,6 +22,7 @@ use std::cell::RefCell;
 
 use arap::picture::{Mask, SilhouetteSource};
 use arap::{DVec2, Mesh};
+use arap_editor::eframe::egui::{Color32, ColorImage};
 use arap_editor::mask::{MaskSettings, SilhouetteInfo};
 use arap_editor::{Cancel, MeshedPicture, Message, Messenger, PictureRequest};
 use wasm_bindgen::JsCast as _;
@@ -77,9 +78,10 @@ pub fn mesh_picture_job(
     set("width", &picture.width.into()).map_err(fail)?;
     set("height", &picture.height.into()).map_err(fail)?;
     if let Some(texture) = &meshed.texture {
-        set("texture", &js_sys::Uint8Array::from(texture.as_raw().as_slice()).into()).map_err(fail)?;
-        set("textureWidth", &texture.width().into()).map_err(fail)?;
-        set("textureHeight", &texture.height().into()).map_err(fail)?;
+        let bytes: &[u8] = bytemuck::cast_slice(&texture.pixels);
+        set("texture", &js_sys::Uint8Array::from(bytes).into()).map_err(fail)?;
+        set("textureWidth", &JsValue::from(texture.size[0] as u32)).map_err(fail)?;
+        set("textureHeight", &JsValue::from(texture.size[1] as u32)).map_err(fail)?;
     }
     let s = &meshed.silhouette;
     set("maskCells", &js_sys::Uint8Array::from(s.mask.cells()).into()).map_err(fail)?;
@@ -188,16 +190,21 @@ fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
     let texcoords = f64s("texcoords").map_err(|_| "worker answer lacks texcoords")?;
     let triangles =
         get("triangles").dyn_into::<js_sys::Uint32Array>().map_err(|_| "worker answer lacks triangles")?.to_vec();
-    let texture = get("texture").dyn_into::<js_sys::Uint8Array>().ok().map(|t| t.to_vec());
     let points = |v: &[f64]| v.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect::<Vec<_>>();
     let mesh = Mesh::new(points(&positions), triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
         .map_err(|e| e.to_string())?;
-    let texture = match texture {
-        Some(t) => Some(
-            image::RgbaImage::from_raw(number("textureWidth")?, number("textureHeight")?, t)
-                .ok_or("the worker's texture has the wrong size")?,
-        ),
-        None => None,
+    let texture = match get("texture").dyn_into::<js_sys::Uint8Array>() {
+        // Copied straight into egui's pixels (premultiplied by the worker):
+        // a 12 MP photo's texture costs the page one copy, no pass.
+        Ok(bytes) => {
+            let size = [number("textureWidth")? as usize, number("textureHeight")? as usize];
+            let texels = size[0].checked_mul(size[1]).filter(|&n| n.checked_mul(4) == Some(bytes.length() as usize));
+            let texels = texels.ok_or("the worker's texture has the wrong size")?;
+            let mut pixels = vec![Color32::TRANSPARENT; texels];
+            bytes.copy_to(bytemuck::cast_slice_mut(&mut pixels));
+            Some(ColorImage::new(size, pixels))
+        }
+        Err(_) => None,
     };
     let picture = arap::picture::PictureMesh {
         mesh,
