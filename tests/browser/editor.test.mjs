@@ -122,6 +122,11 @@ test('the editor starts and draws the default character, pinned and ready to dra
   assert.equal(s.handles.length, 3);
   await frames(3);
   await screenshotNotBlank('default.png');
+  // Every resource the page asks for is there (the icon included).
+  const missing = h.consoleLines.filter((l) => /Failed to load resource/.test(l));
+  assert.deepEqual(missing, [], 'no request fails');
+  const icon = await page.evaluate(async () => (await fetch(document.querySelector('link[rel=icon]').href)).status);
+  assert.equal(icon, 200, 'the icon is served');
 });
 
 test('drop an OBJ, pin three vertices, drag one by 100 px: matches the CLI', async () => {
