@@ -17,7 +17,12 @@
 //! would take too long.
 //!
 //! The last line is `summary: key=value ...`; the ratios are ours / faer's on
-//! the step-2 matrix at 100k vertices (`..._step1` on the step-1 matrix).
+//! the step-2 matrix at 100k vertices (`..._step1` on the step-1 matrix),
+//! `solve_over_floor_100k` is our step-2 solve over the time to stream its
+//! factor twice, and `frame_ratio_faer_solve_100k` our whole drag frame (one
+//! thread) over faer's bare step-2 solve. `--wasm-case FILE` writes the 100k
+//! mesh and handles for `cargo xtask bench`, which times the same frame in
+//! Node's wasm.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -344,6 +349,28 @@ fn handles(mesh: &Mesh, count: usize) -> Vec<Handle> {
         .collect()
 }
 
+/// Writes `mesh` and the drag frame's handles (see [`deformer_times`]) as
+/// `{"positions": [x, y, ...], "triangles": [...], "handles": [...]}`.
+fn write_wasm_case(path: &std::path::Path, mesh: &Mesh) {
+    let mut text = String::from("{\"positions\":[");
+    let numbers: Vec<String> = mesh.positions().iter().flat_map(|p| [p.x, p.y]).map(|v| format!("{v:?}")).collect();
+    text.push_str(&numbers.join(","));
+    text.push_str("],\"triangles\":[");
+    let indices: Vec<String> = mesh.triangles().iter().flatten().map(u32::to_string).collect();
+    text.push_str(&indices.join(","));
+    text.push_str("],\"handles\":[");
+    let vertices: Vec<String> = handles(mesh, 6)
+        .iter()
+        .filter_map(|h| match h {
+            Handle::Vertex(v) => Some(v.to_string()),
+            Handle::Point { .. } => None,
+        })
+        .collect();
+    text.push_str(&vertices.join(","));
+    text.push_str("]}");
+    std::fs::write(path, text).expect("write the wasm case");
+}
+
 /// Median drag frame (wall, process CPU), and pin add / pin remove (6 <-> 7 handles).
 fn deformer_times(deformer: &mut Deformer, reps: usize) -> (f64, f64, f64, f64) {
     let mesh = deformer.mesh().clone();
@@ -416,6 +443,13 @@ fn main() {
         "residual"
     );
     let mut summary: Vec<(String, f64)> = Vec::new();
+    // At 100k: our step-2 solve, faer's, and the streaming floor (for the
+    // frame and floor ratios), and our drag frame on one thread.
+    let mut step2_100k: Option<(f64, f64, f64)> = None;
+    let mut frame_100k_one_thread: Option<f64> = None;
+    // `--wasm-case FILE`: writes the 100k mesh and its handles as JSON, for
+    // `cargo xtask bench` to time the same frame in Node's wasm.
+    let wasm_case = args.windows(2).find(|w| w[0] == "--wasm-case").map(|w| std::path::PathBuf::from(&w[1]));
     let mut deformer_lines = Vec::new();
     let mut order_lines = Vec::new();
     let mut threads_lines = Vec::new();
@@ -496,6 +530,9 @@ fn main() {
                 row.stream,
                 row.residual
             );
+            if label == "100k" && name == "step2" {
+                step2_100k = Some((row.solve[0], row.solve[1], row.stream));
+            }
             if label == "100k" {
                 let suffix = if name == "step2" { "" } else { "_step1" };
                 summary.push((format!("solve_ratio_faer_100k{suffix}"), row.solve[0] / row.solve[1]));
@@ -573,6 +610,7 @@ fn main() {
             let (drag1, cpu1, _, _) = deformer_times(&mut single, reps);
             if label == "100k" {
                 summary.push(("drag_ms_100k_one_thread".into(), drag1));
+                frame_100k_one_thread = Some(drag1);
             }
             format!(", on one thread {drag1:.2} ms (CPU {cpu1:.2} ms)")
         } else {
@@ -669,6 +707,20 @@ fn main() {
         if label == "100k" {
             summary.push(("drag_ms_100k".into(), drag));
             summary.push(("pin_change_ms_100k".into(), add.max(remove)));
+            // The default used one thread: that frame is the one-thread frame.
+            frame_100k_one_thread.get_or_insert(drag);
+            if let Some(path) = &wasm_case {
+                write_wasm_case(path, &mesh);
+            }
+        }
+    }
+    if let Some((ours, faer, stream)) = step2_100k {
+        // Our step-2 solve against the time to stream its factor twice.
+        summary.push(("solve_over_floor_100k".into(), ours / stream));
+        if let Some(frame) = frame_100k_one_thread {
+            // A whole drag frame (both steps, fits, output) against faer's
+            // bare step-2 solve with two right-hand sides, both one thread.
+            summary.push(("frame_ratio_faer_solve_100k".into(), frame / faer));
         }
     }
     for line in order_lines.iter().chain(&threads_lines) {

@@ -9,7 +9,8 @@
 //!   editor) into `pkg/` as an npm package for browsers and Node;
 //! - `bench [--quick]`: the solver benchmark (`crates/arap/benches/solver.rs`):
 //!   our Cholesky against faer and nalgebra-sparse on the ARAP matrices, and
-//!   the deformer's drag and pin-change times, ending with a `summary:` line;
+//!   the deformer's drag and pin-change times; then the same 100k drag frame
+//!   in Node's wasm (`bench.rs`); it ends with a `summary:` line of both;
 //! - `setup [--no-browser] [--no-native]`: puts on the machine what `test` needs;
 //! - `test [--no-browser] [--no-native] [--no-fresh]`: `setup`, then every
 //!   check of the project, in order, stopping at the first failure.
@@ -23,10 +24,12 @@
 //! - `workspace.rs`: the workspace found at run time, and running commands;
 //! - `setup.rs`: what the commands need on the machine;
 //! - `bundle.rs`: `dist/` and `pkg/`; `serve.rs`: the file server;
+//! - `bench.rs`: `bench`, native and wasm;
 //! - `checks.rs`: the steps of `test`.
 
 use std::net::TcpListener;
 
+mod bench;
 mod bundle;
 mod checks;
 mod serve;
@@ -34,7 +37,7 @@ mod setup;
 mod workspace;
 
 use setup::Needs;
-use workspace::{Workspace, run_command};
+use workspace::Workspace;
 
 type Result<T = ()> = std::result::Result<T, String>;
 
@@ -93,14 +96,7 @@ fn run(args: &[String]) -> Result {
             setup::ensure(&ws, web)?;
             ws.pkg().map(|_| ())
         }
-        "bench" => {
-            let mut c = ws.cargo();
-            c.args(["bench", "-p", "arap", "--bench", "solver", "--"]);
-            if flag("--quick") {
-                c.arg("--quick");
-            }
-            run_command(&mut c)
-        }
+        "bench" => bench::bench(&ws, flag("--quick")),
         "serve" => {
             let port = match rest.iter().position(|a| a == "--port") {
                 Some(i) => rest
