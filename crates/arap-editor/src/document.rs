@@ -1,4 +1,7 @@
 //! The open document: the mesh, its pins, the undo history and the solver.
+//! The key frames live in the app's timeline; the document keeps the
+//! [`KeyState`] as of the last edit, so that its undo steps restore the keys
+//! with the pins (see `crate::key_edits`).
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -15,6 +18,7 @@ use crate::mask::MaskSettings;
 use crate::model::Model;
 use crate::picture::PictureSource;
 use crate::pin::Pin;
+use crate::timeline::KeyState;
 
 /// The most undo steps kept.
 const UNDO_LIMIT: usize = 500;
@@ -44,6 +48,8 @@ pub(crate) struct Document {
     pub selected: BTreeSet<usize>,
     /// The starch (stiffness) of each vertex, in `[0, 1]`.
     stiffness: Arc<[f64]>,
+    /// The key frames as of the last edit (the timeline's, shared).
+    keys: Arc<KeyState>,
     undo: Vec<Step>,
     redo: Vec<Step>,
     handles_dirty: bool,
@@ -79,12 +85,14 @@ pub(crate) struct Document {
 }
 
 /// What an undo step restores: the pins, the starch field (shared
-/// between steps that did not paint) and a picture's silhouette settings.
+/// between steps that did not paint), a picture's silhouette settings and
+/// the key frames (shared between steps that did not edit them).
 #[derive(Clone, Debug)]
 struct Step {
     pins: Vec<Pin>,
     stiffness: Arc<[f64]>,
     mask: Arc<MaskSettings>,
+    keys: Arc<KeyState>,
 }
 
 impl Document {
@@ -103,6 +111,7 @@ impl Document {
             positions,
             pins: Vec::new(),
             selected: BTreeSet::new(),
+            keys: Arc::default(),
             undo: Vec::new(),
             redo: Vec::new(),
             handles_dirty: false,
@@ -135,7 +144,7 @@ impl Document {
             return;
         }
         let before = std::mem::replace(&mut self.mask, Arc::new(mask));
-        self.push_step(Step { pins: self.pins.clone(), stiffness: self.stiffness.clone(), mask: before });
+        self.push_step(Step { mask: before, ..self.current_step() });
         self.mask_changed = true;
     }
 
@@ -189,8 +198,58 @@ impl Document {
 
     /// Records `pins` (a state before an edit already made) for undo.
     pub fn push_undo(&mut self, pins: Vec<Pin>) {
-        let step = Step { pins, stiffness: self.stiffness.clone(), mask: self.mask.clone() };
+        let step = Step { pins, ..self.current_step() };
         self.push_step(step);
+    }
+
+    /// The state now, as an undo step would restore it.
+    fn current_step(&self) -> Step {
+        Step {
+            pins: self.pins.clone(),
+            stiffness: self.stiffness.clone(),
+            mask: self.mask.clone(),
+            keys: self.keys.clone(),
+        }
+    }
+
+    /// The key frames as of the last edit.
+    pub fn keys(&self) -> &Arc<KeyState> {
+        &self.keys
+    }
+
+    /// Takes the timeline's keys after an edit that is part of another
+    /// step (the keys following the pins), or of none (a scene opened).
+    pub fn set_keys(&mut self, keys: Arc<KeyState>) {
+        self.keys = keys;
+    }
+
+    /// Records a timeline edit from `before` to `now` as one undo step.
+    pub fn push_keys_step(&mut self, before: Arc<KeyState>, now: Arc<KeyState>) {
+        let step = Step { keys: before, ..self.current_step() };
+        self.push_step(step);
+        self.keys = now;
+    }
+
+    /// How many undo steps there are (to merge the steps of a take).
+    pub fn undo_depth(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Makes everything since the undo history was `depth` steps deep one
+    /// step, back to the keys `keys_before` and the pins, starch and
+    /// silhouette before the first of those steps (a take: its drags and
+    /// keys are undone at once). No step when nothing changed.
+    pub fn merge_steps_since(&mut self, depth: usize, keys_before: Arc<KeyState>) {
+        let first = (depth < self.undo.len()).then(|| self.undo.drain(depth..).next()).flatten();
+        let before = Step { keys: keys_before, ..first.unwrap_or_else(|| self.current_step()) };
+        let now = self.current_step();
+        let unchanged = before.pins == now.pins
+            && Arc::ptr_eq(&before.stiffness, &now.stiffness)
+            && before.mask == now.mask
+            && *before.keys == *now.keys;
+        if !unchanged {
+            self.push_step(before);
+        }
     }
 
     fn push_step(&mut self, step: Step) {
@@ -235,8 +294,9 @@ impl Document {
         if *mask != *self.mask {
             self.mask_changed = true;
         }
+        let keys = std::mem::replace(&mut self.keys, step.keys);
         self.pins_replaced();
-        Step { pins, stiffness, mask }
+        Step { pins, stiffness, mask, keys }
     }
 
     /// The starch of every vertex, in `[0, 1]`.
@@ -253,7 +313,7 @@ impl Document {
     pub fn set_stiffness(&mut self, field: Vec<f64>) -> Result<(), arap::Error> {
         let before = self.stiffness.clone();
         self.apply_stiffness(field.into())?;
-        self.push_step(Step { pins: self.pins.clone(), stiffness: before, mask: self.mask.clone() });
+        self.push_step(Step { stiffness: before, ..self.current_step() });
         Ok(())
     }
 
@@ -535,12 +595,16 @@ impl Document {
             fields.push([f.clone(), new.clone()]);
             new
         };
-        let mut step =
-            |s: &Step| Step { pins: transfer(&s.pins), stiffness: field(&s.stiffness), mask: s.mask.clone() };
-        let current = step(&Step { pins: old.pins.clone(), stiffness: old.stiffness.clone(), mask: old.mask.clone() });
+        let mut step = |s: &Step| Step {
+            pins: transfer(&s.pins),
+            stiffness: field(&s.stiffness),
+            mask: s.mask.clone(),
+            keys: s.keys.clone(),
+        };
+        let current = step(&old.current_step());
         let undo = old.undo.iter().map(&mut step).collect();
         let redo = old.redo.iter().map(&mut step).collect();
-        (self.pins, self.undo, self.redo) = (current.pins, undo, redo);
+        (self.pins, self.undo, self.redo, self.keys) = (current.pins, undo, redo, current.keys);
         // The settings wanted may be ahead of this mesh's (a correction or
         // an undo not yet meshed): then it is meshed again.
         self.mask = current.mask;
@@ -578,9 +642,10 @@ impl Document {
         let own = self.pins.len() == pins.len() && self.pins.iter().zip(pins).all(|(p, q)| p.solver_pin() == *q);
         if self.deformer.pins() != pins {
             let result = self.deformer.set_pins(pins);
-            // Factorise for the pins again (or for the first time) before the next solve.
+            // Factorise for the pins again (or for the first time) before the
+            // next solve; the shown pose stays valid until then (so that keys
+            // placed over many frames do not refactorise twice a frame).
             self.handles_dirty = !(own && result.is_ok());
-            self.targets_dirty = true;
             result?;
         }
         if targets.len() != pins.len() {

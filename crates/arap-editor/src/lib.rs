@@ -54,6 +54,7 @@ mod document;
 mod export;
 mod geometry;
 mod input;
+mod key_edits;
 mod keys;
 mod layout;
 pub mod mask;

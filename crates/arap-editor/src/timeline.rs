@@ -13,21 +13,44 @@
 //! - a new pin is added to every key at the point where its handle lies in
 //!   that key's pose (the mesh solved with the key's targets, before the pin
 //!   existed), unturned, so adding a pin never changes what the key frames show.
+//!   That pose is solved later, a few keys a frame (see [`pending`]): until
+//!   then the key holds a provisional position for the pin.
+//!
+//! # Undo
+//! The keys, their pins and the pending placements are one [`KeyState`],
+//! shared (`Arc`) between the timeline and the document's undo steps, and
+//! copied only when edited: an undo step that did not touch the keys costs a
+//! pointer.
+
+use std::sync::Arc;
 
 use arap::animation::{Animation, Interpolation, KeyFrame};
 use arap::{DVec2, Handle, Pin, PinTarget};
+
+pub(crate) mod pending;
+
+pub(crate) use pending::PendingKey;
 
 /// The default frame rate (frames per second) of playback, recording and export.
 pub(crate) const DEFAULT_FPS: f64 = 24.0;
 /// The frame rates the panel accepts.
 pub(crate) const FPS_RANGE: (f64, f64) = (1.0, 120.0);
 
-/// Key frames, the time cursor and the playback settings.
-#[derive(Clone, Debug)]
-pub(crate) struct Timeline {
+/// The key frames with their pins: what an undo step of the timeline
+/// restores.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct KeyState {
     pins: Vec<Pin>,
     /// Sorted by strictly increasing time.
     keys: Vec<KeyFrame>,
+    /// One entry per key: the new pins still to be placed in that key's pose.
+    pending: Vec<Option<PendingKey>>,
+}
+
+/// Key frames, the time cursor and the playback settings.
+#[derive(Clone, Debug)]
+pub(crate) struct Timeline {
+    state: Arc<KeyState>,
     /// The keys as an [`Animation`], rebuilt after edits.
     animation: Option<Animation>,
     /// How targets move between keys (Catmull-Rom by default).
@@ -49,8 +72,7 @@ pub(crate) struct Timeline {
 impl Default for Timeline {
     fn default() -> Self {
         Self {
-            pins: Vec::new(),
-            keys: Vec::new(),
+            state: Arc::default(),
             animation: None,
             interpolation: Interpolation::CatmullRom,
             fps: DEFAULT_FPS,
@@ -78,23 +100,42 @@ impl Timeline {
         if !keys.is_empty() {
             Animation::with_pins(pins.clone(), keys.clone()).map_err(|e| e.to_string())?;
         }
-        let mut timeline = Self { pins, keys, ..Self::default() };
+        let pending = vec![None; keys.len()];
+        let mut timeline = Self { state: Arc::new(KeyState { pins, keys, pending }), ..Self::default() };
         timeline.edited();
         Ok(timeline)
     }
 
     /// The pins every key frame moves, with their kinds.
     pub fn pins(&self) -> &[Pin] {
-        &self.pins
+        &self.state.pins
     }
 
     /// The key frames by increasing time.
     pub fn keys(&self) -> &[KeyFrame] {
-        &self.keys
+        &self.state.keys
     }
 
     pub fn is_empty(&self) -> bool {
-        self.keys.is_empty()
+        self.state.keys.is_empty()
+    }
+
+    /// The keys, their pins and pending placements (shared, for undo).
+    pub fn key_state(&self) -> &Arc<KeyState> {
+        &self.state
+    }
+
+    /// Puts back keys from an undo step (the cursor and settings stay).
+    pub fn restore_keys(&mut self, state: Arc<KeyState>) {
+        if !Arc::ptr_eq(&self.state, &state) {
+            self.state = state;
+            self.edited();
+        }
+    }
+
+    /// The keys for editing (copied if an undo step shares them).
+    fn state_mut(&mut self) -> &mut KeyState {
+        Arc::make_mut(&mut self.state)
     }
 
     /// Changes whenever the keys or settings change.
@@ -134,7 +175,7 @@ impl Timeline {
 
     /// Times of the first and last key, if any.
     pub fn range(&self) -> Option<(f64, f64)> {
-        Some((self.keys.first()?.time, self.keys.last()?.time))
+        Some((self.keys().first()?.time, self.keys().last()?.time))
     }
 
     /// Two keys closer than this (half a frame) are at the same time.
@@ -144,14 +185,14 @@ impl Timeline {
 
     fn edited(&mut self) {
         self.revision += 1;
-        self.animation = if self.keys.is_empty() {
+        self.animation = if self.is_empty() {
             None
         } else {
             // The keys are kept valid by every edit, so this only fails on a bug;
             // then the timeline shows no animation rather than a wrong one.
-            Animation::with_pins(self.pins.clone(), self.keys.clone()).ok()
+            Animation::with_pins(self.state.pins.clone(), self.state.keys.clone()).ok()
         };
-        if self.selected.is_some_and(|k| k >= self.keys.len()) {
+        if self.selected.is_some_and(|k| k >= self.keys().len()) {
             self.selected = None;
         }
     }
@@ -159,7 +200,7 @@ impl Timeline {
     /// The index of the key within half a frame of `time`, if any.
     pub fn key_near(&self, time: f64) -> Option<usize> {
         let tol = self.tolerance();
-        self.keys.iter().position(|k| (k.time - time).abs() < tol)
+        self.keys().iter().position(|k| (k.time - time).abs() < tol)
     }
 
     /// Stores the pins' `targets` (positions, rotations and scales) as a key
@@ -174,9 +215,9 @@ impl Timeline {
         if !time.is_finite() || time < 0.0 {
             return Err(format!("a key frame cannot be at time {time}"));
         }
-        if self.keys.is_empty() {
-            self.pins = pins.to_vec();
-        } else if self.pins != pins {
+        if self.is_empty() {
+            self.state_mut().pins = pins.to_vec();
+        } else if self.state.pins != pins {
             return Err("the pins differ from the key frames' pins".into());
         }
         let good =
@@ -184,15 +225,19 @@ impl Timeline {
         if targets.len() != pins.len() || !targets.iter().all(good) {
             return Err("a pin target is missing or not finite".into());
         }
-        let index = match self.key_near(time) {
+        let near = self.key_near(time);
+        let state = self.state_mut();
+        let index = match near {
             Some(k) => {
                 // Keep the replaced key's time, so re-keying a pose does not drift.
-                self.keys[k] = key_of(self.keys[k].time, targets);
+                state.keys[k] = key_of(state.keys[k].time, targets);
+                state.pending[k] = None;
                 k
             }
             None => {
-                let k = self.keys.partition_point(|other| other.time < time);
-                self.keys.insert(k, key_of(time, targets));
+                let k = state.keys.partition_point(|other| other.time < time);
+                state.keys.insert(k, key_of(time, targets));
+                state.pending.insert(k, None);
                 k
             }
         };
@@ -205,9 +250,13 @@ impl Timeline {
     /// recording over them replaces them.
     pub fn clear_between(&mut self, after: f64, before: f64) {
         let tol = self.tolerance();
-        let n = self.keys.len();
-        self.keys.retain(|k| !(k.time > after + tol && k.time < before - tol));
-        if self.keys.len() != n {
+        let keep: Vec<bool> = self.keys().iter().map(|k| !(k.time > after + tol && k.time < before - tol)).collect();
+        if keep.contains(&false) {
+            let state = self.state_mut();
+            let mut keep_key = keep.iter().copied();
+            state.keys.retain(|_| keep_key.next().unwrap_or(true));
+            let mut keep_pending = keep.iter().copied();
+            state.pending.retain(|_| keep_pending.next().unwrap_or(true));
             self.selected = None;
             self.edited();
         }
@@ -215,8 +264,10 @@ impl Timeline {
 
     /// Removes key `k` (no-op when out of range).
     pub fn delete_key(&mut self, k: usize) {
-        if k < self.keys.len() {
-            self.keys.remove(k);
+        if k < self.keys().len() {
+            let state = self.state_mut();
+            state.keys.remove(k);
+            state.pending.remove(k);
             self.selected = None;
             self.edited();
         }
@@ -224,8 +275,10 @@ impl Timeline {
 
     /// Removes every key.
     pub fn clear(&mut self) {
-        if !self.keys.is_empty() {
-            self.keys.clear();
+        if !self.is_empty() {
+            let state = self.state_mut();
+            state.keys.clear();
+            state.pending.clear();
             self.selected = None;
             self.playing = false;
             self.edited();
@@ -236,18 +289,24 @@ impl Timeline {
     /// A move onto another key (within half a frame) is refused: the key
     /// stays where it was.
     pub fn move_key(&mut self, k: usize, time: f64) -> usize {
-        if k >= self.keys.len() || !time.is_finite() {
+        if k >= self.keys().len() || !time.is_finite() {
             return k;
         }
         let time = time.max(0.0);
         let tol = self.tolerance();
-        if self.keys.iter().enumerate().any(|(j, other)| j != k && (other.time - time).abs() < tol) {
+        if self.keys().iter().enumerate().any(|(j, other)| j != k && (other.time - time).abs() < tol) {
             return k;
         }
-        let mut key = self.keys.remove(k);
+        if self.keys()[k].time == time {
+            return k;
+        }
+        let state = self.state_mut();
+        let mut key = state.keys.remove(k);
+        let pending = state.pending.remove(k);
         key.time = time;
-        let index = self.keys.partition_point(|other| other.time < time);
-        self.keys.insert(index, key);
+        let index = state.keys.partition_point(|other| other.time < time);
+        state.keys.insert(index, key);
+        state.pending.insert(index, pending);
         if self.selected == Some(k) {
             self.selected = Some(index);
         }
@@ -257,52 +316,65 @@ impl Timeline {
 
     /// Brings the keys in line with the current `pins`: pins kept keep
     /// their targets (and take their new kinds), removed pins leave every
-    /// key, and a new pin gets, in each key, `position_in_key(key, handle)`:
-    /// where its handle lies in that key's pose (unturned, scale 1).
-    /// Matching is by handle, in order, so duplicates pair up one to one.
-    /// Returns whether anything changed.
-    pub fn sync_pins(&mut self, pins: &[Pin], mut position_in_key: impl FnMut(&KeyFrame, Handle) -> DVec2) -> bool {
-        if self.pins == pins {
-            return false;
+    /// key, and a new pin is pending in each key: it holds `provisional(handle)`
+    /// until [`Self::place_pending`] puts it where its handle lies in that
+    /// key's pose (unturned, scale 1). Matching is by handle, in order, so
+    /// duplicates pair up one to one.
+    ///
+    /// A pin removed while placements are pending would change the poses
+    /// they wait for: then nothing changes and [`Sync::PlaceFirst`] asks
+    /// for the pending placements to be done first.
+    pub fn sync_pins(&mut self, pins: &[Pin], mut provisional: impl FnMut(Handle) -> DVec2) -> Sync {
+        if self.state.pins == pins {
+            return Sync::Unchanged;
         }
-        if self.keys.is_empty()
-            || (self.pins.len() == pins.len() && self.pins.iter().zip(pins).all(|(a, b)| a.handle == b.handle))
-        {
+        let same_handles =
+            self.state.pins.len() == pins.len() && self.state.pins.iter().zip(pins).all(|(a, b)| a.handle == b.handle);
+        if self.is_empty() || same_handles {
             // No keys, or only kinds changed: the keys' columns stay.
-            self.pins = pins.to_vec();
+            self.state_mut().pins = pins.to_vec();
             self.edited();
-            return true;
+            return Sync::Changed;
         }
         // For each new pin, the column of an unused old pin on the same handle.
-        let mut used = vec![false; self.pins.len()];
+        let old_pins = &self.state.pins;
+        let mut used = vec![false; old_pins.len()];
         let columns: Vec<Option<usize>> = pins
             .iter()
             .map(|p| {
-                let found = (0..self.pins.len()).find(|&j| !used[j] && self.pins[j].handle == p.handle);
+                let found = (0..old_pins.len()).find(|&j| !used[j] && old_pins[j].handle == p.handle);
                 if let Some(j) = found {
                     used[j] = true;
                 }
                 found
             })
             .collect();
-        let old_keys = self.keys.clone();
-        for (key, old) in self.keys.iter_mut().zip(&old_keys) {
-            let targets: Vec<PinTarget> = pins
+        if self.has_pending() && used.contains(&false) {
+            return Sync::PlaceFirst;
+        }
+        let fresh: Vec<usize> = (0..pins.len()).filter(|&i| columns[i].is_none()).collect();
+        let provisional: Vec<DVec2> = fresh
+            .iter()
+            .map(|&i| Some(provisional(pins[i].handle)).filter(|p| p.is_finite()).unwrap_or(DVec2::ZERO))
+            .collect();
+        let reference_pins: Arc<[Pin]> = old_pins.as_slice().into();
+        let state = self.state_mut();
+        for (key, pending) in state.keys.iter_mut().zip(&mut state.pending) {
+            let old = key.clone();
+            let mut next = provisional.iter();
+            let targets: Vec<PinTarget> = columns
                 .iter()
-                .zip(&columns)
-                .map(|(pin, column)| match column {
-                    Some(j) => target_in(old, *j),
-                    None => {
-                        let p = position_in_key(old, pin.handle);
-                        PinTarget::at(if p.is_finite() { p } else { DVec2::ZERO })
-                    }
+                .map(|column| match column {
+                    Some(j) => target_in(&old, *j),
+                    None => PinTarget::at(next.next().copied().unwrap_or(DVec2::ZERO)),
                 })
                 .collect();
             *key = key_of(old.time, &targets);
+            *pending = pending::joined(pending.take(), &reference_pins, &old, &columns, &fresh);
         }
-        self.pins = pins.to_vec();
+        state.pins = pins.to_vec();
         self.edited();
-        true
+        Sync::Changed
     }
 
     /// The pins' targets (positions, rotations, scales) at the time cursor
@@ -373,6 +445,17 @@ impl Timeline {
     }
 }
 
+/// What [`Timeline::sync_pins`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Sync {
+    /// The keys' pins were the pins already.
+    Unchanged,
+    /// The keys follow the pins (new pins may be pending).
+    Changed,
+    /// Nothing changed: place the pending pins first, then sync again.
+    PlaceFirst,
+}
+
 /// Pin `pin`'s target in `key`.
 pub(crate) fn target_in(key: &KeyFrame, pin: usize) -> PinTarget {
     PinTarget { position: key.targets[pin], rotation: key.rotation(pin), scale: key.scale(pin) }
@@ -391,210 +474,4 @@ fn key_of(time: f64, targets: &[PinTarget]) -> KeyFrame {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn h(v: u32) -> Pin {
-        Pin::position(Handle::Vertex(v))
-    }
-
-    fn at(positions: &[DVec2]) -> Vec<PinTarget> {
-        positions.iter().copied().map(PinTarget::at).collect()
-    }
-
-    fn p(x: f64, y: f64) -> DVec2 {
-        DVec2::new(x, y)
-    }
-
-    fn two_keys() -> Timeline {
-        let mut t = Timeline::default();
-        t.add_key(0.0, &[h(1), h(2)], &at(&[p(0.0, 0.0), p(1.0, 0.0)])).unwrap();
-        t.add_key(1.0, &[h(1), h(2)], &at(&[p(0.0, 1.0), p(1.0, 2.0)])).unwrap();
-        t
-    }
-
-    #[test]
-    fn keys_stay_sorted_and_replace_within_half_a_frame() {
-        let mut t = two_keys();
-        assert_eq!(t.add_key(0.5, &[h(1), h(2)], &at(&[p(5.0, 5.0), p(6.0, 6.0)])).unwrap(), 1);
-        let times: Vec<f64> = t.keys().iter().map(|k| k.time).collect();
-        assert_eq!(times, [0.0, 0.5, 1.0]);
-        // 0.51 s is within half a frame (1/48 s) of 0.5 s: replaced, time kept.
-        assert_eq!(t.add_key(0.51, &[h(1), h(2)], &at(&[p(7.0, 7.0), p(8.0, 8.0)])).unwrap(), 1);
-        assert_eq!(t.keys().len(), 3);
-        assert_eq!(t.keys()[1].time, 0.5);
-        assert_eq!(t.keys()[1].targets[0], p(7.0, 7.0));
-        // Other pins, bad targets and times are refused.
-        assert!(t.add_key(2.0, &[h(1)], &at(&[p(0.0, 0.0)])).is_err());
-        assert!(t.add_key(2.0, &[h(1), h(2)], &at(&[p(f64::NAN, 0.0), p(0.0, 0.0)])).is_err());
-        assert!(t.add_key(-1.0, &[h(1), h(2)], &at(&[p(0.0, 0.0), p(0.0, 0.0)])).is_err());
-        assert_eq!(t.keys().len(), 3);
-    }
-
-    #[test]
-    fn moving_and_deleting_keys() {
-        let mut t = two_keys();
-        t.selected = Some(0);
-        // Past the other key: the order follows, the selection too.
-        assert_eq!(t.move_key(0, 2.0), 1);
-        assert_eq!(t.selected, Some(1));
-        assert_eq!(t.keys()[1].time, 2.0);
-        assert_eq!(t.keys()[1].targets[0], p(0.0, 0.0));
-        // Onto the other key: refused.
-        assert_eq!(t.move_key(1, 1.001), 1);
-        assert_eq!(t.keys()[1].time, 2.0);
-        // Negative times clamp at 0.
-        assert_eq!(t.move_key(1, -3.0), 0);
-        assert_eq!(t.keys()[0].time, 0.0);
-        t.delete_key(0);
-        assert_eq!(t.keys().len(), 1);
-        t.delete_key(7);
-        assert_eq!(t.keys().len(), 1);
-        assert_eq!(t.selected, None);
-    }
-
-    #[test]
-    fn targets_follow_the_interpolation() {
-        let mut t = two_keys();
-        t.add_key(2.0, &[h(1), h(2)], &at(&[p(0.0, 0.0), p(1.0, 0.0)])).unwrap();
-        let mut out = Vec::new();
-        t.set_time(0.5);
-        t.set_interpolation(Interpolation::Linear);
-        assert!(t.targets_now(&mut out));
-        assert!(out[0].position.distance(p(0.0, 0.5)) < 1e-12);
-        t.set_interpolation(Interpolation::CatmullRom);
-        t.targets_now(&mut out);
-        // Catmull-Rom overshoots the chord towards the peak at t = 1.
-        assert!(out[0].position.y > 0.5, "{:?}", out[0]);
-        assert!(!Timeline::default().targets_now(&mut out));
-    }
-
-    #[test]
-    fn a_new_pin_joins_every_key_at_its_point_in_that_pose() {
-        let mut t = two_keys();
-        let before = t.keys().to_vec();
-        // The "pose" of a key: here, where handle 9 lies is the first target + (0, 10).
-        let changed = t.sync_pins(&[h(1), h(2), h(9)], |key, handle| {
-            assert_eq!(handle, h(9).handle);
-            key.targets[0] + p(0.0, 10.0)
-        });
-        assert!(changed);
-        assert_eq!(t.pins(), [h(1), h(2), h(9)]);
-        for (key, old) in t.keys().iter().zip(&before) {
-            assert_eq!(key.targets[..2], old.targets[..]);
-            assert_eq!(key.targets[2], old.targets[0] + p(0.0, 10.0));
-        }
-        // Interpolation still works with three pins.
-        let mut out = Vec::new();
-        t.set_time(0.5);
-        t.targets_now(&mut out);
-        assert_eq!(out.len(), 3);
-    }
-
-    #[test]
-    fn a_removed_pin_leaves_every_key_and_order_changes_follow() {
-        let mut t = two_keys();
-        t.sync_pins(&[h(1), h(2), h(3)], |_, _| p(9.0, 9.0));
-        // Remove the middle pin (as Delete does), no new positions asked.
-        assert!(t.sync_pins(&[h(1), h(3)], |_, _| panic!("no new pin")));
-        assert_eq!(t.keys()[1].targets, [p(0.0, 1.0), p(9.0, 9.0)]);
-        // Undo brings it back in the middle: a new pin for the timeline.
-        t.sync_pins(&[h(1), h(2), h(3)], |key, _| key.targets[0]);
-        assert_eq!(t.keys()[1].targets, [p(0.0, 1.0), p(0.0, 1.0), p(9.0, 9.0)]);
-        // Same handles: nothing to do.
-        assert!(!t.sync_pins(&[h(1), h(2), h(3)], |_, _| panic!("unchanged")));
-        // Every pin removed: keys keep their times with no targets.
-        t.sync_pins(&[], |_, _| panic!("none new"));
-        assert_eq!(t.keys().len(), 2);
-        assert!(t.keys().iter().all(|k| k.targets.is_empty()));
-    }
-
-    #[test]
-    fn duplicate_handles_pair_up_one_to_one() {
-        let mut t = Timeline::default();
-        t.add_key(0.0, &[h(4), h(4)], &at(&[p(1.0, 0.0), p(2.0, 0.0)])).unwrap();
-        t.sync_pins(&[h(4)], |_, _| panic!("kept"));
-        assert_eq!(t.keys()[0].targets, [p(1.0, 0.0)]);
-        t.sync_pins(&[h(4), h(4)], |_, _| p(3.0, 0.0));
-        assert_eq!(t.keys()[0].targets, [p(1.0, 0.0), p(3.0, 0.0)]);
-    }
-
-    #[test]
-    fn playback_loops_or_stops() {
-        let mut t = two_keys();
-        t.toggle_play();
-        assert!(t.playing);
-        t.advance(0.25);
-        assert!((t.time() - 0.25).abs() < 1e-12);
-        t.advance(1.0);
-        assert!((t.time() - 0.25).abs() < 1e-12, "looped: {}", t.time());
-        t.set_looping(false);
-        t.advance(5.0);
-        assert_eq!(t.time(), 1.0);
-        assert!(!t.playing);
-        // Play at the end starts over.
-        t.toggle_play();
-        assert_eq!(t.time(), 0.0);
-        let mut empty = Timeline::default();
-        empty.toggle_play();
-        assert!(!empty.playing);
-    }
-
-    #[test]
-    fn recording_over_keys_clears_between() {
-        let mut t = two_keys();
-        t.add_key(0.5, &[h(1), h(2)], &at(&[p(0.0, 0.0), p(0.0, 0.0)])).unwrap();
-        t.clear_between(0.0, 1.0);
-        assert_eq!(t.keys().iter().map(|k| k.time).collect::<Vec<_>>(), [0.0, 1.0]);
-    }
-
-    #[test]
-    fn bad_keys_are_refused_when_building() {
-        let key = |time: f64, n: usize| KeyFrame::new(time, vec![DVec2::ZERO; n]);
-        assert!(Timeline::with_keys(vec![h(0)], vec![key(1.0, 1), key(0.0, 1)]).is_ok());
-        assert!(Timeline::with_keys(vec![h(0)], vec![key(1.0, 2)]).is_err());
-        assert!(Timeline::with_keys(vec![h(0)], vec![key(1.0, 1), key(1.0, 1)]).is_err());
-        assert!(Timeline::with_keys(vec![h(0)], vec![key(-1.0, 1)]).is_err());
-        assert!(Timeline::with_keys(vec![h(0)], vec![key(f64::NAN, 1)]).is_err());
-    }
-
-    #[test]
-    fn fps_is_clamped() {
-        let mut t = Timeline::default();
-        t.set_fps(1000.0);
-        assert_eq!(t.fps(), FPS_RANGE.1);
-        t.set_fps(f64::NAN);
-        assert_eq!(t.fps(), FPS_RANGE.1);
-        t.set_fps(0.0);
-        assert_eq!(t.fps(), FPS_RANGE.0);
-    }
-
-    #[test]
-    fn keys_carry_rotations_and_scales_and_kinds_follow_the_pins() {
-        let pins = [Pin::advanced(Handle::Vertex(1)), h(2)];
-        let mut t = Timeline::default();
-        let turned = |r: f64, s: f64| {
-            vec![PinTarget::at(p(0.0, 0.0)).with_rotation(r).with_scale(s), PinTarget::at(p(1.0, 0.0))]
-        };
-        t.add_key(0.0, &pins, &turned(0.0, 1.0)).unwrap();
-        t.add_key(1.0, &pins, &turned(2.0, 4.0)).unwrap();
-        t.set_interpolation(Interpolation::Linear);
-        t.set_time(0.5);
-        let mut out = Vec::new();
-        assert!(t.targets_now(&mut out));
-        assert!((out[0].rotation - 1.0).abs() < 1e-12 && (out[0].scale - 2.0).abs() < 1e-12, "{:?}", out[0]);
-        assert!(t.add_key(2.0, &pins, &turned(f64::NAN, 1.0)).is_err());
-        assert!(t.add_key(2.0, &pins, &turned(0.0, 0.0)).is_err());
-        // The second pin becomes a bend pin: the same keys, the kind follows.
-        let bent = [pins[0], Pin::bend(Handle::Vertex(2))];
-        assert!(t.sync_pins(&bent, |_, _| panic!("no new pin")));
-        assert_eq!(t.pins(), bent);
-        assert_eq!(t.animation().unwrap().pins(), bent);
-        assert_eq!(t.keys()[1].rotation(0), 2.0);
-        // A new pin joins unturned; the turned pin keeps its turns.
-        t.sync_pins(&[bent[0], bent[1], h(3)], |_, _| p(5.0, 5.0));
-        let key = &t.keys()[1];
-        assert_eq!((key.rotation(0), key.scale(0), key.rotation(2), key.scale(2)), (2.0, 4.0, 0.0, 1.0));
-        assert_eq!(key.targets[2], p(5.0, 5.0));
-    }
-}
+mod tests;

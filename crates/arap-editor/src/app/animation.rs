@@ -3,14 +3,17 @@
 //! posed from the timeline. The rules live in egui-free modules
 //! ([`crate::timeline`], [`crate::recorder`]); this file runs them each frame.
 
-use arap::{DVec2, PinTarget};
+use std::sync::Arc;
+
+use arap::PinTarget;
 use eframe::egui;
 
 use super::App;
 use super::gestures::Gesture;
+use crate::key_edits;
 use crate::pin::Pin;
 use crate::recorder::{Recorder, Sample};
-use crate::timeline::Timeline;
+use crate::timeline::{KeyState, Timeline};
 
 /// Playback and recording state.
 #[derive(Debug, Default)]
@@ -21,6 +24,10 @@ pub(super) struct Animator {
     pub posed: Option<(u64, f64)>,
     last_tick: Option<f64>,
     scratch: Vec<PinTarget>,
+    /// The undo depth and the keys when the take started (a take is one step).
+    take: Option<(usize, Arc<KeyState>)>,
+    /// The keys when a marker drag started (the drag is one step).
+    pub drag_before: Option<Arc<KeyState>>,
 }
 
 impl Animator {
@@ -29,6 +36,8 @@ impl Animator {
         self.timeline = Timeline::default();
         self.recorder = None;
         self.posed = None;
+        self.take = None;
+        self.drag_before = None;
     }
 
     fn store(&mut self, sample: Sample, pins: &[arap::Pin]) -> Result<(), String> {
@@ -41,7 +50,7 @@ impl Animator {
 
 impl App {
     pub(super) fn add_key(&mut self) {
-        let Some(doc) = &self.doc else { return };
+        let Some(doc) = &mut self.doc else { return };
         if doc.pins.is_empty() {
             self.error = Some("pin the mesh first: a key frame holds the pins' positions".into());
             return;
@@ -49,7 +58,7 @@ impl App {
         let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
         let targets: Vec<PinTarget> = doc.pins.iter().map(Pin::solver_target).collect();
         let timeline = &mut self.anim.timeline;
-        match timeline.add_key(timeline.time(), &pins, &targets) {
+        match key_edits::edit(doc, timeline, |t| t.add_key(t.time(), &pins, &targets)) {
             // The pins are at this key already: nothing to pose.
             Ok(_) => self.anim.posed = Some((timeline.revision(), timeline.time())),
             Err(e) => self.error = Some(format!("cannot add a key frame: {e}")),
@@ -66,8 +75,14 @@ impl App {
             }
             self.info = Some((format!("recorded {} key frames", recorder.samples()), ctx.input(|i| i.time)));
             self.anim.posed = None;
+            if let (Some(doc), Some((depth, before))) = (self.doc.as_mut(), self.anim.take.take()) {
+                // The take's keys and the drags that made them: one undo step.
+                doc.set_keys(self.anim.timeline.key_state().clone());
+                doc.merge_steps_since(depth, before);
+            }
         } else {
             self.anim.timeline.playing = false;
+            self.anim.take = self.doc.as_ref().map(|doc| (doc.undo_depth(), key_edits::begin(&self.anim.timeline)));
             self.anim.recorder = Some(Recorder::new(self.anim.timeline.fps(), self.anim.timeline.time()));
         }
     }
@@ -75,31 +90,25 @@ impl App {
     /// Brings the key frames in line with the pins (see [`Timeline::sync_pins`]).
     fn sync_keys(&mut self) {
         let Some(doc) = self.doc.as_mut() else { return };
-        if self.anim.timeline.pins().len() == doc.pins.len()
-            && self.anim.timeline.pins().iter().zip(&doc.pins).all(|(t, p)| *t == p.solver_pin())
-        {
-            return;
-        }
-        let pins: Vec<arap::Pin> = doc.pins.iter().map(Pin::solver_pin).collect();
-        let current: Vec<(arap::Handle, DVec2)> = doc.pins.iter().map(|p| (p.handle, p.target)).collect();
-        let old = self.anim.timeline.pins().to_vec();
-        let (mut pose, mut targets) = (Vec::new(), Vec::new());
-        let mut failure = None;
-        self.anim.timeline.sync_pins(&pins, |key, handle| {
-            let fallback = current.iter().find(|(h, _)| *h == handle).map_or(DVec2::ZERO, |(_, t)| *t);
-            targets.clear();
-            targets.extend((0..old.len()).map(|j| crate::timeline::target_in(key, j)));
-            match doc.solve_pose(&old, &targets, &mut pose) {
-                Ok(()) => handle.position(doc.mesh(), &pose).unwrap_or(fallback),
-                Err(e) => {
-                    failure = Some(e);
-                    fallback
-                }
-            }
-        });
-        if let Some(e) = failure {
+        if let Err(e) = key_edits::sync(doc, &mut self.anim.timeline) {
             self.error = Some(format!("the new pin's key positions: {e}"));
         }
+    }
+
+    /// Places new pins in the key poses, a frame's budget at a time, the
+    /// keys nearest the cursor first (not under a drag or a take: their
+    /// solves come first).
+    fn place_keys(&mut self, ctx: &egui::Context, dragging: bool) {
+        let Some(doc) = self.doc.as_mut() else { return };
+        let timeline = &mut self.anim.timeline;
+        if !timeline.has_pending() || dragging || self.anim.recorder.is_some() {
+            return;
+        }
+        let time = timeline.time();
+        if let Err(e) = key_edits::place_pending(doc, timeline, time, key_edits::PLACEMENT_BUDGET) {
+            self.error = Some(format!("the new pin's key positions: {e}"));
+        }
+        ctx.request_repaint();
     }
 
     /// Every frame, before the solve: keys follow the pins, recording,
@@ -117,6 +126,7 @@ impl App {
         self.sync_keys();
         let dragging =
             matches!(self.gesture, Gesture::DragPins { .. } | Gesture::TurnPin { .. } | Gesture::PaintStarch { .. });
+        self.place_keys(ctx, dragging);
         let Some(doc) = self.doc.as_mut() else { return };
 
         if let Some(recorder) = &mut self.anim.recorder {
@@ -129,6 +139,7 @@ impl App {
                     self.error = Some(format!("recording: {e}"));
                 }
             }
+            doc.set_keys(self.anim.timeline.key_state().clone());
             if let Some(t) = time {
                 self.anim.timeline.set_time(t);
             }
@@ -139,22 +150,38 @@ impl App {
         }
 
         // Pose the pins from the timeline when the cursor or the keys changed
-        // (not under a drag or a recording: the user is posing then).
-        let state = (self.anim.timeline.revision(), self.anim.timeline.time());
+        // (not under a drag or a recording: the user is posing then), from
+        // keys whose new pins are placed.
+        let mut state = (self.anim.timeline.revision(), self.anim.timeline.time());
+        let posing = self.anim.posed != Some(state) && !dragging && self.anim.recorder.is_none();
+        if posing && self.anim.timeline.has_pending() {
+            let time = self.anim.timeline.time();
+            if let Err(e) = key_edits::place_around(doc, &mut self.anim.timeline, time) {
+                self.error = Some(format!("the new pin's key positions: {e}"));
+            }
+            state.0 = self.anim.timeline.revision();
+        }
         if self.anim.posed != Some(state) {
-            if !dragging
-                && self.anim.recorder.is_none()
+            if posing
                 && self.anim.timeline.targets_now(&mut self.anim.scratch)
                 && self.anim.scratch.len() == doc.pins.len()
             {
+                let mut moved = false;
                 for (pin, target) in doc.pins.iter_mut().zip(&self.anim.scratch) {
                     // A bend pin's keyed position is only where it was drawn: the solve places it.
-                    if pin.kind.holds_position() {
+                    if pin.kind.holds_position() && pin.target != target.position {
                         pin.target = target.position;
+                        moved = true;
                     }
-                    (pin.rotation, pin.scale) = (target.rotation, target.scale);
+                    if (pin.rotation, pin.scale) != (target.rotation, target.scale) {
+                        (pin.rotation, pin.scale) = (target.rotation, target.scale);
+                        moved = true;
+                    }
                 }
-                doc.targets_changed();
+                // Keys placed far from the cursor leave the pose as it is: no solve.
+                if moved {
+                    doc.targets_changed();
+                }
             }
             self.anim.posed = Some(state);
         }

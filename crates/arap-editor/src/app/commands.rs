@@ -36,14 +36,16 @@ impl App {
             }
             Action::SaveScene => self.save_scene(),
             Action::ExportPng => self.picture_action(ctx, picture_ui::Action::ExportPng),
-            Action::Undo => {
-                if let Some(doc) = &mut self.doc {
-                    doc.undo();
+            Action::Undo | Action::Redo => {
+                if self.anim.recorder.is_some() {
+                    // The take becomes a step first, so that undo takes it back.
+                    self.toggle_record(ctx);
                 }
-            }
-            Action::Redo => {
                 if let Some(doc) = &mut self.doc {
-                    doc.redo();
+                    let done = if action == Action::Undo { doc.undo() } else { doc.redo() };
+                    if done {
+                        crate::key_edits::restored(doc, &mut self.anim.timeline);
+                    }
                 }
             }
             Action::SelectAll => {
@@ -53,7 +55,7 @@ impl App {
             }
             Action::DeleteSelection => {
                 if let Some(k) = self.anim.timeline.selected {
-                    self.anim.timeline.delete_key(k);
+                    self.edit_keys(|t| t.delete_key(k));
                 } else if let Some(doc) = &mut self.doc
                     && !doc.selected.is_empty()
                 {

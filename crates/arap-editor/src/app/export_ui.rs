@@ -41,6 +41,13 @@ impl App {
         if self.exporter.export.is_some() {
             return;
         }
+        // The export needs every key's final positions of new pins.
+        if let Some(doc) = self.doc.as_mut()
+            && let Err(e) = crate::key_edits::place_all(doc, &mut self.anim.timeline)
+        {
+            self.error = Some(format!("export: {e}"));
+            return;
+        }
         let Some(doc) = &self.doc else { return };
         let Some(animation) = self.anim.timeline.animation().cloned() else {
             self.error = Some("add key frames first: the export runs from the first key to the last".into());

@@ -80,6 +80,10 @@ impl App {
             doc.handles_changed();
         }
         self.anim.timeline = scene.timeline;
+        if let Some(doc) = &mut self.doc {
+            // The scene's keys as they open (not an undo step).
+            doc.set_keys(self.anim.timeline.key_state().clone());
+        }
         self.anim.posed = None;
         self.show_wireframe = scene.view.wireframe;
         self.show_texture = scene.view.texture;
@@ -106,6 +110,10 @@ impl App {
 
     /// The current work as a scene file.
     fn scene_json(&mut self) -> Result<String, String> {
+        if let Some(doc) = self.doc.as_mut() {
+            // A scene holds the keys' final positions of new pins.
+            crate::key_edits::place_all(doc, &mut self.anim.timeline).map_err(|e| e.to_string())?;
+        }
         let texture_png = self.texture_png()?;
         let doc = self.doc.as_ref().ok_or("no mesh is open")?;
         if self.scenes.obj_text.as_ref().is_none_or(|(loads, _)| *loads != self.loads) {
@@ -180,6 +188,7 @@ impl App {
             || dragging
             || self.anim.timeline.playing
             || self.anim.recorder.is_some()
+            || self.anim.timeline.has_pending()
             || self.exporter.export.is_some()
         {
             return;

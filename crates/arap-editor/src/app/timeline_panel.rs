@@ -7,11 +7,19 @@ use arap::animation::Interpolation;
 use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, vec2};
 
 use super::App;
+use crate::key_edits;
 use crate::keys::{self, Action, tooltip};
 use crate::timeline::{FPS_RANGE, Timeline};
 
 /// Screen distance (points) within which a press on the track grabs a key.
 const KEY_GRAB_RADIUS: f32 = 7.0;
+
+/// A key edit asked for by a button.
+#[derive(Clone, Copy, Debug)]
+enum KeyEdit {
+    Delete(usize),
+    Clear,
+}
 
 /// What a press on the track started.
 #[derive(Clone, Copy, Debug)]
@@ -75,22 +83,36 @@ impl App {
             {
                 self.add_key();
             }
+            let mut key_edit = None;
             if compact {
                 let timeline = &mut self.anim.timeline;
                 ui.menu_button("More", |ui| {
                     crate::layout::touch_style(ui);
-                    Self::key_buttons(ui, timeline, mac);
+                    key_edit = Self::key_buttons(ui, timeline, mac);
                     ui.separator();
                     Self::playback_settings(ui, timeline);
                 });
             } else {
-                Self::key_buttons(ui, &mut self.anim.timeline, mac);
+                key_edit = Self::key_buttons(ui, &self.anim.timeline, mac);
                 ui.separator();
                 Self::playback_settings(ui, &mut self.anim.timeline);
             }
-            let timeline = &mut self.anim.timeline;
+            if let Some(edit) = key_edit {
+                self.edit_keys(|t| match edit {
+                    KeyEdit::Delete(k) => t.delete_key(k),
+                    KeyEdit::Clear => t.clear(),
+                });
+            }
+            let timeline = &self.anim.timeline;
             ui.label(format!("{:.2} s", timeline.time()));
             ui.label(format!("{} keys", timeline.keys().len()));
+            let pending = timeline.pending_count();
+            if pending > 0 {
+                // New pins are being placed in the key poses (a frame's budget at a time).
+                let done = 100 * (timeline.keys().len() - pending) / timeline.keys().len().max(1);
+                ui.label(format!("placing the new pin: {done}%"))
+                    .on_hover_text("The new pin joins every key where its point lies in that key's pose");
+            }
             ui.separator();
 
             self.export_controls(ui, has_keys);
@@ -98,18 +120,28 @@ impl App {
         self.track(ui);
     }
 
-    /// Delete key and Clear keys.
-    fn key_buttons(ui: &mut egui::Ui, timeline: &mut Timeline, mac: bool) {
+    /// Delete key and Clear keys: the edit asked for, if any.
+    fn key_buttons(ui: &mut egui::Ui, timeline: &Timeline, mac: bool) -> Option<KeyEdit> {
+        let mut edit = None;
         if ui
             .add_enabled(timeline.selected.is_some(), egui::Button::new("Delete key"))
             .on_hover_text(keys_label_of(Action::DeleteSelection, mac))
             .clicked()
             && let Some(k) = timeline.selected
         {
-            timeline.delete_key(k);
+            edit = Some(KeyEdit::Delete(k));
         }
         if ui.add_enabled(!timeline.is_empty(), egui::Button::new("Clear keys")).clicked() {
-            timeline.clear();
+            edit = Some(KeyEdit::Clear);
+        }
+        edit
+    }
+
+    /// Runs a timeline edit as one undo step (see [`key_edits::edit`]).
+    pub(super) fn edit_keys<R>(&mut self, change: impl FnOnce(&mut Timeline) -> R) -> R {
+        match self.doc.as_mut() {
+            Some(doc) => key_edits::edit(doc, &mut self.anim.timeline, change),
+            None => change(&mut self.anim.timeline),
         }
     }
 
@@ -173,6 +205,8 @@ impl App {
                 Some(k) => {
                     timeline.selected = Some(k);
                     self.track_drag = Some(TrackDrag::Key(k));
+                    // The whole drag is one undo step.
+                    self.anim.drag_before = Some(key_edits::begin(timeline));
                 }
                 None => {
                     timeline.playing = false;
@@ -189,6 +223,9 @@ impl App {
                     let k = timeline.move_key(k, t);
                     self.track_drag = Some(TrackDrag::Key(k));
                     timeline.set_time(timeline.keys()[k].time);
+                    if let Some(doc) = self.doc.as_mut() {
+                        doc.set_keys(timeline.key_state().clone());
+                    }
                 }
                 Some(TrackDrag::Scrub) => timeline.set_time(t),
                 None => {}
@@ -196,6 +233,9 @@ impl App {
         }
         if response.drag_stopped() {
             self.track_drag = None;
+            if let (Some(doc), Some(before)) = (self.doc.as_mut(), self.anim.drag_before.take()) {
+                key_edits::commit(doc, timeline, before);
+            }
         }
         if response.clicked()
             && let Some(pos) = response.interact_pointer_pos()

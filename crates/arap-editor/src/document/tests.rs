@@ -37,8 +37,10 @@ fn posing_other_handles_leaves_the_pins_pose_alone() {
     doc.solve_pose(&one, &[PinTarget::at(a + DVec2::new(1.0, 0.0))], &mut pose).unwrap();
     assert!((pose[50] - doc.rest()[50] - DVec2::new(1.0, 0.0)).length() < 1e-6, "one handle: a translation");
     assert_eq!(doc.positions, shown, "the shown pose is untouched");
-    // The next update factorises for the pins again and gives the same pose.
-    assert!(doc.needs_update());
+    // The shown pose stays; the next solve factorises for the pins again
+    // and gives the same pose.
+    assert!(doc.needs_factorisation() && !doc.needs_update());
+    doc.targets_changed();
     doc.update().unwrap();
     assert!(doc.positions.iter().zip(&shown).all(|(p, q)| p.distance(*q) < 1e-12));
     // The pins' own handles: no refactorisation, the same solve as update.
