@@ -39,6 +39,7 @@ pub(crate) enum Action {
     Rewind,
     ExportGif,
     ExportGltf,
+    ToggleOnionSkins,
 }
 
 /// The heading a binding is listed under.
@@ -190,6 +191,13 @@ pub(crate) const BINDINGS: &[Binding] = &[
         group: Group::View,
         keys: &[plain(Key::W)],
         description: "show or hide the wireframe",
+    },
+    Binding {
+        action: Action::ToggleOnionSkins,
+        group: Group::View,
+        keys: &[plain(Key::O)],
+        description: "onion skins on or off: the key frames before (red) and after (blue) the cursor, faintly, \
+                      while scrubbing, paused or recording",
     },
     Binding {
         action: Action::ToggleDistortion,

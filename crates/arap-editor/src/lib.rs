@@ -61,6 +61,7 @@ pub mod mask;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
+mod onion;
 mod pick;
 mod picture;
 mod picture_ui;

@@ -92,6 +92,10 @@ pub struct AnimationSnapshot {
     pub export_progress: Option<(usize, usize)>,
     /// How many times the scene has been autosaved.
     pub autosaves: u64,
+    /// The keys drawn as onion skins, before the cursor then after it.
+    pub onion_keys: Vec<usize>,
+    /// How many keys still wait for a new pin's placement.
+    pub pending_keys: usize,
 }
 
 /// The `"picture"` field of the snapshot.
@@ -352,7 +356,11 @@ impl Snapshot {
             }
             None => out.push_str("null"),
         }
-        let _ = write!(out, ",\"autosaves\":{}}}", a.autosaves);
+        let _ = write!(out, ",\"autosaves\":{},\"onion_keys\":", a.autosaves);
+        push_list(&mut out, &a.onion_keys, |o, k| {
+            let _ = write!(o, "{k}");
+        });
+        let _ = write!(out, ",\"pending_keys\":{}}}", a.pending_keys);
         out
     }
 }
@@ -405,6 +413,7 @@ mod tests {
                 time: 1.5,
                 key_times: vec![0.0, 2.0],
                 export_progress: Some((3, 10)),
+                onion_keys: vec![0, 1],
                 ..AnimationSnapshot::default()
             },
         };
@@ -451,6 +460,8 @@ mod tests {
         assert_eq!(v["time"], 1.5);
         assert_eq!(v["keyframes"], 2);
         assert_eq!(v["key_times"][1], 2.0);
+        assert_eq!(v["onion_keys"][1], 1);
+        assert_eq!(v["pending_keys"], 0);
         assert_eq!(v["export_progress"][1], 10);
         assert_eq!(v["playing"], false);
         let stats: serde_json::Value = serde_json::from_str(&s.stats_json()).unwrap();

@@ -11,6 +11,7 @@ use eframe::egui;
 use super::App;
 use super::gestures::Gesture;
 use crate::key_edits;
+use crate::onion::OnionSkins;
 use crate::pin::Pin;
 use crate::recorder::{Recorder, Sample};
 use crate::timeline::{KeyState, Timeline};
@@ -28,6 +29,9 @@ pub(super) struct Animator {
     take: Option<(usize, Arc<KeyState>)>,
     /// The keys when a marker drag started (the drag is one step).
     pub drag_before: Option<Arc<KeyState>>,
+    /// Whether onion skins are on (off by default).
+    pub show_onion: bool,
+    pub onion: OnionSkins,
 }
 
 impl Animator {
@@ -38,6 +42,7 @@ impl Animator {
         self.posed = None;
         self.take = None;
         self.drag_before = None;
+        self.onion.clear();
     }
 
     fn store(&mut self, sample: Sample, pins: &[arap::Pin]) -> Result<(), String> {
@@ -184,6 +189,12 @@ impl App {
                 }
             }
             self.anim.posed = Some(state);
+        }
+
+        // Onion skins while the timeline stands (scrubbing, paused, recording).
+        let on = self.anim.show_onion && !self.anim.timeline.playing;
+        if let Err(e) = self.anim.onion.update(on, doc, &self.anim.timeline) {
+            self.error = Some(format!("onion skins: {e}"));
         }
 
         self.export_tick(ctx, now);

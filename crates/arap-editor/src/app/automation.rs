@@ -98,6 +98,8 @@ impl App {
             recording: self.anim.recorder.is_some(),
             export_progress: self.exporter.export.as_ref().map(Export::progress),
             autosaves: self.scenes.autosaves,
+            onion_keys: self.anim.onion.poses().iter().map(|p| p.key).collect(),
+            pending_keys: t.pending_count(),
         };
     }
 }

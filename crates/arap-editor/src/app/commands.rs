@@ -89,6 +89,7 @@ impl App {
             }
             Action::Fit => self.fit(),
             Action::ToggleWireframe => self.show_wireframe = !self.show_wireframe,
+            Action::ToggleOnionSkins => self.anim.show_onion = !self.anim.show_onion,
             Action::ToggleHelp => self.show_help = !self.show_help,
             Action::DensityDown | Action::DensityUp => {
                 let up = action == Action::DensityUp;

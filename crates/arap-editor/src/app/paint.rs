@@ -12,11 +12,37 @@ use crate::pick::{self, Hover, RING_RADIUS};
 const PIN_COLOUR: Color32 = Color32::from_rgb(255, 214, 10);
 const SELECTED_COLOUR: Color32 = Color32::from_rgb(255, 72, 56);
 
+/// Onion skins: the key before the cursor in red, the one after in blue.
+pub(super) const ONION_BEFORE: Color32 = Color32::from_rgb(255, 90, 70);
+pub(super) const ONION_AFTER: Color32 = Color32::from_rgb(70, 170, 255);
+
 /// The colour of meshes without a texture (the animation export draws them
 /// in it too).
 pub(super) const FLAT_COLOUR: [u8; 4] = [214, 178, 132, 255];
 
 impl App {
+    /// The onion skins (see [`crate::onion`]), behind the shown pose: each
+    /// key's outline, and its edges fainter when they are long enough on
+    /// screen to read.
+    fn paint_onion_skins(&self, painter: &egui::Painter, doc: &crate::document::Document) {
+        for skin in self.anim.onion.poses() {
+            if skin.positions.len() != doc.positions.len() {
+                continue;
+            }
+            let colour = match skin.side {
+                crate::onion::Side::Before => ONION_BEFORE,
+                crate::onion::Side::After => ONION_AFTER,
+            };
+            let screen: Vec<Pos2> = skin.positions.iter().map(|&p| self.view.to_screen(self.canvas, p)).collect();
+            let mut lines = egui::Mesh::default();
+            if mean_edge_length(&screen, &doc.edges) >= 4.0 {
+                add_lines(&mut lines, &screen, &doc.edges, 0.5, colour.gamma_multiply(0.25));
+            }
+            add_lines(&mut lines, &screen, doc.boundary_edges(), 1.0, colour.gamma_multiply(0.8));
+            painter.add(Shape::mesh(lines));
+        }
+    }
+
     /// Draws the canvas: the mesh (textured or flat), its wireframe, the
     /// pins, the box selection and the hints and busy notes over it.
     pub(super) fn paint(&self, ui: &egui::Ui) {
@@ -27,6 +53,7 @@ impl App {
             // `paint_mask` draws the picture at rest instead.
             return;
         }
+        self.paint_onion_skins(&painter, doc);
         let screen: Vec<Pos2> = doc.positions.iter().map(|&p| self.view.to_screen(self.canvas, p)).collect();
 
         // Fill.
@@ -330,4 +357,24 @@ fn mean_edge_length(screen: &[Pos2], edges: &[[u32; 2]]) -> f32 {
         .filter_map(|&[i, j]| Some(screen.get(i as usize)?.distance(*screen.get(j as usize)?)))
         .fold((0.0, 0_u32), |(s, n), d| (s + d, n + 1));
     if n == 0 { 0.0 } else { sum / n as f32 }
+}
+
+/// Adds the `edges` between `screen` points to `mesh` as quads of
+/// half-width `half_width` in `colour`.
+fn add_lines(mesh: &mut egui::Mesh, screen: &[Pos2], edges: &[[u32; 2]], half_width: f32, colour: Color32) {
+    for &[i, j] in edges {
+        let (Some(&a), Some(&b)) = (screen.get(i as usize), screen.get(j as usize)) else { continue };
+        let dir = b - a;
+        let len = dir.length();
+        if len.is_nan() || len <= 1e-3 {
+            continue;
+        }
+        let n = vec2(-dir.y, dir.x) / len * half_width;
+        let base = mesh.vertices.len() as u32;
+        for p in [a + n, a - n, b - n, b + n] {
+            mesh.colored_vertex(p, colour);
+        }
+        mesh.add_triangle(base, base + 1, base + 2);
+        mesh.add_triangle(base, base + 2, base + 3);
+    }
 }

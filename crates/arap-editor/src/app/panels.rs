@@ -166,6 +166,7 @@ impl App {
         ui.add_enabled(has_texture, egui::Checkbox::new(&mut self.show_texture, "Texture"));
         ui.checkbox(&mut self.show_pins, "Pins");
         ui.checkbox(&mut self.show_distortion, "Distortion").on_hover_text(tooltip(Action::ToggleDistortion, mac));
+        ui.checkbox(&mut self.anim.show_onion, "Onion skins").on_hover_text(tooltip(Action::ToggleOnionSkins, mac));
         self.mode_menu(ui);
     }
 
