@@ -251,3 +251,88 @@ fn the_keys_around_the_cursor_are_placed_for_posing() {
     assert!(!timeline.has_pending());
     assert_eq!(timeline.pins().len(), 2);
 }
+
+/// The longest frame of the keys following a new pin, before (every key
+/// solved in the frame of the pin add) and after (the budget), on a 10k
+/// mesh with 300 keys. A measurement, not a check: run it with
+/// `cargo test -p arap-editor --lib -- --ignored --nocapture placement_frames` (the test profile is optimised).
+#[test]
+#[ignore = "a measurement for docs/performance.md"]
+fn placement_frames_on_a_10k_mesh() {
+    let (cols, rows) = (126, 81);
+    let mut obj = String::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            obj += &format!(
+                "v {} {} 0\n",
+                f64::from(c) * 12.5 / f64::from(cols - 1),
+                f64::from(r) * 8.0 / f64::from(rows - 1)
+            );
+        }
+    }
+    for r in 0..rows - 1 {
+        for c in 0..cols - 1 {
+            let v = |r: u32, c: u32| r * cols + c + 1;
+            obj += &format!(
+                "f {} {} {}\nf {} {} {}\n",
+                v(r, c),
+                v(r, c + 1),
+                v(r + 1, c + 1),
+                v(r, c),
+                v(r + 1, c + 1),
+                v(r + 1, c)
+            );
+        }
+    }
+    let model = crate::model::load_model(&crate::input::InputFile::new("grid.obj", obj.into_bytes()), &[]).unwrap();
+    let mut doc = Document::new(model);
+    let n = doc.rest().len();
+    let (a, b) = (0, n as u32 - 1);
+    doc.add_pin(Handle::Vertex(a), doc.rest()[a as usize]);
+    doc.add_pin(Handle::Vertex(b), doc.rest()[b as usize]);
+    doc.update().unwrap();
+    let pins = solver_pins(&doc);
+    let mut timeline = Timeline::default();
+    let (pa, pb) = (doc.pins[0].target, doc.pins[1].target);
+    for k in 0..300 {
+        let phase = f64::from(k) * 0.05;
+        let wave = DVec2::new(phase.cos(), phase.sin()) * 2.0;
+        timeline.add_key(f64::from(k) / 24.0, &pins, &[PinTarget::at(pa), PinTarget::at(pb + wave)]).unwrap();
+    }
+    doc.set_keys(timeline.key_state().clone());
+    let middle = Handle::Vertex(n as u32 / 2);
+
+    // Before: the frame of the pin add solved every key's pose.
+    let mut eager = timeline.clone();
+    let start = Instant::now();
+    let mut pose = Vec::new();
+    let mut placed = 0;
+    doc.checkpoint();
+    doc.add_pin(middle, doc.rest()[n / 2]);
+    sync(&mut doc, &mut eager).unwrap();
+    while let Some(k) = eager.pending_near(0.0) {
+        place_key(&mut doc, &mut eager, k, &mut pose).unwrap();
+        placed += 1;
+    }
+    let before_ms = start.elapsed().as_secs_f64() * 1e3;
+
+    // After: the pin add's frame syncs, each later frame spends the budget.
+    assert!(doc.undo());
+    restored(&doc, &mut timeline);
+    doc.checkpoint();
+    doc.add_pin(middle, doc.rest()[n / 2]);
+    let start = Instant::now();
+    sync(&mut doc, &mut timeline).unwrap();
+    let mut longest = start.elapsed().as_secs_f64() * 1e3;
+    let mut frames = 1;
+    while timeline.has_pending() {
+        let start = Instant::now();
+        place_pending(&mut doc, &mut timeline, 0.0, PLACEMENT_BUDGET).unwrap();
+        longest = longest.max(start.elapsed().as_secs_f64() * 1e3);
+        frames += 1;
+    }
+    println!(
+        "{n} vertices, 300 keys, a pin added: before {before_ms:.0} ms in one frame ({placed} key solves); \
+         after: longest frame {longest:.1} ms over {frames} frames"
+    );
+}
