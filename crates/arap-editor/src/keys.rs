@@ -39,6 +39,8 @@ pub(crate) enum Action {
     Rewind,
     ExportGif,
     ExportGltf,
+    ExportPngFrames,
+    ExportObjFrames,
     ToggleOnionSkins,
 }
 
@@ -271,6 +273,18 @@ pub(crate) const BINDINGS: &[Binding] = &[
         group: Group::Animation,
         keys: &[shift(Key::G)],
         description: "export the animation as glTF (.glb: the mesh, its picture and one morph target per frame)",
+    },
+    Binding {
+        action: Action::ExportPngFrames,
+        group: Group::Animation,
+        keys: &[shift(Key::P)],
+        description: "export the animation as a ZIP of PNG frames",
+    },
+    Binding {
+        action: Action::ExportObjFrames,
+        group: Group::Animation,
+        keys: &[shift(Key::O)],
+        description: "export the animation as a ZIP of OBJ frames (the deformed mesh of each frame)",
     },
 ];
 

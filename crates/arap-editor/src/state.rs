@@ -96,6 +96,8 @@ pub struct AnimationSnapshot {
     pub onion_keys: Vec<usize>,
     /// How many keys still wait for a new pin's placement.
     pub pending_keys: usize,
+    /// The seconds across the timeline track (see `"timeline-track"` in the layout).
+    pub track_span: f64,
 }
 
 /// The `"picture"` field of the snapshot.
@@ -360,7 +362,9 @@ impl Snapshot {
         push_list(&mut out, &a.onion_keys, |o, k| {
             let _ = write!(o, "{k}");
         });
-        let _ = write!(out, ",\"pending_keys\":{}}}", a.pending_keys);
+        let _ = write!(out, ",\"pending_keys\":{},\"track_span\":", a.pending_keys);
+        push_f64(&mut out, a.track_span);
+        out.push('}');
         out
     }
 }
@@ -462,6 +466,7 @@ mod tests {
         assert_eq!(v["key_times"][1], 2.0);
         assert_eq!(v["onion_keys"][1], 1);
         assert_eq!(v["pending_keys"], 0);
+        assert_eq!(v["track_span"], 0.0);
         assert_eq!(v["export_progress"][1], 10);
         assert_eq!(v["playing"], false);
         let stats: serde_json::Value = serde_json::from_str(&s.stats_json()).unwrap();

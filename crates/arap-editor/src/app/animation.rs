@@ -29,6 +29,8 @@ pub(super) struct Animator {
     take: Option<(usize, Arc<KeyState>)>,
     /// The keys when a marker drag started (the drag is one step).
     pub drag_before: Option<Arc<KeyState>>,
+    /// The seconds across the track's time axis (for scripts).
+    pub track_span: f64,
     /// Whether onion skins are on (off by default).
     pub show_onion: bool,
     pub onion: OnionSkins,

@@ -100,6 +100,7 @@ impl App {
             autosaves: self.scenes.autosaves,
             onion_keys: self.anim.onion.poses().iter().map(|p| p.key).collect(),
             pending_keys: t.pending_count(),
+            track_span: self.anim.track_span,
         };
     }
 }

@@ -106,6 +106,8 @@ impl App {
             }
             Action::ExportGif => self.start_export(ExportKind::Gif),
             Action::ExportGltf => self.start_export(ExportKind::Gltf),
+            Action::ExportPngFrames => self.start_export(ExportKind::PngFrames),
+            Action::ExportObjFrames => self.start_export(ExportKind::ObjFrames),
         }
     }
 }

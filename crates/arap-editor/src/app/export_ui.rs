@@ -178,7 +178,8 @@ impl App {
                         let hover = match kind {
                             ExportKind::Gif => tooltip(Action::ExportGif, mac),
                             ExportKind::Gltf => tooltip(Action::ExportGltf, mac),
-                            _ => "A ZIP of one file per frame".into(),
+                            ExportKind::PngFrames => tooltip(Action::ExportPngFrames, mac),
+                            ExportKind::ObjFrames => tooltip(Action::ExportObjFrames, mac),
                         };
                         if ui.add_enabled(has_keys, egui::Button::new(kind.label())).on_hover_text(hover).clicked() {
                             self.start_export(kind);

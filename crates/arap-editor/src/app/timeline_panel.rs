@@ -185,6 +185,9 @@ impl App {
         let last = timeline.range().map_or(0.0, |(_, end)| end);
         let span = (last * 1.15 + 0.5).max(timeline.time() + 0.5).max(5.0);
         let inner = rect.shrink2(vec2(10.0, 0.0));
+        // For scripts: the time axis (0 s at its left, `track_span` at its right).
+        self.layout.overlays.push(("timeline-track", inner));
+        self.anim.track_span = span;
         let x_of = |t: f64| inner.left() + (t / span) as f32 * inner.width();
         let t_of = |x: f32| f64::from((x - inner.left()) / inner.width().max(1.0)) * span;
         let key_at = |timeline: &Timeline, pos: Pos2| {
