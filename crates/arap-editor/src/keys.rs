@@ -39,6 +39,9 @@ pub(crate) enum Action {
     Rewind,
     ExportGif,
     ExportGltf,
+    ExportPngFrames,
+    ExportObjFrames,
+    ToggleOnionSkins,
 }
 
 /// The heading a binding is listed under.
@@ -192,6 +195,13 @@ pub(crate) const BINDINGS: &[Binding] = &[
         description: "show or hide the wireframe",
     },
     Binding {
+        action: Action::ToggleOnionSkins,
+        group: Group::View,
+        keys: &[plain(Key::O)],
+        description: "onion skins on or off: the key frames before (red) and after (blue) the cursor, faintly, \
+                      while scrubbing, paused or recording",
+    },
+    Binding {
         action: Action::ToggleDistortion,
         group: Group::View,
         keys: &[plain(Key::D)],
@@ -263,6 +273,18 @@ pub(crate) const BINDINGS: &[Binding] = &[
         group: Group::Animation,
         keys: &[shift(Key::G)],
         description: "export the animation as glTF (.glb: the mesh, its picture and one morph target per frame)",
+    },
+    Binding {
+        action: Action::ExportPngFrames,
+        group: Group::Animation,
+        keys: &[shift(Key::P)],
+        description: "export the animation as a ZIP of PNG frames",
+    },
+    Binding {
+        action: Action::ExportObjFrames,
+        group: Group::Animation,
+        keys: &[shift(Key::O)],
+        description: "export the animation as a ZIP of OBJ frames (the deformed mesh of each frame)",
     },
 ];
 

@@ -54,12 +54,14 @@ mod document;
 mod export;
 mod geometry;
 mod input;
+mod key_edits;
 mod keys;
 mod layout;
 pub mod mask;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
+mod onion;
 mod pick;
 mod picture;
 mod picture_ui;

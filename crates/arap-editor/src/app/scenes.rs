@@ -80,6 +80,10 @@ impl App {
             doc.handles_changed();
         }
         self.anim.timeline = scene.timeline;
+        if let Some(doc) = &mut self.doc {
+            // The scene's keys as they open (not an undo step).
+            doc.set_keys(self.anim.timeline.key_state().clone());
+        }
         self.anim.posed = None;
         self.show_wireframe = scene.view.wireframe;
         self.show_texture = scene.view.texture;
@@ -106,6 +110,10 @@ impl App {
 
     /// The current work as a scene file.
     fn scene_json(&mut self) -> Result<String, String> {
+        if let Some(doc) = self.doc.as_mut() {
+            // A scene holds the keys' final positions of new pins.
+            crate::key_edits::place_all(doc, &mut self.anim.timeline).map_err(|e| e.to_string())?;
+        }
         // A picture document's texture is its picture, which the scene
         // keeps as it came (encoding a 12 MP texture as PNG froze the page
         // for half a second at each autosave).
@@ -184,6 +192,7 @@ impl App {
             || dragging
             || self.anim.timeline.playing
             || self.anim.recorder.is_some()
+            || self.anim.timeline.has_pending()
             || self.exporter.export.is_some()
         {
             return;
