@@ -67,6 +67,22 @@ pub enum CholeskyError {
         /// The size of the allocation that could not be made.
         bytes: u64,
     },
+    /// Values given to
+    /// [`CholeskyFactor::from_values`](crate::CholeskyFactor::from_values)
+    /// are not as many as the symbolic analysis stores.
+    ValueCount {
+        /// The number of values the analysis and kind store.
+        expected: usize,
+        /// The number given.
+        found: usize,
+    },
+    /// A value given to
+    /// [`CholeskyFactor::from_values`](crate::CholeskyFactor::from_values)
+    /// is NaN or infinite (a factor's values are all finite).
+    NonFiniteValue {
+        /// Its position among the values.
+        index: usize,
+    },
 }
 
 impl fmt::Display for CholeskyError {
@@ -101,6 +117,10 @@ impl fmt::Display for CholeskyError {
                     "the factorisation needs {gigabytes:.1} GB in one block of memory, more than this platform can provide"
                 )
             }
+            Self::ValueCount { expected, found } => {
+                write!(f, "the factor has {found} values where its symbolic analysis stores {expected}")
+            }
+            Self::NonFiniteValue { index } => write!(f, "value {index} of the factor is NaN or infinite"),
             Self::InvalidPermutation { len, n } => {
                 write!(f, "the ordering of length {len} is not a permutation of the {n} rows/columns of the matrix")
             }
@@ -124,6 +144,8 @@ mod tests {
             (CholeskyError::PatternMismatch { row: 9, col: 8 }, "row 9, column 8 that is not in the sparsity pattern"),
             (CholeskyError::InvalidPermutation { len: 3, n: 4 }, "length 3 is not a permutation of the 4"),
             (CholeskyError::OutOfMemory { bytes: 2_400_000_000 }, "needs 2.4 GB in one block"),
+            (CholeskyError::ValueCount { expected: 10, found: 9 }, "9 values where its symbolic analysis stores 10"),
+            (CholeskyError::NonFiniteValue { index: 4 }, "value 4 of the factor is NaN"),
         ];
         for (err, needle) in cases {
             let msg = err.to_string();

@@ -216,6 +216,14 @@ pub enum Error {
         /// What is wrong with its value.
         message: String,
     },
+    /// Bytes given to [`Deformer::from_bytes`](crate::Deformer::from_bytes)
+    /// are not a snapshot of this version, or are truncated or damaged.
+    BadSnapshot {
+        /// The part that is wrong ("header", "mesh", "step-1 factor", ...).
+        part: &'static str,
+        /// What is wrong with it, in words.
+        message: String,
+    },
     /// A file could not be parsed.
     Parse {
         /// What kind of file ("OBJ", "handles JSON", ...).
@@ -312,6 +320,7 @@ impl fmt::Display for Error {
             Self::BadKeyFrame { key, message } => write!(f, "key frame {key}: {message}"),
             Self::BadFollow { entry, message } => write!(f, "follow entry {entry}: {message}"),
             Self::BadOption { option, message } => write!(f, "option {option}: {message}"),
+            Self::BadSnapshot { part, message } => write!(f, "the saved deformer is unusable: {part}: {message}"),
             Self::Parse { format, line: Some(line), message } => {
                 write!(f, "{format} line {line}: {message}")
             }

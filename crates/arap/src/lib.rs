@@ -39,7 +39,9 @@ mod topology;
 /// The sparse Cholesky's error, as [`Error::Factorization`] carries it
 /// (from the `arap-sparse` crate).
 pub use arap_sparse::CholeskyError;
-pub use deformer::{DeformMode, DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, RigidProgress, Threads};
+pub use deformer::{
+    DeformMode, DeformOptions, Deformer, FactorOrdering, MAX_HANDLES, RigidProgress, SNAPSHOT_VERSION, Threads,
+};
 pub use error::Error;
 pub use glam::DVec2;
 pub use handle::Handle;

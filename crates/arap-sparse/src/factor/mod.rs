@@ -127,27 +127,92 @@ impl<T: Scalar> CholeskyFactor<T> {
         a: &CscMatrix<T>,
         kind: FactorKind,
     ) -> Result<Self, CholeskyError> {
+        let mut factor = Self::empty(symbolic.into(), kind, true)?;
+        if factor.kind == FactorKind::Simplicial {
+            factor.values.resize(factor.symbolic.nnz_l(), T::default());
+        }
+        factor.refactor(a)?;
+        Ok(factor)
+    }
+
+    /// A factor of `symbolic`'s layout `kind` (`Auto` resolved) with its
+    /// work buffers and no values yet (`with_room`: room for the largest
+    /// layout).
+    fn empty(symbolic: Arc<SymbolicCholesky>, kind: FactorKind, with_room: bool) -> Result<Self, CholeskyError> {
+        let (n, ns) = (symbolic.n(), symbolic.supernodes.len());
+        let kind = Self::resolved_kind(&symbolic, kind);
+        let (room, work) = if kind == FactorKind::Supernodal {
+            // `refactor` fills the panels each time.
+            (symbolic.supernodes.values_len(), Workspace::Supernodal(SuperWork::new(n, ns)))
+        } else {
+            let c_values = try_filled(symbolic.c_rowidx.len(), T::default())?;
+            (symbolic.nnz_l(), Workspace::Simplicial { c_values, up: UpLooking::new(n) })
+        };
+        let values = if with_room { values_buffer(room)? } else { Vec::new() };
+        Ok(Self { values, kind, valid: false, split: None, work, symbolic })
+    }
+
+    /// A factor from the [`values`](Self::values) (taken, not copied) of an earlier one with the
+    /// same symbolic analysis (the same matrix pattern and
+    /// [`permutation`](SymbolicCholesky::permutation)) and the same
+    /// [`kind`](Self::kind): what a saved factor is read back with, with no
+    /// factorisation. It solves exactly as the earlier one did, bit for bit.
+    /// The solves use one thread until [`set_threads`](Self::set_threads).
+    ///
+    /// The values are checked for their number and for being finite, which
+    /// is all the solves need to run; they are not checked to be a factor of
+    /// any particular matrix (a checksum around them is the caller's).
+    ///
+    /// # Errors
+    ///
+    /// * [`CholeskyError::ValueCount`] if `values` does not have the length
+    ///   this analysis and kind store,
+    /// * [`CholeskyError::NonFiniteValue`] for a NaN or infinite value,
+    /// * [`CholeskyError::OutOfMemory`] as for [`CholeskyFactor::new`].
+    pub fn from_values(
+        symbolic: impl Into<Arc<SymbolicCholesky>>,
+        kind: FactorKind,
+        values: Vec<T>,
+    ) -> Result<Self, CholeskyError> {
         let symbolic = symbolic.into();
-        let n = symbolic.n();
-        let ns = symbolic.supernodes.len();
-        let kind = match kind {
+        let expected = match Self::resolved_kind(&symbolic, kind) {
+            FactorKind::Supernodal => symbolic.supernodes.packed[symbolic.supernodes.len()],
+            _ => symbolic.nnz_l(),
+        };
+        if values.len() != expected {
+            return Err(CholeskyError::ValueCount { expected, found: values.len() });
+        }
+        if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            return Err(CholeskyError::NonFiniteValue { index });
+        }
+        let mut factor = Self::empty(symbolic, kind, false)?;
+        // A later `refactor` grows them to the panel layout again.
+        factor.values = values;
+        factor.valid = true;
+        Ok(factor)
+    }
+
+    /// `kind` with [`FactorKind::Auto`] resolved for `symbolic`.
+    fn resolved_kind(symbolic: &SymbolicCholesky, kind: FactorKind) -> FactorKind {
+        let (n, ns) = (symbolic.n(), symbolic.supernodes.len());
+        match kind {
             #[allow(clippy::cast_precision_loss)]
             FactorKind::Auto if ns > 0 && n as f64 >= AUTO_SUPERNODE_WIDTH * ns as f64 => FactorKind::Supernodal,
             FactorKind::Auto => FactorKind::Simplicial,
             other => other,
-        };
-        let (values, work) = if kind == FactorKind::Supernodal {
-            // `refactor` fills the panels each time.
-            (values_buffer(symbolic.supernodes.values_len())?, Workspace::Supernodal(SuperWork::new(n, ns)))
-        } else {
-            let mut values = values_buffer(symbolic.nnz_l())?;
-            values.resize(symbolic.nnz_l(), T::default());
-            let c_values = try_filled(symbolic.c_rowidx.len(), T::default())?;
-            (values, Workspace::Simplicial { c_values, up: UpLooking::new(n) })
-        };
-        let mut factor = Self { values, kind, valid: false, split: None, work, symbolic };
-        factor.refactor(a)?;
-        Ok(factor)
+        }
+    }
+
+    /// The values of `L` in the layout the solves read (the simplicial
+    /// columns, or the supernodal panels packed for the solves): what
+    /// [`CholeskyFactor::from_values`] takes back.
+    ///
+    /// # Panics
+    /// If the last (re)factorisation failed (the values are garbage).
+    #[must_use]
+    pub fn values(&self) -> &[T] {
+        assert!(self.valid, "values of a Cholesky factor whose last factorisation failed");
+        &self.values
     }
 
     /// Analyse and factor `a` in one go.

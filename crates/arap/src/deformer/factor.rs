@@ -6,7 +6,7 @@
 //! interleaved reals `(x_0, y_0, x_1, y_1, ...)`. Step 2 is a real `n x n`
 //! matrix solved for the x and y columns at once.
 
-use arap_sparse::{CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
+use arap_sparse::{CholeskyError, CholeskyFactor, FactorKind, Ordering, SymbolicCholesky, nested_dissection};
 use nalgebra::Complex;
 use nalgebra_sparse::CscMatrix;
 
@@ -22,6 +22,53 @@ fn check_memory<T>(symbolic: &SymbolicCholesky, options: &DeformOptions) -> Resu
     match options.memory_limit {
         Some(limit) if bytes > limit => Err(Error::OutOfMemory { bytes, limit: Some(limit) }),
         _ => Ok(()),
+    }
+}
+
+/// What a saved factor holds: the ordering (the analysis is made again from
+/// it and the matrix's pattern), the layout and the values of `L` (see
+/// [`CholeskyFactor::from_values`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct SavedFactor<T> {
+    pub(super) permutation: Vec<usize>,
+    pub(super) kind: FactorKind,
+    pub(super) values: Vec<T>,
+}
+
+/// The factor of `a` (lower triangle) that `saved` describes, with no
+/// factorisation: the analysis from `a`'s pattern and the saved ordering.
+///
+/// # Errors
+/// [`Error::BadSnapshot`] when the ordering is not a post-ordered
+/// permutation of `a`'s unknowns (every factor this crate saves is) or the
+/// values do not fit the analysis; [`Error::OutOfMemory`] as for a new
+/// factor.
+fn restore<T: arap_sparse::Scalar>(
+    a: &CscMatrix<T>,
+    saved: SavedFactor<T>,
+    options: &DeformOptions,
+    threads: usize,
+) -> Result<CholeskyFactor<T>, Error> {
+    let bad = |message: String| Error::BadSnapshot { part: "factor", message };
+    let symbolic = SymbolicCholesky::with_permutation(a, &saved.permutation).map_err(|e| bad(e.to_string()))?;
+    if symbolic.permutation() != saved.permutation.as_slice() {
+        return Err(bad("its ordering is not post-ordered".to_owned()));
+    }
+    check_memory::<T>(&symbolic, options)?;
+    let mut factor = CholeskyFactor::from_values(symbolic, saved.kind, saved.values).map_err(|e| match e {
+        CholeskyError::OutOfMemory { .. } => Error::from(e),
+        e => bad(e.to_string()),
+    })?;
+    factor.set_threads(threads);
+    Ok(factor)
+}
+
+/// A saved factor's parts, from a factor.
+fn save<T: arap_sparse::Scalar>(factor: &CholeskyFactor<T>) -> SavedFactor<T> {
+    SavedFactor {
+        permutation: factor.symbolic().permutation().to_vec(),
+        kind: factor.kind(),
+        values: factor.values().to_vec(),
     }
 }
 
@@ -70,6 +117,24 @@ impl Step1Factor {
         let mut factor = CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal)?;
         factor.set_threads(threads);
         Ok(Self(factor))
+    }
+
+    /// The factor of `a` that `saved` describes (see [`restore`]).
+    ///
+    /// # Errors
+    /// As [`restore`].
+    pub(super) fn restore(
+        a: &CscMatrix<Complex<f64>>,
+        saved: SavedFactor<Complex<f64>>,
+        options: &DeformOptions,
+        threads: usize,
+    ) -> Result<Self, Error> {
+        restore(a, saved, options, threads).map(Self)
+    }
+
+    /// What [`Step1Factor::restore`] takes back.
+    pub(super) fn save(&self) -> SavedFactor<Complex<f64>> {
+        save(&self.0)
     }
 
     /// Factors a matrix of the same pattern again (new edge weights),
@@ -134,6 +199,24 @@ impl Step2Factor {
         let mut factor = CholeskyFactor::new(symbolic, a)?;
         factor.set_threads(threads);
         Ok(Self(factor))
+    }
+
+    /// As [`Step1Factor::restore`].
+    ///
+    /// # Errors
+    /// As [`restore`].
+    pub(super) fn restore(
+        a: &CscMatrix<f64>,
+        saved: SavedFactor<f64>,
+        options: &DeformOptions,
+        threads: usize,
+    ) -> Result<Self, Error> {
+        restore(a, saved, options, threads).map(Self)
+    }
+
+    /// What [`Step2Factor::restore`] takes back.
+    pub(super) fn save(&self) -> SavedFactor<f64> {
+        save(&self.0)
     }
 
     /// As [`Step1Factor::refactor`].

@@ -55,6 +55,7 @@ mod low_rank;
 mod options;
 mod rigid;
 mod rotation_terms;
+mod snapshot;
 mod step2;
 
 use anchors::{Anchor, choose_anchors};
@@ -65,6 +66,8 @@ use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 pub use rigid::RigidProgress;
+pub use snapshot::SNAPSHOT_VERSION;
+use snapshot::SavedBases;
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;
@@ -139,6 +142,12 @@ impl Deformer {
     /// [`DeformOptions::validate`]); [`Error::Factorization`] if a
     /// factorisation fails (a bug, reported instead of panicking).
     pub fn new(mesh: Mesh, options: DeformOptions) -> Result<Self, Error> {
+        Self::build(mesh, options, None)
+    }
+
+    /// [`Deformer::new`], or with `saved` the base factors of a snapshot
+    /// instead of factoring (see `snapshot.rs`).
+    fn build(mesh: Mesh, options: DeformOptions, saved: Option<SavedBases>) -> Result<Self, Error> {
         options.validate()?;
         let (solver_mesh, copies) = match bowtie::split_bowties(&mesh)? {
             Some(split) => (split.mesh, split.copies),
@@ -186,8 +195,20 @@ impl Deformer {
         let edge_weights = vec![1.0; fits.len()];
         let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
-        let base1 = Step1Factor::new(&similarity_matrix_complex(n, edges(), &terms, &[]), &options, &coords, threads)?;
-        let base2 = Step2Factor::new(&scale_matrix(n, edges(), &terms), &options, &coords, threads)?;
+        let (matrix1, matrix2) = (similarity_matrix_complex(n, edges(), &terms, &[]), scale_matrix(n, edges(), &terms));
+        // A snapshot's factors carry its starch: only the matrices' pattern, which
+        // the edge weights do not change, is read.
+        let (base1, base2) = match saved {
+            None => (
+                Step1Factor::new(&matrix1, &options, &coords, threads)?,
+                Step2Factor::new(&matrix2, &options, &coords, threads)?,
+            ),
+            Some(SavedBases { step1, step2 }) => (
+                Step1Factor::restore(&matrix1, step1, &options, threads)?,
+                Step2Factor::restore(&matrix2, step2, &options, threads)?,
+            ),
+        };
+        drop((matrix1, matrix2));
         let mut work = Workspace::default();
         let anchors = anchor_terms
             .into_iter()
@@ -294,6 +315,14 @@ impl Deformer {
         if stiffness == self.stiffness.as_slice() {
             return Ok(());
         }
+        self.take_stiffness(stiffness);
+        self.work.rigid.resumable = false;
+        self.refactor_bases()
+    }
+
+    /// Keeps a (valid) stiffness field and the edge weights it gives, with
+    /// nothing refactored.
+    fn take_stiffness(&mut self, stiffness: &[f64]) {
         // Split bow-tie copies take their vertex's value.
         let mut of_solver_vertex: Vec<f64> = stiffness.to_vec();
         of_solver_vertex.resize(self.solver_mesh.vertex_count(), 0.0);
@@ -307,8 +336,6 @@ impl Deformer {
             .map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1])))
             .collect();
         self.stiffness = stiffness.to_vec();
-        self.work.rigid.resumable = false;
-        self.refactor_bases()
     }
 
     /// The base factorisations for new edge weights, and everything made

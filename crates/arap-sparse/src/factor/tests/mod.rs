@@ -380,3 +380,41 @@ fn one_analysis_serves_a_real_and_a_complex_factor() {
         assert!(distance(&g.solve(&db, 1), &dx) <= 1e-12, "{kind:?}");
     }
 }
+
+/// A factor read back from its values solves bit for bit as the original,
+/// with an analysis made again from the matrix and the saved permutation
+/// (what a saved deformer does); wrong counts and non-finite values are
+/// refused.
+#[test]
+fn a_factor_from_its_values_solves_as_the_original() {
+    let (n, lower) = (30 * 20, grid_laplacian_lower(30, 20, 0.1));
+    let real = symmetric(n, &lower, true);
+    let complex = symmetric(n, &rotated(&lower, n, 9), true);
+    for kind in [FactorKind::Simplicial, FactorKind::Supernodal] {
+        let f = CholeskyFactor::with_kind(SymbolicCholesky::new(&real, Ordering::Amd).expect("square"), &real, kind)
+            .expect("SPD");
+        let again = SymbolicCholesky::with_permutation(&real, f.symbolic().permutation()).expect("a permutation");
+        // Re-analysing a post-ordered permutation keeps it.
+        assert_eq!(again.permutation(), f.symbolic().permutation());
+        let g = CholeskyFactor::from_values(again, kind, f.values().to_vec()).expect("its own values");
+        assert_eq!(g.kind(), f.kind());
+        let b = random_rhs::<f64>(n, 2, 5);
+        assert_eq!(g.solve(&b, 2), f.solve(&b, 2), "{kind:?}");
+
+        let h =
+            CholeskyFactor::with_kind(SymbolicCholesky::new(&complex, Ordering::Amd).expect("square"), &complex, kind)
+                .expect("HPD");
+        let copy =
+            CholeskyFactor::from_values(Arc::clone(h.symbolic()), kind, h.values().to_vec()).expect("its own values");
+        let c = random_rhs::<Complex<f64>>(n, 1, 6);
+        assert_eq!(copy.solve(&c, 1), h.solve(&c, 1), "{kind:?}");
+
+        let values = f.values();
+        let short = CholeskyFactor::from_values(Arc::clone(f.symbolic()), kind, values[1..].to_vec()).unwrap_err();
+        assert_eq!(short, CholeskyError::ValueCount { expected: values.len(), found: values.len() - 1 });
+        let mut bad = values.to_vec();
+        bad[7] = f64::NAN;
+        let nan = CholeskyFactor::from_values(Arc::clone(f.symbolic()), kind, bad).unwrap_err();
+        assert_eq!(nan, CholeskyError::NonFiniteValue { index: 7 });
+    }
+}

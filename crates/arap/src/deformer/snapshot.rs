@@ -1,0 +1,416 @@
+//! A deformer as bytes: [`Deformer::to_bytes`] and [`Deformer::from_bytes`],
+//! so that one built on another thread (a Web Worker, which shares no
+//! memory with the page) can be handed over without factoring again.
+//!
+//! The snapshot holds what the deformer was given (mesh, options,
+//! stiffness, pins) and what is expensive to compute from it: the two base
+//! factors, as their orderings and the values of `L`. Everything else (edge
+//! fits, anchors, the symbolic analyses, the pin set's low-rank system) is
+//! made again on reading, by the same code from the same inputs, so the
+//! read deformer solves bit for bit as the saved one; the format stays small
+//! and does not change with the deformer's internals. The layout is in
+//! `docs/formats.md` ("Deformer snapshot").
+//!
+//! Reading never trusts a count: every vector's length is checked against
+//! the bytes left before it is allocated, and a checksum over the payload
+//! turns a flipped byte into an error rather than a wrong deformation.
+
+use glam::DVec2;
+use nalgebra::Complex;
+
+use super::factor::SavedFactor;
+use super::{DeformMode, DeformOptions, Deformer, FactorOrdering, Threads};
+use crate::{Error, Handle, Mesh, Pin, PinKind};
+use arap_sparse::FactorKind;
+
+/// The version [`Deformer::to_bytes`] writes and the only one
+/// [`Deformer::from_bytes`] reads (a snapshot is for handing a deformer
+/// between threads of one build, not for archiving: scenes are the files).
+pub const SNAPSHOT_VERSION: u32 = 1;
+
+/// The first 8 bytes of a snapshot.
+const MAGIC: &[u8; 8] = b"ARAPDEF\0";
+
+/// Magic, version, payload length, checksum.
+const HEADER_LEN: usize = 8 + 4 + 8 + 8;
+
+/// The base factors of a snapshot, for `Deformer::build`.
+#[derive(Debug)]
+pub(super) struct SavedBases {
+    pub(super) step1: SavedFactor<Complex<f64>>,
+    pub(super) step2: SavedFactor<f64>,
+}
+
+impl Deformer {
+    /// The deformer as bytes (a versioned little-endian snapshot, see
+    /// `docs/formats.md`): the mesh, options, stiffness and pins, and the
+    /// factorisations, so that [`Deformer::from_bytes`] gives it back
+    /// without factoring. About the size of the two base factors (at 100k
+    /// vertices, `docs/performance.md`).
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let (step1, step2) = (self.base1.save(), self.base2.save());
+        let mut w = Writer::default();
+        write_options(&mut w, &self.options);
+        w.u64(self.mesh.vertex_count() as u64);
+        for p in self.mesh.positions() {
+            w.f64(p.x);
+            w.f64(p.y);
+        }
+        w.u64(self.mesh.triangle_count() as u64);
+        for t in self.mesh.triangles() {
+            t.iter().for_each(|&v| w.u32(v));
+        }
+        w.f64s(&self.stiffness);
+        w.u64(self.pins.len() as u64);
+        for pin in &self.pins {
+            write_pin(&mut w, pin);
+        }
+        write_factor(&mut w, &step1.permutation, step1.kind, step1.values.len());
+        for v in &step1.values {
+            w.f64(v.re);
+            w.f64(v.im);
+        }
+        write_factor(&mut w, &step2.permutation, step2.kind, step2.values.len());
+        step2.values.iter().for_each(|&v| w.f64(v));
+
+        let payload = w.bytes;
+        let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&checksum(&payload).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out
+    }
+
+    /// A deformer from the bytes of [`Deformer::to_bytes`] (of this
+    /// version): it solves bit for bit as the one saved. The factorisations
+    /// are read, not computed; the pins are prepared again (cheap up to
+    /// [`DeformOptions::max_low_rank_handles`] terms, above which the pin
+    /// set's own matrices are factored, as [`Deformer::set_pins`] does).
+    /// The thread count is resolved again on this machine.
+    ///
+    /// # Errors
+    /// [`Error::BadSnapshot`] naming the part that is wrong for bytes that
+    /// are not a snapshot, of another version, truncated, damaged (the
+    /// checksum) or inconsistent; [`Error::OutOfMemory`] when its factors do
+    /// not fit (or exceed its options' memory limit). Never panics, and
+    /// allocates no more than the bytes given can fill.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, Error> {
+        let payload = check_header(bytes)?;
+        let mut r = Reader { bytes: payload, at: 0 };
+        let options = read_options(&mut r)?;
+        let vertex_count = r.count("mesh vertices", 16)?;
+        let mut positions = Vec::with_capacity(vertex_count);
+        for _ in 0..vertex_count {
+            positions.push(DVec2::new(r.f64("mesh vertices")?, r.f64("mesh vertices")?));
+        }
+        let triangle_count = r.count("mesh triangles", 12)?;
+        let mut triangles = Vec::with_capacity(triangle_count);
+        for _ in 0..triangle_count {
+            triangles.push([r.u32("mesh triangles")?, r.u32("mesh triangles")?, r.u32("mesh triangles")?]);
+        }
+        let mesh = Mesh::new(positions, triangles).map_err(|e| bad("mesh", e.to_string()))?;
+        let stiffness = r.f64s("stiffness")?;
+        crate::starch::validate_stiffness(&stiffness, mesh.vertex_count())
+            .map_err(|e| bad("stiffness", e.to_string()))?;
+        let pin_count = r.count("pins", 2)?;
+        let mut pins = Vec::with_capacity(pin_count);
+        for _ in 0..pin_count {
+            pins.push(read_pin(&mut r)?);
+        }
+        let (permutation, kind, count) = read_factor(&mut r, "step-1 factor", 16)?;
+        let mut values = Vec::with_capacity(count);
+        for _ in 0..count {
+            values.push(Complex::new(r.f64("step-1 factor")?, r.f64("step-1 factor")?));
+        }
+        let step1 = SavedFactor { permutation, kind, values };
+        let (permutation, kind, count) = read_factor(&mut r, "step-2 factor", 8)?;
+        let mut values = Vec::with_capacity(count);
+        for _ in 0..count {
+            values.push(r.f64("step-2 factor")?);
+        }
+        let step2 = SavedFactor { permutation, kind, values };
+        if r.at != payload.len() {
+            return Err(bad("payload", format!("{} bytes after the last part", payload.len() - r.at)));
+        }
+
+        let mut deformer = Self::build(mesh, options, Some(SavedBases { step1, step2 }))?;
+        if deformer.stiffness != stiffness {
+            deformer.take_stiffness(&stiffness);
+        }
+        deformer.set_pins(&pins).map_err(|e| match e {
+            e @ Error::OutOfMemory { .. } => e,
+            e => bad("pins", e.to_string()),
+        })?;
+        Ok(deformer)
+    }
+}
+
+fn bad(part: &'static str, message: String) -> Error {
+    Error::BadSnapshot { part, message }
+}
+
+/// The payload of a snapshot whose header is right and whose checksum
+/// matches.
+fn check_header(bytes: &[u8]) -> Result<&[u8], Error> {
+    let header = |message: &str| bad("header", message.to_owned());
+    if bytes.len() < HEADER_LEN {
+        return Err(header(&format!("{} bytes, fewer than a header's {HEADER_LEN}", bytes.len())));
+    }
+    let word = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap_or([0; 8]));
+    if &bytes[..8] != MAGIC {
+        return Err(header("not a deformer snapshot (wrong first bytes)"));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap_or([0; 4]));
+    if version != SNAPSHOT_VERSION {
+        return Err(header(&format!("version {version}, this build reads version {SNAPSHOT_VERSION}")));
+    }
+    let payload = &bytes[HEADER_LEN..];
+    let length = word(12);
+    if length != payload.len() as u64 {
+        return Err(header(&format!("says {length} bytes follow, but {} do (truncated?)", payload.len())));
+    }
+    if checksum(payload) != word(20) {
+        return Err(bad("payload", "the checksum does not match: the bytes are damaged".to_owned()));
+    }
+    Ok(payload)
+}
+
+/// A 64-bit checksum of `bytes`: four lanes of 8-byte words, each folded in
+/// by a xor and a multiplication by an odd constant (both invertible, so a
+/// change in any one word always changes the result), mixed at the end
+/// with the length. Four independent lanes keep it near memory speed
+/// (measured in `docs/performance.md`); it detects damage, it is no
+/// cryptographic hash.
+fn checksum(bytes: &[u8]) -> u64 {
+    const K: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut lanes = [0x243F_6A88_85A3_08D3_u64, 0x1319_8A2E_0370_7344, 0xA409_3822_299F_31D0, 0x082E_FA98_EC4E_6C89];
+    let fold = |h: u64, word: u64| (h ^ word).wrapping_mul(K).rotate_left(31);
+    let mut blocks = bytes.chunks_exact(32);
+    for block in &mut blocks {
+        for (lane, word) in lanes.iter_mut().zip(block.chunks_exact(8)) {
+            *lane = fold(*lane, u64::from_le_bytes(word.try_into().unwrap_or([0; 8])));
+        }
+    }
+    let mut tail = [0u8; 32];
+    let rest = blocks.remainder();
+    tail[..rest.len()].copy_from_slice(rest);
+    for (lane, word) in lanes.iter_mut().zip(tail.chunks_exact(8)) {
+        *lane = fold(*lane, u64::from_le_bytes(word.try_into().unwrap_or([0; 8])));
+    }
+    let mut h = bytes.len() as u64;
+    for lane in lanes {
+        h = fold(h, lane);
+    }
+    h ^ (h >> 29)
+}
+
+/// Little-endian output.
+#[derive(Default)]
+struct Writer {
+    bytes: Vec<u8>,
+}
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.bytes.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    /// A count, then the values.
+    fn f64s(&mut self, values: &[f64]) {
+        self.u64(values.len() as u64);
+        self.bytes.reserve(8 * values.len());
+        values.iter().for_each(|&v| self.f64(v));
+    }
+}
+
+/// Little-endian input that names the part it was reading when it ran out.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self, part: &'static str) -> Result<[u8; N], Error> {
+        let left = self.bytes.len() - self.at;
+        let Some(slice) = self.bytes.get(self.at..self.at + N) else {
+            return Err(bad(part, format!("truncated: {N} more bytes needed, {left} left")));
+        };
+        self.at += N;
+        Ok(slice.try_into().unwrap_or([0; N]))
+    }
+    fn u8(&mut self, part: &'static str) -> Result<u8, Error> {
+        Ok(self.take::<1>(part)?[0])
+    }
+    fn u32(&mut self, part: &'static str) -> Result<u32, Error> {
+        Ok(u32::from_le_bytes(self.take(part)?))
+    }
+    fn u64(&mut self, part: &'static str) -> Result<u64, Error> {
+        Ok(u64::from_le_bytes(self.take(part)?))
+    }
+    fn f64(&mut self, part: &'static str) -> Result<f64, Error> {
+        Ok(f64::from_le_bytes(self.take(part)?))
+    }
+    /// A count of items of at least `item_bytes` each: refused when the
+    /// bytes left cannot hold them, so that nothing larger than the input
+    /// is ever allocated.
+    fn count(&mut self, part: &'static str, item_bytes: usize) -> Result<usize, Error> {
+        let count = self.u64(part)?;
+        let left = (self.bytes.len() - self.at) as u64;
+        if count.saturating_mul(item_bytes as u64) > left {
+            return Err(bad(part, format!("{count} items of {item_bytes} bytes, but {left} bytes left")));
+        }
+        // Fits in usize: it is at most the length of a slice.
+        Ok(usize::try_from(count).unwrap_or(usize::MAX))
+    }
+    fn f64s(&mut self, part: &'static str) -> Result<Vec<f64>, Error> {
+        let count = self.count(part, 8)?;
+        let mut values = Vec::with_capacity(count);
+        for _ in 0..count {
+            values.push(self.f64(part)?);
+        }
+        Ok(values)
+    }
+}
+
+fn write_options(w: &mut Writer, options: &DeformOptions) {
+    w.f64(options.handle_weight);
+    w.u8(match options.ordering {
+        FactorOrdering::Automatic => 0,
+        FactorOrdering::MinimumDegree => 1,
+        FactorOrdering::NestedDissection => 2,
+        FactorOrdering::Natural => 3,
+    });
+    w.u64(options.max_low_rank_handles as u64);
+    w.u64(match options.threads {
+        Threads::Automatic => 0,
+        Threads::Count(count) => count.get() as u64,
+    });
+    w.u8(match options.mode {
+        DeformMode::Distort => 0,
+        DeformMode::Normal => 1,
+        DeformMode::Rigid => 2,
+    });
+    w.u64(options.rigid_iterations as u64);
+    match options.memory_limit {
+        None => w.u8(0),
+        Some(limit) => {
+            w.u8(1);
+            w.u64(limit);
+        }
+    }
+}
+
+fn read_options(r: &mut Reader<'_>) -> Result<DeformOptions, Error> {
+    const PART: &str = "options";
+    let handle_weight = r.f64(PART)?;
+    let ordering = match r.u8(PART)? {
+        0 => FactorOrdering::Automatic,
+        1 => FactorOrdering::MinimumDegree,
+        2 => FactorOrdering::NestedDissection,
+        3 => FactorOrdering::Natural,
+        other => return Err(bad(PART, format!("unknown ordering {other}"))),
+    };
+    let max_low_rank_handles =
+        usize::try_from(r.u64(PART)?).map_err(|_| bad(PART, "too many low-rank handles".into()))?;
+    let threads = match r.u64(PART)? {
+        0 => Threads::Automatic,
+        count => Threads::Count(
+            usize::try_from(count).ok().and_then(std::num::NonZeroUsize::new).unwrap_or(std::num::NonZeroUsize::MIN),
+        ),
+    };
+    let mode = match r.u8(PART)? {
+        0 => DeformMode::Distort,
+        1 => DeformMode::Normal,
+        2 => DeformMode::Rigid,
+        other => return Err(bad(PART, format!("unknown mode {other}"))),
+    };
+    let rigid_iterations = usize::try_from(r.u64(PART)?).map_err(|_| bad(PART, "too many rigid iterations".into()))?;
+    let memory_limit = match r.u8(PART)? {
+        0 => None,
+        1 => Some(r.u64(PART)?),
+        other => return Err(bad(PART, format!("unknown memory limit tag {other}"))),
+    };
+    let options =
+        DeformOptions { handle_weight, ordering, max_low_rank_handles, threads, mode, rigid_iterations, memory_limit };
+    options.validate().map_err(|e| bad(PART, e.to_string()))?;
+    Ok(options)
+}
+
+fn write_pin(w: &mut Writer, pin: &Pin) {
+    w.u8(match pin.kind {
+        PinKind::Position => 0,
+        PinKind::Advanced => 1,
+        PinKind::Bend => 2,
+    });
+    match pin.handle {
+        Handle::Vertex(v) => {
+            w.u8(0);
+            w.u32(v);
+        }
+        Handle::Point { triangle, bary } => {
+            w.u8(1);
+            w.u32(triangle);
+            bary.iter().for_each(|&b| w.f64(b));
+        }
+    }
+}
+
+fn read_pin(r: &mut Reader<'_>) -> Result<Pin, Error> {
+    const PART: &str = "pins";
+    let kind = match r.u8(PART)? {
+        0 => PinKind::Position,
+        1 => PinKind::Advanced,
+        2 => PinKind::Bend,
+        other => return Err(bad(PART, format!("unknown pin kind {other}"))),
+    };
+    let handle = match r.u8(PART)? {
+        0 => Handle::Vertex(r.u32(PART)?),
+        1 => Handle::Point { triangle: r.u32(PART)?, bary: [r.f64(PART)?, r.f64(PART)?, r.f64(PART)?] },
+        other => return Err(bad(PART, format!("unknown handle type {other}"))),
+    };
+    Ok(Pin { handle, kind })
+}
+
+/// A factor's header: its layout, ordering and value count (the values
+/// follow, written by the caller).
+fn write_factor(w: &mut Writer, permutation: &[usize], kind: FactorKind, value_count: usize) {
+    w.u8(if kind == FactorKind::Supernodal { 1 } else { 0 });
+    w.u64(permutation.len() as u64);
+    permutation.iter().for_each(|&p| w.u32(p as u32));
+    w.u64(value_count as u64);
+}
+
+/// A factor's header, its value count checked against the bytes left for
+/// values of `value_bytes` each.
+fn read_factor(
+    r: &mut Reader<'_>,
+    part: &'static str,
+    value_bytes: usize,
+) -> Result<(Vec<usize>, FactorKind, usize), Error> {
+    let kind = match r.u8(part)? {
+        0 => FactorKind::Simplicial,
+        1 => FactorKind::Supernodal,
+        other => return Err(bad(part, format!("unknown layout {other}"))),
+    };
+    let n = r.count(part, 4)?;
+    let mut permutation = Vec::with_capacity(n);
+    for _ in 0..n {
+        permutation.push(r.u32(part)? as usize);
+    }
+    let count = r.count(part, value_bytes)?;
+    Ok((permutation, kind, count))
+}
+
+#[cfg(test)]
+mod tests;
