@@ -282,7 +282,9 @@ test('save the scene, open another mesh, drop the scene back: the work returns',
   assert.equal(scene.version, 1);
   assert.equal(scene.pins.length, 2);
   assert.equal(scene.animation.keyframes.length, s.keyframes);
-  assert.ok(scene.texture.png_base64.length > 100, 'the texture is in the scene');
+  // A picture document keeps its picture file, not its texture again.
+  assert.ok(scene.picture.file_base64.length > 100, 'the picture is in the scene');
+  assert.equal(scene.texture, undefined, 'the texture is not stored twice');
 
   // Another mesh replaces the work...
   await dropFile('tri.obj', 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n');
@@ -324,7 +326,7 @@ test('autosave: a reload restores the pins and key frames', async () => {
   assert.ok(!h.consoleLines.some((l) => /panicked|pageerror/.test(l)), h.consoleLines.join('\n'));
 });
 
-test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF', async () => {
+test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF and as glTF', async () => {
   // A 125 x 80 grid (10 206 vertices) with texture coordinates, in a scene
   // with the character picture as its texture and three keys over 3.96 s at 25 fps.
   const cols = 126;
@@ -379,6 +381,16 @@ test('export time: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF', a
   console.log(`# web export: 100 frames of a 10k-vertex textured mesh as a 512x512 GIF in ${seconds.toFixed(1)} s (${(seconds * 10).toFixed(0)} ms per frame, ${fs.statSync(file).size} bytes)`);
   assert.equal(gif.images.length, 100);
   assert.deepEqual([gif.width, gif.height], [512, 512]);
+  // The same 100 frames as binary glTF (texture embedded, one morph target per changing frame).
+  await waitState((s) => s.export_progress === null, 'the end of the GIF export');
+  const glbDownload = page.waitForEvent('download', { timeout: 600_000 });
+  const t1 = Date.now();
+  await page.keyboard.press('Shift+G');
+  const glb = fs.readFileSync(await (await glbDownload).path());
+  const glbSeconds = (Date.now() - t1) / 1000;
+  console.log(`# web export: the same 100 frames as glTF (.glb) in ${glbSeconds.toFixed(1)} s, ${glb.length} bytes`);
+  assert.equal(glb.readUInt32LE(0), 0x46546c67, 'a binary glTF (magic "glTF")');
+  assert.equal(glb.readUInt32LE(8), glb.length, 'its header gives its length');
 });
 
 test('autosave of a scene too big for localStorage (a 10k mesh with a 2048 x 2048 texture) survives a reload', async () => {
