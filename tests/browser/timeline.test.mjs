@@ -242,3 +242,73 @@ test('a pin turned with its ring while recording plays back turned', async () =>
   s = await waitState((s) => s.keyframes < keysBefore, 'the take undone');
   assert.equal(s.error, null);
 });
+
+test('an export asked for while a new pin is placed in 150 keys waits for it without freezing the page', { timeout: 600_000 }, async () => {
+  // A 126 x 81 grid (10 206 vertices), two pins, 150 keys at 25 fps.
+  const cols = 126;
+  const rows = 81;
+  const lines = [];
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) lines.push(`v ${(c * 12.5) / (cols - 1)} ${(r * 8) / (rows - 1)} 0`);
+  }
+  for (let r = 0; r + 1 < rows; r++) {
+    for (let c = 0; c + 1 < cols; c++) {
+      const v = r * cols + c + 1;
+      lines.push(`f ${v} ${v + 1} ${v + cols + 1}`, `f ${v} ${v + cols + 1} ${v + cols}`);
+    }
+  }
+  const keyframes = [];
+  for (let k = 0; k < 150; k++) {
+    const a = (2 * Math.PI * k) / 150;
+    keyframes.push({ time: k / 25, positions: [[0, 0], [12.5 - 2 + 2 * Math.cos(a), 3 * Math.sin(a)]] });
+  }
+  const scene = {
+    format: 'arap-scene',
+    version: 1,
+    mesh: { name: 'grid150keys.obj', obj: lines.join('\n') + '\n' },
+    pins: [
+      { vertex: 0, position: [0, 0] },
+      { vertex: cols - 1, position: [12.5, 0] },
+    ],
+    animation: { interpolation: 'catmull-rom', fps: 25, loop: false, time: 0, keyframes },
+    view: { wireframe: false, texture: false, pins: true },
+  };
+  await h.dropFile('grid150keys.arap.json', JSON.stringify(scene));
+  let s = await waitState((s) => !s.busy && s.vertices.length === cols * rows && s.keyframes === 150, 'the 150-key scene', 120_000);
+  await frames(3);
+  s = await state();
+  // Watch the page's frames from the pin add to the download.
+  await page.evaluate(() => {
+    const w = (globalThis.arapGaps = { max: 0, last: performance.now(), on: true });
+    const tick = (t) => {
+      w.max = Math.max(w.max, t - w.last);
+      w.last = t;
+      if (w.on) requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  });
+  const top = s.screen_vertices[(rows - 1) * cols + (cols >> 1)];
+  await page.mouse.click(top[0], top[1]);
+  s = await waitState((s) => s.handles.length === 3, 'the third pin');
+  assert.ok(s.pending_keys > 0, `the new pin waits to be placed in the keys (${s.pending_keys} pending)`);
+  const download = page.waitForEvent('download', { timeout: 300_000 });
+  const t0 = Date.now();
+  await page.keyboard.press('Shift+G');
+  // The export waits for the placement (which goes on a frame's budget at
+  // a time) instead of placing every key in this frame.
+  const during = await state();
+  assert.ok(during.pending_keys > 0 && during.export_progress === null, `the export is queued (${during.pending_keys} keys pending)`);
+  const glb = fs.readFileSync(await (await download).path());
+  const seconds = (Date.now() - t0) / 1000;
+  const gaps = await page.evaluate(() => {
+    globalThis.arapGaps.on = false;
+    return globalThis.arapGaps.max;
+  });
+  s = await waitState((s) => s.export_progress === null, 'the end of the export');
+  console.log(`# 150 keys, a third pin, then Export glTF: download after ${seconds.toFixed(1)} s, ${glb.length} bytes, largest frame gap ${gaps.toFixed(0)} ms`);
+  assert.equal(s.pending_keys, 0, 'every key has the new pin');
+  assert.equal(s.error, null);
+  assert.equal(glb.readUInt32LE(0), 0x46546c67, 'a binary glTF');
+  // Placing all 150 keys in one frame took seconds; a frame's budget at a time never does.
+  assert.ok(gaps < 1500, `the page kept drawing (largest frame gap ${gaps} ms)`);
+});

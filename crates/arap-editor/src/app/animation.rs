@@ -134,6 +134,12 @@ impl App {
         let dragging =
             matches!(self.gesture, Gesture::DragPins { .. } | Gesture::TurnPin { .. } | Gesture::PaintStarch { .. });
         self.place_keys(ctx, dragging);
+        if self.anim.timeline.has_pending() {
+            // A queued export waits for the placement; a take or a drag
+            // pauses it, so the queue stays until the placement resumes.
+        } else if let Some(kind) = self.exporter.queued.take() {
+            self.start_export(kind);
+        }
         let Some(doc) = self.doc.as_mut() else { return };
 
         if let Some(recorder) = &mut self.anim.recorder {

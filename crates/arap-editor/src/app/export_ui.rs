@@ -20,12 +20,16 @@ const EXPORT_BUDGET: Duration = Duration::from_millis(30);
 #[derive(Debug)]
 pub(super) struct Exporter {
     pub export: Option<Export>,
+    /// An export asked for while a new pin was still being placed in the
+    /// keys: it starts when the placement (a frame's budget at a time) is
+    /// done, so that the page never waits for hundreds of key solves.
+    pub queued: Option<ExportKind>,
     frame_size: [u32; 2],
 }
 
 impl Default for Exporter {
     fn default() -> Self {
-        Self { export: None, frame_size: DEFAULT_FRAME_SIZE }
+        Self { export: None, queued: None, frame_size: DEFAULT_FRAME_SIZE }
     }
 }
 
@@ -41,13 +45,14 @@ impl App {
         if self.exporter.export.is_some() {
             return;
         }
-        // The export needs every key's final positions of new pins.
-        if let Some(doc) = self.doc.as_mut()
-            && let Err(e) = crate::key_edits::place_all(doc, &mut self.anim.timeline)
-        {
-            self.error = Some(format!("export: {e}"));
+        // The export needs every key's final positions of new pins: wait
+        // for their placement (see `App::place_keys`) rather than do it all
+        // in this frame.
+        if self.anim.timeline.has_pending() {
+            self.exporter.queued = Some(kind);
             return;
         }
+        self.exporter.queued = None;
         let Some(doc) = &self.doc else { return };
         let Some(animation) = self.anim.timeline.animation().cloned() else {
             self.error = Some("add key frames first: the export runs from the first key to the last".into());

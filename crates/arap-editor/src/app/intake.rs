@@ -134,6 +134,7 @@ impl App {
     pub(super) fn open_model(&mut self, ctx: &egui::Context, mut model: Model) {
         self.anim.mesh_opened();
         self.exporter.export = None;
+        self.exporter.queued = None;
         self.track_drag = None;
         // Shared with the upload: a photo's pixels are not copied.
         self.texture_image = model.texture.take().map(Arc::new);
