@@ -37,22 +37,43 @@ pub(crate) fn split_bowties(mesh: &Mesh) -> Result<Option<Split>, Error> {
         }
         c
     }
-    // Each directed half-edge (a -> b) of a triangle: the corners at a and b.
-    let mut by_edge: HashMap<(u32, u32), Vec<(usize, usize)>> = HashMap::with_capacity(3 * triangles.len());
+    // Corners across a shared edge are in one fan: bucket each triangle
+    // side by its lower vertex (a counting sort, no hashing: this runs on
+    // every mesh opened), then join the sides of a bucket that have the same
+    // upper vertex. A bucket holds about six sides.
+    let vertex_count = mesh.vertex_count();
+    let mut starts = vec![0usize; vertex_count + 1];
+    for tri in triangles {
+        for s in 0..3 {
+            starts[tri[s].min(tri[(s + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        starts[v + 1] += starts[v];
+    }
+    // Each side: its upper vertex, and the corners at its lower and upper end.
+    let mut sides = vec![(0u32, 0usize, 0usize); 3 * triangles.len()];
+    let mut next = starts.clone();
     for (t, tri) in triangles.iter().enumerate() {
         for s in 0..3 {
             let (a, b) = (tri[s], tri[(s + 1) % 3]);
-            let key = (a.min(b), a.max(b));
-            let (ca, cb) =
+            let (low, high) =
                 if a < b { (corner(t, s), corner(t, (s + 1) % 3)) } else { (corner(t, (s + 1) % 3), corner(t, s)) };
-            by_edge.entry(key).or_default().push((ca, cb));
+            let slot = &mut next[a.min(b) as usize];
+            sides[*slot] = (a.max(b), low, high);
+            *slot += 1;
         }
     }
-    for sharing in by_edge.values() {
-        for pair in sharing.windows(2) {
-            for (x, y) in [(pair[0].0, pair[1].0), (pair[0].1, pair[1].1)] {
-                let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
-                parent[rx.max(ry)] = rx.min(ry);
+    for v in 0..vertex_count {
+        let bucket = &sides[starts[v]..starts[v + 1]];
+        for (i, &(upper, low, high)) in bucket.iter().enumerate() {
+            // The first earlier side with the same upper vertex: joining each
+            // side to it joins them all.
+            if let Some(&(_, first_low, first_high)) = bucket[..i].iter().find(|side| side.0 == upper) {
+                for (x, y) in [(first_low, low), (first_high, high)] {
+                    let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+                    parent[rx.max(ry)] = rx.min(ry);
+                }
             }
         }
     }
