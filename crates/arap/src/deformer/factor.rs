@@ -63,13 +63,17 @@ fn restore<T: arap_sparse::Scalar>(
     Ok(factor)
 }
 
-/// A saved factor's parts, from a factor.
-fn save<T: arap_sparse::Scalar>(factor: &CholeskyFactor<T>) -> SavedFactor<T> {
-    SavedFactor {
-        permutation: factor.symbolic().permutation().to_vec(),
-        kind: factor.kind(),
-        values: factor.values().to_vec(),
-    }
+/// What [`SavedFactor`] holds, borrowed from a factor (written as it is,
+/// without a copy of the values).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct FactorParts<'a, T> {
+    pub(super) permutation: &'a [usize],
+    pub(super) kind: FactorKind,
+    pub(super) values: &'a [T],
+}
+
+fn save<T: arap_sparse::Scalar>(factor: &CholeskyFactor<T>) -> FactorParts<'_, T> {
+    FactorParts { permutation: factor.symbolic().permutation(), kind: factor.kind(), values: factor.values() }
 }
 
 /// A factored step-1 matrix (complex Hermitian).
@@ -133,7 +137,7 @@ impl Step1Factor {
     }
 
     /// What [`Step1Factor::restore`] takes back.
-    pub(super) fn save(&self) -> SavedFactor<Complex<f64>> {
+    pub(super) fn save(&self) -> FactorParts<'_, Complex<f64>> {
         save(&self.0)
     }
 
@@ -215,7 +219,7 @@ impl Step2Factor {
     }
 
     /// What [`Step2Factor::restore`] takes back.
-    pub(super) fn save(&self) -> SavedFactor<f64> {
+    pub(super) fn save(&self) -> FactorParts<'_, f64> {
         save(&self.0)
     }
 

@@ -18,7 +18,7 @@
 use glam::DVec2;
 use nalgebra::Complex;
 
-use super::factor::SavedFactor;
+use super::factor::{FactorParts, SavedFactor};
 use super::{DeformMode, DeformOptions, Deformer, FactorOrdering, Threads};
 use crate::{Error, Handle, Mesh, Pin, PinKind};
 use arap_sparse::FactorKind;
@@ -50,13 +50,22 @@ impl Deformer {
     #[must_use]
     pub fn to_bytes(&self) -> Vec<u8> {
         let (step1, step2) = (self.base1.save(), self.base2.save());
-        let mut w = Writer::default();
+        // One allocation of the final size (the factors are nearly all of
+        // it), the header filled in last: the values are written once.
+        let size = HEADER_LEN
+            + 256
+            + 16 * self.mesh.vertex_count()
+            + 12 * self.mesh.triangle_count()
+            + 8 * self.stiffness.len()
+            + 40 * self.pins.len()
+            + 4 * (step1.permutation.len() + step2.permutation.len())
+            + 16 * step1.values.len()
+            + 8 * step2.values.len();
+        let mut w = Writer { bytes: Vec::with_capacity(size) };
+        w.bytes.resize(HEADER_LEN, 0);
         write_options(&mut w, &self.options);
         w.u64(self.mesh.vertex_count() as u64);
-        for p in self.mesh.positions() {
-            w.f64(p.x);
-            w.f64(p.y);
-        }
+        w.f64_run(self.mesh.positions().iter().flat_map(|p| [p.x, p.y]), 2 * self.mesh.vertex_count());
         w.u64(self.mesh.triangle_count() as u64);
         for t in self.mesh.triangles() {
             t.iter().for_each(|&v| w.u32(v));
@@ -66,21 +75,18 @@ impl Deformer {
         for pin in &self.pins {
             write_pin(&mut w, pin);
         }
-        write_factor(&mut w, &step1.permutation, step1.kind, step1.values.len());
-        for v in &step1.values {
-            w.f64(v.re);
-            w.f64(v.im);
-        }
-        write_factor(&mut w, &step2.permutation, step2.kind, step2.values.len());
-        step2.values.iter().for_each(|&v| w.f64(v));
+        write_factor(&mut w, step1);
+        w.f64_run(step1.values.iter().flat_map(|v| [v.re, v.im]), 2 * step1.values.len());
+        write_factor(&mut w, step2);
+        w.f64_run(step2.values.iter().copied(), step2.values.len());
 
-        let payload = w.bytes;
-        let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&checksum(&payload).to_le_bytes());
-        out.extend_from_slice(&payload);
+        let mut out = w.bytes;
+        let payload_len = (out.len() - HEADER_LEN) as u64;
+        let sum = checksum(&out[HEADER_LEN..]);
+        out[..8].copy_from_slice(MAGIC);
+        out[8..12].copy_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+        out[12..20].copy_from_slice(&payload_len.to_le_bytes());
+        out[20..28].copy_from_slice(&sum.to_le_bytes());
         out
     }
 
@@ -102,10 +108,7 @@ impl Deformer {
         let mut r = Reader { bytes: payload, at: 0 };
         let options = read_options(&mut r)?;
         let vertex_count = r.count("mesh vertices", 16)?;
-        let mut positions = Vec::with_capacity(vertex_count);
-        for _ in 0..vertex_count {
-            positions.push(DVec2::new(r.f64("mesh vertices")?, r.f64("mesh vertices")?));
-        }
+        let positions = r.f64_run("mesh vertices", 2 * vertex_count, |p: [f64; 2]| DVec2::new(p[0], p[1]))?;
         let triangle_count = r.count("mesh triangles", 12)?;
         let mut triangles = Vec::with_capacity(triangle_count);
         for _ in 0..triangle_count {
@@ -121,16 +124,10 @@ impl Deformer {
             pins.push(read_pin(&mut r)?);
         }
         let (permutation, kind, count) = read_factor(&mut r, "step-1 factor", 16)?;
-        let mut values = Vec::with_capacity(count);
-        for _ in 0..count {
-            values.push(Complex::new(r.f64("step-1 factor")?, r.f64("step-1 factor")?));
-        }
+        let values = r.f64_run("step-1 factor", 2 * count, |z: [f64; 2]| Complex::new(z[0], z[1]))?;
         let step1 = SavedFactor { permutation, kind, values };
         let (permutation, kind, count) = read_factor(&mut r, "step-2 factor", 8)?;
-        let mut values = Vec::with_capacity(count);
-        for _ in 0..count {
-            values.push(r.f64("step-2 factor")?);
-        }
+        let values = r.f64_run("step-2 factor", count, |v: [f64; 1]| v[0])?;
         let step2 = SavedFactor { permutation, kind, values };
         if r.at != payload.len() {
             return Err(bad("payload", format!("{} bytes after the last part", payload.len() - r.at)));
@@ -229,8 +226,16 @@ impl Writer {
     /// A count, then the values.
     fn f64s(&mut self, values: &[f64]) {
         self.u64(values.len() as u64);
-        self.bytes.reserve(8 * values.len());
-        values.iter().for_each(|&v| self.f64(v));
+        self.f64_run(values.iter().copied(), values.len());
+    }
+    /// `count` values, written into bytes made room for at once (a loop the
+    /// compiler turns into plain copies: the factors are 200 MB at 100k).
+    fn f64_run(&mut self, values: impl Iterator<Item = f64>, count: usize) {
+        let start = self.bytes.len();
+        self.bytes.resize(start + 8 * count, 0);
+        for (out, v) in self.bytes[start..].chunks_exact_mut(8).zip(values) {
+            out.copy_from_slice(&v.to_le_bytes());
+        }
     }
 }
 
@@ -275,11 +280,27 @@ impl Reader<'_> {
     }
     fn f64s(&mut self, part: &'static str) -> Result<Vec<f64>, Error> {
         let count = self.count(part, 8)?;
-        let mut values = Vec::with_capacity(count);
-        for _ in 0..count {
-            values.push(self.f64(part)?);
-        }
-        Ok(values)
+        self.f64_run(part, count, |v: [f64; 1]| v[0])
+    }
+    /// `count` values read in groups of `N` (a point, a complex number), each
+    /// made into an item by `item`; checked against the bytes left once.
+    fn f64_run<const N: usize, T>(
+        &mut self,
+        part: &'static str,
+        count: usize,
+        item: impl Fn([f64; N]) -> T,
+    ) -> Result<Vec<T>, Error> {
+        let left = self.bytes.len() - self.at;
+        let end = count.checked_mul(8).and_then(|len| self.at.checked_add(len));
+        let Some(bytes) = end.and_then(|end| self.bytes.get(self.at..end)) else {
+            return Err(bad(part, format!("truncated: {count} values needed, {left} bytes left")));
+        };
+        self.at += bytes.len();
+        let value = |b: &[u8]| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]));
+        Ok(bytes
+            .chunks_exact(8 * N)
+            .map(|group| item(std::array::from_fn(|i| value(&group[8 * i..8 * i + 8]))))
+            .collect())
     }
 }
 
@@ -384,11 +405,11 @@ fn read_pin(r: &mut Reader<'_>) -> Result<Pin, Error> {
 
 /// A factor's header: its layout, ordering and value count (the values
 /// follow, written by the caller).
-fn write_factor(w: &mut Writer, permutation: &[usize], kind: FactorKind, value_count: usize) {
-    w.u8(if kind == FactorKind::Supernodal { 1 } else { 0 });
-    w.u64(permutation.len() as u64);
-    permutation.iter().for_each(|&p| w.u32(p as u32));
-    w.u64(value_count as u64);
+fn write_factor<T>(w: &mut Writer, factor: FactorParts<'_, T>) {
+    w.u8(if factor.kind == FactorKind::Supernodal { 1 } else { 0 });
+    w.u64(factor.permutation.len() as u64);
+    factor.permutation.iter().for_each(|&p| w.u32(p as u32));
+    w.u64(factor.values.len() as u64);
 }
 
 /// A factor's header, its value count checked against the bytes left for
