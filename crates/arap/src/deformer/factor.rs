@@ -12,6 +12,7 @@ use nalgebra_sparse::CscMatrix;
 
 use super::assembly::PointTerm;
 use super::options::{DeformOptions, FactorOrdering};
+use super::progress::{Progress, Stage};
 use super::rotation_terms::RingTerm;
 use crate::Error;
 
@@ -108,6 +109,7 @@ impl Step1Factor {
         options: &DeformOptions,
         coords: &[[f64; 2]],
         threads: usize,
+        progress: &mut Progress<'_>,
     ) -> Result<Self, Error> {
         let perm = match options.ordering {
             FactorOrdering::Automatic | FactorOrdering::NestedDissection => nested_dissection(a, coords, 1),
@@ -116,9 +118,12 @@ impl Step1Factor {
         };
         // Supernodal always: the step-1 stencil gives wide supernodes, and
         // only the supernodal solves use several threads.
+        progress.reached(Stage::Step1Ordering)?;
         let symbolic = SymbolicCholesky::with_permutation(a, &perm)?;
         check_memory::<Complex<f64>>(&symbolic, options)?;
+        progress.reached(Stage::Step1Analysis)?;
         let mut factor = CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal)?;
+        progress.reached(Stage::Step1Factor)?;
         factor.set_threads(threads);
         Ok(Self(factor))
     }

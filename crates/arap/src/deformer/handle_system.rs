@@ -25,6 +25,7 @@ use super::anchors::Anchor;
 use super::assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
 use super::factor::{Step1Factor, Step2Factor, TermColumns};
 use super::low_rank::LowRank;
+use super::progress::Progress;
 use super::rotation_terms::{RingTerm, ring_edges, ring_owners, ring_terms};
 use crate::handle::Weights;
 use crate::{Error, Handle, Pin, PinKind};
@@ -427,6 +428,7 @@ impl Deformer {
             &self.options,
             &coords,
             self.threads,
+            &mut Progress::none(),
         )?;
         let step2_terms: Vec<PointTerm> = terms.iter().copied().chain(spokes.iter().map(|s| s.term)).collect();
         let step2 = Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), &self.options, &coords, self.threads)?;

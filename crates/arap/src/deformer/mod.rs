@@ -53,6 +53,7 @@ mod handle_system;
 mod internals;
 mod low_rank;
 mod options;
+mod progress;
 mod rigid;
 mod rotation_terms;
 mod snapshot;
@@ -65,6 +66,7 @@ use factor::{Step1Factor, Step2Factor, TermColumns};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
+use progress::{Progress, Stage};
 pub use rigid::RigidProgress;
 pub use snapshot::SNAPSHOT_VERSION;
 use snapshot::SavedBases;
@@ -142,12 +144,32 @@ impl Deformer {
     /// [`DeformOptions::validate`]); [`Error::Factorization`] if a
     /// factorisation fails (a bug, reported instead of panicking).
     pub fn new(mesh: Mesh, options: DeformOptions) -> Result<Self, Error> {
-        Self::build(mesh, options, None)
+        Self::build(mesh, options, None, Progress::none())
+    }
+
+    /// [`Deformer::new`], calling `progress(fraction)` (0 to 1) as its
+    /// stages end (a handful of calls: the step-1 factorisation alone is
+    /// about two fifths of the time); `progress` returning `false` stops it.
+    ///
+    /// # Errors
+    /// As [`Deformer::new`], and [`Error::Cancelled`] when `progress`
+    /// returned `false`.
+    pub fn new_with_progress(
+        mesh: Mesh,
+        options: DeformOptions,
+        progress: &mut dyn FnMut(f32) -> bool,
+    ) -> Result<Self, Error> {
+        Self::build(mesh, options, None, Progress::to(progress))
     }
 
     /// [`Deformer::new`], or with `saved` the base factors of a snapshot
     /// instead of factoring (see `snapshot.rs`).
-    fn build(mesh: Mesh, options: DeformOptions, saved: Option<SavedBases>) -> Result<Self, Error> {
+    fn build(
+        mesh: Mesh,
+        options: DeformOptions,
+        saved: Option<SavedBases>,
+        mut progress: Progress<'_>,
+    ) -> Result<Self, Error> {
         options.validate()?;
         let (solver_mesh, copies) = match bowtie::split_bowties(&mesh)? {
             Some(split) => (split.mesh, split.copies),
@@ -195,14 +217,18 @@ impl Deformer {
         let edge_weights = vec![1.0; fits.len()];
         let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
         let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
+        progress.reached(Stage::Mesh)?;
         let (matrix1, matrix2) = (similarity_matrix_complex(n, edges(), &terms, &[]), scale_matrix(n, edges(), &terms));
+        progress.reached(Stage::Matrices)?;
         // A snapshot's factors carry its starch: only the matrices' pattern, which
         // the edge weights do not change, is read.
         let (base1, base2) = match saved {
-            None => (
-                Step1Factor::new(&matrix1, &options, &coords, threads)?,
-                Step2Factor::new(&matrix2, &options, &coords, threads)?,
-            ),
+            None => {
+                let base1 = Step1Factor::new(&matrix1, &options, &coords, threads, &mut progress)?;
+                let base2 = Step2Factor::new(&matrix2, &options, &coords, threads)?;
+                progress.reached(Stage::Step2Factor)?;
+                (base1, base2)
+            }
             Some(SavedBases { step1, step2 }) => (
                 Step1Factor::restore(&matrix1, step1, &options, threads)?,
                 Step2Factor::restore(&matrix2, step2, &options, threads)?,
@@ -219,6 +245,7 @@ impl Deformer {
             })
             .collect();
 
+        progress.reached(Stage::Done)?;
         let system = HandleSystem::empty(solver_mesh.vertex_count());
         let stiffness = vec![0.0; mesh.vertex_count()];
         Ok(Self {

@@ -19,6 +19,7 @@ use glam::DVec2;
 use nalgebra::Complex;
 
 use super::factor::{FactorParts, SavedFactor};
+use super::progress::Progress;
 use super::{DeformMode, DeformOptions, Deformer, FactorOrdering, Threads};
 use crate::{Error, Handle, Mesh, Pin, PinKind};
 use arap_sparse::FactorKind;
@@ -133,7 +134,7 @@ impl Deformer {
             return Err(bad("payload", format!("{} bytes after the last part", payload.len() - r.at)));
         }
 
-        let mut deformer = Self::build(mesh, options, Some(SavedBases { step1, step2 }))?;
+        let mut deformer = Self::build(mesh, options, Some(SavedBases { step1, step2 }), Progress::none())?;
         if deformer.stiffness != stiffness {
             deformer.take_stiffness(&stiffness);
         }
