@@ -6,32 +6,16 @@
 
 use std::time::Instant;
 
-use arap::{DVec2, DeformOptions, Deformer, FactorOrdering, Handle, shapes};
+use arap::{DVec2, DeformOptions, Deformer, FactorOrdering, Handle};
 
-fn ms(start: Instant) -> f64 {
-    start.elapsed().as_secs_f64() * 1e3
-}
-
-fn median(mut times: Vec<f64>) -> f64 {
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
-}
+#[path = "support/disks.rs"]
+mod disks;
+use disks::{median, ms};
 
 fn main() -> Result<(), arap::Error> {
-    let args: Vec<String> = std::env::args().collect();
-    let only: Vec<&str> = args.windows(2).filter(|w| w[0] == "--size").map(|w| w[1].as_str()).collect();
-    for (rings, label) in [(57, "10k"), (182, "100k")] {
-        if !only.is_empty() && !only.contains(&label) {
-            continue;
-        }
-        let mesh = shapes::disk(1.0, rings)?;
+    for (label, mesh) in disks::disks()? {
         // Six pins around the rim and one more in the middle for the pin change.
-        let six: Vec<Handle> = (0..6)
-            .map(|k| {
-                let angle = f64::from(k) * std::f64::consts::TAU / 6.0;
-                Handle::Vertex(mesh.nearest_vertex(0.9 * DVec2::from_angle(angle)))
-            })
-            .collect();
+        let six = disks::rim_handles(&mesh);
         let mut seven = six.clone();
         seven.push(Handle::Vertex(mesh.nearest_vertex(DVec2::new(0.1, -0.2))));
         let rest: Vec<DVec2> = six.iter().map(|h| h.position(&mesh, mesh.positions())).collect::<Result<_, _>>()?;

@@ -7,31 +7,15 @@
 
 use std::time::Instant;
 
-use arap::{DVec2, DeformOptions, Deformer, Handle, shapes};
+use arap::{DVec2, DeformOptions, Deformer};
 
-fn ms(start: Instant) -> f64 {
-    start.elapsed().as_secs_f64() * 1e3
-}
-
-fn median(mut times: Vec<f64>) -> f64 {
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
-}
+#[path = "support/disks.rs"]
+mod disks;
+use disks::{median, ms};
 
 fn main() -> Result<(), arap::Error> {
-    let args: Vec<String> = std::env::args().collect();
-    let only: Vec<&str> = args.windows(2).filter(|w| w[0] == "--size").map(|w| w[1].as_str()).collect();
-    for (rings, label) in [(57, "10k"), (182, "100k")] {
-        if !only.is_empty() && !only.contains(&label) {
-            continue;
-        }
-        let mesh = shapes::disk(1.0, rings)?;
-        let six: Vec<Handle> = (0..6)
-            .map(|k| {
-                let angle = f64::from(k) * std::f64::consts::TAU / 6.0;
-                Handle::Vertex(mesh.nearest_vertex(0.9 * DVec2::from_angle(angle)))
-            })
-            .collect();
+    for (label, mesh) in disks::disks()? {
+        let six = disks::rim_handles(&mesh);
         let start = Instant::now();
         let mut deformer = Deformer::new(mesh.clone(), DeformOptions::default())?;
         let new_ms = ms(start);
