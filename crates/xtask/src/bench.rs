@@ -7,12 +7,10 @@
 //! frames. Both run on one thread (wasm has no threads here), so
 //! `wasm_frame_ratio_native_100k` compares like with like on this host.
 
-use std::io::{BufRead as _, BufReader};
-use std::process::Stdio;
 
 use crate::Result;
 use crate::setup::{self, Needs};
-use crate::workspace::{Workspace, shown};
+use crate::workspace::{Workspace, run_command_with};
 
 /// Runs the benchmark (`--quick`: sizes up to 100k) and the wasm frame.
 pub(crate) fn bench(ws: &Workspace, quick: bool) -> Result {
@@ -45,23 +43,18 @@ pub(crate) fn bench(ws: &Workspace, quick: bool) -> Result {
     Ok(())
 }
 
-/// Runs `c`, passing its output through; its last `summary:` line.
+/// Runs `c`, echoing its output, and returns its last `summary:` line.
 fn run_echoing(c: &mut std::process::Command) -> Result<Option<String>> {
-    let shown = shown(c);
-    println!("    $ {shown}");
-    let mut child = c.stdout(Stdio::piped()).spawn().map_err(|e| format!("cannot run `{shown}`: {e}"))?;
     let mut summary = None;
-    if let Some(out) = child.stdout.take() {
-        for line in BufReader::new(out).lines() {
-            let line = line.map_err(|e| format!("`{shown}`: {e}"))?;
-            println!("{line}");
+    run_command_with(
+        c,
+        Some(&mut |line: &str| {
             if let Some(rest) = line.strip_prefix("summary: ") {
                 summary = Some(rest.to_string());
             }
-        }
-    }
-    let status = child.wait().map_err(|e| format!("`{shown}`: {e}"))?;
-    if status.success() { Ok(summary) } else { Err(format!("`{shown}` exited with {status}")) }
+        }),
+    )?;
+    Ok(summary)
 }
 
 /// The `key=value` pairs of a summary line.

@@ -66,9 +66,30 @@ fn cargo_command() -> Command {
 
 /// Runs `c`, showing it first; an error when it cannot start or fails.
 pub(crate) fn run_command(c: &mut Command) -> Result {
+    run_command_with(c, None)
+}
+
+/// [`run_command`]; with `on_line`, the command's standard output is read
+/// line by line, echoed and handed to `on_line` too.
+pub(crate) fn run_command_with(c: &mut Command, on_line: Option<&mut dyn FnMut(&str)>) -> Result {
+    use std::io::BufRead as _;
     let shown = shown(c);
     println!("    $ {shown}");
-    let status = c.status().map_err(|e| format!("cannot run `{shown}`: {e}"))?;
+    let cannot = |e: std::io::Error| format!("cannot run `{shown}`: {e}");
+    let status = match on_line {
+        None => c.status().map_err(cannot)?,
+        Some(on_line) => {
+            let mut child = c.stdout(std::process::Stdio::piped()).spawn().map_err(cannot)?;
+            if let Some(out) = child.stdout.take() {
+                for line in std::io::BufReader::new(out).lines() {
+                    let line = line.map_err(|e| format!("`{shown}`: {e}"))?;
+                    println!("{line}");
+                    on_line(&line);
+                }
+            }
+            child.wait().map_err(|e| format!("`{shown}`: {e}"))?
+        }
+    };
     if status.success() { Ok(()) } else { Err(format!("`{shown}` exited with {status}")) }
 }
 
