@@ -93,6 +93,9 @@ pub(crate) fn similarity_matrix_complex<'a>(
     rings: &[RingTerm],
 ) -> CscMatrix<Complex<f64>> {
     let mut coo = CooMatrix::new(n, n);
+    // An edge couples up to four unknowns (10 lower entries); reserving
+    // them spares the growth's copies (a tenth of the assembly at 100k).
+    coo.reserve(10 * edges.size_hint().0 + 6 * terms.len());
     for (fit, local, weight) in edges {
         let e = Complex::new(fit.rest_edge.x, fit.rest_edge.y);
         let mut h = [Complex::new(0.0, 0.0); 4];
@@ -138,6 +141,7 @@ pub(crate) fn scale_matrix<'a>(
     terms: &[PointTerm],
 ) -> CscMatrix<f64> {
     let mut coo = CooMatrix::new(n, n);
+    coo.reserve(3 * edges.size_hint().0 + 6 * terms.len());
     for (_, local, weight) in edges {
         let (i, j) = (local[0] as usize, local[1] as usize);
         coo.push(i, i, weight);
