@@ -20,6 +20,9 @@ pub(super) const ONION_AFTER: Color32 = Color32::from_rgb(70, 170, 255);
 /// in it too).
 pub(super) const FLAT_COLOUR: [u8; 4] = [214, 178, 132, 255];
 
+/// The mean on-screen edge length below which the wireframe is not drawn.
+const WIREFRAME_MIN_EDGE_PX: f32 = 4.0;
+
 impl App {
     /// The onion skins (see [`crate::onion`]), behind the shown pose: each
     /// key's outline, and its edges fainter when they are long enough on
@@ -92,8 +95,10 @@ impl App {
         painter.add(Shape::mesh(fill));
 
         // Wireframe: one thin quad per edge, in one mesh; skipped when the
-        // edges are so short on screen that it would be a uniform wash.
-        if self.show_wireframe && mean_edge_length(&screen, &doc.edges) >= 2.5 {
+        // edges are so short on screen that it would be a uniform wash (below
+        // 4 px the lines of a 1 px wire fill a quarter of the area and more:
+        // a grey blur that costs the frame 300k quads at 100k vertices).
+        if self.show_wireframe && mean_edge_length(&screen, &doc.edges) >= WIREFRAME_MIN_EDGE_PX {
             let visible = self.canvas.expand(2.0);
             let color = if textured { Color32::from_white_alpha(70) } else { Color32::from_black_alpha(90) };
             let mut wire = egui::Mesh::default();
