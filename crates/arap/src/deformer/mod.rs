@@ -68,8 +68,8 @@ use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 use progress::{Progress, Stage};
 pub use rigid::RigidProgress;
-pub use snapshot::SNAPSHOT_VERSION;
 use snapshot::SavedBases;
+pub use snapshot::{DeformerSnapshot, SNAPSHOT_VERSION};
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;

@@ -105,6 +105,30 @@ impl Deformer {
     /// not fit (or exceed its options' memory limit). Never panics, and
     /// allocates no more than the bytes given can fill.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, Error> {
+        DeformerSnapshot::read(bytes)?.into_deformer()
+    }
+}
+
+/// A snapshot read and checked, its deformer not yet built:
+/// [`Deformer::from_bytes`] in two steps ([`DeformerSnapshot::read`], then
+/// [`DeformerSnapshot::into_deformer`], each about half of the time), for a
+/// caller that spreads the work over frames (the web editor does).
+#[derive(Debug)]
+pub struct DeformerSnapshot {
+    mesh: Mesh,
+    options: DeformOptions,
+    stiffness: Vec<f64>,
+    pins: Vec<Pin>,
+    bases: SavedBases,
+}
+
+impl DeformerSnapshot {
+    /// Decodes and checks the bytes of [`Deformer::to_bytes`] (the mesh is
+    /// validated, the factors' values read).
+    ///
+    /// # Errors
+    /// As [`Deformer::from_bytes`], for what can be seen without building.
+    pub fn read(bytes: &[u8]) -> Result<Self, Error> {
         let payload = check_header(bytes)?;
         let mut r = Reader { bytes: payload, at: 0 };
         let options = read_options(&mut r)?;
@@ -133,8 +157,21 @@ impl Deformer {
         if r.at != payload.len() {
             return Err(bad("payload", format!("{} bytes after the last part", payload.len() - r.at)));
         }
+        Ok(Self { mesh, options, stiffness, pins, bases: SavedBases { step1, step2 } })
+    }
 
-        let mut deformer = Self::build(mesh, options, Some(SavedBases { step1, step2 }), Progress::none())?;
+    /// The deformer's rest mesh.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// The deformer, built from the snapshot without factoring.
+    ///
+    /// # Errors
+    /// As [`Deformer::from_bytes`], for what shows when building.
+    pub fn into_deformer(self) -> Result<Deformer, Error> {
+        let Self { mesh, options, stiffness, pins, bases } = self;
+        let mut deformer = Deformer::build(mesh, options, Some(bases), Progress::none())?;
         if deformer.stiffness != stiffness {
             deformer.take_stiffness(&stiffness);
         }
