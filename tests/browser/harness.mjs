@@ -106,6 +106,30 @@ export async function launch({ hasTouch = false } = {}) {
         await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
       }
     },
+    /** Starts recording the page's frame gaps (requestAnimationFrame). */
+    async watchFrames() {
+      await page.evaluate(() => {
+        const w = (globalThis.arapGaps = { max: 0, frames: 0, last: performance.now(), on: true });
+        const tick = (t) => {
+          w.max = Math.max(w.max, t - w.last);
+          w.last = t;
+          w.frames++;
+          if (w.on) requestAnimationFrame(tick);
+        };
+        requestAnimationFrame((t) => {
+          w.last = t;
+          requestAnimationFrame(tick);
+        });
+      });
+    },
+    /** Stops recording; the largest gap in ms and the frames seen. */
+    frameGaps() {
+      return page.evaluate(() => {
+        const w = globalThis.arapGaps;
+        w.on = false;
+        return { max: w.max, frames: w.frames };
+      });
+    },
     /** Waits for `n` animation frames of the page. */
     frames(n) {
       return page.evaluate(

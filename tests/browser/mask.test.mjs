@@ -29,31 +29,8 @@ after(async () => {
   await h?.close();
 });
 
-/** Starts recording the page's frame gaps (requestAnimationFrame). */
-async function watchFrames() {
-  await h.page.evaluate(() => {
-    const w = (globalThis.arapGaps = { max: 0, frames: 0, last: performance.now(), on: true });
-    const tick = (t) => {
-      w.max = Math.max(w.max, t - w.last);
-      w.last = t;
-      w.frames++;
-      if (w.on) requestAnimationFrame(tick);
-    };
-    requestAnimationFrame((t) => {
-      w.last = t;
-      requestAnimationFrame(tick);
-    });
-  });
-}
-
-/** Stops recording; the largest gap in ms and the frames seen. */
-async function frameGaps() {
-  return h.page.evaluate(() => {
-    const w = globalThis.arapGaps;
-    w.on = false;
-    return { max: w.max, frames: w.frames };
-  });
-}
+const watchFrames = () => h.watchFrames();
+const frameGaps = () => h.frameGaps();
 
 /**
  * Makes a `w` x `h` photo of a drawing in the page (paper with a light

@@ -278,15 +278,7 @@ test('an export asked for while a new pin is placed in 150 keys waits for it wit
   await frames(3);
   s = await state();
   // Watch the page's frames from the pin add to the download.
-  await page.evaluate(() => {
-    const w = (globalThis.arapGaps = { max: 0, last: performance.now(), on: true });
-    const tick = (t) => {
-      w.max = Math.max(w.max, t - w.last);
-      w.last = t;
-      if (w.on) requestAnimationFrame(tick);
-    };
-    requestAnimationFrame(tick);
-  });
+  await h.watchFrames();
   const top = s.screen_vertices[(rows - 1) * cols + (cols >> 1)];
   await page.mouse.click(top[0], top[1]);
   s = await waitState((s) => s.handles.length === 3, 'the third pin');
@@ -300,10 +292,7 @@ test('an export asked for while a new pin is placed in 150 keys waits for it wit
   assert.ok(during.pending_keys > 0 && during.export_progress === null, `the export is queued (${during.pending_keys} keys pending)`);
   const glb = fs.readFileSync(await (await download).path());
   const seconds = (Date.now() - t0) / 1000;
-  const gaps = await page.evaluate(() => {
-    globalThis.arapGaps.on = false;
-    return globalThis.arapGaps.max;
-  });
+  const gaps = (await h.frameGaps()).max;
   s = await waitState((s) => s.export_progress === null, 'the end of the export');
   console.log(`# 150 keys, a third pin, then Export glTF: download after ${seconds.toFixed(1)} s, ${glb.length} bytes, largest frame gap ${gaps.toFixed(0)} ms`);
   assert.equal(s.pending_keys, 0, 'every key has the new pin');

@@ -116,6 +116,8 @@ pub struct App {
     factorise_next_frame: bool,
     canvas: Rect,
     pictures: PictureUi,
+    /// A big OBJ being prepared on the web's worker.
+    meshes: crate::mesh_prep::MeshPrep,
     /// The first-visit hint is shown until the first press on the canvas or load.
     welcome: bool,
     /// The next picture opened gets starting pins (the card's "Try a drawing").
@@ -185,6 +187,7 @@ impl App {
             factorise_next_frame: false,
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
+            meshes: crate::mesh_prep::MeshPrep::default(),
             welcome: true,
             pin_next_picture: false,
             restore: None,
@@ -364,7 +367,7 @@ impl eframe::App for App {
                 self.paint_mask(&ctx, &ui.painter_at(self.canvas));
             }
             self.layout.mesh = self.mesh_screen_bounds();
-            if self.welcome && !self.pictures.is_running() {
+            if self.welcome && !self.pictures.is_running() && !self.meshes.is_running() {
                 let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
                 let (choice, card) =
                     crate::welcome::show(ui, self.canvas, self.layout.compact, has_pins, Self::mac(&ctx));
@@ -394,6 +397,7 @@ impl eframe::App for App {
             self.layout.overlays.push(("mask", rect));
         }
         self.pictures.overlay(&ctx, self.canvas);
+        self.meshes.overlay(&ctx, self.canvas);
         if let Some(rect) = help::window(&ctx, &mut self.show_help, Self::mac(&ctx)) {
             self.layout.overlays.push(("help", rect));
         }

@@ -156,7 +156,7 @@ pub(crate) const BINDINGS: &[Binding] = &[
         action: Action::Escape,
         group: Group::Edit,
         keys: &[plain(Key::Escape)],
-        description: "cancel the picture meshing under way, else clear the selection",
+        description: "cancel the picture meshing or mesh preparation under way, else clear the selection",
     },
     Binding {
         action: Action::KindPosition,

@@ -58,6 +58,7 @@ mod key_edits;
 mod keys;
 mod layout;
 pub mod mask;
+mod mesh_prep;
 mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
@@ -67,6 +68,7 @@ mod picture;
 mod picture_ui;
 mod pin;
 mod platform;
+mod progress_box;
 mod recorder;
 mod restore;
 mod scene;
@@ -79,10 +81,11 @@ mod welcome;
 pub use app::{App, EditorOptions};
 pub use input::InputFile;
 pub use layout::Layout;
+pub use model::prepare_mesh_file;
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
-pub use platform::{Cancel, Message, Messenger, PictureRequest, Platform, SavedKind};
+pub use platform::{Cancel, MeshRequest, Message, Messenger, PictureRequest, Platform, SavedKind};
 pub use restore::Restore;
 pub use state::{MaskState, PictureState, SharedState, Snapshot};
 

@@ -4,7 +4,7 @@
 //! document ([`crate::document`]) takes the result.
 
 use arap::io::obj::ObjMesh;
-use arap::{DeformOptions, Deformer};
+use arap::{DeformOptions, Deformer, DeformerSnapshot};
 use eframe::egui::{self, Pos2, pos2};
 use web_time::Instant;
 
@@ -35,6 +35,62 @@ pub(crate) struct Model {
 /// Reads an OBJ (plus the `.mtl` / texture files among `companions`) and
 /// prepares the solver. Slow on big meshes: run it as a job.
 pub(crate) fn load_model(obj_file: &InputFile, companions: &[InputFile]) -> Result<Model, String> {
+    load_obj_model(obj_file, companions, None)
+}
+
+/// [`load_model`] with the solver read from `snapshot`, made from the same
+/// file by [`prepare_mesh_file`] on a worker: reading it costs a fraction of
+/// building it (should it not match the file, the solver is built here).
+pub(crate) fn load_prepared_model(
+    obj_file: &InputFile,
+    companions: &[InputFile],
+    snapshot: &[u8],
+) -> Result<Model, String> {
+    load_obj_model(obj_file, companions, Some(snapshot))
+}
+
+/// Reads an OBJ and builds its solver, reporting `progress(fraction)` (0 to
+/// 1; returning `false` cancels): what a Web Worker does for the page, which
+/// then opens the file with the snapshot returned ([`arap::Deformer::to_bytes`]).
+///
+/// # Errors
+/// A message naming the file: it is not a valid OBJ, its solver cannot be
+/// built (e.g. too big for the platform), or it was cancelled.
+pub fn prepare_mesh_file(file: &InputFile, progress: &mut dyn FnMut(f32) -> bool) -> Result<Vec<u8>, String> {
+    let name = base_name(&file.name);
+    let fail = |e: arap::Error| format!("{name}: {e}");
+    let obj = arap::io::obj::read_obj(&file.bytes).map_err(fail)?;
+    // Reading is about a tenth of the work, the snapshot's copy a twentieth.
+    if !progress(0.1) {
+        return Err(fail(arap::Error::Cancelled));
+    }
+    let deformer = Deformer::new_with_progress(obj.mesh, DeformOptions::default(), &mut |f| progress(0.1 + 0.85 * f))
+        .map_err(fail)?;
+    Ok(deformer.to_bytes())
+}
+
+fn load_obj_model(obj_file: &InputFile, companions: &[InputFile], snapshot: Option<&[u8]>) -> Result<Model, String> {
+    let read = read_obj_file(obj_file, companions)?;
+    finish_obj_model(read, snapshot.and_then(|bytes| DeformerSnapshot::read(bytes).ok()))
+}
+
+/// An OBJ file read, with its texture, its solver not yet made: the first
+/// half of [`load_prepared_model`], which the web runs in a frame of its
+/// own (each half is a few hundred milliseconds at 100k vertices).
+pub(crate) struct ReadObj {
+    name: String,
+    obj: ObjMesh,
+    corner_uvs: Option<Vec<[Pos2; 3]>>,
+    texture: Option<egui::ColorImage>,
+    texture_note: Option<String>,
+    start: Instant,
+}
+
+/// Reads an OBJ and the texture its `.mtl` (among `companions`) names.
+///
+/// # Errors
+/// A message naming the file when it is not a valid OBJ.
+pub(crate) fn read_obj_file(obj_file: &InputFile, companions: &[InputFile]) -> Result<ReadObj, String> {
     let start = Instant::now();
     let name = base_name(&obj_file.name).to_string();
     let obj = arap::io::obj::read_obj(&obj_file.bytes).map_err(|e| format!("{name}: {e}"))?;
@@ -51,7 +107,23 @@ pub(crate) fn load_model(obj_file: &InputFile, companions: &[InputFile]) -> Resu
             Err(e) => texture_note = Some(e),
         }
     }
-    let model = prepare(name, obj, corner_uvs, texture, start)?;
+    Ok(ReadObj { name, obj, corner_uvs, texture, texture_note, start })
+}
+
+/// The second half of [`load_prepared_model`]: the solver, built from
+/// `snapshot` (read by [`DeformerSnapshot::read`], in a frame of its own on
+/// the web) when it is the snapshot of this mesh, else built here.
+///
+/// # Errors
+/// A message naming the file when its solver cannot be built.
+pub(crate) fn finish_obj_model(read: ReadObj, snapshot: Option<DeformerSnapshot>) -> Result<Model, String> {
+    let ReadObj { name, obj, corner_uvs, texture, texture_note, start } = read;
+    let prepared = snapshot.and_then(|snapshot| {
+        let mesh = snapshot.mesh();
+        let same = mesh.positions() == obj.mesh.positions() && mesh.triangles() == obj.mesh.triangles();
+        same.then(|| snapshot.into_deformer().ok()).flatten()
+    });
+    let model = prepare_with(name, obj, corner_uvs, texture, start, prepared)?;
     Ok(Model { texture_note, ..model })
 }
 
@@ -154,7 +226,23 @@ fn prepare(
     texture: Option<egui::ColorImage>,
     start: Instant,
 ) -> Result<Model, String> {
-    let deformer = Deformer::new(obj.mesh.clone(), DeformOptions::default()).map_err(|e| format!("{name}: {e}"))?;
+    prepare_with(name, obj, corner_uvs, texture, start, None)
+}
+
+/// [`prepare`] with the solver already built (`deformer`, for `obj.mesh`)
+/// or not.
+fn prepare_with(
+    name: String,
+    obj: ObjMesh,
+    corner_uvs: Option<Vec<[Pos2; 3]>>,
+    texture: Option<egui::ColorImage>,
+    start: Instant,
+    deformer: Option<Deformer>,
+) -> Result<Model, String> {
+    let deformer = match deformer {
+        Some(deformer) => deformer,
+        None => Deformer::new(obj.mesh.clone(), DeformOptions::default()).map_err(|e| format!("{name}: {e}"))?,
+    };
     let edges = geometry::unique_edges(deformer.mesh().triangles());
     Ok(Model {
         name,

@@ -2,7 +2,7 @@
 //! [`Platform::mesh_picture`], with a progress bar and Cancel), the density
 //! slider of picture documents, and the PNG export button.
 
-use eframe::egui::{self, Align2, Color32, Rect};
+use eframe::egui::{self, Rect};
 use web_time::Instant;
 
 use crate::document::Document;
@@ -170,22 +170,15 @@ impl PictureUi {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
             return;
         }
-        let mut cancel = false;
-        egui::Area::new(egui::Id::unique("picture-progress"))
-            .order(egui::Order::Foreground)
-            .fixed_pos(canvas.center())
-            .pivot(Align2::CENTER_CENTER)
-            .show(ctx, |ui| {
-                egui::Frame::popup(ui.style()).fill(Color32::from_black_alpha(220)).show(ui, |ui| {
-                    ui.set_width(340.0);
-                    ui.label(label);
-                    ui.add(egui::ProgressBar::new(fraction).show_percentage().animate(true));
-                    cancel = ui.button("Cancel").clicked();
-                });
-            });
-        if cancel {
+        if crate::progress_box::show(
+            ctx,
+            "picture-progress",
+            canvas,
+            crate::progress_box::Place::Middle,
+            label,
+            fraction,
+        ) {
             self.cancel();
         }
-        ctx.request_repaint_after(std::time::Duration::from_millis(100));
     }
 }

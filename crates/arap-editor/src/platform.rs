@@ -36,6 +36,22 @@ pub enum Message {
         /// The meshed picture, or a message naming the file.
         result: Result<Box<MeshedPicture>, String>,
     },
+    /// How far the preparation of the mesh `id` ([`Platform::prepare_mesh`])
+    /// is: the fraction done, 0 to 1.
+    MeshProgress {
+        /// The [`MeshRequest::id`].
+        id: u64,
+        /// The fraction done.
+        fraction: f32,
+    },
+    /// The result of preparing the mesh `id`: the deformer's snapshot
+    /// ([`crate::prepare_mesh_file`]), or a message naming the file.
+    MeshPrepared {
+        /// The [`MeshRequest::id`].
+        id: u64,
+        /// The snapshot's bytes, or what went wrong.
+        result: Result<Vec<u8>, String>,
+    },
     /// Pins to put back on the next mesh opened (after a restart).
     Restore(Restore),
     /// Makes the app panic in its next frame with this message: only for
@@ -58,6 +74,15 @@ pub struct PictureRequest {
     /// Whether the answer needs the texture (a remesh of the open picture
     /// keeps its own).
     pub texture: bool,
+}
+
+/// An OBJ whose solver to prepare off the UI thread ([`Platform::prepare_mesh`]).
+#[derive(Clone, Debug)]
+pub struct MeshRequest {
+    /// Names the request in the messages that answer it.
+    pub id: u64,
+    /// The `.obj` file.
+    pub file: InputFile,
 }
 
 /// Stops a job started by [`Platform::mesh_picture`] (its result, if any,
@@ -128,6 +153,17 @@ pub trait Platform {
     /// [`Message::PictureProgress`] now and then and one
     /// [`Message::Picture`] at the end (none once cancelled).
     fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel;
+
+    /// Reads an OBJ and builds its solver with [`crate::prepare_mesh_file`]
+    /// where the editor's own jobs would block the UI (the web has no
+    /// threads: a Web Worker), sending [`Message::MeshProgress`] now and
+    /// then and one [`Message::MeshPrepared`] at the end (none once
+    /// cancelled). `None` when the platform runs the whole load as a job of
+    /// its own (natively, on a thread): the default.
+    fn prepare_mesh(&self, request: MeshRequest, messenger: Messenger) -> Option<Cancel> {
+        let _ = (request, messenger);
+        None
+    }
 
     /// Whether [`Platform::autosave`] keeps anything. When it does, the
     /// editor saves the scene a second after each change and restores it at

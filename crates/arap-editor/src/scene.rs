@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::input::{InputFile, base_name};
 use crate::mask::MaskSettings;
-use crate::model::{Model, decode_image, load_model};
+use crate::model::{Model, decode_image, load_model, load_prepared_model};
 use crate::picture::PictureSource;
 use crate::pin::Pin;
 use crate::timeline::{FPS_RANGE, Timeline};
@@ -195,6 +195,11 @@ fn point(p: DVec2) -> [f64; 2] {
 }
 
 impl Scene {
+    /// The scene's mesh as the OBJ file it holds.
+    pub(crate) fn obj_file(&self) -> InputFile {
+        InputFile::new(self.mesh_name.clone(), self.obj.as_bytes().to_vec())
+    }
+
     /// The scene as JSON text.
     pub fn to_json(&self) -> String {
         let handles = HandlesFile::new(
@@ -400,10 +405,29 @@ fn scene_picture(p: PicturePart) -> Result<ScenePicture, String> {
 /// # Errors
 /// A message naming the file and the problem.
 pub(crate) fn open(file: &InputFile) -> Result<(Model, Scene), String> {
-    let name = base_name(&file.name).to_string();
+    let scene = parse(file)?;
+    finish_opening(base_name(&file.name), scene, None)
+}
+
+/// The scene in a scene file, its mesh not yet prepared (see
+/// [`finish_opening`]).
+///
+/// # Errors
+/// A message naming the file when it is not a scene.
+pub(crate) fn parse(file: &InputFile) -> Result<Scene, String> {
+    let name = base_name(&file.name);
     let text = std::str::from_utf8(&file.bytes).map_err(|_| format!("{name}: not a scene file (not UTF-8 text)"))?;
-    let mut scene = Scene::from_json(text).map_err(|e| format!("{name}: {e}"))?;
-    let model = model_of(&scene).map_err(|e| format!("{name}: {e}"))?;
+    Scene::from_json(text).map_err(|e| format!("{name}: {e}"))
+}
+
+/// A parsed scene's model, its solver read from `snapshot` when a worker
+/// prepared its mesh ([`crate::prepare_mesh_file`] of [`Scene::obj_file`]),
+/// else built here; `name` is the scene file's, for the messages.
+///
+/// # Errors
+/// As [`open`].
+pub(crate) fn finish_opening(name: &str, mut scene: Scene, snapshot: Option<&[u8]>) -> Result<(Model, Scene), String> {
+    let model = model_of(&scene, snapshot).map_err(|e| format!("{name}: {e}"))?;
     let mesh = model.deformer.mesh();
     for pin in scene.pins.iter_mut().filter(|p| !p.kind.holds_position()) {
         if let Ok(p) = pin.handle.position(mesh, mesh.positions()) {
@@ -418,11 +442,14 @@ pub(crate) fn open(file: &InputFile) -> Result<(Model, Scene), String> {
 ///
 /// # Errors
 /// The OBJ's or the texture's error, or a pin that does not fit the mesh.
-pub(crate) fn model_of(scene: &Scene) -> Result<Model, String> {
-    let obj = InputFile::new(scene.mesh_name.clone(), scene.obj.as_bytes().to_vec());
+pub(crate) fn model_of(scene: &Scene, snapshot: Option<&[u8]>) -> Result<Model, String> {
+    let obj = scene.obj_file();
     let companions: Vec<InputFile> =
         scene.texture_png.iter().map(|png| InputFile::new("texture.png", png.clone())).collect();
-    let mut model = load_model(&obj, &companions)?;
+    let mut model = match snapshot {
+        Some(bytes) => load_prepared_model(&obj, &companions, bytes)?,
+        None => load_model(&obj, &companions)?,
+    };
     if let Some(png) = &scene.texture_png {
         if let Some(note) = model.texture_note.take() {
             return Err(format!("bad scene texture: {note}"));

@@ -206,6 +206,8 @@ impl Snapshot {
             let _ = write!(out, ",\"{name}\":");
             push_optional_f64(&mut out, value);
         }
+        out.push_str(",\"progress\":");
+        push_optional_f64(&mut out, self.progress.as_ref().map(|(_, fraction)| f64::from(*fraction)));
         out.push_str(",\"error\":");
         push_optional_str(&mut out, self.error.as_deref());
         out.push('}');
@@ -493,6 +495,7 @@ mod tests {
         assert_eq!(stats["inverted"], 4);
         assert_eq!(stats["ready"], true);
         assert_eq!(stats["load_ms"], 20.0);
+        assert_eq!(stats["progress"], 0.25);
         assert!(stats["frame_ms"].is_null());
         assert_eq!(stats["error"], "bad \"file\"");
         // A new mesh replaces the cached part.

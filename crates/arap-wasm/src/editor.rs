@@ -21,9 +21,12 @@ use crate::js::js_error;
 mod autosave;
 mod browser_files;
 mod hooks;
+mod job_worker;
+mod mesh_worker;
 mod picture_worker;
 mod platform;
 
+pub use mesh_worker::prepare_mesh_job;
 pub use picture_worker::mesh_picture_job;
 
 /// The running editor, as `start` returns it: the page polls it for a panic

@@ -5,8 +5,9 @@
 //!   [`arap_editor::App`] in a `<canvas>` and defines `globalThis.arapState()`
 //!   (see `docs/formats.md`); it implements the editor's
 //!   [`arap_editor::Platform`] with browser APIs (`<input type=file>`, dropped
-//!   files, downloads, the autosave) and meshes pictures in a module Web
-//!   Worker (with `web/picture-worker.js`). `start` resolves to an [`Editor`]
+//!   files, downloads, the autosave), meshes pictures in a module Web
+//!   Worker (with `web/picture-worker.js`) and prepares big OBJ files in
+//!   another (`web/mesh-worker.js`). `start` resolves to an [`Editor`]
 //!   handle that the page polls for a panic, to show its message and restart
 //!   the editor in a fresh instance with the last files (`web/index.html`).
 //! - `solver.rs`: the solver's JavaScript API, the `Deformer` class and
@@ -25,7 +26,7 @@ mod js;
 mod solver;
 
 #[cfg(all(target_arch = "wasm32", feature = "editor"))]
-pub use editor::{Editor, mesh_picture_job, start};
+pub use editor::{Editor, mesh_picture_job, prepare_mesh_job, start};
 #[cfg(target_arch = "wasm32")]
 pub use solver::{Deformer, PictureMesh, memory_bytes, mesh_picture};
 

@@ -16,8 +16,11 @@ impl App {
         s.frames = self.frames;
         s.frame_ms = frame_ms;
         s.error.clone_from(&self.error);
-        s.busy = self.jobs.running > 0 || self.factorise_next_frame || self.pictures.is_running();
-        s.progress = self.pictures.status();
+        s.busy = self.jobs.running > 0
+            || self.factorise_next_frame
+            || self.pictures.is_running()
+            || self.meshes.is_running();
+        s.progress = self.pictures.status().or_else(|| self.meshes.status());
         s.picture = self.doc.as_ref().and_then(|doc| {
             let p = doc.picture.as_ref()?;
             let (w, h) = (f64::from(p.width), f64::from(p.height));

@@ -67,6 +67,8 @@ impl App {
             Action::Escape => {
                 if self.pictures.is_running() {
                     self.pictures.cancel();
+                } else if self.meshes.is_running() {
+                    self.meshes.cancel();
                 } else if let Some(doc) = &mut self.doc {
                     doc.selected.clear();
                 }

@@ -12,6 +12,7 @@ use super::gestures::Gesture;
 use super::jobs::{Job, JobOutput};
 use crate::document::Document;
 use crate::input::{InputFile, base_name};
+use crate::mesh_prep::{Pending, Prepared};
 use crate::model::Model;
 use crate::picture_ui::{self, Purpose};
 use crate::platform::Message;
@@ -48,6 +49,48 @@ impl App {
                 Some((Purpose::Open, Err(e))) => self.error = Some(e),
                 None => {}
             },
+            Message::MeshProgress { id, fraction } => self.meshes.progress(id, fraction),
+            Message::MeshPrepared { id, result } => match self.meshes.finish(id, result) {
+                Some(Ok(Prepared { pending, snapshot })) => {
+                    let label = match &pending {
+                        Pending::Obj { file, .. } => format!("Opening {}...", base_name(&file.name)),
+                        Pending::Scene { name, .. } => format!("Opening {name}..."),
+                    };
+                    let then = label.clone();
+                    let job: Job = Box::new(move || match pending {
+                        // In steps of a few hundred milliseconds at 100k
+                        // vertices, each in a frame of its own on the web:
+                        // read the OBJ, decode the snapshot, build the
+                        // deformer from it, open the document.
+                        Pending::Obj { file, companions } => match crate::model::read_obj_file(&file, &companions) {
+                            Ok(read) => JobOutput::Continue(
+                                then.clone(),
+                                Box::new(move || {
+                                    let decoded = arap::DeformerSnapshot::read(&snapshot).ok();
+                                    drop(snapshot);
+                                    JobOutput::Continue(
+                                        then.clone(),
+                                        Box::new(move || match crate::model::finish_obj_model(read, decoded) {
+                                            Ok(model) => JobOutput::Continue(
+                                                then,
+                                                Box::new(move || JobOutput::Model(Ok(Box::new(model)))),
+                                            ),
+                                            Err(e) => JobOutput::Model(Err(e)),
+                                        }),
+                                    )
+                                }),
+                            ),
+                            Err(e) => JobOutput::Model(Err(e)),
+                        },
+                        Pending::Scene { name, scene } => {
+                            JobOutput::Scene(crate::scene::finish_opening(&name, *scene, Some(&snapshot)).map(Box::new))
+                        }
+                    });
+                    self.jobs.spawn(label, job, ctx, self.frames);
+                }
+                Some(Err(e)) => self.error = Some(e),
+                None => {}
+            },
             Message::Restore(restore) => self.restore = Some(restore),
             Message::Panic(text) => panic!("{text}"),
         }
@@ -81,12 +124,22 @@ impl App {
                 }
             }
         }
+        if scene.is_some() || obj.is_some() || !images.is_empty() {
+            // The latest drop wins.
+            self.meshes.cancel();
+        }
         if let Some(scene) = scene {
             self.pictures.cancel();
             self.open_scene_file(ctx, scene);
         } else if let Some(obj) = obj {
             self.pictures.cancel();
             let companions = self.companions.clone();
+            let pending = Pending::Obj { file: obj, companions };
+            let Err(Pending::Obj { file: obj, companions }) =
+                self.meshes.start(&*self.platform, &self.messenger, pending)
+            else {
+                return;
+            };
             let label = format!("Loading {}...", base_name(&obj.name));
             let job: Job =
                 Box::new(move || JobOutput::Model(crate::model::load_model(&obj, &companions).map(Box::new)));
@@ -114,7 +167,21 @@ impl App {
                 let (model, scene) = *loaded;
                 self.apply_scene(ctx, model, scene);
             }
-            JobOutput::Scene(Err(e)) => self.error = Some(e),
+            JobOutput::Scene(Err(e)) | JobOutput::SceneParsed(Err(e)) => self.error = Some(e),
+            JobOutput::Continue(label, job) => self.jobs.spawn(label, job, ctx, self.frames),
+            JobOutput::SceneParsed(Ok(parsed)) => {
+                let (name, scene) = *parsed;
+                let pending = Pending::Scene { name, scene: Box::new(scene) };
+                if let Err(Pending::Scene { name, scene }) =
+                    self.meshes.start(&*self.platform, &self.messenger, pending)
+                {
+                    let label = format!("Opening {name}...");
+                    let job: Job = Box::new(move || {
+                        JobOutput::Scene(crate::scene::finish_opening(&name, *scene, None).map(Box::new))
+                    });
+                    self.jobs.spawn(label, job, ctx, self.frames);
+                }
+            }
             JobOutput::Texture(Ok(image)) => {
                 // Shared with the upload: a photo's pixels are not copied.
                 let image = Arc::new(image);

@@ -15,6 +15,12 @@ pub(super) enum JobOutput {
     Save(String, Result<Vec<u8>, String>),
     /// A scene file's mesh, and the scene (pins, keys, view).
     Scene(Result<Box<(Model, Scene)>, String>),
+    /// More work, to start as a job of its own (on the web, in a later
+    /// frame: a long load in steps, so that frames are drawn between them),
+    /// with its label.
+    Continue(String, Job),
+    /// A scene file read (its name and scene), its mesh still to prepare.
+    SceneParsed(Result<Box<(String, Scene)>, String>),
 }
 
 pub(super) type Job = Box<dyn FnOnce() -> JobOutput + Send>;

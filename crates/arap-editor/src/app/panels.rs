@@ -209,7 +209,7 @@ impl App {
         let now = ui.input(|i| i.time);
         let compact = self.layout.compact;
         ui.horizontal_wrapped(|ui| {
-            if let Some((label, _)) = self.pictures.status() {
+            if let Some((label, _)) = self.pictures.status().or_else(|| self.meshes.status()) {
                 ui.add(egui::Spinner::new());
                 ui.label(label);
                 ui.separator();

@@ -59,10 +59,17 @@ impl App {
         }
     }
 
-    /// Opens a scene file (dropped, picked or autosaved) as a job.
+    /// Opens a scene file (dropped, picked or autosaved) as a job: a small
+    /// one at once, a big one read first, its mesh then prepared on the
+    /// web's worker (see `mesh_prep.rs`).
     pub(super) fn open_scene_file(&mut self, ctx: &egui::Context, file: InputFile) {
-        let label = format!("Opening {}...", base_name(&file.name));
-        let job: Job = Box::new(move || JobOutput::Scene(crate::scene::open(&file).map(Box::new)));
+        let name = base_name(&file.name).to_string();
+        let label = format!("Opening {name}...");
+        let job: Job = if file.bytes.len() < crate::mesh_prep::WORKER_MIN_BYTES {
+            Box::new(move || JobOutput::Scene(crate::scene::open(&file).map(Box::new)))
+        } else {
+            Box::new(move || JobOutput::SceneParsed(crate::scene::parse(&file).map(|scene| Box::new((name, scene)))))
+        };
         self.jobs.spawn(label, job, ctx, self.frames);
     }
 

@@ -19,9 +19,18 @@ pub(super) fn install_layout_hook(state: &SharedState, canvas: web_sys::HtmlCanv
     install_snapshot_hook("arapLayout", state, canvas, |snapshot, origin| snapshot.layout.to_json(origin))
 }
 
-/// Defines `globalThis.arapStats()`: the document's numbers (`Snapshot::stats_json`).
+/// Defines `globalThis.arapStats()`: the document's numbers
+/// (`Snapshot::stats_json`) and the module's memory in bytes
+/// (`memory_bytes`, which only grows: a soak test watches it).
 pub(super) fn install_stats_hook(state: &SharedState, canvas: web_sys::HtmlCanvasElement) -> Result<(), JsValue> {
-    install_snapshot_hook("arapStats", state, canvas, |snapshot, _| snapshot.stats_json())
+    install_snapshot_hook("arapStats", state, canvas, |snapshot, _| {
+        let mut json = snapshot.stats_json();
+        if json.ends_with('}') {
+            json.pop();
+            json.push_str(&format!(",\"memory_bytes\":{}}}", crate::solver::memory_bytes()));
+        }
+        json
+    })
 }
 
 /// Defines `globalThis[name]()`: `json` of the latest snapshot, given the

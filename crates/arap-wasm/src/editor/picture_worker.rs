@@ -18,8 +18,6 @@
 //! the last picture decoded and analysed, so a correction of its
 //! silhouette costs only the meshing.
 
-use std::cell::RefCell;
-
 use arap::picture::{Mask, SilhouetteSource};
 use arap::{DVec2, Mesh};
 use arap_editor::eframe::egui::{Color32, ColorImage};
@@ -28,6 +26,7 @@ use arap_editor::{Cancel, MeshedPicture, Message, Messenger, PictureRequest};
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
+use super::job_worker::{JobWorker, field};
 use crate::js::describe;
 
 /// The worker script, relative to the page.
@@ -35,7 +34,7 @@ const WORKER_URL: &str = "./picture-worker.js";
 
 thread_local! {
     /// The worker, kept between jobs (it loads the wasm once).
-    static WORKER: RefCell<Option<web_sys::Worker>> = const { RefCell::new(None) };
+    static WORKER: JobWorker = JobWorker::new(WORKER_URL);
 }
 
 /// Runs in the worker: decodes and meshes a picture file as the editor does
@@ -114,26 +113,13 @@ pub(super) fn start(request: PictureRequest, messenger: Messenger) -> Cancel {
 
 /// Stops the worker (and so its job); the next job starts a new one.
 fn terminate() {
-    if let Some(worker) = WORKER.with_borrow_mut(Option::take) {
-        worker.terminate();
-    }
+    WORKER.with(JobWorker::terminate);
 }
 
 fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
-    let worker = match WORKER.with_borrow(Clone::clone) {
-        Some(worker) => worker,
-        None => {
-            let options = web_sys::WorkerOptions::new();
-            options.set_type(web_sys::WorkerType::Module);
-            let worker = web_sys::Worker::new_with_options(WORKER_URL, &options)?;
-            WORKER.set(Some(worker.clone()));
-            worker
-        }
-    };
     let errors = messenger.clone();
-    let on_message = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |event: web_sys::MessageEvent| {
-        let data = event.data();
-        let get = |key: &str| js_sys::Reflect::get(&data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED);
+    let on_message = move |data: &JsValue| {
+        let get = |key: &str| field(data, key);
         let Some(id) = get("id").as_f64().map(|id| id as u64) else { return };
         match get("type").as_string().as_deref() {
             Some("progress") => {
@@ -141,7 +127,7 @@ fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
                 messenger.send(Message::PictureProgress { id, fraction });
             }
             Some("done") => {
-                let result = meshed_from_js(&data).map(Box::new);
+                let result = meshed_from_js(data).map(Box::new);
                 messenger.send(Message::Picture { id, result });
             }
             Some("error") => {
@@ -152,22 +138,14 @@ fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
             }
             _ => {}
         }
-    });
+    };
     let id = request.id;
     // A script that fails to load or an uncaught exception: end the job
-    // with an error and drop the worker.
-    let failed = Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |event: web_sys::ErrorEvent| {
-        terminate();
-        let detail = event.message();
+    // with an error.
+    let on_failure = move |detail: String| {
         let message = if detail.is_empty() { "the picture worker failed to start".to_string() } else { detail };
         errors.send(Message::Picture { id, result: Err(message) });
-    });
-    worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
-    worker.set_onerror(Some(failed.as_ref().unchecked_ref()));
-    failed.forget();
-    // One handler per worker, replaced with each job (it keeps the
-    // messenger); the old one is leaked, a few bytes per job.
-    on_message.forget();
+    };
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
     js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
@@ -176,14 +154,13 @@ fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
     js_sys::Reflect::set(&message, &"mask".into(), &request.mask.to_json().into())?;
     js_sys::Reflect::set(&message, &"texture".into(), &JsValue::from_bool(request.texture))?;
     js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
-    worker.post_message_with_transfer(&message, &js_sys::Array::of1(&bytes.buffer()))?;
-    Ok(())
+    WORKER.with(|worker| worker.post(&message, &js_sys::Array::of1(&bytes.buffer()), on_message, on_failure))
 }
 
 /// The worker's `done` message as a [`MeshedPicture`] (validated again: it
 /// crossed a boundary).
 fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
-    let get = |key: &str| js_sys::Reflect::get(data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED);
+    let get = |key: &str| field(data, key);
     let number = |key: &str| get(key).as_f64().map(|v| v as u32).ok_or_else(|| format!("worker answer lacks {key}"));
     let f64s = |key: &str| get(key).dyn_into::<js_sys::Float64Array>().map(|a| a.to_vec());
     let positions = f64s("positions").map_err(|_| "worker answer lacks positions")?;

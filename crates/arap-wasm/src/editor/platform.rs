@@ -1,10 +1,10 @@
 //! The browser [`Platform`]: files through `<input type=file>` and drops,
-//! downloads for saving, the picture worker, and the autosave.
+//! downloads for saving, the picture and mesh workers, and the autosave.
 
 use arap_editor::eframe;
-use arap_editor::{Cancel, InputFile, Message, Messenger, PictureRequest, Platform};
+use arap_editor::{Cancel, InputFile, MeshRequest, Message, Messenger, PictureRequest, Platform};
 
-use super::{autosave, browser_files, picture_worker};
+use super::{autosave, browser_files, mesh_worker, picture_worker};
 use crate::js::describe;
 
 /// The browser [`Platform`].
@@ -46,6 +46,10 @@ impl Platform for WebPlatform {
 
     fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel {
         picture_worker::start(request, messenger)
+    }
+
+    fn prepare_mesh(&self, request: MeshRequest, messenger: Messenger) -> Option<Cancel> {
+        Some(mesh_worker::start(request, messenger))
     }
 
     fn autosaves(&self) -> bool {

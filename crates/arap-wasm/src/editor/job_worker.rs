@@ -1,0 +1,112 @@
+//! A module Web Worker that runs the editor's jobs of one kind, one at a
+//! time (the picture meshing, the preparation of a big mesh): started on
+//! first use and kept between jobs (it loads the wasm once), terminated to
+//! cancel (the next job starts a new one).
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+
+/// A worker script, started when first needed.
+#[derive(Clone)]
+pub(super) struct JobWorker {
+    url: &'static str,
+    worker: Rc<RefCell<Option<web_sys::Worker>>>,
+}
+
+impl JobWorker {
+    /// The worker of the script at `url` (relative to the page), not started.
+    pub(super) fn new(url: &'static str) -> Self {
+        Self { url, worker: Rc::default() }
+    }
+
+    /// Stops the worker (and so its job).
+    pub(super) fn terminate(&self) {
+        if let Some(worker) = self.worker.borrow_mut().take() {
+            worker.terminate();
+        }
+    }
+
+    /// Posts `message`, transferring `transfer`; each message back goes to
+    /// `on_message`, a failure to load the script or an uncaught exception
+    /// to `on_failure` (with the worker dropped). The handlers replace the
+    /// last job's; the old ones are leaked, a few bytes per job.
+    ///
+    /// # Errors
+    /// The worker cannot be started or the message cannot be posted.
+    pub(super) fn post(
+        &self,
+        message: &JsValue,
+        transfer: &js_sys::Array,
+        mut on_message: impl FnMut(&JsValue) + 'static,
+        mut on_failure: impl FnMut(String) + 'static,
+    ) -> Result<(), JsValue> {
+        let existing = self.worker.borrow().clone();
+        let worker = match existing {
+            Some(worker) => worker,
+            None => {
+                let options = web_sys::WorkerOptions::new();
+                options.set_type(web_sys::WorkerType::Module);
+                let worker = web_sys::Worker::new_with_options(self.url, &options)?;
+                *self.worker.borrow_mut() = Some(worker.clone());
+                worker
+            }
+        };
+        let on_message = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |event: web_sys::MessageEvent| {
+            on_message(&event.data())
+        });
+        let this = self.clone();
+        let failed = Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |event: web_sys::ErrorEvent| {
+            this.terminate();
+            on_failure(event.message());
+        });
+        worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        worker.set_onerror(Some(failed.as_ref().unchecked_ref()));
+        on_message.forget();
+        failed.forget();
+        worker.post_message_with_transfer(message, transfer)
+    }
+}
+
+/// `data[key]`, or undefined.
+pub(super) fn field(data: &JsValue, key: &str) -> JsValue {
+    js_sys::Reflect::get(data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED)
+}
+
+/// How much of a worker's answer is copied into wasm memory between two
+/// chances for the page to draw (about 10 ms each).
+const COPY_CHUNK: u32 = 16 << 20;
+
+/// `bytes` copied into wasm memory a chunk at a time, yielding to the
+/// browser between chunks, so that a big answer (a 100k-vertex mesh's
+/// solver is 215 MB) never holds up a frame for the whole copy.
+pub(super) async fn copy_in_chunks(bytes: js_sys::Uint8Array) -> Vec<u8> {
+    let length = bytes.length();
+    let mut out = Vec::with_capacity(length as usize);
+    let mut start = 0;
+    while start < length {
+        let end = length.min(start + COPY_CHUNK);
+        let at = out.len();
+        out.resize(at + (end - start) as usize, 0);
+        bytes.subarray(start, end).copy_to(&mut out[at..]);
+        start = end;
+        if start < length {
+            yield_to_browser().await;
+        }
+    }
+    out
+}
+
+/// Resolves in a later task (a zero timeout), letting the browser draw.
+async fn yield_to_browser() {
+    let promise = js_sys::Promise::new(&mut |resolve, _| {
+        if let Some(window) = web_sys::window() {
+            let _ = window.set_timeout_with_callback(&resolve);
+        } else {
+            let _ = resolve.call0(&JsValue::NULL);
+        }
+    });
+    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
+}

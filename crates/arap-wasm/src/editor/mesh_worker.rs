@@ -1,0 +1,111 @@
+//! The preparation of a big OBJ in a Web Worker, so that the page keeps
+//! drawing while its solver is built (the web has no threads).
+//!
+//! The page's worker (`web/mesh-worker.js`, a module worker) loads this same
+//! bundle and calls [`prepare_mesh_job`], which reads the file and builds its
+//! deformer ([`arap_editor::prepare_mesh_file`]); the deformer comes back as
+//! a snapshot ([`arap::Deformer::to_bytes`], its buffer transferred, not
+//! copied), which the editor reads in a later frame.
+//!
+//! Messages, page to worker: `{id, name, bytes}`. Worker to page:
+//! `{type: "progress", id, fraction}`, then `{type: "done", id, snapshot}`
+//! or `{type: "error", id, message}`.
+
+use arap_editor::{Cancel, InputFile, MeshRequest, Message, Messenger};
+use wasm_bindgen::JsCast as _;
+use wasm_bindgen::prelude::*;
+
+use super::job_worker::{JobWorker, copy_in_chunks, field};
+use crate::js::describe;
+
+thread_local! {
+    /// The worker, kept between jobs (it loads the wasm once).
+    static WORKER: JobWorker = JobWorker::new("./mesh-worker.js");
+}
+
+/// Runs in the worker: reads an OBJ and builds its solver as the editor
+/// does, calling `progress(fraction)` now and then, and returns the
+/// deformer's snapshot.
+///
+/// # Errors
+/// An `Error` with the message naming the file (not a valid OBJ, too big
+/// for this platform...).
+#[wasm_bindgen(js_name = prepareMeshJob)]
+pub fn prepare_mesh_job(
+    bytes: &[u8],
+    name: String,
+    progress: &js_sys::Function,
+) -> Result<js_sys::Uint8Array, JsError> {
+    crate::install_panic_hook();
+    let file = InputFile::new(name, bytes.to_vec());
+    let mut last = -1.0f32;
+    let snapshot = arap_editor::prepare_mesh_file(&file, &mut |fraction| {
+        if fraction - last >= 0.01 || fraction >= 1.0 {
+            last = fraction;
+            let _ = progress.call1(&JsValue::NULL, &JsValue::from_f64(f64::from(fraction)));
+        }
+        true
+    })
+    .map_err(|e| JsError::new(&e))?;
+    Ok(js_sys::Uint8Array::from(snapshot.as_slice()))
+}
+
+/// [`arap_editor::Platform::prepare_mesh`] on the web: posts the job to the
+/// worker. Failures to start the worker arrive as the job's error.
+pub(super) fn start(request: MeshRequest, messenger: Messenger) -> Cancel {
+    let id = request.id;
+    if let Err(e) = post(request, messenger.clone()) {
+        terminate();
+        let result = Err(format!("cannot start the mesh worker: {}", describe(&e)));
+        messenger.send(Message::MeshPrepared { id, result });
+    }
+    Cancel::new(terminate)
+}
+
+fn terminate() {
+    WORKER.with(JobWorker::terminate);
+}
+
+fn post(request: MeshRequest, messenger: Messenger) -> Result<(), JsValue> {
+    let errors = messenger.clone();
+    let on_message = move |data: &JsValue| {
+        let Some(id) = field(data, "id").as_f64().map(|id| id as u64) else { return };
+        match field(data, "type").as_string().as_deref() {
+            Some("progress") => {
+                let fraction = field(data, "fraction").as_f64().unwrap_or(0.0) as f32;
+                messenger.send(Message::MeshProgress { id, fraction });
+            }
+            Some("done") => match field(data, "snapshot").dyn_into::<js_sys::Uint8Array>() {
+                Ok(bytes) => {
+                    let messenger = messenger.clone();
+                    wasm_bindgen_futures::spawn_local(async move {
+                        let snapshot = copy_in_chunks(bytes).await;
+                        messenger.send(Message::MeshPrepared { id, result: Ok(snapshot) });
+                    });
+                }
+                Err(_) => {
+                    let result = Err("the mesh worker's answer lacks the snapshot".to_string());
+                    messenger.send(Message::MeshPrepared { id, result });
+                }
+            },
+            Some("error") => {
+                // A panic may have left the worker's instance unusable.
+                terminate();
+                let message = field(data, "message").as_string().unwrap_or_else(|| "the mesh worker failed".into());
+                messenger.send(Message::MeshPrepared { id, result: Err(message) });
+            }
+            _ => {}
+        }
+    };
+    let id = request.id;
+    let on_failure = move |detail: String| {
+        let message = if detail.is_empty() { "the mesh worker failed to start".to_string() } else { detail };
+        errors.send(Message::MeshPrepared { id, result: Err(message) });
+    };
+    let message = js_sys::Object::new();
+    let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
+    js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
+    js_sys::Reflect::set(&message, &"name".into(), &request.file.name.clone().into())?;
+    js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
+    WORKER.with(|worker| worker.post(&message, &js_sys::Array::of1(&bytes.buffer()), on_message, on_failure))
+}
