@@ -7,7 +7,6 @@
 //! frames. Both run on one thread (wasm has no threads here), so
 //! `wasm_frame_ratio_native_100k` compares like with like on this host.
 
-
 use crate::Result;
 use crate::setup::{self, Needs};
 use crate::workspace::{Workspace, run_command_with};
