@@ -57,7 +57,7 @@ impl<T: Scalar> UpLooking<T> {
         lx: &mut [T],
     ) -> Result<(), CholeskyError> {
         let n = s.n;
-        let (lp, li) = (&s.l_colptr, &s.l_rowidx);
+        let (lp, li) = (&s.l_colptr, s.l_rowidx()?);
         let (cp, ci) = (&s.c_colptr, &s.c_rowidx);
         let parent = &s.parent;
         let Self { x, next, mark, stack, path } = self;

@@ -45,6 +45,14 @@ pub enum FactorKind {
 /// [`FactorKind::Auto`] picks the supernodal layout.
 pub const AUTO_SUPERNODE_WIDTH: f64 = 3.0;
 
+/// Whether [`FactorKind::Auto`] picks the supernodal layout for `n`
+/// columns in `supernodes` supernodes.
+pub(crate) fn picks_supernodal(n: usize, supernodes: usize) -> bool {
+    #[allow(clippy::cast_precision_loss)]
+    let wide = n as f64 >= AUTO_SUPERNODE_WIDTH * supernodes as f64;
+    supernodes > 0 && wide
+}
+
 /// A numeric sparse Cholesky factor `A = Pᵀ L Lᴴ P` of a symmetric
 /// (`T = f64`) or Hermitian (`T = Complex<f64>`) positive definite matrix.
 ///
@@ -145,6 +153,8 @@ impl<T: Scalar> CholeskyFactor<T> {
             // `refactor` fills the panels each time.
             (symbolic.supernodes.values_len(), Workspace::Supernodal(SuperWork::new(n, ns)))
         } else {
+            // Made here, once, if the analysis did not keep them: the solves read them.
+            symbolic.l_rowidx()?;
             let c_values = try_filled(symbolic.c_rowidx.len(), T::default())?;
             (symbolic.nnz_l(), Workspace::Simplicial { c_values, up: UpLooking::new(n) })
         };
@@ -194,10 +204,8 @@ impl<T: Scalar> CholeskyFactor<T> {
 
     /// `kind` with [`FactorKind::Auto`] resolved for `symbolic`.
     fn resolved_kind(symbolic: &SymbolicCholesky, kind: FactorKind) -> FactorKind {
-        let (n, ns) = (symbolic.n(), symbolic.supernodes.len());
         match kind {
-            #[allow(clippy::cast_precision_loss)]
-            FactorKind::Auto if ns > 0 && n as f64 >= AUTO_SUPERNODE_WIDTH * ns as f64 => FactorKind::Supernodal,
+            FactorKind::Auto if picks_supernodal(symbolic.n(), symbolic.supernodes.len()) => FactorKind::Supernodal,
             FactorKind::Auto => FactorKind::Simplicial,
             other => other,
         }
@@ -240,9 +248,14 @@ impl<T: Scalar> CholeskyFactor<T> {
         match &mut self.work {
             Workspace::Supernodal(work) => {
                 let sn = &s.supernodes;
-                // The last factorisation left the values packed (shorter).
+                // The last factorisation left the values packed (shorter,
+                // and the room of the panels given back).
                 self.values.clear();
-                self.values.resize(sn.values_len(), T::default());
+                let room = sn.values_len();
+                self.values
+                    .try_reserve_exact(room)
+                    .map_err(|_| CholeskyError::OutOfMemory { bytes: crate::memory::bytes_of::<T>(room) })?;
+                self.values.resize(room, T::default());
                 let values = &mut self.values;
                 scatter_lower(s, a, |slot, v| values[sn.c_to_panel[slot]] += v)?;
                 factorize(sn, &mut self.values, work, &s.perm)?;

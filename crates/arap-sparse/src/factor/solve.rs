@@ -119,7 +119,7 @@ impl<T: Scalar> CholeskyFactor<T> {
                 None => solve(sn, &self.values, y, nrhs),
             }
         } else {
-            Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values }.solve(y, nrhs, tmp);
+            Lower { colptr: &s.l_colptr, rowidx: s.made_l_rowidx(), values: &self.values }.solve(y, nrhs, tmp);
         }
         permute(perm, rhs, y, nrhs, Direction::Scatter);
     }
@@ -161,7 +161,7 @@ impl<T: Scalar> CholeskyFactor<T> {
             solve_sparse(&s.supernodes, &self.values, scratch, &reach);
         } else {
             let reach = tree_reach(n, starts, |j| s.parent[j]);
-            let l = Lower { colptr: &s.l_colptr, rowidx: &s.l_rowidx, values: &self.values };
+            let l = Lower { colptr: &s.l_colptr, rowidx: s.made_l_rowidx(), values: &self.values };
             l.forward_fixed::<1>(scratch, reach.iter().copied());
             l.backward_fixed::<1>(scratch);
         }

@@ -19,7 +19,9 @@ use crate::symbolic::supernodes::{Supernodes, group_offset};
 /// triangles of the diagonal blocks are dropped, and each group's rows
 /// become one contiguous stream with one list of row indices (the tail of
 /// the supernode's pattern), so that a substitution passes over them in a
-/// single loop per group. `values` shrinks to `sn.packed[ns]`.
+/// single loop per group. `values` shrinks to `sn.packed[ns]`, and gives
+/// the room of the panels back (on a large mesh the panels are some 15 %
+/// larger; a refactorisation asks for the room again).
 pub(crate) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, group: &mut Vec<T>) {
     for s in 0..sn.len() {
         let k = sn.start[s + 1] - sn.start[s];
@@ -50,4 +52,5 @@ pub(crate) fn pack_for_solves<T: Scalar>(sn: &Supernodes, values: &mut Vec<T>, g
         }
     }
     values.truncate(sn.packed[sn.len()]);
+    values.shrink_to_fit();
 }

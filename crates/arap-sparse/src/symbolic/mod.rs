@@ -14,6 +14,8 @@
 pub(crate) mod supernodes;
 pub(crate) mod tree;
 
+use std::sync::OnceLock;
+
 use nalgebra_sparse::CscMatrix;
 use nalgebra_sparse::pattern::SparsityPattern;
 
@@ -42,7 +44,13 @@ pub struct SymbolicCholesky {
     /// Column pointers of `L` (length `n + 1`).
     pub(crate) l_colptr: Vec<usize>,
     /// Row indices of `L`, per column: the diagonal first, then increasing.
-    pub(crate) l_rowidx: Vec<usize>,
+    /// Only the simplicial layout reads them (the supernodes keep their own
+    /// compressed rows), and they are the analysis's largest part (a
+    /// million-vertex ARAP mesh's step-1 pattern takes 1.1 GB): kept when
+    /// [`FactorKind::Auto`](crate::FactorKind::Auto) would pick the
+    /// simplicial layout, else made again when first asked for (see
+    /// [`SymbolicCholesky::l_rowidx`]).
+    l_rowidx: OnceLock<Vec<usize>>,
     /// Upper triangle of `C = P A Pᵀ`, rows sorted, the diagonal always
     /// present (and last in its column).
     pub(crate) c_colptr: Vec<usize>,
@@ -128,6 +136,12 @@ impl SymbolicCholesky {
         let parent = etree(&c_colptr, &c_rowidx);
         let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent)?;
         let supernodes = Supernodes::new(&parent, &l_colptr, &l_rowidx, &c_colptr, &c_rowidx)?;
+        let l_rowidx = if crate::factor::picks_supernodal(n, supernodes.len()) {
+            drop(l_rowidx);
+            OnceLock::new()
+        } else {
+            OnceLock::from(l_rowidx)
+        };
         Ok(Self {
             n,
             perm,
@@ -153,7 +167,29 @@ impl SymbolicCholesky {
     /// Number of stored entries of `L`, diagonal included.
     #[must_use]
     pub fn nnz_l(&self) -> usize {
-        self.l_rowidx.len()
+        self.l_colptr[self.n]
+    }
+
+    /// The row indices of `L` (see the field), made again from the
+    /// elimination tree if they were not kept.
+    ///
+    /// # Errors
+    /// [`CholeskyError::OutOfMemory`] when they do not fit in memory.
+    pub(crate) fn l_rowidx(&self) -> Result<&[usize], CholeskyError> {
+        if let Some(rows) = self.l_rowidx.get() {
+            return Ok(rows);
+        }
+        let (_, rows) = factor_pattern(&self.c_colptr, &self.c_rowidx, &self.parent)?;
+        Ok(self.l_rowidx.get_or_init(|| rows))
+    }
+
+    /// The row indices of `L` once [`SymbolicCholesky::l_rowidx`] has made
+    /// them, as every simplicial factor's construction does.
+    ///
+    /// # Panics
+    /// If they were never made (a bug).
+    pub(crate) fn made_l_rowidx(&self) -> &[usize] {
+        self.l_rowidx.get().expect("a simplicial factor makes the pattern of L when it is built")
     }
 
     /// The fill-reducing permutation, `perm[new] = old`: row/column `new` of
@@ -193,14 +229,19 @@ impl SymbolicCholesky {
     }
 
     /// Row indices (permuted numbering) of column `j` of `L`: the diagonal
-    /// `j` first, then the others in increasing order.
+    /// `j` first, then the others in increasing order. For a matrix whose
+    /// factor is supernodal the analysis does not keep them (they are its
+    /// largest part): the first call makes them again, in about the time of
+    /// the analysis.
     ///
     /// # Panics
     ///
-    /// If `j >= n()`.
+    /// If `j >= n()`, or if the pattern of `L` does not fit in memory (see
+    /// [`SymbolicCholesky::factor_bytes`] for a size known beforehand).
     #[must_use]
     pub fn column_pattern(&self, j: usize) -> &[usize] {
-        &self.l_rowidx[self.l_colptr[j]..self.l_colptr[j + 1]]
+        let rows = self.l_rowidx().unwrap_or_else(|e| panic!("the pattern of L: {e}"));
+        &rows[self.l_colptr[j]..self.l_colptr[j + 1]]
     }
 
     /// Number of (relaxed) supernodes of the supernodal layout.
@@ -329,8 +370,11 @@ fn min_max(a: usize, b: usize) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_util::{SplitMix, grid_laplacian, symmetric};
+    use crate::test_util::{SplitMix, TestMesh, arap_like_complex, grid_laplacian, symmetric};
+    use crate::{CholeskyFactor, FactorKind};
+    use nalgebra::Complex;
     use proptest::prelude::*;
+    use std::sync::Arc;
 
     /// Boolean dense Gaussian elimination of the pattern of `P A Pᵀ`: the
     /// reference for the pattern of `L`.
@@ -453,6 +497,40 @@ mod tests {
         }
     }
 
+    /// A supernodal analysis drops the rows of `L` and makes them again
+    /// when asked: the same pattern, and a simplicial factor of it solves
+    /// as the supernodal one does.
+    #[test]
+    fn a_supernodal_analysis_makes_the_rows_of_l_again() {
+        // The step-1 stencil of a disk: wide supernodes.
+        let a = arap_like_complex(&TestMesh::disk(1.0, 24), 1e-3, 3);
+        let s = Arc::new(SymbolicCholesky::new(&a, Ordering::Amd).expect("square"));
+        assert!(crate::factor::picks_supernodal(s.n(), s.supernodes.len()), "the disk is supernodal");
+        assert!(s.l_rowidx.get().is_none(), "the rows are not kept");
+        let supernodal = CholeskyFactor::new(Arc::clone(&s), &a).expect("HPD");
+        assert_eq!(supernodal.kind(), FactorKind::Supernodal);
+        assert!(s.l_rowidx.get().is_none(), "a supernodal factor does not need them");
+        let simplicial = CholeskyFactor::with_kind(Arc::clone(&s), &a, FactorKind::Simplicial).expect("HPD");
+        // The rows made again are L's pattern: column by column, the
+        // diagonal first, then increasing, and as many as the counts say.
+        let rows = s.made_l_rowidx();
+        assert_eq!(rows.len(), s.nnz_l());
+        for j in 0..s.n() {
+            let column = s.column_pattern(j);
+            assert_eq!(column.len(), s.column_count(j));
+            assert_eq!(column[0], j);
+            assert!(column.windows(2).all(|w| w[0] < w[1]), "column {j}");
+            assert_eq!(s.etree_parent(j), column.get(1).copied());
+        }
+        // And the simplicial factor on them solves as the supernodal one.
+        let b: Vec<Complex<f64>> =
+            (0..a.ncols()).map(|i| Complex::new((i % 13) as f64 - 6.0, (i % 5) as f64)).collect();
+        let (x, y) = (supernodal.solve(&b, 1), simplicial.solve(&b, 1));
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        assert!(scale > 0.0);
+        assert!(x.iter().zip(&y).all(|(u, v)| (u - v).norm() <= 1e-10 * scale));
+    }
+
     #[test]
     fn lower_triangle_and_full_matrix_give_the_same_analysis() {
         let full = grid_laplacian(7, 5, 1.0);
@@ -462,7 +540,7 @@ mod tests {
             let b = SymbolicCholesky::new(&lower, ordering).expect("square");
             assert_eq!(a.permutation(), b.permutation());
             assert_eq!(a.l_colptr, b.l_colptr);
-            assert_eq!(a.l_rowidx, b.l_rowidx);
+            assert_eq!(a.l_rowidx(), b.l_rowidx());
         }
     }
 }
