@@ -76,6 +76,36 @@ fn save<T: arap_sparse::Scalar>(factor: &CholeskyFactor<T>) -> FactorParts<'_, T
     FactorParts { permutation: factor.symbolic().permutation(), kind: factor.kind(), values: factor.values() }
 }
 
+/// Factors the two base matrices (see [`Step1Factor::new`] and
+/// [`Step2Factor::new`]); with `threads` of 2 or more, step 2 on a thread
+/// of its own beside step 1, as the two are independent (a 1M-vertex disk:
+/// step 2's 6 s run beside step 1's 30 s). The factors are the same either way.
+///
+/// # Errors
+/// As [`Step1Factor::new`], step 1's error first.
+pub(super) fn factor_bases(
+    step1: &CscMatrix<Complex<f64>>,
+    step2: &CscMatrix<f64>,
+    options: &DeformOptions,
+    coords: &[[f64; 2]],
+    threads: usize,
+) -> Result<(Step1Factor, Step2Factor), Error> {
+    let second = || Step2Factor::new(step2, options, coords, threads);
+    if threads < 2 {
+        return Ok((Step1Factor::new(step1, options, coords, threads)?, second()?));
+    }
+    std::thread::scope(|scope| {
+        // A thread that cannot start leaves step 2 to this one, after step 1.
+        let beside = std::thread::Builder::new().spawn_scoped(scope, second);
+        let first = Step1Factor::new(step1, options, coords, threads);
+        let second = match beside {
+            Ok(handle) => handle.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            Err(_) => second(),
+        };
+        Ok((first?, second?))
+    })
+}
+
 /// A factored step-1 matrix (complex Hermitian).
 #[derive(Debug)]
 pub(super) struct Step1Factor(CholeskyFactor<Complex<f64>>);

@@ -61,7 +61,7 @@ mod step2;
 use anchors::{Anchor, choose_anchors};
 use assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
 use edge_parts::{EdgeParts, split_edges};
-use factor::{Step1Factor, Step2Factor, TermColumns};
+use factor::{Step1Factor, Step2Factor, TermColumns, factor_bases};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
@@ -199,10 +199,7 @@ impl Deformer {
         // A snapshot's factors carry its starch: only the matrices' pattern, which
         // the edge weights do not change, is read.
         let (base1, base2) = match saved {
-            None => (
-                Step1Factor::new(&matrix1, &options, &coords, threads)?,
-                Step2Factor::new(&matrix2, &options, &coords, threads)?,
-            ),
+            None => factor_bases(&matrix1, &matrix2, &options, &coords, threads)?,
             Some(SavedBases { step1, step2 }) => (
                 Step1Factor::restore(&matrix1, step1, &options, threads)?,
                 Step2Factor::restore(&matrix2, step2, &options, threads)?,
