@@ -62,7 +62,7 @@ mod step2;
 use anchors::{Anchor, choose_anchors};
 use assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
 use edge_parts::{EdgeParts, split_edges};
-use factor::{Step1Factor, Step2Factor, TermColumns};
+use factor::{Step1Factor, Step2Factor, TermColumns, factor_bases};
 use frame::Workspace;
 use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
@@ -224,10 +224,9 @@ impl Deformer {
         // the edge weights do not change, is read.
         let (base1, base2) = match saved {
             None => {
-                let base1 = Step1Factor::new(&matrix1, &options, &coords, threads, &mut progress)?;
-                let base2 = Step2Factor::new(&matrix2, &options, &coords, threads)?;
+                let bases = factor_bases(&matrix1, &matrix2, &options, &coords, threads, &mut progress)?;
                 progress.reached(Stage::Step2Factor)?;
-                (base1, base2)
+                bases
             }
             Some(SavedBases { step1, step2 }) => (
                 Step1Factor::restore(&matrix1, step1, &options, threads)?,
