@@ -22,7 +22,9 @@ use crate::parallel::TreeSplit;
 use crate::scalar::Scalar;
 use crate::simplicial::UpLooking;
 use crate::supernodal::factor::{SuperWork, factorize};
+pub use crate::symbolic::AUTO_SUPERNODE_WIDTH;
 use crate::symbolic::SymbolicCholesky;
+use crate::symbolic::picks_supernodal;
 
 /// How a [`CholeskyFactor`] computes and stores `L`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -39,18 +41,6 @@ pub enum FactorKind {
     /// matrices, for both the factorisation and the solves, and the only
     /// kind whose solves can use several threads.
     Supernodal,
-}
-
-/// The average number of columns per supernode from which
-/// [`FactorKind::Auto`] picks the supernodal layout.
-pub const AUTO_SUPERNODE_WIDTH: f64 = 3.0;
-
-/// Whether [`FactorKind::Auto`] picks the supernodal layout for `n`
-/// columns in `supernodes` supernodes.
-pub(crate) fn picks_supernodal(n: usize, supernodes: usize) -> bool {
-    #[allow(clippy::cast_precision_loss)]
-    let wide = n as f64 >= AUTO_SUPERNODE_WIDTH * supernodes as f64;
-    supernodes > 0 && wide
 }
 
 /// A numeric sparse Cholesky factor `A = Pᵀ L Lᴴ P` of a symmetric

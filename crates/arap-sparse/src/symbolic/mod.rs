@@ -76,6 +76,19 @@ impl std::fmt::Debug for SymbolicCholesky {
     }
 }
 
+/// The average number of columns per supernode from which
+/// [`FactorKind::Auto`](crate::FactorKind::Auto) picks the supernodal
+/// layout (here, because the analysis keeps the rows of `L` only for a
+/// factor that will be simplicial).
+pub const AUTO_SUPERNODE_WIDTH: f64 = 3.0;
+
+/// Whether [`FactorKind::Auto`](crate::FactorKind::Auto) picks the
+/// supernodal layout for `n` columns in `supernodes` supernodes.
+pub(crate) fn picks_supernodal(n: usize, supernodes: usize) -> bool {
+    #[allow(clippy::cast_precision_loss)]
+    let wide = n as f64 >= AUTO_SUPERNODE_WIDTH * supernodes as f64;
+    supernodes > 0 && wide
+}
 impl SymbolicCholesky {
     /// Analyse the pattern of the square matrix `a` with the given ordering.
     ///
@@ -136,7 +149,7 @@ impl SymbolicCholesky {
         let parent = etree(&c_colptr, &c_rowidx);
         let (l_colptr, l_rowidx) = factor_pattern(&c_colptr, &c_rowidx, &parent)?;
         let supernodes = Supernodes::new(&parent, &l_colptr, &l_rowidx, &c_colptr, &c_rowidx)?;
-        let l_rowidx = if crate::factor::picks_supernodal(n, supernodes.len()) {
+        let l_rowidx = if picks_supernodal(n, supernodes.len()) {
             drop(l_rowidx);
             OnceLock::new()
         } else {
@@ -505,7 +518,7 @@ mod tests {
         // The step-1 stencil of a disk: wide supernodes.
         let a = arap_like_complex(&TestMesh::disk(1.0, 24), 1e-3, 3);
         let s = Arc::new(SymbolicCholesky::new(&a, Ordering::Amd).expect("square"));
-        assert!(crate::factor::picks_supernodal(s.n(), s.supernodes.len()), "the disk is supernodal");
+        assert!(picks_supernodal(s.n(), s.supernodes.len()), "the disk is supernodal");
         assert!(s.l_rowidx.get().is_none(), "the rows are not kept");
         let supernodal = CholeskyFactor::new(Arc::clone(&s), &a).expect("HPD");
         assert_eq!(supernodal.kind(), FactorKind::Supernodal);
