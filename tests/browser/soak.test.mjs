@@ -170,8 +170,8 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
     }
   }
   await idle('the pins');
-  const before = await h.state();
-  assert.equal(before.handles.length, 2);
+  const before = await stats();
+  assert.equal(before.pins, 2);
   await page.waitForTimeout(2500);
   await page.reload();
   await page.waitForFunction(() => typeof globalThis.arapStats === 'function', null, { timeout: 60_000 });
@@ -179,7 +179,7 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
     const t0 = Date.now();
     for (;;) {
       const now = await stats();
-      if (now.ready && now.vertices === before.vertices.length && now.pins === before.handles.length) return now;
+      if (now.ready && now.vertices === before.vertices && now.pins === before.pins) return now;
       if (Date.now() - t0 > 120_000) throw new Error(`the autosave did not come back: ${JSON.stringify(now)}`);
       await h.frames(1);
     }
