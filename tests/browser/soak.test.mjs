@@ -158,11 +158,18 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
 
   // The last autosave comes back on a reload.
   await good();
-  await idle('the last mesh');
+  // The drop is read asynchronously: wait for the new document itself.
+  for (let t = 0; ; t++) {
+    const now = await stats();
+    if (now.ready && now.vertices === COLS * ROWS && now.pins === 0) break;
+    assert.ok(t < 3000, `the last mesh opened (${JSON.stringify(now)})`);
+    await h.frames(1);
+  }
   await h.frames(3);
   for (const n of [1, 2]) {
     const s = await h.state();
-    const [x, y] = s.screen_vertices[n === 1 ? 0 : s.screen_vertices.length - 1];
+    // Two vertices inside the grid (a click on a corner may fall just off it).
+    const [x, y] = s.screen_vertices[Math.floor(ROWS / 2) * COLS + (n === 1 ? 20 : COLS - 20)];
     await page.mouse.click(x, y);
     for (let t = 0; (await stats()).pins < n; t++) {
       assert.ok(t < 600, `pin ${n} added`);
