@@ -158,10 +158,14 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
 
   // The last autosave comes back on a reload.
   await good();
-  // The drop is read asynchronously: wait for the new document itself.
+  // The drop is read asynchronously: wait for it to be taken up (the 10k
+  // OBJ goes to the worker, so the editor is busy a while), then for the
+  // new document itself.
+  let taken = false;
   for (let t = 0; ; t++) {
     const now = await stats();
-    if (now.ready && now.vertices === COLS * ROWS && now.pins === 0) break;
+    taken ||= !now.ready;
+    if (taken && now.ready && now.vertices === COLS * ROWS && now.pins === 0) break;
     assert.ok(t < 3000, `the last mesh opened (${JSON.stringify(now)})`);
     await h.frames(1);
   }
