@@ -123,7 +123,7 @@ pub(crate) fn finish_obj_model(read: ReadObj, snapshot: Option<DeformerSnapshot>
         let same = mesh.positions() == obj.mesh.positions() && mesh.triangles() == obj.mesh.triangles();
         same.then(|| snapshot.into_deformer().ok()).flatten()
     });
-    let model = prepare_with(name, obj, corner_uvs, texture, start, prepared)?;
+    let model = prepare(name, obj, corner_uvs, texture, start, prepared)?;
     Ok(Model { texture_note, ..model })
 }
 
@@ -137,7 +137,7 @@ pub(crate) fn default_model() -> Result<Model, String> {
         let start = Instant::now();
         let mesh = arap::shapes::figure(60).map_err(|e| e.to_string())?;
         let obj = ObjMesh::from_mesh(mesh, None).map_err(|e| e.to_string())?;
-        prepare("figure".to_string(), obj, None, None, start)
+        prepare("figure".to_string(), obj, None, None, start, None)
     })
 }
 
@@ -214,24 +214,14 @@ pub(crate) fn model_from_picture(
         Some((stem, _)) => format!("{stem}.obj"),
         None => format!("{name}.obj"),
     };
-    let model = prepare(name, obj, corner_uvs, texture, start)?;
+    let model = prepare(name, obj, corner_uvs, texture, start, None)?;
     let silhouette = Some(std::sync::Arc::new(silhouette));
     Ok(Model { picture: Some(PictureSource { file, width, height, density, mask, silhouette }), ..model })
 }
 
+/// The model of `obj`, with its solver `deformer` when already built
+/// (for `obj.mesh`), else built here.
 fn prepare(
-    name: String,
-    obj: ObjMesh,
-    corner_uvs: Option<Vec<[Pos2; 3]>>,
-    texture: Option<egui::ColorImage>,
-    start: Instant,
-) -> Result<Model, String> {
-    prepare_with(name, obj, corner_uvs, texture, start, None)
-}
-
-/// [`prepare`] with the solver already built (`deformer`, for `obj.mesh`)
-/// or not.
-fn prepare_with(
     name: String,
     obj: ObjMesh,
     corner_uvs: Option<Vec<[Pos2; 3]>>,
