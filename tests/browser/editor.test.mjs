@@ -422,3 +422,28 @@ test('frame time while dragging a 10k-vertex mesh', async () => {
   assert.ok(dist2(after, [x0 - 300, y0]) <= 2, `the pin followed the mouse: ${after}`);
   await screenshotNotBlank('grid10k.png');
 });
+
+test('from a drop until its document opens, the editor is busy, never ready on the old one', async () => {
+  const stats = async () => JSON.parse(await page.evaluate(() => globalThis.arapStats()));
+  // A small OBJ (opened on the page) and a 10k one (prepared in the worker).
+  for (const [name, cols, rows] of [
+    ['busy-small.obj', 7, 5],
+    ['busy-big.obj', 100, 100],
+  ]) {
+    const old = await stats();
+    assert.ok(old.ready && old.vertices !== cols * rows, `ready before the drop (${JSON.stringify(old)})`);
+    await dropFile(name, gridObj(cols, rows, 8, 8));
+    // The drop event is handled in the editor's next frame.
+    await frames(2);
+    const seen = [];
+    for (let t = 0; ; t++) {
+      const s = await stats();
+      seen.push(`${s.vertices}${s.ready ? ' ready' : ' busy'}`);
+      assert.ok(!(s.ready && s.vertices === old.vertices), `${name}: ready on the old document: ${seen.join(', ')}`);
+      if (s.ready && s.vertices === cols * rows) break;
+      assert.ok(t < 1200, `${name} opened: ${seen.slice(-5).join(', ')}`);
+      await frames(1);
+    }
+    console.log(`# ${name}: ${seen.slice(0, 4).join(', ')} ... ${seen.length} frames to open`);
+  }
+});

@@ -114,6 +114,9 @@ pub struct App {
     loads: u64,
     /// Set on the frame that shows "Factorising..." before doing it.
     factorise_next_frame: bool,
+    /// Drops and picks being read by the platform (see
+    /// [`crate::platform::Message::ReadingFiles`]).
+    files_reading: usize,
     canvas: Rect,
     pictures: PictureUi,
     /// A big OBJ being prepared on the web's worker.
@@ -185,6 +188,7 @@ impl App {
             frames: 0,
             loads: 0,
             factorise_next_frame: false,
+            files_reading: 0,
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
@@ -329,6 +333,7 @@ impl eframe::App for App {
         }
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
         if !dropped.is_empty() {
+            self.files_reading += 1;
             self.platform.read_dropped_files(dropped, self.messenger.clone());
         }
         self.shortcuts(&ctx);

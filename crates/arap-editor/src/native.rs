@@ -37,19 +37,21 @@ pub struct NativePlatform;
 
 impl NativePlatform {
     /// Reads the files at `paths` (and the companions of each `.obj`) and
-    /// sends them as one batch, or the first error.
+    /// sends them as one batch, or the first error: a
+    /// [`Message::ReadingFiles`] first, so the editor is busy meanwhile.
     pub fn load_paths(paths: Vec<std::path::PathBuf>, messenger: &Messenger) {
-        let mut files = Vec::new();
-        for path in paths {
-            match read_with_companions(&path) {
-                Ok(mut more) => files.append(&mut more),
-                Err(e) => return messenger.send(Message::Error(e)),
-            }
-        }
-        if !files.is_empty() {
-            messenger.send(Message::Files(files));
-        }
+        messenger.send(Message::ReadingFiles);
+        messenger.send(Message::FilesRead(read_paths(paths)));
     }
+}
+
+/// The files at `paths` and their companions, or the first error.
+fn read_paths(paths: Vec<std::path::PathBuf>) -> Result<Vec<InputFile>, String> {
+    let mut files = Vec::new();
+    for path in paths {
+        files.append(&mut read_with_companions(&path)?);
+    }
+    Ok(files)
 }
 
 fn read_file(path: &std::path::Path) -> Result<InputFile, String> {
@@ -84,7 +86,7 @@ impl Platform for NativePlatform {
     fn read_dropped_files(&self, files: Vec<eframe::egui::DroppedFileHandle>, messenger: Messenger) {
         std::thread::spawn(move || {
             let paths = files.iter().map(|f| f.path().to_path_buf()).collect();
-            Self::load_paths(paths, &messenger);
+            messenger.send(Message::FilesRead(read_paths(paths)));
         });
     }
 

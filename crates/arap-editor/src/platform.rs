@@ -17,6 +17,16 @@ pub enum Message {
     /// Files to load together (an `.obj` with its `.mtl` and texture, or an
     /// image to texture the current mesh).
     Files(Vec<InputFile>),
+    /// The platform has started reading files the user picked; a
+    /// [`Message::FilesRead`] ends it. Until then the editor counts as busy,
+    /// so that `ready` never shows the previous document while the new one
+    /// is still on its way. Drops need none: the editor counts a drop when
+    /// it hands it to [`Platform::read_dropped_files`].
+    ReadingFiles,
+    /// The end of reading files the user gave (dropped or picked): the files
+    /// to load together, or the first error, naming the file. Exactly one
+    /// per [`Platform::read_dropped_files`] and per [`Message::ReadingFiles`].
+    FilesRead(Result<Vec<InputFile>, String>),
     /// Something went wrong (shown in the status bar).
     Error(String),
     /// A short note for the status bar (e.g. "saved figure.obj").
@@ -139,8 +149,9 @@ impl Messenger {
 /// [`Messenger`].
 pub trait Platform {
     /// Reads files dropped on the window and sends them as one
-    /// [`Message::Files`] (natively also the `.mtl` and texture files that
-    /// an `.obj` names, when they sit next to it).
+    /// [`Message::FilesRead`] (natively also the `.mtl` and texture files that
+    /// an `.obj` names, when they sit next to it), or the first error: always
+    /// exactly one such message, as the editor is busy until it comes.
     fn read_dropped_files(&self, files: Vec<eframe::egui::DroppedFileHandle>, messenger: Messenger);
     /// Lets the user pick files to open (a file dialog natively, an
     /// `<input type=file>` on the web).

@@ -17,6 +17,7 @@ impl App {
         s.frame_ms = frame_ms;
         s.error.clone_from(&self.error);
         s.busy = self.jobs.running > 0
+            || self.files_reading > 0
             || self.factorise_next_frame
             || self.pictures.is_running()
             || self.meshes.is_running();

@@ -26,6 +26,15 @@ impl App {
             Message::Error(e) => self.error = Some(e),
             Message::Info(text) => self.info = Some((text, ctx.input(|i| i.time))),
             Message::Files(files) => self.receive_files(ctx, files),
+            Message::ReadingFiles => self.files_reading += 1,
+            Message::FilesRead(result) => {
+                self.files_reading = self.files_reading.saturating_sub(1);
+                match result {
+                    Ok(files) if files.is_empty() => {}
+                    Ok(files) => self.receive_files(ctx, files),
+                    Err(e) => self.error = Some(e),
+                }
+            }
             Message::PictureProgress { id, fraction } => self.pictures.progress(id, fraction),
             Message::Picture { id, result } => match self.pictures.finish(id, result) {
                 Some((Purpose::Open, Ok(model))) => {

@@ -22,19 +22,22 @@ pub(super) fn remember_files(files: &[InputFile]) {
     let _ = js_sys::Reflect::set(&js_sys::global(), &JsValue::from_str("arapLastFiles"), &list);
 }
 
-/// Reads browser `File`s and sends them as one batch.
+/// Reads browser `File`s and sends them as one batch, after a
+/// [`Message::ReadingFiles`] sent at once (so the editor is busy meanwhile).
 pub(super) async fn read_files(files: Vec<web_sys::File>, messenger: Messenger) {
+    messenger.send(Message::ReadingFiles);
     let mut out = Vec::with_capacity(files.len());
     for file in files {
         match JsFuture::from(file.array_buffer()).await {
             Ok(buffer) => out.push(InputFile::new(file.name(), js_sys::Uint8Array::new(&buffer).to_vec())),
-            Err(e) => return messenger.send(Message::Error(format!("{}: {}", file.name(), describe(&e)))),
+            Err(e) => {
+                let error = format!("{}: {}", file.name(), describe(&e));
+                return messenger.send(Message::FilesRead(Err(error)));
+            }
         }
     }
-    if !out.is_empty() {
-        remember_files(&out);
-        messenger.send(Message::Files(out));
-    }
+    remember_files(&out);
+    messenger.send(Message::FilesRead(Ok(out)));
 }
 
 /// Shows an `<input type=file multiple>` and sends the chosen files.

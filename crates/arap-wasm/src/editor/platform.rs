@@ -23,11 +23,11 @@ impl Platform for WebPlatform {
                 let name = file.path().display().to_string();
                 match file.bytes_async().await {
                     Ok(bytes) => out.push(InputFile::new(name, bytes)),
-                    Err(e) => return messenger.send(Message::Error(format!("{name}: {e}"))),
+                    Err(e) => return messenger.send(Message::FilesRead(Err(format!("{name}: {e}")))),
                 }
             }
             browser_files::remember_files(&out);
-            messenger.send(Message::Files(out));
+            messenger.send(Message::FilesRead(Ok(out)));
         });
     }
 
