@@ -70,6 +70,55 @@ impl JobWorker {
     }
 }
 
+impl JobWorker {
+    /// Posts job `id` (see [`JobWorker::post`]) to a worker that answers in
+    /// the jobs' protocol: `{type: "progress", id, fraction}` messages, then
+    /// `{type: "done", id, ...}` or `{type: "error", id, message}`. Each
+    /// progress goes to `on_progress(id, fraction)`; the end, once, to
+    /// `on_end(id, result)`: the done message itself, or the error (an
+    /// error message, a script that fails to load, an uncaught exception),
+    /// after which the worker is stopped, as a panic may have left its wasm
+    /// instance unusable. `what` names the worker in messages ("the mesh
+    /// worker"). The `id` passed on is the message's own, so that a late
+    /// answer of an earlier job is seen as such.
+    ///
+    /// # Errors
+    /// As [`JobWorker::post`].
+    pub(super) fn post_job(
+        &self,
+        id: u64,
+        message: &JsValue,
+        transfer: &js_sys::Array,
+        what: &'static str,
+        on_progress: impl Fn(u64, f32) + 'static,
+        on_end: impl Fn(u64, Result<JsValue, String>) + 'static,
+    ) -> Result<(), JsValue> {
+        let on_end = Rc::new(on_end);
+        let on_failure = {
+            let on_end = Rc::clone(&on_end);
+            move |detail: String| {
+                let message = if detail.is_empty() { format!("{what} failed to start") } else { detail };
+                on_end(id, Err(message));
+            }
+        };
+        let this = self.clone();
+        let on_message = move |data: &JsValue| {
+            let Some(id) = field(data, "id").as_f64().map(|id| id as u64) else { return };
+            match field(data, "type").as_string().as_deref() {
+                Some("progress") => on_progress(id, field(data, "fraction").as_f64().unwrap_or(0.0) as f32),
+                Some("done") => on_end(id, Ok(data.clone())),
+                Some("error") => {
+                    this.terminate();
+                    let message = field(data, "message").as_string().unwrap_or_else(|| format!("{what} failed"));
+                    on_end(id, Err(message));
+                }
+                _ => {}
+            }
+        };
+        self.post(message, transfer, on_message, on_failure)
+    }
+}
+
 /// `data[key]`, or undefined.
 pub(super) fn field(data: &JsValue, key: &str) -> JsValue {
     js_sys::Reflect::get(data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED)

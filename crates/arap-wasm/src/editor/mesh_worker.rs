@@ -67,45 +67,29 @@ fn terminate() {
 }
 
 fn post(request: MeshRequest, messenger: Messenger) -> Result<(), JsValue> {
-    let errors = messenger.clone();
-    let on_message = move |data: &JsValue| {
-        let Some(id) = field(data, "id").as_f64().map(|id| id as u64) else { return };
-        match field(data, "type").as_string().as_deref() {
-            Some("progress") => {
-                let fraction = field(data, "fraction").as_f64().unwrap_or(0.0) as f32;
-                messenger.send(Message::MeshProgress { id, fraction });
+    let progress = messenger.clone();
+    let on_progress = move |id, fraction| progress.send(Message::MeshProgress { id, fraction });
+    let on_end = move |id, result: Result<JsValue, String>| match result {
+        Ok(done) => match field(&done, "snapshot").dyn_into::<js_sys::Uint8Array>() {
+            Ok(bytes) => {
+                let messenger = messenger.clone();
+                wasm_bindgen_futures::spawn_local(async move {
+                    let snapshot = copy_in_chunks(bytes).await;
+                    messenger.send(Message::MeshPrepared { id, result: Ok(snapshot) });
+                });
             }
-            Some("done") => match field(data, "snapshot").dyn_into::<js_sys::Uint8Array>() {
-                Ok(bytes) => {
-                    let messenger = messenger.clone();
-                    wasm_bindgen_futures::spawn_local(async move {
-                        let snapshot = copy_in_chunks(bytes).await;
-                        messenger.send(Message::MeshPrepared { id, result: Ok(snapshot) });
-                    });
-                }
-                Err(_) => {
-                    let result = Err("the mesh worker's answer lacks the snapshot".to_string());
-                    messenger.send(Message::MeshPrepared { id, result });
-                }
-            },
-            Some("error") => {
-                // A panic may have left the worker's instance unusable.
-                terminate();
-                let message = field(data, "message").as_string().unwrap_or_else(|| "the mesh worker failed".into());
-                messenger.send(Message::MeshPrepared { id, result: Err(message) });
+            Err(_) => {
+                let result = Err("the mesh worker's answer lacks the snapshot".to_string());
+                messenger.send(Message::MeshPrepared { id, result });
             }
-            _ => {}
-        }
-    };
-    let id = request.id;
-    let on_failure = move |detail: String| {
-        let message = if detail.is_empty() { "the mesh worker failed to start".to_string() } else { detail };
-        errors.send(Message::MeshPrepared { id, result: Err(message) });
+        },
+        Err(message) => messenger.send(Message::MeshPrepared { id, result: Err(message) }),
     };
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
     js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
     js_sys::Reflect::set(&message, &"name".into(), &request.file.name.clone().into())?;
     js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
-    WORKER.with(|worker| worker.post(&message, &js_sys::Array::of1(&bytes.buffer()), on_message, on_failure))
+    let transfer = js_sys::Array::of1(&bytes.buffer());
+    WORKER.with(|worker| worker.post_job(request.id, &message, &transfer, "the mesh worker", on_progress, on_end))
 }

@@ -117,34 +117,11 @@ fn terminate() {
 }
 
 fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
-    let errors = messenger.clone();
-    let on_message = move |data: &JsValue| {
-        let get = |key: &str| field(data, key);
-        let Some(id) = get("id").as_f64().map(|id| id as u64) else { return };
-        match get("type").as_string().as_deref() {
-            Some("progress") => {
-                let fraction = get("fraction").as_f64().unwrap_or(0.0) as f32;
-                messenger.send(Message::PictureProgress { id, fraction });
-            }
-            Some("done") => {
-                let result = meshed_from_js(data).map(Box::new);
-                messenger.send(Message::Picture { id, result });
-            }
-            Some("error") => {
-                // A panic may have left the worker's instance unusable.
-                terminate();
-                let message = get("message").as_string().unwrap_or_else(|| "the picture worker failed".into());
-                messenger.send(Message::Picture { id, result: Err(message) });
-            }
-            _ => {}
-        }
-    };
-    let id = request.id;
-    // A script that fails to load or an uncaught exception: end the job
-    // with an error.
-    let on_failure = move |detail: String| {
-        let message = if detail.is_empty() { "the picture worker failed to start".to_string() } else { detail };
-        errors.send(Message::Picture { id, result: Err(message) });
+    let progress = messenger.clone();
+    let on_progress = move |id, fraction| progress.send(Message::PictureProgress { id, fraction });
+    let on_end = move |id, result: Result<JsValue, String>| {
+        let result = result.and_then(|done| meshed_from_js(&done)).map(Box::new);
+        messenger.send(Message::Picture { id, result });
     };
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
@@ -154,7 +131,8 @@ fn post(request: PictureRequest, messenger: Messenger) -> Result<(), JsValue> {
     js_sys::Reflect::set(&message, &"mask".into(), &request.mask.to_json().into())?;
     js_sys::Reflect::set(&message, &"texture".into(), &JsValue::from_bool(request.texture))?;
     js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
-    WORKER.with(|worker| worker.post(&message, &js_sys::Array::of1(&bytes.buffer()), on_message, on_failure))
+    let transfer = js_sys::Array::of1(&bytes.buffer());
+    WORKER.with(|worker| worker.post_job(request.id, &message, &transfer, "the picture worker", on_progress, on_end))
 }
 
 /// The worker's `done` message as a [`MeshedPicture`] (validated again: it
