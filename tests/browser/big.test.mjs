@@ -3,7 +3,9 @@
 // held to MAX_GAP_MS), the progress shows, and the open document stays
 // usable (its pin is dragged meanwhile). Then the big mesh is pinned and
 // dragged, with the median `frame_ms` of `arapStats()` printed. A bad big OBJ
-// keeps the document; Escape cancels a preparation and keeps it too.
+// keeps the document; Escape cancels a preparation and keeps it too. Last,
+// the deformed 100k scene is autosaved in IndexedDB and a reload restores
+// it, deformed as it was.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -142,4 +144,66 @@ test('a bad big OBJ and a cancelled preparation keep the document', async () => 
   s = await stats();
   assert.equal(s.vertices, COLS * ROWS, 'the cancelled mesh never opens');
   assert.equal(s.pins, 2);
+});
+
+/** The autosaved scene as IndexedDB holds it (null when there is none). */
+const storedScene = () =>
+  h.page.evaluate(
+    () =>
+      new Promise((resolve, reject) => {
+        const open = indexedDB.open('arap-editor', 1);
+        open.onerror = () => reject(open.error);
+        open.onsuccess = () => {
+          const db = open.result;
+          const get = db.transaction('autosave', 'readonly').objectStore('autosave').get('scene');
+          get.onerror = () => reject(get.error);
+          get.onsuccess = () => {
+            db.close();
+            resolve(typeof get.result === 'string' ? get.result : null);
+          };
+        };
+      }),
+  );
+
+test('the 100k scene, deformed and pinned, is autosaved and comes back on a reload', async () => {
+  const { page } = h;
+  // The drag of the first test is the last change; the autosave has had
+  // the second test's seconds to be written.
+  const before = await h.state();
+  assert.equal(before.vertices.length, COLS * ROWS);
+  assert.equal(before.handles.length, 2);
+  let scene = null;
+  for (let t = 0; ; t++) {
+    scene = await storedScene();
+    if (scene !== null && JSON.parse(scene).pins?.length === 2) break;
+    assert.ok(t < 120, `the 100k scene reached IndexedDB (${scene === null ? 'nothing stored' : `${scene.length} chars`})`);
+    await page.waitForTimeout(500);
+  }
+  // Nothing changes any more, so no newer autosave is on its way.
+  assert.equal((await stats()).ready, true);
+
+  await page.reload();
+  await page.waitForFunction(() => typeof globalThis.arapStats === 'function', null, { timeout: 60_000 });
+  await h.watchFrames();
+  const t0 = Date.now();
+  const restored = await waitStats((s) => s.ready && s.vertices === COLS * ROWS && s.pins === 2, 'the restore');
+  const restoreMs = Date.now() - t0;
+  const gaps = await h.frameGaps();
+  const after = await h.state();
+  // The same pins at the same targets give the same deformation.
+  let worst = 0;
+  for (let v = 0; v < COLS * ROWS; v += 97) {
+    worst = Math.max(worst, Math.hypot(after.vertices[v][0] - before.vertices[v][0], after.vertices[v][1] - before.vertices[v][1]));
+  }
+  console.log(
+    `# 100k autosave: ${(scene.length / 1e6).toFixed(1)} MB in IndexedDB; reload to ready ${restoreMs} ms, ` +
+      `largest frame gap ${gaps.max.toFixed(0)} ms; largest vertex difference ${worst.toExponential(1)}`,
+  );
+  assert.equal(restored.error, null);
+  assert.ok(worst < 1e-6, `the restored scene is deformed as it was (vertices differ by up to ${worst})`);
+  assert.deepEqual(
+    after.handles.map((p) => p.vertex),
+    before.handles.map((p) => p.vertex),
+    'the same pins',
+  );
 });
