@@ -176,10 +176,20 @@ fn normalised_fit(fit: &FrameFit, local: &[u32; 4], rest: &[DVec2], step1: &[f64
     if norm > 0.0 { DVec2::new(c, -s) / norm } else { DVec2::X }
 }
 
+/// Edges per block of [`add_rotated_edges`]: a block's fits are computed
+/// first, then normalised together, then added (fits the stack: 4 KB).
+const EDGE_BLOCK: usize = 128;
+
 /// Step 2's edge terms: rotates each rest edge by its normalised step-1
 /// fit, times its weight, and adds it to the right-hand side at its end
 /// `j`, subtracting it at its start `i`. `rest` holds the rest positions by unknown; `rhs_x` and
 /// `rhs_y` hold the rows from `first` on (every edge's ends must lie among them).
+///
+/// The same arithmetic as [`normalised_fit`] edge by edge, in three passes
+/// per block of [`EDGE_BLOCK`] edges: the square roots and divisions of the
+/// normalisation, a long latency chain per edge, then run over plain arrays
+/// where they vectorise and overlap instead of waiting on each edge's
+/// gathers (about half of this pass's time at 100k, `docs/performance.md`).
 #[allow(clippy::too_many_arguments)] // a part's slices, borrowed apart
 fn add_rotated_edges(
     fits: &[FrameFit],
@@ -191,13 +201,96 @@ fn add_rotated_edges(
     rhs_y: &mut [f64],
     first: usize,
 ) {
-    for ((fit, local), &weight) in fits.iter().zip(local).zip(weights) {
-        let e = rest[local[1] as usize] - rest[local[0] as usize];
-        let rotated = rotate(normalised_fit(fit, local, rest, step1), e) * weight;
-        let (i, j) = (local[0] as usize - first, local[1] as usize - first);
-        rhs_x[j] += rotated.x;
-        rhs_y[j] += rotated.y;
-        rhs_x[i] -= rotated.x;
-        rhs_y[i] -= rotated.y;
+    let [mut c, mut s, mut edge_x, mut edge_y] = [[0.0f64; EDGE_BLOCK]; 4];
+    let blocks = fits.chunks(EDGE_BLOCK).zip(local.chunks(EDGE_BLOCK)).zip(weights.chunks(EDGE_BLOCK));
+    for ((fits, local), weights) in blocks {
+        let m = fits.len();
+        for (k, (fit, l)) in fits.iter().zip(local).enumerate() {
+            let (ck, sk, e) = fit.similarity(
+                |n| rest[l[n] as usize],
+                |n| {
+                    let a = l[n] as usize;
+                    DVec2::new(step1[2 * a], step1[2 * a + 1])
+                },
+            );
+            (c[k], s[k], edge_x[k], edge_y[k]) = (ck, sk, e.x, e.y);
+        }
+        // `(c - i s) / |c - i s|` in place, as in `normalised_fit`.
+        for (ck, sk) in c[..m].iter_mut().zip(&mut s[..m]) {
+            let norm = (*ck * *ck + *sk * *sk).sqrt();
+            (*ck, *sk) = if norm > 0.0 { (*ck / norm, -*sk / norm) } else { (1.0, 0.0) };
+        }
+        for (k, (l, &weight)) in local.iter().zip(weights).enumerate() {
+            let rotated = rotate(DVec2::new(c[k], s[k]), DVec2::new(edge_x[k], edge_y[k])) * weight;
+            let (i, j) = (l[0] as usize - first, l[1] as usize - first);
+            rhs_x[j] += rotated.x;
+            rhs_y[j] += rotated.y;
+            rhs_x[i] -= rotated.x;
+            rhs_y[i] -= rotated.y;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DeformOptions, shapes};
+
+    /// Step 2's edge terms edge by edge, with [`normalised_fit`]: the
+    /// reference for the blocked pass.
+    fn edge_by_edge(d: &Deformer, step1: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = d.rest_unknowns.len();
+        let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+        for ((fit, l), &weight) in d.frame_fits.iter().zip(&d.local_edges).zip(&d.edge_weights) {
+            let e = d.rest_unknowns[l[1] as usize] - d.rest_unknowns[l[0] as usize];
+            let rotated = rotate(normalised_fit(fit, l, &d.rest_unknowns, step1), e) * weight;
+            let (i, j) = (l[0] as usize, l[1] as usize);
+            x[j] += rotated.x;
+            y[j] += rotated.y;
+            x[i] -= rotated.x;
+            y[i] -= rotated.y;
+        }
+        (x, y)
+    }
+
+    /// The blocked pass gives bit for bit what the edge-by-edge one does:
+    /// over several blocks and a partial last one, with weights from a
+    /// stiffness field, for scattered step-1 positions and for all of them
+    /// at one point (every neighbourhood collapsed: the rest edges kept).
+    #[test]
+    fn blocked_edge_terms_match_edge_by_edge() {
+        let mesh = shapes::disk(1.0, 12).expect("disk");
+        let mut d = Deformer::new(mesh, DeformOptions::default()).expect("deformer");
+        let stiffness: Vec<f64> = (0..d.mesh().vertex_count()).map(|v| (v % 3) as f64 / 2.0).collect();
+        d.set_stiffness(&stiffness).expect("stiffness");
+        let edges = d.local_edges.len();
+        assert!(edges > 3 * EDGE_BLOCK && !edges.is_multiple_of(EDGE_BLOCK), "{edges} edges");
+        let n = d.rest_unknowns.len();
+        let mut seed = 0x2545_F491_4F6C_DD1D_u64;
+        let scattered: Vec<f64> = (0..2 * n)
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect();
+        for step1 in [scattered, vec![0.0; 2 * n]] {
+            let (x, y) = edge_by_edge(&d, &step1);
+            let (mut bx, mut by) = (vec![0.0; n], vec![0.0; n]);
+            add_rotated_edges(
+                &d.frame_fits,
+                &d.local_edges,
+                &d.edge_weights,
+                &d.rest_unknowns,
+                &step1,
+                &mut bx,
+                &mut by,
+                0,
+            );
+            assert!(x.iter().chain(&y).any(|&v| v != 0.0));
+            assert_eq!(bx, x);
+            assert_eq!(by, y);
+        }
     }
 }
