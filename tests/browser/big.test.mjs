@@ -5,7 +5,8 @@
 // dragged, with the median `frame_ms` of `arapStats()` printed. A bad big OBJ
 // keeps the document; Escape cancels a preparation and keeps it too. Last,
 // the deformed 100k scene is autosaved in IndexedDB and a reload restores
-// it, deformed as it was.
+// it, deformed as it was. A 1M-vertex OBJ is refused with the memory it
+// would need.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -206,4 +207,19 @@ test('the 100k scene, deformed and pinned, is autosaved and comes back on a relo
     before.handles.map((p) => p.vertex),
     'the same pins',
   );
+});
+
+test('a 1M-vertex OBJ is refused with the memory it needs, and the document stays', async () => {
+  // Beyond what a tab can hold (about 500k vertices open in 3 GB): the
+  // worker sizes the solver from its symbolic analysis and refuses it
+  // before factoring, where it once panicked with "capacity overflow".
+  const before = await stats();
+  const t0 = Date.now();
+  await h.dropFile('grid1m.obj', gridObj(1000, 1000, 16, 10));
+  const s = await waitStats((s) => s.error !== null && s.ready, 'the refusal', 600_000);
+  console.log(`# 1M OBJ refused after ${((Date.now() - t0) / 1000).toFixed(0)} s: ${s.error}`);
+  assert.match(s.error, /grid1m\.obj: this mesh needs [\d.]+ GB of memory .*desktop app/);
+  assert.equal(s.vertices, before.vertices, 'the document stays');
+  assert.equal(s.pins, before.pins, 'with its pins');
+  assert.ok(!h.consoleLines.some((l) => /panicked/.test(l)), 'no panic');
 });
