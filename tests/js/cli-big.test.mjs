@@ -83,7 +83,7 @@ test('a 1M-vertex mesh deforms through the CLI: pins moved rigidly carry every v
     // Not 1e-9: step 1's matrix behaves like a squared Laplacian, so its
     // condition grows as the fourth power of the grid's side, and a
     // 1000 x 1000 grid loses about 1e-3 of its size to rounding (1e-5 at
-    // 300 x 300, 1e-7 at 100 x 100; the direct and low-rank paths alike,
+    // 300 x 300, 1e-7 at 100 x 100, whatever the factorisation: see
     // docs/performance.md). The bound still catches any wrong vertex.
     const size = Math.hypot(COLS, ROWS) * SPACING;
     assert.ok(worst < 3e-3 * size, `every vertex follows the rigid motion (off by up to ${worst})`);
