@@ -152,6 +152,9 @@ message. Types are in `arap_wasm.d.ts`.
 
 /// Empties `out` and writes the wasm-bindgen ES module (target `web`) of
 /// `wasm` into it, in-process with the library pinned to the crate's version.
+/// A release build loses the function names (the `name` section, 8% of the
+/// editor's module; a panic's message and place are kept, only a console
+/// stack shows numbers instead of names) and wasm-bindgen drops DWARF.
 fn bindgen(wasm: &Path, out: &Path, debug: bool, typescript: bool) -> Result {
     if out.exists() {
         std::fs::remove_dir_all(out).map_err(|e| format!("cannot clear {}: {e}", out.display()))?;
@@ -164,6 +167,7 @@ fn bindgen(wasm: &Path, out: &Path, debug: bool, typescript: bool) -> Result {
         // Without this, `init()` with no argument cannot find the .wasm.
         .omit_default_module_path(false)
         .debug(debug)
+        .remove_name_section(!debug)
         .typescript(typescript)
         .generate(out)
         .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))
