@@ -2,7 +2,8 @@
 // Worker, so the page keeps drawing (the longest frame gap is printed and
 // held to MAX_GAP_MS), the progress shows, and the open document stays
 // usable (its pin is dragged meanwhile). Then the big mesh is pinned and
-// dragged, with the median `frame_ms` of `arapStats()` printed. A bad big OBJ
+// dragged, with the median `drag_frame_ms` of `arapStats()` (the editor's
+// time for a frame that solved) printed. A bad big OBJ
 // keeps the document; Escape cancels a preparation and keeps it too.
 
 import { test, before, after } from 'node:test';
@@ -102,6 +103,7 @@ test('a 100k-vertex OBJ is prepared in a worker while the page keeps drawing', a
   await page.mouse.move(x0, y0);
   await page.mouse.down();
   const frameMs = [];
+  const dragFrameMs = [];
   const solveMs = [];
   for (let i = 1; i <= 30; i++) {
     const a = (i / 30) * Math.PI;
@@ -109,14 +111,17 @@ test('a 100k-vertex OBJ is prepared in a worker while the page keeps drawing', a
     await h.frames(1);
     const now = await stats();
     if (now.frame_ms !== null) frameMs.push(now.frame_ms);
+    if (now.drag_frame_ms !== null) dragFrameMs.push(now.drag_frame_ms);
     if (now.solve_ms !== null) solveMs.push(now.solve_ms);
   }
   await page.mouse.up();
   const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
   const after = await waitStats((s) => s.ready, 'the drag');
   console.log(
-    `# 100k drag: median frame_ms ${median(frameMs).toFixed(1)} (solve_ms ${median(solveMs).toFixed(1)}) over ${frameMs.length} frames`,
+    `# 100k drag: median drag_frame_ms ${median(dragFrameMs).toFixed(1)} (solve_ms ${median(solveMs).toFixed(1)}, ` +
+      `frame_ms ${median(frameMs).toFixed(1)} of every frame) over ${frameMs.length} frames`,
   );
+  assert.ok(dragFrameMs.length > 0, 'the drag solved');
   assert.equal(after.error, null);
   assert.equal(after.pins, 2);
 });

@@ -114,6 +114,12 @@ pub struct App {
     loads: u64,
     /// Set on the frame that shows "Factorising..." before doing it.
     factorise_next_frame: bool,
+    /// This frame solved without factorising (a drag frame): the next
+    /// frame's measure of it is [`App::drag_frame_ms`].
+    solved_drag: bool,
+    /// The editor's time for the last drag frame, in milliseconds: eframe's
+    /// measure of the whole frame (logic, tessellation, drawing calls).
+    drag_frame_ms: Option<f64>,
     canvas: Rect,
     pictures: PictureUi,
     /// A big OBJ being prepared on the web's worker.
@@ -185,6 +191,8 @@ impl App {
             frames: 0,
             loads: 0,
             factorise_next_frame: false,
+            solved_drag: false,
+            drag_frame_ms: None,
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
@@ -237,8 +245,10 @@ impl App {
             return;
         }
         self.factorise_next_frame = false;
-        if let Err(e) = doc.update() {
-            self.error = Some(format!("solver: {e}"));
+        let factorises = doc.needs_factorisation();
+        match doc.update() {
+            Ok(()) => self.solved_drag = !factorises,
+            Err(e) => self.error = Some(format!("solver: {e}")),
         }
         if doc.refining() {
             // The rigid iterations go on over the next frames.
@@ -321,6 +331,11 @@ impl eframe::App for App {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.frames += 1;
+        let frame_ms = frame.info().cpu_usage.map(|s| f64::from(s) * 1e3);
+        // eframe measures a frame once it is drawn: this is the last one's.
+        if std::mem::take(&mut self.solved_drag) {
+            self.drag_frame_ms = frame_ms.or(self.drag_frame_ms);
+        }
         for message in self.messenger.drain() {
             self.receive(&ctx, message);
         }
@@ -402,7 +417,7 @@ impl eframe::App for App {
             self.layout.overlays.push(("help", rect));
         }
         self.report_layout();
-        self.publish(frame.info().cpu_usage.map(|s| f64::from(s) * 1e3));
+        self.publish(frame_ms);
         self.publish_animation();
         if self.jobs.running > 0 || self.info.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));

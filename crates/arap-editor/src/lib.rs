@@ -44,6 +44,12 @@
 //! `"mode"`, `"inverted"` (flipped triangles), `"distortion_view"`, `"tool"`
 //! and `"starch"` (see `SCENE.md`).
 //!
+//! `globalThis.arapStats()` ([`Snapshot::stats_json`]) is the cheap part:
+//! counts, `"ready"`, `"solve_ms"`, `"frame_ms"` (the last frame, eframe's
+//! measure), `"drag_frame_ms"` (the last frame that solved without
+//! factorising: what a drag frame costs the editor, solve and drawing),
+//! `"load_ms"`, `"progress"` and `"error"` (`docs/formats.md`).
+//!
 //! The panels' rectangles ([`Layout`]) are served apart: `globalThis.arapLayout()`
 //! on the web, and natively the file named by `ARAP_LAYOUT_REPORT`, rewritten
 //! when the layout changes.
@@ -63,6 +69,7 @@ mod model;
 #[cfg(not(target_arch = "wasm32"))]
 mod native;
 mod onion;
+mod opening;
 mod pick;
 mod picture;
 mod picture_ui;

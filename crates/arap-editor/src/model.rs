@@ -71,12 +71,17 @@ pub fn prepare_mesh_file(file: &InputFile, progress: &mut dyn FnMut(f32) -> bool
 
 fn load_obj_model(obj_file: &InputFile, companions: &[InputFile], snapshot: Option<&[u8]>) -> Result<Model, String> {
     let read = read_obj_file(obj_file, companions)?;
-    finish_obj_model(read, snapshot.and_then(|bytes| DeformerSnapshot::read(bytes).ok()))
+    let deformer = snapshot
+        .and_then(|bytes| DeformerSnapshot::read(bytes).ok())
+        .filter(|snapshot| read.same_mesh(snapshot.mesh()))
+        .and_then(|snapshot| snapshot.into_deformer().ok());
+    finish_obj_model(read, deformer)
 }
 
 /// An OBJ file read, with its texture, its solver not yet made: the first
-/// half of [`load_prepared_model`], which the web runs in a frame of its
-/// own (each half is a few hundred milliseconds at 100k vertices).
+/// stage of [`load_prepared_model`], which the web runs in a frame of its
+/// own (`opening.rs`).
+#[derive(Debug)]
 pub(crate) struct ReadObj {
     name: String,
     obj: ObjMesh,
@@ -84,6 +89,13 @@ pub(crate) struct ReadObj {
     texture: Option<egui::ColorImage>,
     texture_note: Option<String>,
     start: Instant,
+}
+
+impl ReadObj {
+    /// Whether `mesh` (a snapshot's) is this OBJ's mesh.
+    pub(crate) fn same_mesh(&self, mesh: &arap::Mesh) -> bool {
+        mesh.positions() == self.obj.mesh.positions() && mesh.triangles() == self.obj.mesh.triangles()
+    }
 }
 
 /// Reads an OBJ and the texture its `.mtl` (among `companions`) names.
@@ -110,20 +122,15 @@ pub(crate) fn read_obj_file(obj_file: &InputFile, companions: &[InputFile]) -> R
     Ok(ReadObj { name, obj, corner_uvs, texture, texture_note, start })
 }
 
-/// The second half of [`load_prepared_model`]: the solver, built from
-/// `snapshot` (read by [`DeformerSnapshot::read`], in a frame of its own on
-/// the web) when it is the snapshot of this mesh, else built here.
+/// The last stage of [`load_prepared_model`]: the model, with `deformer`
+/// when one was built for this mesh (from the worker's snapshot), else with
+/// one built here.
 ///
 /// # Errors
 /// A message naming the file when its solver cannot be built.
-pub(crate) fn finish_obj_model(read: ReadObj, snapshot: Option<DeformerSnapshot>) -> Result<Model, String> {
+pub(crate) fn finish_obj_model(read: ReadObj, deformer: Option<Deformer>) -> Result<Model, String> {
     let ReadObj { name, obj, corner_uvs, texture, texture_note, start } = read;
-    let prepared = snapshot.and_then(|snapshot| {
-        let mesh = snapshot.mesh();
-        let same = mesh.positions() == obj.mesh.positions() && mesh.triangles() == obj.mesh.triangles();
-        same.then(|| snapshot.into_deformer().ok()).flatten()
-    });
-    let model = prepare(name, obj, corner_uvs, texture, start, prepared)?;
+    let model = prepare(name, obj, corner_uvs, texture, start, deformer)?;
     Ok(Model { texture_note, ..model })
 }
 

@@ -200,6 +200,11 @@ impl Scene {
         InputFile::new(self.mesh_name.clone(), self.obj.as_bytes().to_vec())
     }
 
+    /// The files that go with [`Scene::obj_file`]: its texture, if any.
+    pub(crate) fn companions(&self) -> Vec<InputFile> {
+        self.texture_png.iter().map(|png| InputFile::new("texture.png", png.clone())).collect()
+    }
+
     /// The scene as JSON text.
     pub fn to_json(&self) -> String {
         let handles = HandlesFile::new(
@@ -428,12 +433,7 @@ pub(crate) fn parse(file: &InputFile) -> Result<Scene, String> {
 /// As [`open`].
 pub(crate) fn finish_opening(name: &str, mut scene: Scene, snapshot: Option<&[u8]>) -> Result<(Model, Scene), String> {
     let model = model_of(&scene, snapshot).map_err(|e| format!("{name}: {e}"))?;
-    let mesh = model.deformer.mesh();
-    for pin in scene.pins.iter_mut().filter(|p| !p.kind.holds_position()) {
-        if let Ok(p) = pin.handle.position(mesh, mesh.positions()) {
-            pin.target = p;
-        }
-    }
+    place_turning_pins(&mut scene, &model);
     Ok((model, scene))
 }
 
@@ -443,13 +443,41 @@ pub(crate) fn finish_opening(name: &str, mut scene: Scene, snapshot: Option<&[u8
 /// # Errors
 /// The OBJ's or the texture's error, or a pin that does not fit the mesh.
 pub(crate) fn model_of(scene: &Scene, snapshot: Option<&[u8]>) -> Result<Model, String> {
-    let obj = scene.obj_file();
-    let companions: Vec<InputFile> =
-        scene.texture_png.iter().map(|png| InputFile::new("texture.png", png.clone())).collect();
-    let mut model = match snapshot {
+    let (obj, companions) = (scene.obj_file(), scene.companions());
+    let model = match snapshot {
         Some(bytes) => load_prepared_model(&obj, &companions, bytes)?,
         None => load_model(&obj, &companions)?,
     };
+    check_model(scene, model)
+}
+
+/// [`finish_opening`] with the scene's mesh already loaded and prepared
+/// (in stages, `opening.rs`).
+///
+/// # Errors
+/// As [`open`].
+pub(crate) fn finish_with_model(name: &str, mut scene: Scene, model: Model) -> Result<(Model, Scene), String> {
+    let model = check_model(&scene, model).map_err(|e| format!("{name}: {e}"))?;
+    place_turning_pins(&mut scene, &model);
+    Ok((model, scene))
+}
+
+/// A scene's pins that hold no position stay at their rest point.
+fn place_turning_pins(scene: &mut Scene, model: &Model) {
+    let mesh = model.deformer.mesh();
+    for pin in scene.pins.iter_mut().filter(|p| !p.kind.holds_position()) {
+        if let Ok(p) = pin.handle.position(mesh, mesh.positions()) {
+            pin.target = p;
+        }
+    }
+}
+
+/// The scene's checks of its loaded mesh: its texture, its pins, its
+/// picture and its starch.
+///
+/// # Errors
+/// The texture's error, or a pin or starch field that does not fit the mesh.
+fn check_model(scene: &Scene, mut model: Model) -> Result<Model, String> {
     if let Some(png) = &scene.texture_png {
         if let Some(note) = model.texture_note.take() {
             return Err(format!("bad scene texture: {note}"));

@@ -52,6 +52,10 @@ pub struct Snapshot {
     pub error: Option<String>,
     /// CPU time of the previous frame in milliseconds (as eframe measures it).
     pub frame_ms: Option<f64>,
+    /// CPU time of the last frame that solved without factorising (a drag
+    /// frame: the solve, building what is drawn and the drawing calls), in
+    /// milliseconds; `None` until one did.
+    pub drag_frame_ms: Option<f64>,
     /// How many frames the editor has drawn.
     pub frames: u64,
     /// Whether a load or factorisation is under way.
@@ -202,7 +206,13 @@ impl Snapshot {
             !self.busy,
             self.inverted
         );
-        for (name, value) in [("solve_ms", self.solve_ms), ("frame_ms", self.frame_ms), ("load_ms", self.load_ms)] {
+        let times = [
+            ("solve_ms", self.solve_ms),
+            ("frame_ms", self.frame_ms),
+            ("drag_frame_ms", self.drag_frame_ms),
+            ("load_ms", self.load_ms),
+        ];
+        for (name, value) in times {
             let _ = write!(out, ",\"{name}\":");
             push_optional_f64(&mut out, value);
         }
@@ -406,6 +416,7 @@ mod tests {
             solve_ms: Some(0.5),
             error: Some("bad \"file\"".into()),
             frame_ms: None,
+            drag_frame_ms: Some(12.5),
             frames: 3,
             busy: false,
             mesh_version: 1,
@@ -497,6 +508,7 @@ mod tests {
         assert_eq!(stats["load_ms"], 20.0);
         assert_eq!(stats["progress"], 0.25);
         assert!(stats["frame_ms"].is_null());
+        assert_eq!(stats["drag_frame_ms"], 12.5);
         assert_eq!(stats["error"], "bad \"file\"");
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];

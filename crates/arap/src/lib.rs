@@ -40,8 +40,8 @@ mod topology;
 /// (from the `arap-sparse` crate).
 pub use arap_sparse::CholeskyError;
 pub use deformer::{
-    DeformMode, DeformOptions, Deformer, DeformerSnapshot, FactorOrdering, MAX_HANDLES, RigidProgress,
-    SNAPSHOT_VERSION, Threads,
+    BuildStage, DeformMode, DeformOptions, Deformer, DeformerBuild, DeformerSnapshot, FactorOrdering, MAX_HANDLES,
+    RigidProgress, SNAPSHOT_VERSION, Threads,
 };
 pub use error::Error;
 pub use glam::DVec2;

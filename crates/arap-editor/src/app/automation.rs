@@ -15,6 +15,7 @@ impl App {
         let mut s = state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         s.frames = self.frames;
         s.frame_ms = frame_ms;
+        s.drag_frame_ms = self.drag_frame_ms;
         s.error.clone_from(&self.error);
         s.busy = self.jobs.running > 0
             || self.factorise_next_frame

@@ -14,6 +14,7 @@ use crate::document::Document;
 use crate::input::{InputFile, base_name};
 use crate::mesh_prep::{Pending, Prepared};
 use crate::model::Model;
+use crate::opening::{Opening, Step};
 use crate::picture_ui::{self, Purpose};
 use crate::platform::Message;
 
@@ -52,41 +53,15 @@ impl App {
             Message::MeshProgress { id, fraction } => self.meshes.progress(id, fraction),
             Message::MeshPrepared { id, result } => match self.meshes.finish(id, result) {
                 Some(Ok(Prepared { pending, snapshot })) => {
-                    let label = match &pending {
-                        Pending::Obj { file, .. } => format!("Opening {}...", base_name(&file.name)),
-                        Pending::Scene { name, .. } => format!("Opening {name}..."),
-                    };
-                    let then = label.clone();
-                    let job: Job = Box::new(move || match pending {
-                        // In steps of a few hundred milliseconds at 100k
-                        // vertices, each in a frame of its own on the web:
-                        // read the OBJ, decode the snapshot, build the
-                        // deformer from it, open the document.
-                        Pending::Obj { file, companions } => match crate::model::read_obj_file(&file, &companions) {
-                            Ok(read) => JobOutput::Continue(
-                                then.clone(),
-                                Box::new(move || {
-                                    let decoded = arap::DeformerSnapshot::read(&snapshot).ok();
-                                    drop(snapshot);
-                                    JobOutput::Continue(
-                                        then.clone(),
-                                        Box::new(move || match crate::model::finish_obj_model(read, decoded) {
-                                            Ok(model) => JobOutput::Continue(
-                                                then,
-                                                Box::new(move || JobOutput::Model(Ok(Box::new(model)))),
-                                            ),
-                                            Err(e) => JobOutput::Model(Err(e)),
-                                        }),
-                                    )
-                                }),
-                            ),
-                            Err(e) => JobOutput::Model(Err(e)),
-                        },
-                        Pending::Scene { name, scene } => {
-                            JobOutput::Scene(crate::scene::finish_opening(&name, *scene, Some(&snapshot)).map(Box::new))
+                    let (label, opening) = match pending {
+                        Pending::Obj { file, companions } => {
+                            (format!("Opening {}...", base_name(&file.name)), Opening::obj(file, companions, snapshot))
                         }
-                    });
-                    self.jobs.spawn(label, job, ctx, self.frames);
+                        Pending::Scene { name, scene } => {
+                            (format!("Opening {name}..."), Opening::scene(name, scene, snapshot))
+                        }
+                    };
+                    self.jobs.spawn(label.clone(), opening_job(label, opening), ctx, self.frames);
                 }
                 Some(Err(e)) => self.error = Some(e),
                 None => {}
@@ -308,4 +283,16 @@ impl App {
     pub(super) fn open_dialog(&self) {
         self.platform.open_files(self.messenger.clone());
     }
+}
+
+/// A job that runs `opening`'s next stage: on the web each stage is a frame
+/// of its own (a few hundred milliseconds at most at 100k vertices, see
+/// `opening.rs`).
+fn opening_job(label: String, opening: Opening) -> Job {
+    Box::new(move || match opening.step() {
+        Ok(Step::More(next)) => JobOutput::Continue(label.clone(), opening_job(label, next)),
+        Ok(Step::Model(model)) => JobOutput::Model(Ok(model)),
+        Ok(Step::Scene(loaded)) => JobOutput::Scene(Ok(loaded)),
+        Err(e) => JobOutput::Model(Err(e)),
+    })
 }

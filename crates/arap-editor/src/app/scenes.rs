@@ -115,6 +115,17 @@ impl App {
         Ok(Some(png))
     }
 
+    /// Writes the rest mesh's OBJ text for the scene if the mesh changed
+    /// since it was written; whether it did.
+    fn refresh_obj_text(&mut self) -> bool {
+        let Some(doc) = &self.doc else { return false };
+        if self.scenes.obj_text.as_ref().is_some_and(|(loads, _)| *loads == self.loads) {
+            return false;
+        }
+        self.scenes.obj_text = Some((self.loads, arap::io::obj::write_obj(&doc.obj, doc.rest())));
+        true
+    }
+
     /// The current work as a scene file.
     fn scene_json(&mut self) -> Result<String, String> {
         if let Some(doc) = self.doc.as_mut() {
@@ -126,10 +137,8 @@ impl App {
         // for half a second at each autosave).
         let is_picture = self.doc.as_ref().is_some_and(|d| d.picture.is_some());
         let texture_png = if is_picture { None } else { self.texture_png()? };
+        self.refresh_obj_text();
         let doc = self.doc.as_ref().ok_or("no mesh is open")?;
-        if self.scenes.obj_text.as_ref().is_none_or(|(loads, _)| *loads != self.loads) {
-            self.scenes.obj_text = Some((self.loads, arap::io::obj::write_obj(&doc.obj, doc.rest())));
-        }
         let obj = self.scenes.obj_text.as_ref().map(|(_, text)| text.clone()).unwrap_or_default();
         let scene = Scene {
             mesh_name: base_name(&doc.name).to_string(),
@@ -215,10 +224,18 @@ impl App {
             ctx.request_repaint_after(Duration::from_millis(250));
             return;
         }
-        files.changed_at = None;
         if fingerprint == files.saved {
+            files.changed_at = None;
             return;
         }
+        // A new mesh's OBJ text takes a frame of its own, the save the next
+        // (at 100k vertices in wasm each is about 0.1 s).
+        if self.refresh_obj_text() {
+            ctx.request_repaint();
+            return;
+        }
+        let files = &mut self.scenes;
+        files.changed_at = None;
         files.saved = fingerprint;
         let result = self.scene_json().and_then(|json| self.platform.autosave(&json));
         let files = &mut self.scenes;

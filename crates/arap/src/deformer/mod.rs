@@ -57,6 +57,7 @@ mod progress;
 mod rigid;
 mod rotation_terms;
 mod snapshot;
+mod staged;
 mod step2;
 
 use anchors::{Anchor, choose_anchors};
@@ -70,6 +71,7 @@ use progress::{Progress, Stage};
 pub use rigid::RigidProgress;
 use snapshot::SavedBases;
 pub use snapshot::{DeformerSnapshot, SNAPSHOT_VERSION};
+pub use staged::{BuildStage, DeformerBuild};
 
 /// The most handles [`Deformer::set_handles`] accepts.
 pub const MAX_HANDLES: usize = 100_000;
@@ -163,116 +165,36 @@ impl Deformer {
     }
 
     /// [`Deformer::new`], or with `saved` the base factors of a snapshot
-    /// instead of factoring (see `snapshot.rs`).
+    /// instead of factoring (see `snapshot.rs`; `staged.rs` runs the same
+    /// parts one at a time).
     fn build(
         mesh: Mesh,
         options: DeformOptions,
         saved: Option<SavedBases>,
         mut progress: Progress<'_>,
     ) -> Result<Self, Error> {
-        options.validate()?;
-        let (solver_mesh, copies) = match bowtie::split_bowties(&mesh)? {
-            Some(split) => (split.mesh, split.copies),
-            None => (mesh.clone(), Vec::new()),
-        };
-        let (min, max) = mesh.bounds();
-        let origin = (min + max) * 0.5;
-        let rest: Vec<DVec2> = solver_mesh.positions().iter().map(|p| *p - origin).collect();
-        let topology = solver_mesh.topology();
-        let mut fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
-
-        let mut solvable_index = vec![NOT_SOLVABLE; solver_mesh.vertex_count()];
-        for &v in solver_mesh.triangles().iter().flatten() {
-            solvable_index[v as usize] = 0;
-        }
-        let mut solvable_vertices = Vec::new();
-        for (v, index) in solvable_index.iter_mut().enumerate() {
-            if *index == 0 {
-                *index = solvable_vertices.len() as u32;
-                solvable_vertices.push(v as u32);
-            }
-        }
-        let mut local_edges: Vec<[u32; 4]> = topology
-            .edges()
-            .iter()
-            // A boundary edge's missing fourth neighbour becomes unknown 0,
-            // which its frame fit weights by 0 (see `FrameFit`).
-            .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
-            .collect();
-
-        let n = solvable_vertices.len();
-        let threads = options.threads.resolve();
-        let ends: Vec<[u32; 2]> = local_edges.iter().map(|l| [l[0], l[1]]).collect();
-        let edge_parts = split_edges(&ends, n, threads).map(|(order, parts)| {
-            fits = order.iter().map(|&e| fits[e]).collect();
-            local_edges = order.iter().map(|&e| local_edges[e]).collect();
-            parts
-        });
-
-        let frame_fits: Vec<FrameFit> = fits.iter().map(FrameFit::new).collect();
-        let rest_unknowns: Vec<DVec2> = solvable_vertices.iter().map(|&v| rest[v as usize]).collect();
-
-        let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
-        let terms: Vec<PointTerm> = anchor_terms.iter().map(|(_, t)| *t).collect();
-        let edge_weights = vec![1.0; fits.len()];
-        let edges = || fits.iter().zip(local_edges.iter()).map(|(f, l)| (f, l, 1.0));
-        let coords: Vec<[f64; 2]> = rest_unknowns.iter().map(|p| p.to_array()).collect();
+        let setup = MeshSetup::new(mesh, options)?;
         progress.reached(Stage::Mesh)?;
-        let (matrix1, matrix2) = (similarity_matrix_complex(n, edges(), &terms, &[]), scale_matrix(n, edges(), &terms));
+        let (matrix1, matrix2) = (setup.step1_matrix(), setup.step2_matrix());
         progress.reached(Stage::Matrices)?;
         // A snapshot's factors carry its starch: only the matrices' pattern, which
         // the edge weights do not change, is read.
         let (base1, base2) = match saved {
             None => {
-                let bases = factor_bases(&matrix1, &matrix2, &options, &coords, threads, &mut progress)?;
+                let coords = setup.rest_coordinates();
+                let bases = factor_bases(&matrix1, &matrix2, &setup.options, &coords, setup.threads, &mut progress)?;
                 progress.reached(Stage::Step2Factor)?;
                 bases
             }
             Some(SavedBases { step1, step2 }) => (
-                Step1Factor::restore(&matrix1, step1, &options, threads)?,
-                Step2Factor::restore(&matrix2, step2, &options, threads)?,
+                Step1Factor::restore(&matrix1, step1, &setup.options, setup.threads)?,
+                Step2Factor::restore(&matrix2, step2, &setup.options, setup.threads)?,
             ),
         };
         drop((matrix1, matrix2));
-        let mut work = Workspace::default();
-        let anchors = anchor_terms
-            .into_iter()
-            .map(|(component, term)| Anchor {
-                component,
-                term,
-                columns: TermColumns::new(&base1, &base2, &term, n, &mut work.factor),
-            })
-            .collect();
-
+        let deformer = setup.finish(base1, base2);
         progress.reached(Stage::Done)?;
-        let system = HandleSystem::empty(solver_mesh.vertex_count());
-        let stiffness = vec![0.0; mesh.vertex_count()];
-        Ok(Self {
-            mesh,
-            solver_mesh,
-            copies,
-            options,
-            origin,
-            rest,
-            fits,
-            frame_fits,
-            rest_unknowns,
-            solvable_index,
-            solvable_vertices,
-            local_edges,
-            edge_weights,
-            stiffness,
-            threads,
-            edge_parts,
-            anchors,
-            base1,
-            base2,
-            cache: HashMap::new(),
-            handles: Vec::new(),
-            pins: Vec::new(),
-            system,
-            work,
-        })
+        Ok(deformer)
     }
 
     /// The rest mesh.
@@ -611,5 +533,165 @@ impl Deformer {
     /// The rest positions (centred) of the unknowns, for nested dissection.
     fn rest_coordinates(&self) -> Vec<[f64; 2]> {
         self.rest_unknowns.iter().map(|p| p.to_array()).collect()
+    }
+}
+
+/// What a deformer needs from its mesh before any matrix: the bow-ties
+/// split, the edge fits, the unknowns and the anchors. The first part of
+/// [`Deformer::build`] (and a stage of its own in `staged.rs`).
+#[derive(Debug)]
+struct MeshSetup {
+    mesh: Mesh,
+    solver_mesh: Mesh,
+    copies: Vec<(u32, u32)>,
+    options: DeformOptions,
+    origin: DVec2,
+    rest: Vec<DVec2>,
+    fits: Vec<EdgeFit>,
+    frame_fits: Vec<FrameFit>,
+    rest_unknowns: Vec<DVec2>,
+    solvable_index: Vec<u32>,
+    solvable_vertices: Vec<u32>,
+    local_edges: Vec<[u32; 4]>,
+    threads: usize,
+    edge_parts: Option<EdgeParts>,
+    /// `(component, term)` of each anchor.
+    anchor_terms: Vec<(u32, PointTerm)>,
+}
+
+impl MeshSetup {
+    /// # Errors
+    /// [`Error::BadOption`] for options out of range; what splitting the
+    /// bow-ties reports.
+    fn new(mesh: Mesh, options: DeformOptions) -> Result<Self, Error> {
+        options.validate()?;
+        let (solver_mesh, copies) = match bowtie::split_bowties(&mesh)? {
+            Some(split) => (split.mesh, split.copies),
+            None => (mesh.clone(), Vec::new()),
+        };
+        let (min, max) = mesh.bounds();
+        let origin = (min + max) * 0.5;
+        let rest: Vec<DVec2> = solver_mesh.positions().iter().map(|p| *p - origin).collect();
+        let topology = solver_mesh.topology();
+        let mut fits: Vec<EdgeFit> = topology.edges().iter().map(|edge| EdgeFit::new(edge, &rest)).collect();
+
+        let mut solvable_index = vec![NOT_SOLVABLE; solver_mesh.vertex_count()];
+        for &v in solver_mesh.triangles().iter().flatten() {
+            solvable_index[v as usize] = 0;
+        }
+        let mut solvable_vertices = Vec::new();
+        for (v, index) in solvable_index.iter_mut().enumerate() {
+            if *index == 0 {
+                *index = solvable_vertices.len() as u32;
+                solvable_vertices.push(v as u32);
+            }
+        }
+        let mut local_edges: Vec<[u32; 4]> = topology
+            .edges()
+            .iter()
+            // A boundary edge's missing fourth neighbour becomes unknown 0,
+            // which its frame fit weights by 0 (see `FrameFit`).
+            .map(|e| e.neighbours.map(|v| solvable_index.get(v as usize).copied().unwrap_or(0)))
+            .collect();
+
+        let n = solvable_vertices.len();
+        let threads = options.threads.resolve();
+        let ends: Vec<[u32; 2]> = local_edges.iter().map(|l| [l[0], l[1]]).collect();
+        let edge_parts = split_edges(&ends, n, threads).map(|(order, parts)| {
+            fits = order.iter().map(|&e| fits[e]).collect();
+            local_edges = order.iter().map(|&e| local_edges[e]).collect();
+            parts
+        });
+
+        let frame_fits: Vec<FrameFit> = fits.iter().map(FrameFit::new).collect();
+        let rest_unknowns: Vec<DVec2> = solvable_vertices.iter().map(|&v| rest[v as usize]).collect();
+        let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
+        Ok(Self {
+            mesh,
+            solver_mesh,
+            copies,
+            options,
+            origin,
+            rest,
+            fits,
+            frame_fits,
+            rest_unknowns,
+            solvable_index,
+            solvable_vertices,
+            local_edges,
+            threads,
+            edge_parts,
+            anchor_terms,
+        })
+    }
+
+    /// The edges with their fits and neighbours, at weight 1 (a snapshot's
+    /// starch is in its factors' values, not in the pattern).
+    fn edges(&self) -> impl Iterator<Item = assembly::LocalEdge<'_>> + Clone {
+        self.fits.iter().zip(self.local_edges.iter()).map(|(f, l)| (f, l, 1.0))
+    }
+
+    fn terms(&self) -> Vec<PointTerm> {
+        self.anchor_terms.iter().map(|(_, t)| *t).collect()
+    }
+
+    /// The base step-1 matrix (anchors as point terms).
+    fn step1_matrix(&self) -> nalgebra_sparse::CscMatrix<nalgebra::Complex<f64>> {
+        similarity_matrix_complex(self.solvable_vertices.len(), self.edges(), &self.terms(), &[])
+    }
+
+    /// The base step-2 matrix.
+    fn step2_matrix(&self) -> nalgebra_sparse::CscMatrix<f64> {
+        scale_matrix(self.solvable_vertices.len(), self.edges(), &self.terms())
+    }
+
+    /// The rest positions (centred) of the unknowns, for nested dissection.
+    fn rest_coordinates(&self) -> Vec<[f64; 2]> {
+        self.rest_unknowns.iter().map(|p| p.to_array()).collect()
+    }
+
+    /// The deformer with these base factors: the anchors' base solves, no
+    /// pins, no stiffness.
+    fn finish(self, base1: Step1Factor, base2: Step2Factor) -> Deformer {
+        let n = self.solvable_vertices.len();
+        let mut work = Workspace::default();
+        let anchors = self
+            .anchor_terms
+            .into_iter()
+            .map(|(component, term)| Anchor {
+                component,
+                term,
+                columns: TermColumns::new(&base1, &base2, &term, n, &mut work.factor),
+            })
+            .collect();
+        let system = HandleSystem::empty(self.solver_mesh.vertex_count());
+        let stiffness = vec![0.0; self.mesh.vertex_count()];
+        let edge_weights = vec![1.0; self.fits.len()];
+        Deformer {
+            mesh: self.mesh,
+            solver_mesh: self.solver_mesh,
+            copies: self.copies,
+            options: self.options,
+            origin: self.origin,
+            rest: self.rest,
+            fits: self.fits,
+            frame_fits: self.frame_fits,
+            rest_unknowns: self.rest_unknowns,
+            solvable_index: self.solvable_index,
+            solvable_vertices: self.solvable_vertices,
+            local_edges: self.local_edges,
+            edge_weights,
+            stiffness,
+            threads: self.threads,
+            edge_parts: self.edge_parts,
+            anchors,
+            base1,
+            base2,
+            cache: HashMap::new(),
+            handles: Vec::new(),
+            pins: Vec::new(),
+            system,
+            work,
+        }
     }
 }

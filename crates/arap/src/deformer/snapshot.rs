@@ -19,8 +19,7 @@ use glam::DVec2;
 use nalgebra::Complex;
 
 use super::factor::{FactorParts, SavedFactor};
-use super::progress::Progress;
-use super::{DeformMode, DeformOptions, Deformer, FactorOrdering, Threads};
+use super::{DeformMode, DeformOptions, Deformer, DeformerBuild, FactorOrdering, Threads};
 use crate::{Error, Handle, Mesh, Pin, PinKind};
 use arap_sparse::FactorKind;
 
@@ -170,17 +169,38 @@ impl DeformerSnapshot {
     /// # Errors
     /// As [`Deformer::from_bytes`], for what shows when building.
     pub fn into_deformer(self) -> Result<Deformer, Error> {
-        let Self { mesh, options, stiffness, pins, bases } = self;
-        let mut deformer = Deformer::build(mesh, options, Some(bases), Progress::none())?;
-        if deformer.stiffness != stiffness {
-            deformer.take_stiffness(&stiffness);
-        }
-        deformer.set_pins(&pins).map_err(|e| match e {
-            e @ Error::OutOfMemory { .. } => e,
-            e => bad("pins", e.to_string()),
-        })?;
-        Ok(deformer)
+        self.into_build().finish()
     }
+
+    /// [`DeformerSnapshot::into_deformer`] in stages, one per
+    /// [`DeformerBuild::step`] call, for a caller that spreads the work over
+    /// frames.
+    #[must_use]
+    pub fn into_build(self) -> DeformerBuild {
+        DeformerBuild::new(self)
+    }
+
+    /// What the staged build takes apart.
+    pub(super) fn into_parts(self) -> (Mesh, DeformOptions, Vec<f64>, Vec<Pin>, SavedBases) {
+        let Self { mesh, options, stiffness, pins, bases } = self;
+        (mesh, options, stiffness, pins, bases)
+    }
+}
+
+/// The last stage of a build from a snapshot: the saved stiffness (whose
+/// weights the saved factors already carry: nothing is refactored) and pins.
+///
+/// # Errors
+/// [`Error::BadSnapshot`] for pins that do not fit the mesh;
+/// [`Error::OutOfMemory`] when the pin set's own factors do not fit.
+pub(super) fn adopt_state(deformer: &mut Deformer, stiffness: &[f64], pins: &[Pin]) -> Result<(), Error> {
+    if deformer.stiffness != stiffness {
+        deformer.take_stiffness(stiffness);
+    }
+    deformer.set_pins(pins).map_err(|e| match e {
+        e @ Error::OutOfMemory { .. } => e,
+        e => bad("pins", e.to_string()),
+    })
 }
 
 fn bad(part: &'static str, message: String) -> Error {

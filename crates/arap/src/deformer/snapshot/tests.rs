@@ -179,3 +179,32 @@ fn other_bytes_name_what_is_wrong() {
     damaged[last] ^= 0x10;
     assert!(message(&damaged).contains("checksum"), "{}", message(&damaged));
 }
+
+/// The staged build runs its stages in order, one per step, and gives the
+/// deformer the saved one is, bit for bit; there is nothing to step after.
+#[test]
+fn a_staged_build_is_the_whole_build_in_steps() {
+    use crate::BuildStage;
+    let mut original = pinned_bar(DeformOptions::default());
+    let bytes = original.to_bytes();
+    let mut build = super::DeformerSnapshot::read(&bytes).expect("its bytes").into_build();
+    let mut stages = Vec::new();
+    let mut read = loop {
+        let stage = build.next_stage().expect("a stage left");
+        stages.push(stage);
+        if let Some(deformer) = build.step().expect("a stage") {
+            break deformer;
+        }
+    };
+    use BuildStage::{Finish, Mesh, Step1Factor, Step1Matrix, Step2Factor};
+    assert_eq!(stages, [Mesh, Step1Matrix, Step1Factor, Step2Factor, Finish]);
+    let fractions: Vec<f32> = stages.iter().map(|s| s.fraction()).collect();
+    assert!(fractions.windows(2).all(|w| w[0] < w[1]) && fractions[0] == 0.0 && fractions[4] < 1.0);
+    assert_eq!(build.next_stage(), None);
+    assert!(matches!(build.step(), Err(Error::BadSnapshot { part: "build", .. })));
+    assert_eq!(read.pins(), original.pins());
+    assert_eq!(read.stiffness(), original.stiffness());
+    let bits = |p: &[DVec2]| p.iter().flat_map(|v| [v.x.to_bits(), v.y.to_bits()]).collect::<Vec<_>>();
+    assert_eq!(bits(&solve(&mut read)), bits(&solve(&mut original)));
+    assert_eq!(read.to_bytes(), bytes);
+}
