@@ -13,13 +13,16 @@ import { launch, gridObj, handlePoint, dist2 } from './harness.mjs';
 let h;
 /**
  * The longest the page may go without drawing a frame while a 100k mesh
- * loads. The issue's target is 250 ms, not met yet: what is left on the
- * page's thread is reading the OBJ (one frame, about 250 ms) and the
- * worker's snapshot (the next frame, about 0.9 s), then the first frames
- * of the new document (docs/performance.md). This bound catches a return
- * of the whole set-up to the page (6-9 s).
+ * loads. The issue's target is 250 ms; what is left on the page's thread is
+ * one frame per stage of the open (the longest: reading the OBJ, about
+ * 0.3 s, and decoding the worker's snapshot, about 0.27 s in wasm) and the
+ * first frames of the 100k document, which on this host's software WebGL
+ * (SwiftShader) cost 0.2-0.5 s each to draw whatever the editor does
+ * (docs/performance.md). Measured 367 ms on a loaded host, 517 ms with a
+ * build beside it: this bound holds with such noise and catches a return of
+ * a whole-second step to the page.
  */
-const MAX_GAP_MS = 3000;
+const MAX_GAP_MS = 1000;
 const [COLS, ROWS] = [400, 250];
 
 before(async () => {
