@@ -2,11 +2,11 @@
 // Worker, so the page keeps drawing (the longest frame gap is printed and
 // held to MAX_GAP_MS), the progress shows, and the open document stays
 // usable (its pin is dragged meanwhile). Then the big mesh is pinned and
-// dragged, with the median `frame_ms` of `arapStats()` printed. A bad big OBJ
-// keeps the document; Escape cancels a preparation and keeps it too. Last,
-// the deformed 100k scene is autosaved in IndexedDB and a reload restores
-// it, deformed as it was. A 1M-vertex OBJ is refused with the memory it
-// would need.
+// dragged, with the median `drag_frame_ms` of `arapStats()` (the editor's
+// time for a frame that solved) printed. A bad big OBJ keeps the document;
+// Escape cancels a preparation and keeps it too. Then the deformed 100k
+// scene is autosaved in IndexedDB and a reload restores it, deformed as it
+// was. Last, a 1M-vertex OBJ is refused with the memory it would need.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -15,13 +15,16 @@ import { launch, gridObj, handlePoint, dist2 } from './harness.mjs';
 let h;
 /**
  * The longest the page may go without drawing a frame while a 100k mesh
- * loads. The issue's target is 250 ms, not met yet: what is left on the
- * page's thread is reading the OBJ (one frame, about 250 ms) and the
- * worker's snapshot (the next frame, about 0.9 s), then the first frames
- * of the new document (docs/performance.md). This bound catches a return
- * of the whole set-up to the page (6-9 s).
+ * loads. The issue's target is 250 ms; what is left on the page's thread is
+ * one frame per stage of the open (the longest: reading the OBJ, about
+ * 0.3 s, and decoding the worker's snapshot, about 0.27 s in wasm) and the
+ * first frames of the 100k document, which on this host's software WebGL
+ * (SwiftShader) cost 0.2-0.5 s each to draw whatever the editor does
+ * (docs/performance.md). Measured 367 ms on a loaded host, 517 ms with a
+ * build beside it: this bound holds with such noise and catches a return of
+ * a whole-second step to the page.
  */
-const MAX_GAP_MS = 3000;
+const MAX_GAP_MS = 1000;
 const [COLS, ROWS] = [400, 250];
 
 before(async () => {
@@ -105,6 +108,7 @@ test('a 100k-vertex OBJ is prepared in a worker while the page keeps drawing', a
   await page.mouse.move(x0, y0);
   await page.mouse.down();
   const frameMs = [];
+  const dragFrameMs = [];
   const solveMs = [];
   for (let i = 1; i <= 30; i++) {
     const a = (i / 30) * Math.PI;
@@ -112,14 +116,17 @@ test('a 100k-vertex OBJ is prepared in a worker while the page keeps drawing', a
     await h.frames(1);
     const now = await stats();
     if (now.frame_ms !== null) frameMs.push(now.frame_ms);
+    if (now.drag_frame_ms !== null) dragFrameMs.push(now.drag_frame_ms);
     if (now.solve_ms !== null) solveMs.push(now.solve_ms);
   }
   await page.mouse.up();
   const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
   const after = await waitStats((s) => s.ready, 'the drag');
   console.log(
-    `# 100k drag: median frame_ms ${median(frameMs).toFixed(1)} (solve_ms ${median(solveMs).toFixed(1)}) over ${frameMs.length} frames`,
+    `# 100k drag: median drag_frame_ms ${median(dragFrameMs).toFixed(1)} (solve_ms ${median(solveMs).toFixed(1)}, ` +
+      `frame_ms ${median(frameMs).toFixed(1)} of every frame) over ${frameMs.length} frames`,
   );
+  assert.ok(dragFrameMs.length > 0, 'the drag solved');
   assert.equal(after.error, null);
   assert.equal(after.pins, 2);
 });
