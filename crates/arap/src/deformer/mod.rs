@@ -243,6 +243,16 @@ impl Deformer {
         &self.stiffness
     }
 
+    /// Whether [`Deformer::set_stiffness`] would take `stiffness`, without
+    /// refactoring: for a caller that has the refactorisation done
+    /// elsewhere (the web editor's worker) and must refuse a bad field now.
+    ///
+    /// # Errors
+    /// As [`Deformer::set_stiffness`]'s checks of the field.
+    pub fn check_stiffness(&self, stiffness: &[f64]) -> Result<(), Error> {
+        crate::starch::validate_stiffness(stiffness, self.mesh.vertex_count())
+    }
+
     /// Sets the stiffness ("starch") of every vertex, a value in `[0, 1]`
     /// (for example from [`starch_field`](crate::starch_field)): an edge
     /// weighs `1 + K s` in both steps' edge energies, `K =`
