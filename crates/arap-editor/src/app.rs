@@ -127,6 +127,8 @@ pub struct App {
     pictures: PictureUi,
     /// A big OBJ being prepared on the web's worker.
     meshes: crate::mesh_prep::MeshPrep,
+    /// A new starch field being refactored off the UI thread.
+    refactors: crate::refactor::Refactoring,
     /// The first-visit hint is shown until the first press on the canvas or load.
     welcome: bool,
     /// The next picture opened gets starting pins (the card's "Try a drawing").
@@ -200,6 +202,7 @@ impl App {
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
+            refactors: crate::refactor::Refactoring::default(),
             welcome: true,
             pin_next_picture: false,
             restore: None,
@@ -258,6 +261,14 @@ impl App {
             // The rigid iterations go on over the next frames.
             ctx.request_repaint();
         }
+    }
+
+    /// Has a new starch field refactored off the UI thread (see
+    /// `refactor.rs`), cancelling the refactorisation of an earlier one.
+    fn request_refactor(&mut self) {
+        let Some(doc) = &mut self.doc else { return };
+        let Some(field) = doc.take_refactor_request() else { return };
+        self.refactors.start(&*self.platform, &self.messenger, doc.solver_bytes(), field.to_vec());
     }
 
     fn fit(&mut self) {
@@ -381,6 +392,7 @@ impl eframe::App for App {
             self.canvas_input(ui, &response);
             response.context_menu(|ui| self.pin_menu(ui));
             self.animation_frame(&ctx);
+            self.request_refactor();
             self.solve(&ctx);
             self.paint(ui);
             if self.tool == Tool::Mask {
@@ -418,6 +430,10 @@ impl eframe::App for App {
         }
         self.pictures.overlay(&ctx, self.canvas);
         self.meshes.overlay(&ctx, self.canvas);
+        if self.doc.as_ref().is_some_and(Document::starch_pending) && !self.meshes.is_running() {
+            let label = "Applying the starch: the pose keeps the previous starch until then";
+            crate::progress_box::note(&ctx, "starch-progress", self.canvas, label);
+        }
         if let Some(rect) = help::window(&ctx, &mut self.show_help, Self::mac(&ctx)) {
             self.layout.overlays.push(("help", rect));
         }

@@ -82,6 +82,15 @@ pub(crate) struct Document {
     mask_changed: bool,
     /// The mesh's outline (edges of one triangle), computed when first drawn.
     boundary: std::sync::OnceLock<Vec<[u32; 2]>>,
+    /// A new starch field is refactored elsewhere (a worker or a thread,
+    /// see `crate::refactor`) rather than in [`Self::set_stiffness`].
+    refactor_elsewhere: bool,
+    /// The solver still has an earlier starch field than [`Self::stiffness`]
+    /// (its refactorisation runs elsewhere).
+    solver_lags: bool,
+    /// The refactorisation for the current field is still to be asked for
+    /// ([`Self::take_refactor_request`]).
+    refactor_wanted: bool,
 }
 
 /// What an undo step restores: the pins, the starch field (shared
@@ -128,6 +137,66 @@ impl Document {
             picture: model.picture,
             mask_changed: false,
             boundary: std::sync::OnceLock::new(),
+            refactor_elsewhere: false,
+            solver_lags: false,
+            refactor_wanted: false,
+        }
+    }
+
+    /// Has new starch fields refactored elsewhere (`true`, for a big mesh
+    /// on a platform that offers it) or in place (`false`, the default).
+    pub fn set_refactor_elsewhere(&mut self, elsewhere: bool) {
+        self.refactor_elsewhere = elsewhere;
+    }
+
+    /// Whether the solver still has an earlier starch field than the one
+    /// shown (a refactorisation elsewhere is under way or to be asked for):
+    /// the pose is solved with the earlier field meanwhile.
+    pub fn starch_pending(&self) -> bool {
+        self.solver_lags
+    }
+
+    /// The starch field to refactor elsewhere, once per new field (`None`
+    /// when there is none to ask for): the caller refactors a copy of the
+    /// solver ([`Self::solver_bytes`], [`crate::refactor::refactor_snapshot`])
+    /// and hands it back to [`Self::adopt_refactored`].
+    pub fn take_refactor_request(&mut self) -> Option<Arc<[f64]>> {
+        std::mem::take(&mut self.refactor_wanted).then(|| self.stiffness.clone())
+    }
+
+    /// The solver as a snapshot ([`arap::Deformer::to_bytes`]), for a
+    /// refactorisation elsewhere.
+    pub fn solver_bytes(&self) -> Vec<u8> {
+        self.deformer.to_bytes()
+    }
+
+    /// Takes `deformer`, this mesh's solver refactored elsewhere, when it
+    /// has the starch field wanted now (else it is out of date: `false`,
+    /// nothing changes). Its pins are set again at the next update.
+    pub fn adopt_refactored(&mut self, mut deformer: Deformer) -> bool {
+        let fits = deformer.mesh().positions() == self.rest()
+            && deformer.mesh().triangles() == self.triangles()
+            && *deformer.stiffness() == *self.stiffness;
+        if !fits {
+            return false;
+        }
+        deformer.set_mode(self.deformer.mode());
+        self.deformer = deformer;
+        self.solver_lags = false;
+        self.refactor_wanted = false;
+        self.refining = false;
+        self.rigid_iteration_ms = None;
+        self.handles_changed();
+        true
+    }
+
+    /// A refactorisation elsewhere failed: the field shown goes back to the
+    /// solver's (the undo history keeps the steps).
+    pub fn refactor_failed(&mut self) {
+        if self.solver_lags || self.refactor_wanted {
+            self.stiffness = self.deformer.stiffness().into();
+            self.solver_lags = false;
+            self.refactor_wanted = false;
         }
     }
 
@@ -305,7 +374,8 @@ impl Document {
     }
 
     /// Sets the starch field (one value in `[0, 1]` per vertex) as one undo
-    /// step. Refactors the solver (a few frames on big meshes).
+    /// step. Refactors the solver, or, with [`Self::set_refactor_elsewhere`],
+    /// leaves that to be asked for ([`Self::take_refactor_request`]).
     ///
     /// # Errors
     /// The solver's error for a field of the wrong length or bad values
@@ -326,8 +396,17 @@ impl Document {
     }
 
     fn apply_stiffness(&mut self, field: Arc<[f64]>) -> Result<(), arap::Error> {
+        if self.refactor_elsewhere {
+            self.deformer.check_stiffness(&field)?;
+            // Back to the solver's own field: nothing to refactor.
+            let lags = *field != *self.deformer.stiffness();
+            (self.solver_lags, self.refactor_wanted) = (lags, lags);
+            self.stiffness = field;
+            return Ok(());
+        }
         self.deformer.set_stiffness(&field)?;
         self.stiffness = field;
+        (self.solver_lags, self.refactor_wanted) = (false, false);
         self.targets_changed();
         Ok(())
     }

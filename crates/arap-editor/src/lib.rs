@@ -77,6 +77,7 @@ mod pin;
 mod platform;
 mod progress_box;
 mod recorder;
+mod refactor;
 mod restore;
 mod scene;
 mod starch;
@@ -92,7 +93,8 @@ pub use model::prepare_mesh_file;
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
-pub use platform::{Cancel, MeshRequest, Message, Messenger, PictureRequest, Platform, SavedKind};
+pub use platform::{Cancel, MeshRequest, Message, Messenger, PictureRequest, Platform, RefactorRequest, SavedKind};
+pub use refactor::refactor_snapshot;
 pub use restore::Restore;
 pub use state::{MaskState, PictureState, SharedState, Snapshot};
 

@@ -1,11 +1,11 @@
 //! The desktop [`Platform`]: `rfd` file dialogs and `std::fs`, and picture
-//! meshing on a thread, all off the UI thread.
+//! meshing and starch refactorisations on threads, all off the UI thread.
 
 use std::sync::Arc;
 
 use crate::input::{InputFile, material_libs};
 use crate::picture::mesh_picture_file;
-use crate::platform::{Cancel, Message, Messenger, PictureRequest, Platform, SavedKind};
+use crate::platform::{Cancel, Message, Messenger, PictureRequest, Platform, RefactorRequest, SavedKind};
 
 /// [`Platform::mesh_picture`] on a thread (natively).
 pub fn mesh_picture_on_thread(request: PictureRequest, messenger: Messenger) -> Cancel {
@@ -123,6 +123,23 @@ impl Platform for NativePlatform {
     fn mesh_picture(&self, request: PictureRequest, messenger: Messenger) -> Cancel {
         mesh_picture_on_thread(request, messenger)
     }
+
+    fn refactors(&self) -> bool {
+        true
+    }
+
+    fn refactor(&self, request: RefactorRequest, messenger: Messenger) -> Cancel {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let cancelled = Arc::new(AtomicBool::new(false));
+        let flag = cancelled.clone();
+        std::thread::spawn(move || {
+            let result = crate::refactor::refactor_snapshot(&request.snapshot, &request.stiffness);
+            if !flag.load(Ordering::Relaxed) {
+                messenger.send(Message::Refactored { id: request.id, result });
+            }
+        });
+        Cancel::new(move || cancelled.store(true, Ordering::Relaxed))
+    }
 }
 
 #[cfg(test)]
@@ -188,5 +205,48 @@ mod tests {
         std::thread::sleep(std::time::Duration::from_millis(300));
         let seen = messenger.drain();
         assert!(!seen.iter().any(|m| matches!(m, Message::Picture { .. })), "{seen:?}");
+    }
+
+    /// A starch refactorisation on a thread answers with the solver for the
+    /// field (its solves are an in-place refactorisation's), and a bad field
+    /// with an error, never a panic.
+    #[test]
+    fn a_thread_refactors_a_solver_for_a_starch_field() {
+        let mesh = arap::shapes::bar(3.0, 1.0, 12, 4).unwrap();
+        let mut here = arap::Deformer::new(mesh, arap::DeformOptions::default()).unwrap();
+        let snapshot = here.to_bytes();
+        let field: Vec<f64> = here.mesh().positions().iter().map(|p| if p.x > 1.5 { 1.0 } else { 0.0 }).collect();
+        let messenger = Messenger::new(eframe::egui::Context::default());
+        let answer = |id: u64| {
+            for _ in 0..400 {
+                if let Some(Message::Refactored { id: got, result }) = messenger.drain().into_iter().next() {
+                    assert_eq!(got, id);
+                    return result;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(25));
+            }
+            panic!("no answer to {id}");
+        };
+        let _running = NativePlatform.refactor(
+            RefactorRequest { id: 3, snapshot: snapshot.clone(), stiffness: field.clone() },
+            messenger.clone(),
+        );
+        let mut refactored = arap::Deformer::from_bytes(&answer(3).unwrap()).unwrap();
+        assert_eq!(refactored.stiffness(), field.as_slice());
+        assert!(refactored.pins().is_empty(), "whoever adopts it sets the pins");
+        here.set_stiffness(&field).unwrap();
+        let ends = [arap::Handle::Vertex(0), arap::Handle::Vertex(here.mesh().vertex_count() as u32 - 1)];
+        let targets = [glam::DVec2::new(0.0, 0.0), glam::DVec2::new(2.5, 1.5)];
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for (deformer, out) in [(&mut here, &mut a), (&mut refactored, &mut b)] {
+            deformer.set_handles(&ends).unwrap();
+            deformer.solve_into(&targets, out).unwrap();
+        }
+        assert_eq!(a, b);
+
+        let _bad = NativePlatform
+            .refactor(RefactorRequest { id: 4, snapshot, stiffness: vec![0.5; 3] }, messenger.clone());
+        let e = answer(4).unwrap_err();
+        assert!(e.starts_with("starch: "), "{e}");
     }
 }

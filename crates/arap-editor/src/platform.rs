@@ -62,6 +62,15 @@ pub enum Message {
         /// The snapshot's bytes, or what went wrong.
         result: Result<Vec<u8>, String>,
     },
+    /// The result of the refactorisation `id` ([`Platform::refactor`]): the
+    /// refactored solver's snapshot ([`crate::refactor_snapshot`]), or what
+    /// went wrong.
+    Refactored {
+        /// The [`RefactorRequest::id`].
+        id: u64,
+        /// The snapshot's bytes, or what went wrong.
+        result: Result<Vec<u8>, String>,
+    },
     /// Pins to put back on the next mesh opened (after a restart).
     Restore(Restore),
     /// Makes the app panic in its next frame with this message: only for
@@ -93,6 +102,18 @@ pub struct MeshRequest {
     pub id: u64,
     /// The `.obj` file.
     pub file: InputFile,
+}
+
+/// A solver to refactor for a new starch field off the UI thread
+/// ([`Platform::refactor`]).
+#[derive(Clone, Debug)]
+pub struct RefactorRequest {
+    /// Names the request in the message that answers it.
+    pub id: u64,
+    /// The solver's snapshot ([`arap::Deformer::to_bytes`]).
+    pub snapshot: Vec<u8>,
+    /// The new starch field, one value in `[0, 1]` per vertex.
+    pub stiffness: Vec<f64>,
 }
 
 /// Stops a job started by [`Platform::mesh_picture`] (its result, if any,
@@ -174,6 +195,23 @@ pub trait Platform {
     fn prepare_mesh(&self, request: MeshRequest, messenger: Messenger) -> Option<Cancel> {
         let _ = (request, messenger);
         None
+    }
+
+    /// Whether [`Platform::refactor`] runs off the UI thread; when it does,
+    /// a new starch field on a big mesh is refactored there while the pose
+    /// is solved with the previous field (else in place, holding up a frame).
+    fn refactors(&self) -> bool {
+        false
+    }
+
+    /// Refactors a solver for a new starch field with
+    /// [`crate::refactor_snapshot`] (a thread natively, a Web Worker on the
+    /// web), sending one [`Message::Refactored`] at the end (none once
+    /// cancelled). The default runs it here and now.
+    fn refactor(&self, request: RefactorRequest, messenger: Messenger) -> Cancel {
+        let result = crate::refactor::refactor_snapshot(&request.snapshot, &request.stiffness);
+        messenger.send(Message::Refactored { id: request.id, result });
+        Cancel::new(|| {})
     }
 
     /// Whether [`Platform::autosave`] keeps anything. When it does, the

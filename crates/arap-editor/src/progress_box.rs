@@ -1,5 +1,6 @@
 //! The box over the canvas that shows a long job's progress, with Cancel
-//! (a picture's meshing, a big mesh's preparation on the web).
+//! (a picture's meshing, a big mesh's preparation on the web), and the note
+//! of work that cannot be cancelled (a starch field's refactorisation).
 
 use eframe::egui::{self, Align2, Color32, Rect};
 
@@ -10,6 +11,24 @@ pub(crate) enum Place {
     Middle,
     /// At the top, leaving the document under it usable.
     Top,
+}
+
+/// Shows `label` with a spinner at the top of `canvas`: work under way
+/// elsewhere that leaves the document usable and cannot be cancelled.
+pub(crate) fn note(ctx: &egui::Context, id: &str, canvas: Rect, label: &str) {
+    let at = canvas.center_top() + egui::vec2(0.0, 12.0);
+    egui::Area::new(egui::Id::unique(id)).order(egui::Order::Foreground).fixed_pos(at).pivot(Align2::CENTER_TOP).show(
+        ctx,
+        |ui| {
+            egui::Frame::popup(ui.style()).fill(Color32::from_black_alpha(200)).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(label);
+                });
+            });
+        },
+    );
+    ctx.request_repaint_after(std::time::Duration::from_millis(100));
 }
 
 /// Shows `label` and a bar at `fraction` (0 to 1) on `canvas`; true when

@@ -21,7 +21,9 @@ impl App {
             || self.files_reading > 0
             || self.factorise_next_frame
             || self.pictures.is_running()
-            || self.meshes.is_running();
+            || self.meshes.is_running()
+            || self.refactors.is_running()
+            || self.doc.as_ref().is_some_and(crate::document::Document::starch_pending);
         s.progress = self.pictures.status().or_else(|| self.meshes.status());
         s.picture = self.doc.as_ref().and_then(|doc| {
             let p = doc.picture.as_ref()?;

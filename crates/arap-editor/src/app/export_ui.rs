@@ -47,8 +47,9 @@ impl App {
         }
         // The export needs every key's final positions of new pins: wait
         // for their placement (see `App::place_keys`) rather than do it all
-        // in this frame.
-        if self.anim.timeline.has_pending() {
+        // in this frame; and for a new starch field refactored elsewhere.
+        let starch_pending = self.doc.as_ref().is_some_and(crate::document::Document::starch_pending);
+        if self.anim.timeline.has_pending() || starch_pending {
             self.exporter.queued = Some(kind);
             return;
         }

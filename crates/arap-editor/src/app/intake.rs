@@ -75,6 +75,15 @@ impl App {
                 Some(Err(e)) => self.error = Some(e),
                 None => {}
             },
+            Message::Refactored { id, result } => match self.refactors.finish(id, result) {
+                Some(Ok(snapshot)) => {
+                    let label = "Applying the starch...".to_string();
+                    let reading = crate::refactor::Reading::Bytes(snapshot);
+                    self.jobs.spawn(label.clone(), refactor_job(label, reading), ctx, self.frames);
+                }
+                Some(Err(e)) => self.refactor_failed(e),
+                None => {}
+            },
             Message::Restore(restore) => self.restore = Some(restore),
             Message::Panic(text) => panic!("{text}"),
         }
@@ -177,7 +186,24 @@ impl App {
             }
             JobOutput::Save(name, Ok(bytes)) => self.platform.save_file(name, bytes, self.messenger.clone()),
             JobOutput::Save(_, Err(e)) => self.error = Some(e),
+            JobOutput::Refactored(Ok(deformer)) => {
+                // A solver for an earlier field than the one now wanted is
+                // dropped: the newer field's is on its way.
+                if let Some(doc) = &mut self.doc {
+                    doc.adopt_refactored(*deformer);
+                }
+            }
+            JobOutput::Refactored(Err(e)) => self.refactor_failed(e),
         }
+    }
+
+    /// A refactorisation elsewhere failed: the document keeps the starch its
+    /// solver has.
+    fn refactor_failed(&mut self, e: String) {
+        if let Some(doc) = &mut self.doc {
+            doc.refactor_failed();
+        }
+        self.error = Some(e);
     }
 
     /// Makes `model` the document (its animation starts empty, and an
@@ -195,7 +221,10 @@ impl App {
         if let Some(note) = model.texture_note.take() {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
-        let doc = Document::new(model);
+        let mut doc = Document::new(model);
+        self.refactors.cancel();
+        let big = doc.mesh().vertex_count() >= crate::refactor::ELSEWHERE_MIN_VERTICES;
+        doc.set_refactor_elsewhere(big && self.platform.refactors());
         if self.tool == super::Tool::Mask {
             self.tool = super::Tool::Pins;
             self.needs_fit = true;
@@ -292,6 +321,16 @@ impl App {
     pub(super) fn open_dialog(&self) {
         self.platform.open_files(self.messenger.clone());
     }
+}
+
+/// A job that reads back a refactored solver's next stage (each a frame of
+/// its own on the web, as an opening's).
+fn refactor_job(label: String, reading: crate::refactor::Reading) -> Job {
+    Box::new(move || match reading.step() {
+        Ok(crate::refactor::Read::More(next)) => JobOutput::Continue(label.clone(), refactor_job(label, next)),
+        Ok(crate::refactor::Read::Done(deformer)) => JobOutput::Refactored(Ok(deformer)),
+        Err(e) => JobOutput::Refactored(Err(e)),
+    })
 }
 
 /// A job that runs `opening`'s next stage: on the web each stage is a frame

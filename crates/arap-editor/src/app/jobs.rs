@@ -21,6 +21,9 @@ pub(super) enum JobOutput {
     Continue(String, Job),
     /// A scene file read (its name and scene), its mesh still to prepare.
     SceneParsed(Result<Box<(String, Scene)>, String>),
+    /// The document's solver refactored for a new starch field elsewhere
+    /// (`crate::refactor`), read back.
+    Refactored(Result<Box<arap::Deformer>, String>),
 }
 
 pub(super) type Job = Box<dyn FnOnce() -> JobOutput + Send>;

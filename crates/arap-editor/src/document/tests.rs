@@ -227,3 +227,81 @@ fn the_drag_time_counts_only_solves_after_a_pin_moved() {
     doc.update().unwrap();
     assert!(doc.drag_ms.is_some());
 }
+
+/// A starch field refactored elsewhere: the document shows the field at
+/// once and solves with the previous one until it adopts the refactored
+/// solver, which then gives the pose an in-place refactorisation gives, bit
+/// for bit; a solver for an outdated field is refused, undo asks again, a
+/// failure puts the solver's field back, and the solver's own field needs
+/// no refactorisation.
+#[test]
+fn a_starch_field_refactored_elsewhere_is_adopted_when_still_wanted() {
+    let stiff_where = |doc: &Document, above: f64| -> Vec<f64> {
+        doc.rest().iter().map(|p| if p.y > above { 1.0 } else { 0.0 }).collect()
+    };
+    let posed = |elsewhere: bool| {
+        let mut doc = Document::new(default_model().unwrap());
+        doc.set_refactor_elsewhere(elsewhere);
+        let n = doc.rest().len();
+        doc.add_pin(Handle::Vertex(0), doc.rest()[0]);
+        doc.add_pin(Handle::Vertex(n as u32 - 1), doc.rest()[n - 1] + DVec2::new(1.5, 1.0));
+        doc.update().unwrap();
+        doc
+    };
+    let mut here = posed(false);
+    let mut doc = posed(true);
+    let before = doc.positions.clone();
+    assert_eq!(before, here.positions);
+    let field = stiff_where(&doc, 0.5);
+    here.set_stiffness(field.clone()).unwrap();
+    here.update().unwrap();
+
+    // A bad field is refused at once, as in place.
+    assert!(doc.set_stiffness(vec![2.0; field.len()]).is_err());
+    assert!(!doc.starch_pending() && doc.take_refactor_request().is_none());
+
+    doc.set_stiffness(field.clone()).unwrap();
+    assert_eq!(doc.stiffness(), field.as_slice(), "the field is shown at once");
+    assert!(doc.starch_pending());
+    let request = doc.take_refactor_request().expect("a request for the new field");
+    assert!(doc.take_refactor_request().is_none(), "one request per field");
+    doc.update().unwrap();
+    assert_eq!(doc.positions, before, "the pose keeps the previous starch meanwhile");
+
+    let refactored = crate::refactor::refactor_snapshot(&doc.solver_bytes(), &request).unwrap();
+    let read = |bytes: &[u8]| {
+        let mut reading = crate::refactor::Reading::Bytes(bytes.to_vec());
+        loop {
+            match reading.step().unwrap() {
+                crate::refactor::Read::More(next) => reading = next,
+                crate::refactor::Read::Done(deformer) => return *deformer,
+            }
+        }
+    };
+    // Another field comes first: the solver for this one is out of date.
+    doc.set_stiffness(stiff_where(&doc, 0.8)).unwrap();
+    assert!(!doc.adopt_refactored(read(&refactored)) && doc.starch_pending());
+    // Undo goes back to the field refactored, and asks for it again.
+    assert!(doc.undo());
+    assert_eq!(doc.stiffness(), field.as_slice());
+    assert!(doc.take_refactor_request().is_some_and(|f| *f == *field));
+    assert!(doc.adopt_refactored(read(&refactored)));
+    assert!(!doc.starch_pending());
+    doc.update().unwrap();
+    assert_eq!(doc.positions, here.positions, "the pose of a refactorisation in place, bit for bit");
+    assert!(doc.positions.iter().zip(&before).any(|(p, q)| p.distance(*q) > 1e-3), "starch changes the pose");
+
+    // Undo to no starch, which the refactored solver does not have; a failed
+    // refactorisation puts the solver's field back.
+    assert!(doc.undo());
+    assert!(doc.starch_pending() && doc.stiffness().iter().all(|&s| s == 0.0));
+    doc.refactor_failed();
+    assert!(!doc.starch_pending() && doc.stiffness() == field.as_slice());
+    // Back to the solver's own field: nothing to refactor.
+    doc.set_stiffness(vec![0.0; field.len()]).unwrap();
+    assert!(doc.starch_pending());
+    doc.set_stiffness(field.clone()).unwrap();
+    assert!(!doc.starch_pending() && doc.take_refactor_request().is_none());
+    doc.update().unwrap();
+    assert_eq!(doc.positions, here.positions);
+}
