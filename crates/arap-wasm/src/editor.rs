@@ -25,9 +25,11 @@ mod job_worker;
 mod mesh_worker;
 mod picture_worker;
 mod platform;
+mod refactor_worker;
 
 pub use mesh_worker::prepare_mesh_job;
 pub use picture_worker::mesh_picture_job;
+pub use refactor_worker::refactor_job;
 
 /// The running editor, as `start` returns it: the page polls it for a panic
 /// (a bug) to show a message and offer a restart.

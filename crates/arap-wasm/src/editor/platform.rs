@@ -1,10 +1,10 @@
 //! The browser [`Platform`]: files through `<input type=file>` and drops,
-//! downloads for saving, the picture and mesh workers, and the autosave.
+//! downloads for saving, the picture, mesh and refactor workers, and the autosave.
 
 use arap_editor::eframe;
-use arap_editor::{Cancel, InputFile, MeshRequest, Message, Messenger, PictureRequest, Platform};
+use arap_editor::{Cancel, InputFile, MeshRequest, Message, Messenger, PictureRequest, Platform, RefactorRequest};
 
-use super::{autosave, browser_files, mesh_worker, picture_worker};
+use super::{autosave, browser_files, mesh_worker, picture_worker, refactor_worker};
 use crate::js::describe;
 
 /// The browser [`Platform`].
@@ -50,6 +50,14 @@ impl Platform for WebPlatform {
 
     fn prepare_mesh(&self, request: MeshRequest, messenger: Messenger) -> Option<Cancel> {
         Some(mesh_worker::start(request, messenger))
+    }
+
+    fn refactors(&self) -> bool {
+        true
+    }
+
+    fn refactor(&self, request: RefactorRequest, messenger: Messenger) -> Cancel {
+        refactor_worker::start(request, messenger)
     }
 
     fn autosaves(&self) -> bool {
