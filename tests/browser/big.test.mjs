@@ -4,9 +4,10 @@
 // usable (its pin is dragged meanwhile). Then the big mesh is pinned and
 // dragged, with the median `drag_frame_ms` of `arapStats()` (the editor's
 // time for a frame that solved) printed. A bad big OBJ keeps the document;
-// Escape cancels a preparation and keeps it too. Then the deformed 100k
-// scene is autosaved in IndexedDB and a reload restores it, deformed as it
-// was. Last, a 1M-vertex OBJ is refused with the memory it would need.
+// Escape cancels a preparation and keeps it too. A starch stroke is
+// refactored in a worker while the page draws and a pin is dragged. Then the
+// deformed, starched 100k scene is autosaved in IndexedDB and a reload
+// restores it, deformed as it was. Last, a 1M-vertex OBJ is refused with the memory it would need.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -154,6 +155,75 @@ test('a bad big OBJ and a cancelled preparation keep the document', async () => 
   assert.equal(s.pins, 2);
 });
 
+test('a starch stroke on the 100k mesh is refactored in a worker while the page keeps drawing and dragging', async () => {
+  const { page } = h;
+  let s = await h.state();
+  const before = s.vertices.map((p) => [...p]);
+  const mid = Math.floor(ROWS / 2) * COLS;
+  await page.keyboard.press('s');
+  s = await h.waitState((s) => s.tool === 'starch', 'the starch tool');
+  // A stroke along the middle of the bent grid, a fifth of the way in.
+  const [ax, ay] = s.screen_vertices[mid + Math.floor(COLS / 5)];
+  const [bx, by] = s.screen_vertices[mid + Math.floor((2 * COLS) / 5)];
+  await h.watchFrames();
+  const t0 = Date.now();
+  await page.mouse.move(ax, ay);
+  await page.mouse.down();
+  for (let k = 1; k <= 10; k++) {
+    await page.mouse.move(ax + ((bx - ax) * k) / 10, ay + ((by - ay) * k) / 10);
+    await h.frames(1);
+  }
+  await page.mouse.up();
+  const pending = await waitStats((s) => !s.ready, 'the refactorisation to start', 10_000);
+  void pending;
+  await page.keyboard.press('s');
+  await h.waitState((s) => s.tool === 'pins', 'the pin tool');
+  // Meanwhile the pin is dragged, and the pose follows (with the old starch).
+  s = await h.state();
+  const pinned = mid + COLS - 1;
+  const [px, py] = s.screen_vertices[pinned];
+  await page.mouse.move(px, py);
+  await page.mouse.down();
+  for (let i = 1; i <= 4; i++) {
+    await page.mouse.move(px + 5 * i, py + 5 * i);
+    await h.frames(1);
+  }
+  await page.mouse.up();
+  await h.frames(2);
+  const during = await stats();
+  s = await h.state();
+  const pinNow = s.screen_vertices[pinned];
+  assert.ok(dist2(pinNow, [px + 20, py + 20]) < 3, `the pin followed the mouse while refactoring (${pinNow})`);
+  const applied = await waitStats((s) => s.ready, 'the starch to be applied', 120_000);
+  const applyMs = Date.now() - t0;
+  const gaps = await h.frameGaps();
+  const workerLine = h.consoleLines.find((l) => /arap mesh worker: starch refactored/.test(l)) ?? '(no worker line)';
+  console.log(
+    `# 100k starch stroke: release to applied ${applyMs} ms, largest frame gap ${gaps.max.toFixed(0)} ms ` +
+      `over ${gaps.frames} frames (dragging meanwhile: ${!during.ready}); ${workerLine}`,
+  );
+  assert.equal(applied.error, null);
+  assert.ok(gaps.max <= MAX_GAP_MS, `the page kept drawing: largest frame gap ${gaps.max.toFixed(0)} ms`);
+  s = await h.state();
+  assert.ok(s.starch.vertices > 100, `the stroke starched ${s.starch.vertices} vertices`);
+  // The starch takes effect: back at the drag's start, the pose differs from
+  // the one without starch there.
+  await page.mouse.move(pinNow[0], pinNow[1]);
+  await page.mouse.down();
+  for (let i = 1; i <= 4; i++) {
+    await page.mouse.move(pinNow[0] - 5 * i, pinNow[1] - 5 * i);
+    await h.frames(1);
+  }
+  await page.mouse.up();
+  await waitStats((s) => s.ready, 'the drag back');
+  s = await h.state();
+  let moved = 0;
+  for (let v = 0; v < COLS * ROWS; v += 37) {
+    moved = Math.max(moved, Math.hypot(s.vertices[v][0] - before[v][0], s.vertices[v][1] - before[v][1]));
+  }
+  assert.ok(moved > 1e-3, `the starched grid bends differently (largest move ${moved})`);
+});
+
 /** The autosaved scene as IndexedDB holds it (null when there is none). */
 const storedScene = () =>
   h.page.evaluate(
@@ -175,15 +245,15 @@ const storedScene = () =>
 
 test('the 100k scene, deformed and pinned, is autosaved and comes back on a reload', async () => {
   const { page } = h;
-  // The drag of the first test is the last change; the autosave has had
-  // the second test's seconds to be written.
+  // The starch test's drag back is the last change: its autosave, with
+  // the starch, is waited for.
   const before = await h.state();
   assert.equal(before.vertices.length, COLS * ROWS);
   assert.equal(before.handles.length, 2);
   let scene = null;
   for (let t = 0; ; t++) {
     scene = await storedScene();
-    if (scene !== null && JSON.parse(scene).pins?.length === 2) break;
+    if (scene !== null && JSON.parse(scene).pins?.length === 2 && JSON.parse(scene).starch) break;
     assert.ok(t < 120, `the 100k scene reached IndexedDB (${scene === null ? 'nothing stored' : `${scene.length} chars`})`);
     await page.waitForTimeout(500);
   }
