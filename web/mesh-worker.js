@@ -22,9 +22,9 @@ self.onmessage = async (event) => {
       const { snapshot, stiffness } = event.data;
       answer(id, 'starch refactored', () => refactorJob(snapshot, stiffness));
     } else {
-      const { name, bytes } = event.data;
+      const { name, bytes, stiffness } = event.data;
       const progress = (fraction) => self.postMessage({ type: 'progress', id, fraction });
-      answer(id, `${name} prepared`, () => prepareMeshJob(bytes, name, progress));
+      answer(id, `${name} prepared`, () => prepareMeshJob(bytes, name, stiffness ?? new Float64Array(0), progress));
     }
   } catch (e) {
     self.postMessage({ type: 'error', id, message: e && e.message ? e.message : String(e) });

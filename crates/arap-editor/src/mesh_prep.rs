@@ -36,6 +36,14 @@ impl Pending {
         }
     }
 
+    /// The starch the solver is built with: a scene's.
+    fn stiffness(&self) -> Vec<f64> {
+        match self {
+            Self::Obj { .. } => Vec::new(),
+            Self::Scene { scene, .. } => scene.stiffness.clone(),
+        }
+    }
+
     /// The file's name, as shown.
     fn name(&self) -> String {
         match self {
@@ -82,7 +90,8 @@ impl MeshPrep {
         }
         self.next_id += 1;
         let id = self.next_id;
-        let Some(cancel) = platform.prepare_mesh(MeshRequest { id, file }, messenger.clone()) else {
+        let request = MeshRequest { id, file, stiffness: pending.stiffness() };
+        let Some(cancel) = platform.prepare_mesh(request, messenger.clone()) else {
             return Err(pending);
         };
         let name = pending.name();

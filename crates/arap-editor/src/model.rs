@@ -49,23 +49,40 @@ pub(crate) fn load_prepared_model(
     load_obj_model(obj_file, companions, Some(snapshot))
 }
 
-/// Reads an OBJ and builds its solver, reporting `progress(fraction)` (0 to
-/// 1; returning `false` cancels): what a Web Worker does for the page, which
-/// then opens the file with the snapshot returned ([`arap::Deformer::to_bytes`]).
+/// Reads an OBJ and builds its solver, with the starch field `stiffness`
+/// when it is one for the mesh (a scene's; empty for none), reporting
+/// `progress(fraction)` (0 to 1; returning `false` cancels): what a Web
+/// Worker does for the page, which then opens the file with the snapshot
+/// returned ([`arap::Deformer::to_bytes`]). A field that does not fit the
+/// mesh is left out, for the scene's own checks to report.
 ///
 /// # Errors
 /// A message naming the file: it is not a valid OBJ, its solver cannot be
 /// built (e.g. too big for the platform), or it was cancelled.
-pub fn prepare_mesh_file(file: &InputFile, progress: &mut dyn FnMut(f32) -> bool) -> Result<Vec<u8>, String> {
+pub fn prepare_mesh_file(
+    file: &InputFile,
+    stiffness: &[f64],
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<Vec<u8>, String> {
     let name = base_name(&file.name);
     let fail = |e: arap::Error| format!("{name}: {e}");
     let obj = arap::io::obj::read_obj(&file.bytes).map_err(fail)?;
-    // Reading is about a tenth of the work, the snapshot's copy a twentieth.
+    // Reading is about a tenth of the work, the snapshot's copy a twentieth;
+    // a starch field's refactorisation about as much as the build.
     if !progress(0.1) {
         return Err(fail(arap::Error::Cancelled));
     }
-    let deformer = Deformer::new_with_progress(obj.mesh, DeformOptions::default(), &mut |f| progress(0.1 + 0.85 * f))
-        .map_err(fail)?;
+    let starch = stiffness.iter().any(|&s| s != 0.0);
+    let build_share = if starch { 0.45 } else { 0.85 };
+    let mut deformer =
+        Deformer::new_with_progress(obj.mesh, DeformOptions::default(), &mut |f| progress(0.1 + build_share * f))
+            .map_err(fail)?;
+    if starch && deformer.check_stiffness(stiffness).is_ok() {
+        deformer.set_stiffness(stiffness).map_err(fail)?;
+        if !progress(0.95) {
+            return Err(fail(arap::Error::Cancelled));
+        }
+    }
     Ok(deformer.to_bytes())
 }
 
@@ -409,6 +426,32 @@ mod tests {
         assert_eq!(model.name, "character.obj");
         assert!(model.texture.is_some());
         assert_eq!(model.corner_uvs.as_ref().map(Vec::len), Some(model.deformer.mesh().triangle_count()));
+    }
+
+    #[test]
+    fn a_prepared_mesh_has_the_scenes_starch_when_it_fits() {
+        let mesh = arap::shapes::bar(3.0, 1.0, 12, 4).unwrap();
+        let text = arap::io::obj::write_obj(&ObjMesh::from_mesh(mesh.clone(), None).unwrap(), mesh.positions());
+        let file = InputFile::new("bar.obj", text.into_bytes());
+        let field: Vec<f64> = mesh.positions().iter().map(|p| if p.x > 1.5 { 0.75 } else { 0.0 }).collect();
+        let read = |stiffness: &[f64]| {
+            let snapshot = prepare_mesh_file(&file, stiffness, &mut |_| true).unwrap();
+            Deformer::from_bytes(&snapshot).unwrap()
+        };
+        let mut starched = read(&field);
+        assert_eq!(starched.stiffness(), field.as_slice());
+        let mut reference = Deformer::new(mesh.clone(), DeformOptions::default()).unwrap();
+        reference.set_stiffness(&field).unwrap();
+        let ends = [arap::Handle::Vertex(0), arap::Handle::Vertex(mesh.vertex_count() as u32 - 1)];
+        let targets = [glam::DVec2::ZERO, glam::DVec2::new(2.0, 2.0)];
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for (deformer, out) in [(&mut starched, &mut a), (&mut reference, &mut b)] {
+            deformer.set_handles(&ends).unwrap();
+            deformer.solve_into(&targets, out).unwrap();
+        }
+        assert_eq!(a, b, "the same solver as a refactorisation in place");
+        assert!(read(&[0.5; 3]).stiffness().iter().all(|&s| s == 0.0), "a field that does not fit is left out");
+        assert!(read(&[]).stiffness().iter().all(|&s| s == 0.0));
     }
 
     #[test]

@@ -244,8 +244,8 @@ mod tests {
         }
         assert_eq!(a, b);
 
-        let _bad = NativePlatform
-            .refactor(RefactorRequest { id: 4, snapshot, stiffness: vec![0.5; 3] }, messenger.clone());
+        let _bad =
+            NativePlatform.refactor(RefactorRequest { id: 4, snapshot, stiffness: vec![0.5; 3] }, messenger.clone());
         let e = answer(4).unwrap_err();
         assert!(e.starts_with("starch: "), "{e}");
     }

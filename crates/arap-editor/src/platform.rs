@@ -102,6 +102,8 @@ pub struct MeshRequest {
     pub id: u64,
     /// The `.obj` file.
     pub file: InputFile,
+    /// The starch field to build the solver with (a scene's), empty for none.
+    pub stiffness: Vec<f64>,
 }
 
 /// A solver to refactor for a new starch field off the UI thread

@@ -7,7 +7,8 @@
 //! a snapshot ([`arap::Deformer::to_bytes`], its buffer transferred, not
 //! copied), which the editor reads in a later frame.
 //!
-//! Messages, page to worker: `{id, name, bytes}`. Worker to page:
+//! Messages, page to worker: `{id, name, bytes, stiffness}` (a scene's
+//! starch, a `Float64Array`, empty for none). Worker to page:
 //! `{type: "progress", id, fraction}`, then `{type: "done", id, snapshot}`
 //! or `{type: "error", id, message}`.
 
@@ -24,7 +25,7 @@ thread_local! {
 }
 
 /// Runs in the worker: reads an OBJ and builds its solver as the editor
-/// does, calling `progress(fraction)` now and then, and returns the
+/// does (with `stiffness`, a scene's starch, when it fits), calling `progress(fraction)` now and then, and returns the
 /// deformer's snapshot.
 ///
 /// # Errors
@@ -34,12 +35,13 @@ thread_local! {
 pub fn prepare_mesh_job(
     bytes: &[u8],
     name: String,
+    stiffness: &[f64],
     progress: &js_sys::Function,
 ) -> Result<js_sys::Uint8Array, JsError> {
     crate::install_panic_hook();
     let file = InputFile::new(name, bytes.to_vec());
     let mut last = -1.0f32;
-    let snapshot = arap_editor::prepare_mesh_file(&file, &mut |fraction| {
+    let snapshot = arap_editor::prepare_mesh_file(&file, stiffness, &mut |fraction| {
         if fraction - last >= 0.01 || fraction >= 1.0 {
             last = fraction;
             let _ = progress.call1(&JsValue::NULL, &JsValue::from_f64(f64::from(fraction)));
@@ -87,9 +89,11 @@ fn post(request: MeshRequest, messenger: Messenger) -> Result<(), JsValue> {
     };
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
+    let stiffness = js_sys::Float64Array::from(&request.stiffness[..]);
     js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
     js_sys::Reflect::set(&message, &"name".into(), &request.file.name.clone().into())?;
     js_sys::Reflect::set(&message, &"bytes".into(), &bytes)?;
-    let transfer = js_sys::Array::of1(&bytes.buffer());
+    js_sys::Reflect::set(&message, &"stiffness".into(), &stiffness)?;
+    let transfer = js_sys::Array::of2(&bytes.buffer(), &stiffness.buffer());
     WORKER.with(|worker| worker.post_job(request.id, &message, &transfer, "the mesh worker", on_progress, on_end))
 }
