@@ -165,17 +165,29 @@ test('a starch stroke on the 100k mesh is refactored in a worker while the page 
   // A stroke along the middle of the bent grid, a fifth of the way in.
   const [ax, ay] = s.screen_vertices[mid + Math.floor(COLS / 5)];
   const [bx, by] = s.screen_vertices[mid + Math.floor((2 * COLS) / 5)];
-  await h.watchFrames();
-  const t0 = Date.now();
   await page.mouse.move(ax, ay);
   await page.mouse.down();
   for (let k = 1; k <= 10; k++) {
     await page.mouse.move(ax + ((bx - ax) * k) / 10, ay + ((by - ay) * k) / 10);
     await h.frames(1);
   }
+  // From the release on: the editor's own time per frame (`frame_ms`, which
+  // a refactorisation on the page would hold for seconds), sampled every
+  // frame, and the gaps between frames (which on this host's software
+  // WebGL also hold the drawing of a 100k mesh, see MAX_GAP_MS).
+  let maxFrameMs = 0;
+  const sample = async () => {
+    const now = await stats();
+    maxFrameMs = Math.max(maxFrameMs, now.frame_ms ?? 0);
+    return now;
+  };
+  await h.watchFrames();
+  const t0 = Date.now();
   await page.mouse.up();
-  const pending = await waitStats((s) => !s.ready, 'the refactorisation to start', 10_000);
-  void pending;
+  for (let t = 0; (await sample()).ready; t++) {
+    assert.ok(t < 600, 'the refactorisation started');
+    await h.frames(1);
+  }
   await page.keyboard.press('s');
   await h.waitState((s) => s.tool === 'pins', 'the pin tool');
   // Meanwhile the pin is dragged, and the pose follows (with the old starch).
@@ -187,23 +199,30 @@ test('a starch stroke on the 100k mesh is refactored in a worker while the page 
   for (let i = 1; i <= 4; i++) {
     await page.mouse.move(px + 5 * i, py + 5 * i);
     await h.frames(1);
+    await sample();
   }
   await page.mouse.up();
   await h.frames(2);
-  const during = await stats();
+  const during = await sample();
   s = await h.state();
   const pinNow = s.screen_vertices[pinned];
   assert.ok(dist2(pinNow, [px + 20, py + 20]) < 3, `the pin followed the mouse while refactoring (${pinNow})`);
-  const applied = await waitStats((s) => s.ready, 'the starch to be applied', 120_000);
+  let applied = during;
+  for (let t = 0; !applied.ready; t++) {
+    assert.ok(t < 20_000, `the starch applied (${JSON.stringify(applied)})`);
+    await h.frames(1);
+    applied = await sample();
+  }
   const applyMs = Date.now() - t0;
   const gaps = await h.frameGaps();
   const workerLine = h.consoleLines.find((l) => /arap mesh worker: starch refactored/.test(l)) ?? '(no worker line)';
   console.log(
-    `# 100k starch stroke: release to applied ${applyMs} ms, largest frame gap ${gaps.max.toFixed(0)} ms ` +
-      `over ${gaps.frames} frames (dragging meanwhile: ${!during.ready}); ${workerLine}`,
+    `# 100k starch stroke: release to applied ${applyMs} ms, the editor's longest frame ${maxFrameMs.toFixed(0)} ms, ` +
+      `largest frame gap ${gaps.max.toFixed(0)} ms over ${gaps.frames} frames (dragged meanwhile: ${!during.ready}); ${workerLine}`,
   );
-  assert.equal(applied.error, null);
-  assert.ok(gaps.max <= MAX_GAP_MS, `the page kept drawing: largest frame gap ${gaps.max.toFixed(0)} ms`);
+  // (The bad OBJ's error of the test before may still be shown.)
+  assert.ok(!/starch|solver/.test(applied.error ?? ''), `no solver error: ${applied.error}`);
+  assert.ok(maxFrameMs <= MAX_GAP_MS, `no frame of the editor held the page: the longest took ${maxFrameMs.toFixed(0)} ms`);
   s = await h.state();
   assert.ok(s.starch.vertices > 100, `the stroke starched ${s.starch.vertices} vertices`);
   // The starch takes effect: back at the drag's start, the pose differs from

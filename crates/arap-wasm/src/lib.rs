@@ -26,7 +26,7 @@ mod js;
 mod solver;
 
 #[cfg(all(target_arch = "wasm32", feature = "editor"))]
-pub use editor::{Editor, mesh_picture_job, prepare_mesh_job, start};
+pub use editor::{Editor, mesh_picture_job, prepare_mesh_job, refactor_job, start};
 #[cfg(target_arch = "wasm32")]
 pub use solver::{Deformer, PictureMesh, memory_bytes, mesh_picture};
 
