@@ -9,6 +9,7 @@
 //! - `panels.rs`: the toolbar and the status bar; `help.rs`: the list of controls;
 //! - `animation.rs`, `timeline_panel.rs`, `export_ui.rs`, `scenes.rs`: key frames,
 //!   playback and recording, their panel, the animation export, scene files and the autosave;
+//! - `refactoring.rs`: the starch refactorisation under way off the UI thread;
 //! - `automation.rs`: the snapshot behind `globalThis.arapState()`.
 
 use std::sync::Arc;
@@ -35,6 +36,7 @@ mod mask_ui;
 mod paint;
 mod panels;
 mod pins_ui;
+mod refactoring;
 mod scenes;
 mod timeline_panel;
 
@@ -128,7 +130,7 @@ pub struct App {
     /// A big OBJ being prepared on the web's worker.
     meshes: crate::mesh_prep::MeshPrep,
     /// A new starch field being refactored off the UI thread.
-    refactors: crate::refactor::Refactoring,
+    refactors: refactoring::Refactoring,
     /// The first-visit hint is shown until the first press on the canvas or load.
     welcome: bool,
     /// The next picture opened gets starting pins (the card's "Try a drawing").
@@ -202,7 +204,7 @@ impl App {
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
-            refactors: crate::refactor::Refactoring::default(),
+            refactors: refactoring::Refactoring::default(),
             welcome: true,
             pin_next_picture: false,
             restore: None,
