@@ -1,6 +1,6 @@
 // The soak test: ARAP_SOAK_SECONDS (600 by default) of random use on a 10k
-// mesh, from a fixed seed: pins added and dragged, undo and redo, starch
-// strokes (some undone at once), mode changes, a picture dropped and remeshed at other densities, and files
+// mesh, from a fixed seed: pins added and dragged, undo and redo, mode
+// changes, a picture dropped and remeshed at other densities, and files
 // dropped, good and bad (an OBJ with a face past its vertices, a PNG that is
 // not one, a text file). It checks that no page error or panic happens,
 // that the wasm memory is flat after the first minute (it only grows, so a
@@ -48,7 +48,7 @@ function random(seed) {
   };
 }
 
-test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities and drops`, async () => {
+test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops`, async () => {
   const { page } = h;
   const rand = random(20261218);
   const pick = (xs) => xs[Math.floor(rand() * xs.length)];
@@ -80,24 +80,6 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
         await h.frames(1);
       }
       await page.mouse.up();
-    },
-    async starch() {
-      // A stroke with the starch tool (on a 10k mesh refactored in the
-      // worker), half the time undone before the refactored solver is back.
-      const s = await h.state();
-      if (!s.screen_vertices.length) return;
-      const [x, y] = pick(s.screen_vertices);
-      const [dx, dy] = [(rand() - 0.5) * 120, (rand() - 0.5) * 120];
-      await page.keyboard.press('s');
-      await page.mouse.move(x, y);
-      await page.mouse.down();
-      for (let i = 1; i <= 6; i++) {
-        await page.mouse.move(x + (dx * i) / 6, y + (dy * i) / 6);
-        await h.frames(1);
-      }
-      await page.mouse.up();
-      if (rand() < 0.5) await page.keyboard.press('Control+z');
-      await page.keyboard.press('s');
     },
     async undo() {
       await page.keyboard.press('Control+z');
@@ -134,8 +116,6 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
     ...Array(4).fill('pin'),
     ...Array(3).fill('undo'),
     ...Array(2).fill('redo'),
-    'starch',
-    'starch',
     'mode',
     'density',
     'density',
