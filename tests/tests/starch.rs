@@ -186,3 +186,68 @@ fn bad_fields_are_refused_and_change_nothing() {
     assert_eq!(deformer.solve(&targets).unwrap(), before);
     assert!(deformer.stiffness().iter().all(|&s| s == 0.0));
 }
+
+/// Two bars meeting corner to corner at vertex 0 (a bow-tie, which the
+/// solver splits into two copies of that vertex).
+fn bow_tie() -> Mesh {
+    let bar = shapes::bar(2.0, 1.0, 8, 4).unwrap();
+    let n = bar.vertex_count() as u32;
+    let mut positions: Vec<DVec2> = bar.positions().to_vec();
+    positions.extend(bar.positions().iter().skip(1).map(|p| -*p));
+    let second = |v: u32| if v == 0 { 0 } else { v + n - 1 };
+    let mut triangles = bar.triangles().to_vec();
+    triangles.extend(bar.triangles().iter().map(|t| t.map(second)));
+    Mesh::new(positions, triangles).unwrap()
+}
+
+#[test]
+fn a_deformer_built_with_its_starch_is_the_one_starched_afterwards_bit_for_bit() {
+    let mut meshes = sample_meshes();
+    meshes.push(("bow-tie", bow_tie()));
+    for (name, mesh) in meshes {
+        // The field reaches the bow-tie's shared vertex 0 and its copies.
+        let pins = [StarchPin { vertex: 0, amount: 0.9, extent: 0.4 * mesh.diagonal() }];
+        let field = starch_field(&mesh, &pins).unwrap();
+        assert!(field.iter().any(|&s| s > 0.0), "{name}: a field");
+        for options in [
+            DeformOptions::default(),
+            DeformOptions::default().with_threads(arap::Threads::Count(std::num::NonZeroUsize::MIN)),
+        ] {
+            let mut afterwards = Deformer::new(mesh.clone(), options.clone()).unwrap();
+            afterwards.set_stiffness(&field).unwrap();
+            let mut at_once = Deformer::new_with_stiffness(mesh.clone(), options, &field, &mut |_| true).unwrap();
+            assert_eq!(at_once.stiffness(), field.as_slice(), "{name}");
+            // The snapshots hold the factors' values: equal bytes, equal solver.
+            assert!(at_once.to_bytes() == afterwards.to_bytes(), "{name}: the snapshots differ");
+            let handles = spread_handles(&mesh);
+            let rest = handle_points(&mesh, &handles);
+            let targets: Vec<DVec2> = rest
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| p + DVec2::new(0.07 * i as f64, -0.05) * mesh.diagonal())
+                .collect();
+            afterwards.set_handles(&handles).unwrap();
+            at_once.set_handles(&handles).unwrap();
+            assert_eq!(at_once.solve(&targets).unwrap(), afterwards.solve(&targets).unwrap(), "{name}");
+        }
+    }
+}
+
+#[test]
+fn a_build_with_a_bad_field_is_refused_before_factoring() {
+    let (mesh, _, _) = bent_bar();
+    let n = mesh.vertex_count();
+    let mut high = vec![0.0; n];
+    high[5] = 2.0;
+    for (field, text) in [(vec![0.5; n + 1], "values"), (high, "vertex 5")] {
+        let mut called = false;
+        let error = Deformer::new_with_stiffness(mesh.clone(), DeformOptions::default(), &field, &mut |_| {
+            called = true;
+            true
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(error.contains(text), "{error}");
+        assert!(!called, "refused before any stage");
+    }
+}

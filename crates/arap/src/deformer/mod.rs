@@ -69,7 +69,6 @@ use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 use progress::{Progress, Stage};
 pub use rigid::RigidProgress;
-use snapshot::SavedBases;
 pub use snapshot::{DeformerSnapshot, SNAPSHOT_VERSION};
 pub use staged::{BuildStage, DeformerBuild};
 
@@ -164,33 +163,45 @@ impl Deformer {
         Self::build(mesh, options, None, Progress::to(progress))
     }
 
-    /// [`Deformer::new`], or with `saved` the base factors of a snapshot
-    /// instead of factoring (see `snapshot.rs`; `staged.rs` runs the same
-    /// parts one at a time).
+    /// [`Deformer::new_with_progress`] with the stiffness field `stiffness`
+    /// in the base matrices from the start: the deformer
+    /// [`Deformer::set_stiffness`] would make afterwards, bit for bit, for
+    /// one factorisation of each matrix instead of two (a starched scene
+    /// opened, a field refactored off the UI thread).
+    ///
+    /// # Errors
+    /// As [`Deformer::new_with_progress`], and as [`Deformer::set_stiffness`]
+    /// for a field that does not fit the mesh (checked before anything is
+    /// factored).
+    pub fn new_with_stiffness(
+        mesh: Mesh,
+        options: DeformOptions,
+        stiffness: &[f64],
+        progress: &mut dyn FnMut(f32) -> bool,
+    ) -> Result<Self, Error> {
+        crate::starch::validate_stiffness(stiffness, mesh.vertex_count())?;
+        Self::build(mesh, options, Some(stiffness), Progress::to(progress))
+    }
+
+    /// [`Deformer::new`], with `stiffness` (valid) in the base matrices (a
+    /// snapshot is restored by `staged.rs`, which runs the same parts one at
+    /// a time).
     fn build(
         mesh: Mesh,
         options: DeformOptions,
-        saved: Option<SavedBases>,
+        stiffness: Option<&[f64]>,
         mut progress: Progress<'_>,
     ) -> Result<Self, Error> {
-        let setup = MeshSetup::new(mesh, options)?;
+        let mut setup = MeshSetup::new(mesh, options)?;
+        if let Some(stiffness) = stiffness {
+            setup.take_stiffness(stiffness);
+        }
         progress.reached(Stage::Mesh)?;
         let (matrix1, matrix2) = (setup.step1_matrix(), setup.step2_matrix());
         progress.reached(Stage::Matrices)?;
-        // A snapshot's factors carry its starch: only the matrices' pattern, which
-        // the edge weights do not change, is read.
-        let (base1, base2) = match saved {
-            None => {
-                let coords = setup.rest_coordinates();
-                let bases = factor_bases(&matrix1, &matrix2, &setup.options, &coords, setup.threads, &mut progress)?;
-                progress.reached(Stage::Step2Factor)?;
-                bases
-            }
-            Some(SavedBases { step1, step2 }) => (
-                Step1Factor::restore(&matrix1, step1, &setup.options, setup.threads)?,
-                Step2Factor::restore(&matrix2, step2, &setup.options, setup.threads)?,
-            ),
-        };
+        let coords = setup.rest_coordinates();
+        let (base1, base2) = factor_bases(&matrix1, &matrix2, &setup.options, &coords, setup.threads, &mut progress)?;
+        progress.reached(Stage::Step2Factor)?;
         drop((matrix1, matrix2));
         let deformer = setup.finish(base1, base2);
         progress.reached(Stage::Done)?;
@@ -281,18 +292,13 @@ impl Deformer {
     /// Keeps a (valid) stiffness field and the edge weights it gives, with
     /// nothing refactored.
     fn take_stiffness(&mut self, stiffness: &[f64]) {
-        // Split bow-tie copies take their vertex's value.
-        let mut of_solver_vertex: Vec<f64> = stiffness.to_vec();
-        of_solver_vertex.resize(self.solver_mesh.vertex_count(), 0.0);
-        for &(original, copy) in &self.copies {
-            of_solver_vertex[copy as usize] = stiffness[original as usize];
-        }
-        let value = |unknown: u32| of_solver_vertex[self.solvable_vertices[unknown as usize] as usize];
-        self.edge_weights = self
-            .local_edges
-            .iter()
-            .map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1])))
-            .collect();
+        self.edge_weights = starch_edge_weights(
+            stiffness,
+            self.solver_mesh.vertex_count(),
+            &self.copies,
+            &self.solvable_vertices,
+            &self.local_edges,
+        );
         self.stiffness = stiffness.to_vec();
     }
 
@@ -567,6 +573,10 @@ struct MeshSetup {
     edge_parts: Option<EdgeParts>,
     /// `(component, term)` of each anchor.
     anchor_terms: Vec<(u32, PointTerm)>,
+    /// One value per vertex of `mesh` (all 0 unless [`Self::take_stiffness`]).
+    stiffness: Vec<f64>,
+    /// `1 + K s` per edge (see [`Deformer::set_stiffness`]).
+    edge_weights: Vec<f64>,
 }
 
 impl MeshSetup {
@@ -616,6 +626,8 @@ impl MeshSetup {
         let frame_fits: Vec<FrameFit> = fits.iter().map(FrameFit::new).collect();
         let rest_unknowns: Vec<DVec2> = solvable_vertices.iter().map(|&v| rest[v as usize]).collect();
         let anchor_terms = choose_anchors(&solver_mesh, &rest, &solvable_index);
+        let stiffness = vec![0.0; mesh.vertex_count()];
+        let edge_weights = vec![1.0; fits.len()];
         Ok(Self {
             mesh,
             solver_mesh,
@@ -632,13 +644,29 @@ impl MeshSetup {
             threads,
             edge_parts,
             anchor_terms,
+            stiffness,
+            edge_weights,
         })
     }
 
-    /// The edges with their fits and neighbours, at weight 1 (a snapshot's
-    /// starch is in its factors' values, not in the pattern).
+    /// Keeps a (valid) stiffness field and the edge weights it gives, for
+    /// the base matrices.
+    fn take_stiffness(&mut self, stiffness: &[f64]) {
+        self.edge_weights = starch_edge_weights(
+            stiffness,
+            self.solver_mesh.vertex_count(),
+            &self.copies,
+            &self.solvable_vertices,
+            &self.local_edges,
+        );
+        self.stiffness = stiffness.to_vec();
+    }
+
+    /// The edges with their fits, neighbours and weights (all 1 without a
+    /// stiffness field; a snapshot's starch is in its factors' values, of
+    /// which the build reads only the pattern).
     fn edges(&self) -> impl Iterator<Item = assembly::LocalEdge<'_>> + Clone {
-        self.fits.iter().zip(self.local_edges.iter()).map(|(f, l)| (f, l, 1.0))
+        self.fits.iter().zip(&self.local_edges).zip(&self.edge_weights).map(|((f, l), &w)| (f, l, w))
     }
 
     fn terms(&self) -> Vec<PointTerm> {
@@ -661,7 +689,7 @@ impl MeshSetup {
     }
 
     /// The deformer with these base factors: the anchors' base solves, no
-    /// pins, no stiffness.
+    /// pins, the stiffness of the matrices factored.
     fn finish(self, base1: Step1Factor, base2: Step2Factor) -> Deformer {
         let n = self.solvable_vertices.len();
         let mut work = Workspace::default();
@@ -675,8 +703,6 @@ impl MeshSetup {
             })
             .collect();
         let system = HandleSystem::empty(self.solver_mesh.vertex_count());
-        let stiffness = vec![0.0; self.mesh.vertex_count()];
-        let edge_weights = vec![1.0; self.fits.len()];
         Deformer {
             mesh: self.mesh,
             solver_mesh: self.solver_mesh,
@@ -690,8 +716,8 @@ impl MeshSetup {
             solvable_index: self.solvable_index,
             solvable_vertices: self.solvable_vertices,
             local_edges: self.local_edges,
-            edge_weights,
-            stiffness,
+            edge_weights: self.edge_weights,
+            stiffness: self.stiffness,
             threads: self.threads,
             edge_parts: self.edge_parts,
             anchors,
@@ -704,4 +730,24 @@ impl MeshSetup {
             work,
         }
     }
+}
+
+/// The weight `1 + K s` of each edge (`local_edges`, ends as unknowns) for
+/// the stiffness field `stiffness` (one value per vertex of the original
+/// mesh, valid), `s` the mean of the edge's ends' values; split bow-tie
+/// copies (`copies`, `(original, copy)`) take their vertex's value.
+fn starch_edge_weights(
+    stiffness: &[f64],
+    solver_vertices: usize,
+    copies: &[(u32, u32)],
+    solvable_vertices: &[u32],
+    local_edges: &[[u32; 4]],
+) -> Vec<f64> {
+    let mut of_solver_vertex: Vec<f64> = stiffness.to_vec();
+    of_solver_vertex.resize(solver_vertices, 0.0);
+    for &(original, copy) in copies {
+        of_solver_vertex[copy as usize] = stiffness[original as usize];
+    }
+    let value = |unknown: u32| of_solver_vertex[solvable_vertices[unknown as usize] as usize];
+    local_edges.iter().map(|l| 1.0 + crate::STARCH_STIFFNESS * 0.5 * (value(l[0]) + value(l[1]))).collect()
 }

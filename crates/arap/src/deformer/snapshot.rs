@@ -34,7 +34,7 @@ const MAGIC: &[u8; 8] = b"ARAPDEF\0";
 /// Magic, version, payload length, checksum.
 const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
-/// The base factors of a snapshot, for `Deformer::build`.
+/// The base factors of a snapshot, for the staged build (`staged.rs`).
 #[derive(Debug)]
 pub(super) struct SavedBases {
     pub(super) step1: SavedFactor<Complex<f64>>,
@@ -355,10 +355,17 @@ impl Reader<'_> {
         };
         self.at += bytes.len();
         let value = |b: &[u8]| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]));
-        Ok(bytes
-            .chunks_exact(8 * N)
-            .map(|group| item(std::array::from_fn(|i| value(&group[8 * i..8 * i + 8]))))
-            .collect())
+        // A factor's values are most of a snapshot (gigabytes at half a
+        // million vertices): where memory is short (a browser tab), an error
+        // rather than the abort of a failed allocation.
+        let mut items = Vec::new();
+        if items.try_reserve_exact(count / N).is_err() {
+            return Err(Error::OutOfMemory { bytes: bytes.len() as u64, limit: None });
+        }
+        items.extend(
+            bytes.chunks_exact(8 * N).map(|group| item(std::array::from_fn(|i| value(&group[8 * i..8 * i + 8])))),
+        );
+        Ok(items)
     }
 }
 
