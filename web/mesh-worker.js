@@ -1,7 +1,7 @@
 // The editor's mesh worker, with the same wasm bundle as the page: reads a
 // big OBJ and builds its solver off the page's thread (messages in
 // crates/arap-wasm/src/editor/mesh_worker.rs), or, as the refactor worker,
-// refactors a solver for a new starch field (refactor_worker.rs).
+// builds the solver of a mesh for a new starch field (refactor_worker.rs).
 import init, { prepareMeshJob, refactorJob } from './arap_wasm.js';
 
 const ready = init();
@@ -19,8 +19,8 @@ self.onmessage = async (event) => {
   try {
     await ready;
     if (kind === 'refactor') {
-      const { snapshot, stiffness } = event.data;
-      answer(id, 'starch refactored', () => refactorJob(snapshot, stiffness));
+      const { positions, triangles, stiffness } = event.data;
+      answer(id, 'starch refactored', () => refactorJob(positions, triangles, stiffness));
     } else {
       const { name, bytes, stiffness } = event.data;
       const progress = (fraction) => self.postMessage({ type: 'progress', id, fraction });

@@ -270,7 +270,7 @@ impl App {
     fn request_refactor(&mut self) {
         let Some(doc) = &mut self.doc else { return };
         let Some(field) = doc.take_refactor_request() else { return };
-        self.refactors.start(&*self.platform, &self.messenger, doc.solver_bytes(), field.to_vec());
+        self.refactors.start(&*self.platform, &self.messenger, doc.mesh().clone(), field.to_vec());
     }
 
     fn fit(&mut self) {

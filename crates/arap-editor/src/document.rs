@@ -158,16 +158,10 @@ impl Document {
 
     /// The starch field to refactor elsewhere, once per new field (`None`
     /// when there is none to ask for): the caller refactors a copy of the
-    /// solver ([`Self::solver_bytes`], [`crate::refactor::refactor_snapshot`])
+    /// solver for [`Self::mesh`] ([`crate::refactor::refactor_mesh`])
     /// and hands it back to [`Self::adopt_refactored`].
     pub fn take_refactor_request(&mut self) -> Option<Arc<[f64]>> {
         std::mem::take(&mut self.refactor_wanted).then(|| self.stiffness.clone())
-    }
-
-    /// The solver as a snapshot ([`arap::Deformer::to_bytes`]), for a
-    /// refactorisation elsewhere.
-    pub fn solver_bytes(&self) -> Vec<u8> {
-        self.deformer.to_bytes()
     }
 
     /// Takes `deformer`, this mesh's solver refactored elsewhere, when it

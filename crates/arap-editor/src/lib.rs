@@ -94,7 +94,7 @@ pub use model::prepare_mesh_file;
 pub use native::NativePlatform;
 pub use picture::{MeshedPicture, mesh_picture_file, stage_label};
 pub use platform::{Cancel, MeshRequest, Message, Messenger, PictureRequest, Platform, RefactorRequest, SavedKind};
-pub use refactor::refactor_snapshot;
+pub use refactor::refactor_mesh;
 pub use restore::Restore;
 pub use state::{MaskState, PictureState, SharedState, Snapshot};
 

@@ -67,22 +67,21 @@ pub fn prepare_mesh_file(
     let name = base_name(&file.name);
     let fail = |e: arap::Error| format!("{name}: {e}");
     let obj = arap::io::obj::read_obj(&file.bytes).map_err(fail)?;
-    // Reading is about a tenth of the work, the snapshot's copy a twentieth;
-    // a starch field's refactorisation about as much as the build.
+    // Reading is about a tenth of the work, the snapshot's copy a twentieth.
     if !progress(0.1) {
         return Err(fail(arap::Error::Cancelled));
     }
-    let starch = stiffness.iter().any(|&s| s != 0.0);
-    let build_share = if starch { 0.45 } else { 0.85 };
-    let mut deformer =
-        Deformer::new_with_progress(obj.mesh, DeformOptions::default(), &mut |f| progress(0.1 + build_share * f))
-            .map_err(fail)?;
-    if starch && deformer.check_stiffness(stiffness).is_ok() {
-        deformer.set_stiffness(stiffness).map_err(fail)?;
-        if !progress(0.95) {
-            return Err(fail(arap::Error::Cancelled));
-        }
+    // A scene's starch goes into the one factorisation; a field that does
+    // not fit (arap's rule: a value in [0, 1] per vertex) is left for the
+    // scene's own checks to report.
+    let fits = stiffness.len() == obj.mesh.vertex_count() && stiffness.iter().all(|s| (0.0..=1.0).contains(s));
+    let mut build_progress = |f| progress(0.1 + 0.85 * f);
+    let deformer = if fits && stiffness.iter().any(|&s| s != 0.0) {
+        Deformer::new_with_stiffness(obj.mesh, DeformOptions::default(), stiffness, &mut build_progress)
+    } else {
+        Deformer::new_with_progress(obj.mesh, DeformOptions::default(), &mut build_progress)
     }
+    .map_err(fail)?;
     Ok(deformer.to_bytes())
 }
 

@@ -133,7 +133,7 @@ impl Platform for NativePlatform {
         let cancelled = Arc::new(AtomicBool::new(false));
         let flag = cancelled.clone();
         std::thread::spawn(move || {
-            let result = crate::refactor::refactor_snapshot(&request.snapshot, &request.stiffness);
+            let result = crate::refactor::refactor_mesh(request.mesh, &request.stiffness);
             if !flag.load(Ordering::Relaxed) {
                 messenger.send(Message::Refactored { id: request.id, result });
             }
@@ -213,8 +213,7 @@ mod tests {
     #[test]
     fn a_thread_refactors_a_solver_for_a_starch_field() {
         let mesh = arap::shapes::bar(3.0, 1.0, 12, 4).unwrap();
-        let mut here = arap::Deformer::new(mesh, arap::DeformOptions::default()).unwrap();
-        let snapshot = here.to_bytes();
+        let mut here = arap::Deformer::new(mesh.clone(), arap::DeformOptions::default()).unwrap();
         let field: Vec<f64> = here.mesh().positions().iter().map(|p| if p.x > 1.5 { 1.0 } else { 0.0 }).collect();
         let messenger = Messenger::new(eframe::egui::Context::default());
         let answer = |id: u64| {
@@ -227,10 +226,8 @@ mod tests {
             }
             panic!("no answer to {id}");
         };
-        let _running = NativePlatform.refactor(
-            RefactorRequest { id: 3, snapshot: snapshot.clone(), stiffness: field.clone() },
-            messenger.clone(),
-        );
+        let _running = NativePlatform
+            .refactor(RefactorRequest { id: 3, mesh: mesh.clone(), stiffness: field.clone() }, messenger.clone());
         let mut refactored = arap::Deformer::from_bytes(&answer(3).unwrap()).unwrap();
         assert_eq!(refactored.stiffness(), field.as_slice());
         assert!(refactored.pins().is_empty(), "whoever adopts it sets the pins");
@@ -244,8 +241,7 @@ mod tests {
         }
         assert_eq!(a, b);
 
-        let _bad =
-            NativePlatform.refactor(RefactorRequest { id: 4, snapshot, stiffness: vec![0.5; 3] }, messenger.clone());
+        let _bad = NativePlatform.refactor(RefactorRequest { id: 4, mesh, stiffness: vec![0.5; 3] }, messenger.clone());
         let e = answer(4).unwrap_err();
         assert!(e.starts_with("starch: "), "{e}");
     }

@@ -63,7 +63,7 @@ pub enum Message {
         result: Result<Vec<u8>, String>,
     },
     /// The result of the refactorisation `id` ([`Platform::refactor`]): the
-    /// refactored solver's snapshot ([`crate::refactor_snapshot`]), or what
+    /// refactored solver's snapshot ([`crate::refactor_mesh`]), or what
     /// went wrong.
     Refactored {
         /// The [`RefactorRequest::id`].
@@ -112,8 +112,8 @@ pub struct MeshRequest {
 pub struct RefactorRequest {
     /// Names the request in the message that answers it.
     pub id: u64,
-    /// The solver's snapshot ([`arap::Deformer::to_bytes`]).
-    pub snapshot: Vec<u8>,
+    /// The document's rest mesh.
+    pub mesh: arap::Mesh,
     /// The new starch field, one value in `[0, 1]` per vertex.
     pub stiffness: Vec<f64>,
 }
@@ -207,11 +207,11 @@ pub trait Platform {
     }
 
     /// Refactors a solver for a new starch field with
-    /// [`crate::refactor_snapshot`] (a thread natively, a Web Worker on the
+    /// [`crate::refactor_mesh`] (a thread natively, a Web Worker on the
     /// web), sending one [`Message::Refactored`] at the end (none once
     /// cancelled). The default runs it here and now.
     fn refactor(&self, request: RefactorRequest, messenger: Messenger) -> Cancel {
-        let result = crate::refactor::refactor_snapshot(&request.snapshot, &request.stiffness);
+        let result = crate::refactor::refactor_mesh(request.mesh, &request.stiffness);
         messenger.send(Message::Refactored { id: request.id, result });
         Cancel::new(|| {})
     }

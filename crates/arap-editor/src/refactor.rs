@@ -2,33 +2,38 @@
 //! values of both base matrices, so the solver factors them again: about
 //! 1.5 s natively and 4 to 5 s in wasm at 100k vertices, far longer than a
 //! frame. For a big mesh the document keeps the new field while the pose
-//! goes on being solved with the previous one, a copy of the solver is
-//! refactored elsewhere ([`crate::Platform::refactor`]: a Web Worker, or a
-//! thread natively) with [`refactor_snapshot`], and its snapshot is read
-//! back in stages, one per frame (as an opened mesh's is), for the document
-//! to adopt if the field is still the one wanted (the request under way is
-//! the app's, `app/refactoring.rs`).
+//! goes on being solved with the previous one, the solver for the new field
+//! is built elsewhere ([`crate::Platform::refactor`]: a Web Worker, or a
+//! thread natively) from the mesh with [`refactor_mesh`], and its snapshot
+//! is read back in stages, one per frame (as an opened mesh's is), for the
+//! document to adopt if the field is still the one wanted (the request
+//! under way is the app's, `app/refactoring.rs`).
+//!
+//! The request carries the mesh, not the solver: a snapshot of the page's
+//! solver would cost the page a copy of its factors (215 MB at 100k
+//! vertices, in one frame) and that much more memory at its peak, while
+//! the worker's ordering of the mesh, which a snapshot would spare it, is a
+//! small part of a build.
 
-use arap::{Deformer, DeformerBuild, DeformerSnapshot};
+use arap::{DeformOptions, Deformer, DeformerBuild, DeformerSnapshot, Mesh};
 
 /// Meshes with at least this many vertices are refactored elsewhere when
 /// the platform offers it: below, the refactorisation takes about a frame
 /// (the bound of `mesh_prep::WORKER_MIN_BYTES`, some 4 000 vertices).
 pub(crate) const ELSEWHERE_MIN_VERTICES: usize = 4_000;
 
-/// Refactors the solver of `snapshot` ([`arap::Deformer::to_bytes`]) for
-/// the starch field `stiffness` and returns its snapshot, without pins
+/// Builds the solver of `mesh` with the starch field `stiffness` (the
+/// editor's options, one factorisation of each base matrix:
+/// [`Deformer::new_with_stiffness`]) and returns its snapshot, without pins
 /// (whoever adopts it sets its own). What a Web Worker or a thread runs.
 ///
 /// # Errors
-/// A message saying what went wrong: the snapshot cannot be read (a bug),
-/// the field does not fit the mesh, or a factorisation fails.
-pub fn refactor_snapshot(snapshot: &[u8], stiffness: &[f64]) -> Result<Vec<u8>, String> {
+/// A message saying what went wrong: the field does not fit the mesh, the
+/// factors do not fit in memory, or a factorisation fails.
+pub fn refactor_mesh(mesh: Mesh, stiffness: &[f64]) -> Result<Vec<u8>, String> {
     let fail = |e: arap::Error| format!("starch: {e}");
-    let mut deformer = Deformer::from_bytes(snapshot).map_err(fail)?;
-    // No pins: the low-rank system of the pins is not refactored for nothing.
-    deformer.set_pins(&[]).map_err(fail)?;
-    deformer.set_stiffness(stiffness).map_err(fail)?;
+    let deformer =
+        Deformer::new_with_stiffness(mesh, DeformOptions::default(), stiffness, &mut |_| true).map_err(fail)?;
     Ok(deformer.to_bytes())
 }
 

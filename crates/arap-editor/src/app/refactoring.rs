@@ -17,13 +17,13 @@ pub(crate) struct Refactoring {
 }
 
 impl Refactoring {
-    /// Asks `platform` to refactor `snapshot` for `stiffness`, cancelling
-    /// the refactorisation under way, if any.
-    pub fn start(&mut self, platform: &dyn Platform, messenger: &Messenger, snapshot: Vec<u8>, stiffness: Vec<f64>) {
+    /// Asks `platform` to build the solver of `mesh` for `stiffness`,
+    /// cancelling the refactorisation under way, if any.
+    pub fn start(&mut self, platform: &dyn Platform, messenger: &Messenger, mesh: arap::Mesh, stiffness: Vec<f64>) {
         self.cancel();
         self.next_id += 1;
         let id = self.next_id;
-        let cancel = platform.refactor(RefactorRequest { id, snapshot, stiffness }, messenger.clone());
+        let cancel = platform.refactor(RefactorRequest { id, mesh, stiffness }, messenger.clone());
         self.running = Some(Running { id, cancel });
     }
 

@@ -268,7 +268,7 @@ fn a_starch_field_refactored_elsewhere_is_adopted_when_still_wanted() {
     doc.update().unwrap();
     assert_eq!(doc.positions, before, "the pose keeps the previous starch meanwhile");
 
-    let refactored = crate::refactor::refactor_snapshot(&doc.solver_bytes(), &request).unwrap();
+    let refactored = crate::refactor::refactor_mesh(doc.mesh().clone(), &request).unwrap();
     let read = |bytes: &[u8]| {
         let mut reading = crate::refactor::Reading::Bytes(bytes.to_vec());
         loop {

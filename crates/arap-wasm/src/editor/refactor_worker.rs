@@ -5,19 +5,19 @@
 //! The worker runs the mesh worker's script (`web/mesh-worker.js`) in an
 //! instance of its own, so that a drop cancelling a preparation does not
 //! stop a refactorisation, and calls [`refactor_job`]
-//! ([`arap_editor::refactor_snapshot`]); the refactored solver comes back as
-//! a snapshot, its buffer transferred, which the editor reads in later
-//! frames.
+//! ([`arap_editor::refactor_mesh`]) with the document's rest mesh; the
+//! solver built comes back as a snapshot, its buffer transferred, which the
+//! editor reads in later frames.
 //!
-//! Messages, page to worker: `{kind: "refactor", id, snapshot, stiffness}`
-//! (a `Uint8Array` and a `Float64Array`). Worker to page: `{type: "done",
-//! id, snapshot}` or `{type: "error", id, message}`.
+//! Messages, page to worker: `{kind: "refactor", id, positions, triangles,
+//! stiffness}` (a `Float64Array` of x, y pairs, a `Uint32Array` of index
+//! triples, a `Float64Array`). Worker to page: `{type: "done", id,
+//! snapshot}` or `{type: "error", id, message}`.
 
 use arap_editor::{Cancel, Message, Messenger, RefactorRequest};
-use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
-use super::job_worker::{JobWorker, copy_in_chunks, field};
+use super::job_worker::{JobWorker, snapshot_answer};
 use crate::js::describe;
 
 thread_local! {
@@ -25,16 +25,19 @@ thread_local! {
     static WORKER: JobWorker = JobWorker::new("./mesh-worker.js");
 }
 
-/// Runs in the worker: the solver of `snapshot` refactored for
-/// `stiffness`, as a snapshot.
+/// Runs in the worker: the solver of the mesh (`positions` as x, y pairs,
+/// `triangles` as index triples) built for `stiffness`, as a snapshot.
 ///
 /// # Errors
-/// An `Error` saying what went wrong (the field does not fit the mesh, a
-/// factorisation failed...).
+/// An `Error` saying what went wrong (not a valid mesh, the field does not
+/// fit it, a factorisation failed...).
 #[wasm_bindgen(js_name = refactorJob)]
-pub fn refactor_job(snapshot: &[u8], stiffness: &[f64]) -> Result<js_sys::Uint8Array, JsError> {
+pub fn refactor_job(positions: &[f64], triangles: &[u32], stiffness: &[f64]) -> Result<js_sys::Uint8Array, JsError> {
     crate::install_panic_hook();
-    let refactored = arap_editor::refactor_snapshot(snapshot, stiffness).map_err(|e| JsError::new(&e))?;
+    let points = positions.chunks_exact(2).map(|p| arap::DVec2::new(p[0], p[1])).collect();
+    let faces = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    let mesh = arap::Mesh::new(points, faces).map_err(|e| JsError::new(&format!("starch: {e}")))?;
+    let refactored = arap_editor::refactor_mesh(mesh, stiffness).map_err(|e| JsError::new(&e))?;
     Ok(js_sys::Uint8Array::from(refactored.as_slice()))
 }
 
@@ -55,29 +58,19 @@ fn terminate() {
 }
 
 fn post(request: &RefactorRequest, messenger: Messenger) -> Result<(), JsValue> {
-    let on_end = move |id, result: Result<JsValue, String>| match result {
-        Ok(done) => match field(&done, "snapshot").dyn_into::<js_sys::Uint8Array>() {
-            Ok(bytes) => {
-                let messenger = messenger.clone();
-                wasm_bindgen_futures::spawn_local(async move {
-                    let snapshot = copy_in_chunks(bytes).await;
-                    messenger.send(Message::Refactored { id, result: Ok(snapshot) });
-                });
-            }
-            Err(_) => {
-                let result = Err("the refactor worker's answer lacks the snapshot".to_string());
-                messenger.send(Message::Refactored { id, result });
-            }
-        },
-        Err(message) => messenger.send(Message::Refactored { id, result: Err(message) }),
-    };
+    let on_end =
+        snapshot_answer("the refactor worker", move |id, result| messenger.send(Message::Refactored { id, result }));
     let message = js_sys::Object::new();
-    let snapshot = js_sys::Uint8Array::from(&request.snapshot[..]);
+    let positions: Vec<f64> = request.mesh.positions().iter().flat_map(|p| [p.x, p.y]).collect();
+    let triangles: Vec<u32> = request.mesh.triangles().iter().flatten().copied().collect();
+    let positions = js_sys::Float64Array::from(&positions[..]);
+    let triangles = js_sys::Uint32Array::from(&triangles[..]);
     let stiffness = js_sys::Float64Array::from(&request.stiffness[..]);
     js_sys::Reflect::set(&message, &"kind".into(), &"refactor".into())?;
     js_sys::Reflect::set(&message, &"id".into(), &JsValue::from_f64(request.id as f64))?;
-    js_sys::Reflect::set(&message, &"snapshot".into(), &snapshot)?;
+    js_sys::Reflect::set(&message, &"positions".into(), &positions)?;
+    js_sys::Reflect::set(&message, &"triangles".into(), &triangles)?;
     js_sys::Reflect::set(&message, &"stiffness".into(), &stiffness)?;
-    let transfer = js_sys::Array::of2(&snapshot.buffer(), &stiffness.buffer());
+    let transfer = js_sys::Array::of3(&positions.buffer(), &triangles.buffer(), &stiffness.buffer());
     WORKER.with(|worker| worker.post_job(request.id, &message, &transfer, "the refactor worker", |_, _| {}, on_end))
 }
