@@ -124,6 +124,27 @@ pub(super) fn field(data: &JsValue, key: &str) -> JsValue {
     js_sys::Reflect::get(data, &JsValue::from_str(key)).unwrap_or(JsValue::UNDEFINED)
 }
 
+/// The `on_end` of [`JobWorker::post_job`] for a job that answers with a
+/// solver's snapshot (the done message's `snapshot`, a `Uint8Array`): the
+/// snapshot copied into wasm memory ([`copy_in_chunks`]), or the error,
+/// goes to `send(id, result)`. `what` names the worker ("the mesh worker")
+/// in the message for an answer without a snapshot.
+pub(super) fn snapshot_answer(
+    what: &'static str,
+    send: impl Fn(u64, Result<Vec<u8>, String>) + Clone + 'static,
+) -> impl Fn(u64, Result<JsValue, String>) + 'static {
+    move |id, result| match result {
+        Ok(done) => match field(&done, "snapshot").dyn_into::<js_sys::Uint8Array>() {
+            Ok(bytes) => {
+                let send = send.clone();
+                wasm_bindgen_futures::spawn_local(async move { send(id, copy_in_chunks(bytes).await) });
+            }
+            Err(_) => send(id, Err(format!("{what}'s answer lacks the snapshot"))),
+        },
+        Err(message) => send(id, Err(message)),
+    }
+}
+
 /// How much of a worker's answer is copied into wasm memory between two
 /// chances for the page to draw (about 10 ms each).
 const COPY_CHUNK: u32 = 16 << 20;
@@ -131,9 +152,17 @@ const COPY_CHUNK: u32 = 16 << 20;
 /// `bytes` copied into wasm memory a chunk at a time, yielding to the
 /// browser between chunks, so that a big answer (a 100k-vertex mesh's
 /// solver is 215 MB) never holds up a frame for the whole copy.
-pub(super) async fn copy_in_chunks(bytes: js_sys::Uint8Array) -> Vec<u8> {
+///
+/// # Errors
+/// A message when wasm memory cannot hold the copy (a solver of some 500k
+/// vertices and more, beside the document open), rather than the abort of
+/// a failed allocation, which would stop the editor.
+pub(super) async fn copy_in_chunks(bytes: js_sys::Uint8Array) -> Result<Vec<u8>, String> {
     let length = bytes.length();
-    let mut out = Vec::with_capacity(length as usize);
+    let mut out = Vec::new();
+    if out.try_reserve_exact(length as usize).is_err() {
+        return Err(out_of_memory(u64::from(length)));
+    }
     let mut start = 0;
     while start < length {
         let end = length.min(start + COPY_CHUNK);
@@ -145,7 +174,19 @@ pub(super) async fn copy_in_chunks(bytes: js_sys::Uint8Array) -> Vec<u8> {
             yield_to_browser().await;
         }
     }
-    out
+    Ok(out)
+}
+
+/// The message for a worker's answer of `bytes` that wasm memory cannot
+/// take: what it would need, where the limit is, what to do.
+fn out_of_memory(bytes: u64) -> String {
+    let in_use = crate::memory_bytes();
+    format!(
+        "the solver needs {:.1} GB more than this browser tab can give beside the {:.1} GB in use \
+         (4 GB in all): simplify the mesh, or use the desktop app",
+        bytes as f64 / 1e9,
+        in_use as f64 / 1e9,
+    )
 }
 
 /// Resolves in a later task (a zero timeout), letting the browser draw.

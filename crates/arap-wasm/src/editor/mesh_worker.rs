@@ -13,10 +13,9 @@
 //! or `{type: "error", id, message}`.
 
 use arap_editor::{Cancel, InputFile, MeshRequest, Message, Messenger};
-use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 
-use super::job_worker::{JobWorker, copy_in_chunks, field};
+use super::job_worker::{JobWorker, snapshot_answer};
 use crate::js::describe;
 
 thread_local! {
@@ -71,22 +70,8 @@ fn terminate() {
 fn post(request: MeshRequest, messenger: Messenger) -> Result<(), JsValue> {
     let progress = messenger.clone();
     let on_progress = move |id, fraction| progress.send(Message::MeshProgress { id, fraction });
-    let on_end = move |id, result: Result<JsValue, String>| match result {
-        Ok(done) => match field(&done, "snapshot").dyn_into::<js_sys::Uint8Array>() {
-            Ok(bytes) => {
-                let messenger = messenger.clone();
-                wasm_bindgen_futures::spawn_local(async move {
-                    let snapshot = copy_in_chunks(bytes).await;
-                    messenger.send(Message::MeshPrepared { id, result: Ok(snapshot) });
-                });
-            }
-            Err(_) => {
-                let result = Err("the mesh worker's answer lacks the snapshot".to_string());
-                messenger.send(Message::MeshPrepared { id, result });
-            }
-        },
-        Err(message) => messenger.send(Message::MeshPrepared { id, result: Err(message) }),
-    };
+    let on_end =
+        snapshot_answer("the mesh worker", move |id, result| messenger.send(Message::MeshPrepared { id, result }));
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
     let stiffness = js_sys::Float64Array::from(&request.stiffness[..]);
