@@ -1,6 +1,7 @@
 // The soak test: ARAP_SOAK_SECONDS (600 by default) of random use on a 10k
-// mesh, from a fixed seed: pins added and dragged, undo and redo, mode
-// changes, a picture dropped and remeshed at other densities, and files
+// mesh, from a fixed seed: pins added and dragged, undo and redo, starch
+// strokes (half of them undone before their solver is back), mode changes,
+// a picture dropped and remeshed at other densities, and files
 // dropped, good and bad (an OBJ with a face past its vertices, a PNG that is
 // not one, a text file). It checks that no page error or panic happens,
 // that the wasm memory is flat after the first minute (it only grows, so a
@@ -48,7 +49,7 @@ function random(seed) {
   };
 }
 
-test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops`, async () => {
+test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities and drops`, async () => {
   const { page } = h;
   const rand = random(20261218);
   const pick = (xs) => xs[Math.floor(rand() * xs.length)];
@@ -80,6 +81,26 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
         await h.frames(1);
       }
       await page.mouse.up();
+    },
+    async starch() {
+      // A stroke with the starch brush (a 10k mesh is refactored in the
+      // worker), half the time undone before the refactored solver is back.
+      const s = await h.state();
+      if (!s.screen_vertices.length) return;
+      const [x, y] = pick(s.screen_vertices);
+      const [dx, dy] = [(rand() - 0.5) * 120, (rand() - 0.5) * 120];
+      await page.keyboard.press('s');
+      await h.waitState((s) => s.tool === 'starch', 'the starch brush', 10_000);
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      for (let i = 1; i <= 6; i++) {
+        await page.mouse.move(x + (dx * i) / 6, y + (dy * i) / 6);
+        await h.frames(1);
+      }
+      await page.mouse.up();
+      if (rand() < 0.5) await page.keyboard.press('Control+z');
+      await page.keyboard.press('s');
+      await h.waitState((s) => s.tool === 'pins', 'the pin tool again', 10_000);
     },
     async undo() {
       await page.keyboard.press('Control+z');
@@ -116,6 +137,8 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, modes, densities and drops
     ...Array(4).fill('pin'),
     ...Array(3).fill('undo'),
     ...Array(2).fill('redo'),
+    'starch',
+    'starch',
     'mode',
     'density',
     'density',
