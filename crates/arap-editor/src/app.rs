@@ -270,6 +270,11 @@ impl App {
     fn request_refactor(&mut self) {
         let Some(doc) = &mut self.doc else { return };
         let Some(field) = doc.take_refactor_request() else { return };
+        if let Err(e) = crate::refactor::check_room(doc.solver_size(), self.platform.memory_limit()) {
+            doc.refactor_failed();
+            self.error = Some(e);
+            return;
+        }
         self.refactors.start(&*self.platform, &self.messenger, doc.mesh().clone(), field.to_vec());
     }
 

@@ -242,6 +242,11 @@ impl Document {
         self.boundary.get_or_init(|| crate::mask::boundary_edges(self.triangles()))
     }
 
+    /// The bytes a copy of the solver takes ([`arap::Deformer::snapshot_size`]).
+    pub fn solver_size(&self) -> u64 {
+        self.deformer.snapshot_size() as u64
+    }
+
     pub fn mesh(&self) -> &arap::Mesh {
         self.deformer.mesh()
     }

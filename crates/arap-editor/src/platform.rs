@@ -206,6 +206,13 @@ pub trait Platform {
         false
     }
 
+    /// The memory the editor can have in all, when the platform caps it (a
+    /// browser tab's wasm: 4 GiB), for refusing work that cannot fit with a
+    /// message rather than failing in the middle of it. `None` natively.
+    fn memory_limit(&self) -> Option<u64> {
+        None
+    }
+
     /// Refactors a solver for a new starch field with
     /// [`crate::refactor_mesh`] (a thread natively, a Web Worker on the
     /// web), sending one [`Message::Refactored`] at the end (none once

@@ -37,6 +37,33 @@ pub fn refactor_mesh(mesh: Mesh, stiffness: &[f64]) -> Result<Vec<u8>, String> {
     Ok(deformer.to_bytes())
 }
 
+/// What the page holds beside its solvers (the editor, the mesh drawn, the
+/// undo history): a margin in [`check_room`].
+const OTHER_MEMORY: u64 = 256 << 20;
+
+/// Whether a solver of `solver_bytes` ([`arap::Deformer::snapshot_size`])
+/// can be refactored elsewhere within `limit` ([`crate::Platform::memory_limit`]):
+/// while the new solver is read back, the old one, the new one's snapshot
+/// and its decoded factors are in memory together, three times the solver.
+///
+/// # Errors
+/// A message saying what it would take and what to do instead.
+pub(crate) fn check_room(solver_bytes: u64, limit: Option<u64>) -> Result<(), String> {
+    let Some(limit) = limit else { return Ok(()) };
+    let need = 3 * solver_bytes + OTHER_MEMORY;
+    if need <= limit {
+        return Ok(());
+    }
+    let gb = |b: u64| b as f64 / 1e9;
+    Err(format!(
+        "starch: this mesh's solver is {:.1} GB; a new starch field needs {:.1} GB in all while it is applied, \
+         more than the {:.1} GB this platform gives a page: simplify the mesh (fewer vertices), or use the desktop app",
+        gb(solver_bytes),
+        gb(need),
+        gb(limit),
+    ))
+}
+
 /// A refactored solver's snapshot read back into a deformer, a stage per
 /// call (decode, then the stages of [`DeformerBuild`]).
 #[derive(Debug)]
@@ -73,5 +100,21 @@ impl Reading {
                 None => Ok(Read::More(Self::Build(build))),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_solver_too_big_to_refactor_beside_itself_is_refused_with_what_it_needs() {
+        let gib = 1u64 << 30;
+        assert!(check_room(10 * gib, None).is_ok(), "no limit natively");
+        // 100k vertices in a tab: a 215 MB solver.
+        assert!(check_room(215_000_000, Some(4 * gib)).is_ok());
+        // 490k vertices: 1.36 GB, three of which do not fit in 4 GiB.
+        let e = check_room(1_364_500_000, Some(4 * gib)).unwrap_err();
+        assert!(e.contains("1.4 GB") && e.contains("4.3 GB") && e.contains("desktop app"), "{e}");
     }
 }

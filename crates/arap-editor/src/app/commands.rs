@@ -77,6 +77,18 @@ impl App {
             Action::KindAdvanced => self.apply_kind(arap::PinKind::Advanced),
             Action::KindBend => self.apply_kind(arap::PinKind::Bend),
             Action::StarchTool => {
+                // A mesh whose solver cannot be refactored within the
+                // platform's memory is told so before anything is painted.
+                let room = match &self.doc {
+                    Some(doc) if self.tool != super::Tool::Starch => {
+                        crate::refactor::check_room(doc.solver_size(), self.platform.memory_limit())
+                    }
+                    _ => Ok(()),
+                };
+                if let Err(e) = room {
+                    self.error = Some(e);
+                    return;
+                }
                 if self.tool == super::Tool::Mask {
                     self.needs_fit = true;
                 }

@@ -56,6 +56,11 @@ impl Platform for WebPlatform {
         true
     }
 
+    fn memory_limit(&self) -> Option<u64> {
+        // wasm32's address space.
+        Some(4 << 30)
+    }
+
     fn refactor(&self, request: RefactorRequest, messenger: Messenger) -> Cancel {
         refactor_worker::start(request, messenger)
     }

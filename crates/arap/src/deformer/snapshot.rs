@@ -52,16 +52,7 @@ impl Deformer {
         let (step1, step2) = (self.base1.save(), self.base2.save());
         // One allocation of the final size (the factors are nearly all of
         // it), the header filled in last: the values are written once.
-        let size = HEADER_LEN
-            + 256
-            + 16 * self.mesh.vertex_count()
-            + 12 * self.mesh.triangle_count()
-            + 8 * self.stiffness.len()
-            + 40 * self.pins.len()
-            + 4 * (step1.permutation.len() + step2.permutation.len())
-            + 16 * step1.values.len()
-            + 8 * step2.values.len();
-        let mut w = Writer { bytes: Vec::with_capacity(size) };
+        let mut w = Writer { bytes: Vec::with_capacity(self.snapshot_size()) };
         w.bytes.resize(HEADER_LEN, 0);
         write_options(&mut w, &self.options);
         w.u64(self.mesh.vertex_count() as u64);
@@ -88,6 +79,23 @@ impl Deformer {
         out[12..20].copy_from_slice(&payload_len.to_le_bytes());
         out[20..28].copy_from_slice(&sum.to_le_bytes());
         out
+    }
+
+    /// The length of [`Deformer::to_bytes`] (at most 256 bytes more), without
+    /// writing it: how much memory a copy of the solver takes, for a caller
+    /// that must know whether one fits (a browser tab has 4 GB in all).
+    #[must_use]
+    pub fn snapshot_size(&self) -> usize {
+        let (step1, step2) = (self.base1.save(), self.base2.save());
+        HEADER_LEN
+            + 256
+            + 16 * self.mesh.vertex_count()
+            + 12 * self.mesh.triangle_count()
+            + 8 * self.stiffness.len()
+            + 40 * self.pins.len()
+            + 4 * (step1.permutation.len() + step2.permutation.len())
+            + 16 * step1.values.len()
+            + 8 * step2.values.len()
     }
 
     /// A deformer from the bytes of [`Deformer::to_bytes`] (of this
