@@ -85,10 +85,15 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
     async starch() {
       // A stroke with the starch brush (a 10k mesh is refactored in the
       // worker), half the time undone before the refactored solver is back.
+      // The stroke stays on the canvas: a press on a panel's number field
+      // would make it a text field, which then takes the S key.
       const s = await h.state();
-      if (!s.screen_vertices.length) return;
-      const [x, y] = pick(s.screen_vertices);
+      const inside = ([x, y]) => (r) => r && x >= r[0] && y >= r[1] && x <= r[0] + r[2] && y <= r[1] + r[3];
+      const free = (p) => inside(p)(s.layout.panels.canvas) && !Object.values(s.layout.overlays).some(inside(p));
       const [dx, dy] = [(rand() - 0.5) * 120, (rand() - 0.5) * 120];
+      const starts = s.screen_vertices.filter(([x, y]) => free([x, y]) && free([x + dx, y + dy]));
+      if (!starts.length) return;
+      const [x, y] = pick(starts);
       await page.keyboard.press('s');
       await h.waitState((s) => s.tool === 'starch', 'the starch brush', 10_000);
       await page.mouse.move(x, y);

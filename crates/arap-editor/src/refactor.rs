@@ -44,13 +44,16 @@ const OTHER_MEMORY: u64 = 256 << 20;
 /// Whether a solver of `solver_bytes` ([`arap::Deformer::snapshot_size`])
 /// can be refactored elsewhere within `limit` ([`crate::Platform::memory_limit`]):
 /// while the new solver is read back, the old one, the new one's snapshot
-/// and its decoded factors are in memory together, three times the solver.
+/// and its decoded factors are in memory together, three times the solver,
+/// and the allocator's holes make it four (a 360k-vertex grid in Chromium:
+/// a 0.96 GB solver, the tab's memory 2.17 GB before the stroke, 3.88 GB
+/// after).
 ///
 /// # Errors
 /// A message saying what it would take and what to do instead.
 pub(crate) fn check_room(solver_bytes: u64, limit: Option<u64>) -> Result<(), String> {
     let Some(limit) = limit else { return Ok(()) };
-    let need = 3 * solver_bytes + OTHER_MEMORY;
+    let need = 4 * solver_bytes + OTHER_MEMORY;
     if need <= limit {
         return Ok(());
     }
@@ -113,8 +116,13 @@ mod tests {
         assert!(check_room(10 * gib, None).is_ok(), "no limit natively");
         // 100k vertices in a tab: a 215 MB solver.
         assert!(check_room(215_000_000, Some(4 * gib)).is_ok());
-        // 490k vertices: 1.36 GB, three of which do not fit in 4 GiB.
+        // 360k vertices: 0.96 GB, which fitted (3.88 GB at the peak).
+        assert!(check_room(963_600_000, Some(4 * gib)).is_ok());
+        // 490k vertices: 1.36 GB, four of which do not fit in 4 GiB.
         let e = check_room(1_364_500_000, Some(4 * gib)).unwrap_err();
-        assert!(e.contains("1.4 GB") && e.contains("4.3 GB") && e.contains("desktop app"), "{e}");
+        assert!(
+            e.contains("1.4 GB") && e.contains("5.7 GB") && e.contains("4.3 GB") && e.contains("desktop app"),
+            "{e}"
+        );
     }
 }
