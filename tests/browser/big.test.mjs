@@ -7,7 +7,9 @@
 // Escape cancels a preparation and keeps it too. A starch stroke is
 // refactored in a worker while the page draws and a pin is dragged. Then the
 // deformed, starched 100k scene is autosaved in IndexedDB and a reload
-// restores it, deformed as it was. Last, a 1M-vertex OBJ is refused with the memory it would need.
+// restores it, deformed as it was. A 1M-vertex OBJ is refused with the memory
+// it would need; on a 490k grid, the largest a tab opens, the starch brush is
+// refused with the memory a new field would need.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -318,4 +320,48 @@ test('a 1M-vertex OBJ is refused with the memory it needs, and the document stay
   assert.equal(s.vertices, before.vertices, 'the document stays');
   assert.equal(s.pins, before.pins, 'with its pins');
   assert.ok(!h.consoleLines.some((l) => /panicked/.test(l)), 'no panic');
+});
+
+test('on a 490k-vertex grid the starch brush is refused with the memory it needs, and the mesh stays usable', async () => {
+  // About the largest a tab opens (3 GB, its solver 1.4 GB). A new starch
+  // field needs four solvers' worth while it is applied, more than the 4 GB
+  // of wasm32: the brush says so when chosen. (The stroke's copy of the
+  // solver once aborted the tab.) A page of its own, with nothing open
+  // before: the 100k document's memory is not this test's.
+  const fresh = await launch();
+  const { page } = fresh;
+  const freshStats = async () => JSON.parse(await page.evaluate(() => globalThis.arapStats()));
+  const waitStats = async (pred, what, timeout) => {
+    const start = Date.now();
+    for (;;) {
+      const s = await freshStats();
+      if (pred(s)) return s;
+      if (Date.now() - start > timeout) throw new Error(`timed out waiting for ${what}: ${JSON.stringify(s)}`);
+      await fresh.frames(1);
+    }
+  };
+  try {
+    await page.goto(fresh.baseUrl);
+    await page.waitForFunction(() => typeof globalThis.arapStats === 'function', null, { timeout: 60_000 });
+    const t0 = Date.now();
+    await fresh.dropFile('grid490k.obj', gridObj(700, 700, 16, 16));
+    const opened = await waitStats((s) => s.ready && s.vertices === 700 * 700, 'the 490k mesh', 900_000);
+    console.log(
+      `# 490k OBJ opened after ${((Date.now() - t0) / 1000).toFixed(0)} s, wasm memory ${(opened.memory_bytes / 1e9).toFixed(2)} GB`,
+    );
+    await page.keyboard.press('s');
+    const refused = await waitStats((s) => /^starch:/.test(s.error ?? ''), 'the refusal', 30_000);
+    console.log(`# 490k starch brush: ${refused.error}`);
+    assert.match(refused.error, /this mesh's solver is [\d.]+ GB; a new starch field needs [\d.]+ GB .*desktop app/);
+    const s = await fresh.state();
+    assert.equal(s.tool, 'pins', 'the brush is not chosen');
+    // The mesh stays usable: a pin goes in at its middle.
+    const [x, y] = s.screen_vertices[350 * 700 + 350];
+    await page.mouse.click(x, y);
+    const pinned = await waitStats((s) => s.pins === 1 && s.ready, 'a pin on the 490k mesh', 300_000);
+    assert.equal(pinned.vertices, 700 * 700);
+    assert.ok(!fresh.consoleLines.some((l) => /pageerror|panicked/.test(l)), 'no page error');
+  } finally {
+    await fresh.close();
+  }
 });

@@ -62,6 +62,16 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
   const start = Date.now();
   let firstMinute = null;
   let lastSample = 0;
+  /** The mouse pressed at (x, y), moved by (dx, dy) over six frames, released. */
+  const stroke = async (x, y, dx, dy) => {
+    await page.mouse.move(x, y);
+    await page.mouse.down();
+    for (let i = 1; i <= 6; i++) {
+      await page.mouse.move(x + (dx * i) / 6, y + (dy * i) / 6);
+      await h.frames(1);
+    }
+    await page.mouse.up();
+  };
   const actions = {
     async pin() {
       const s = await h.state();
@@ -74,13 +84,7 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
       if (!s.handles.length) return actions.pin();
       const [x, y] = handlePoint(s.screen_vertices, s.triangles, pick(s.handles));
       const [dx, dy] = [(rand() - 0.5) * 160, (rand() - 0.5) * 160];
-      await page.mouse.move(x, y);
-      await page.mouse.down();
-      for (let i = 1; i <= 6; i++) {
-        await page.mouse.move(x + (dx * i) / 6, y + (dy * i) / 6);
-        await h.frames(1);
-      }
-      await page.mouse.up();
+      await stroke(x, y, dx, dy);
     },
     async starch() {
       // A stroke with the starch brush (a 10k mesh is refactored in the
@@ -88,21 +92,16 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
       // The stroke stays on the canvas: a press on a panel's number field
       // would make it a text field, which then takes the S key.
       const s = await h.state();
+      const layout = JSON.parse(await page.evaluate(() => globalThis.arapLayout()));
       const inside = ([x, y]) => (r) => r && x >= r[0] && y >= r[1] && x <= r[0] + r[2] && y <= r[1] + r[3];
-      const free = (p) => inside(p)(s.layout.panels.canvas) && !Object.values(s.layout.overlays).some(inside(p));
+      const free = (p) => inside(p)(layout.panels.canvas) && !Object.values(layout.overlays).some(inside(p));
       const [dx, dy] = [(rand() - 0.5) * 120, (rand() - 0.5) * 120];
       const starts = s.screen_vertices.filter(([x, y]) => free([x, y]) && free([x + dx, y + dy]));
       if (!starts.length) return;
       const [x, y] = pick(starts);
       await page.keyboard.press('s');
       await h.waitState((s) => s.tool === 'starch', 'the starch brush', 10_000);
-      await page.mouse.move(x, y);
-      await page.mouse.down();
-      for (let i = 1; i <= 6; i++) {
-        await page.mouse.move(x + (dx * i) / 6, y + (dy * i) / 6);
-        await h.frames(1);
-      }
-      await page.mouse.up();
+      await stroke(x, y, dx, dy);
       if (rand() < 0.5) await page.keyboard.press('Control+z');
       await page.keyboard.press('s');
       await h.waitState((s) => s.tool === 'pins', 'the pin tool again', 10_000);

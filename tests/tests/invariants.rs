@@ -253,15 +253,8 @@ fn barycentric_handles_match_vertex_handles_at_corners_and_interpolate() {
 #[test]
 fn parts_touching_at_one_vertex_deform_separately_without_a_singular_solve() {
     // Two bars meeting corner to corner at vertex 0 of the first (a bow-tie).
-    let bar = shapes::bar(2.0, 1.0, 4, 2).unwrap();
-    let n = bar.vertex_count() as u32;
-    let mut positions: Vec<DVec2> = bar.positions().to_vec();
-    // The second bar is the first turned by 180 degrees about the origin.
-    positions.extend(bar.positions().iter().skip(1).map(|p| -*p));
-    let second = |v: u32| if v == 0 { 0 } else { v + n - 1 };
-    let mut triangles = bar.triangles().to_vec();
-    triangles.extend(bar.triangles().iter().map(|t| t.map(second)));
-    let mesh = Mesh::new(positions, triangles).unwrap();
+    let (mesh, second) = bow_tie(4, 2);
+    let n = (mesh.vertex_count() as u32).div_ceil(2); // one bar's vertices
     assert_eq!(mesh.topology().component_count(), 1);
 
     // Handles on the shared vertex and on the far end of each bar.

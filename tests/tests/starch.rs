@@ -187,23 +187,10 @@ fn bad_fields_are_refused_and_change_nothing() {
     assert!(deformer.stiffness().iter().all(|&s| s == 0.0));
 }
 
-/// Two bars meeting corner to corner at vertex 0 (a bow-tie, which the
-/// solver splits into two copies of that vertex).
-fn bow_tie() -> Mesh {
-    let bar = shapes::bar(2.0, 1.0, 8, 4).unwrap();
-    let n = bar.vertex_count() as u32;
-    let mut positions: Vec<DVec2> = bar.positions().to_vec();
-    positions.extend(bar.positions().iter().skip(1).map(|p| -*p));
-    let second = |v: u32| if v == 0 { 0 } else { v + n - 1 };
-    let mut triangles = bar.triangles().to_vec();
-    triangles.extend(bar.triangles().iter().map(|t| t.map(second)));
-    Mesh::new(positions, triangles).unwrap()
-}
-
 #[test]
 fn a_deformer_built_with_its_starch_is_the_one_starched_afterwards_bit_for_bit() {
     let mut meshes = sample_meshes();
-    meshes.push(("bow-tie", bow_tie()));
+    meshes.push(("bow-tie", bow_tie(8, 4).0));
     for (name, mesh) in meshes {
         // The field reaches the bow-tie's shared vertex 0 and its copies.
         let pins = [StarchPin { vertex: 0, amount: 0.9, extent: 0.4 * mesh.diagonal() }];

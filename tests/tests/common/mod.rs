@@ -49,3 +49,18 @@ pub fn max_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
 pub fn handle_points(mesh: &Mesh, handles: &[Handle]) -> Vec<DVec2> {
     handles.iter().map(|h| h.position(mesh, mesh.positions()).unwrap()).collect()
 }
+
+/// Two `cols` x `rows` bars of 2 x 1 meeting corner to corner at vertex 0
+/// of the first (a bow-tie, which the solver splits into two copies of that
+/// vertex); the second is the first turned by 180 degrees about the origin.
+/// Returns the mesh and the map from the first bar's vertices to the second's.
+pub fn bow_tie(cols: u32, rows: u32) -> (Mesh, impl Fn(u32) -> u32) {
+    let bar = shapes::bar(2.0, 1.0, cols, rows).unwrap();
+    let n = bar.vertex_count() as u32;
+    let mut positions: Vec<DVec2> = bar.positions().to_vec();
+    positions.extend(bar.positions().iter().skip(1).map(|p| -*p));
+    let second = move |v: u32| if v == 0 { 0 } else { v + n - 1 };
+    let mut triangles = bar.triangles().to_vec();
+    triangles.extend(bar.triangles().iter().map(|t| t.map(second)));
+    (Mesh::new(positions, triangles).unwrap(), second)
+}
