@@ -128,16 +128,21 @@ pub(super) fn field(data: &JsValue, key: &str) -> JsValue {
 /// solver's snapshot (the done message's `snapshot`, a `Uint8Array`): the
 /// snapshot copied into wasm memory ([`copy_in_chunks`]), or the error,
 /// goes to `send(id, result)`. `what` names the worker ("the mesh worker")
-/// in the message for an answer without a snapshot.
+/// in the message for an answer without a snapshot; `subject` (a file's
+/// name, "starch") begins the message of a copy that does not fit, as the
+/// worker's own messages begin.
 pub(super) fn snapshot_answer(
     what: &'static str,
+    subject: String,
     send: impl Fn(u64, Result<Vec<u8>, String>) + Clone + 'static,
 ) -> impl Fn(u64, Result<JsValue, String>) + 'static {
     move |id, result| match result {
         Ok(done) => match field(&done, "snapshot").dyn_into::<js_sys::Uint8Array>() {
             Ok(bytes) => {
-                let send = send.clone();
-                wasm_bindgen_futures::spawn_local(async move { send(id, copy_in_chunks(bytes).await) });
+                let (send, subject) = (send.clone(), subject.clone());
+                wasm_bindgen_futures::spawn_local(async move {
+                    send(id, copy_in_chunks(bytes).await.map_err(|e| format!("{subject}: {e}")));
+                });
             }
             Err(_) => send(id, Err(format!("{what}'s answer lacks the snapshot"))),
         },

@@ -70,8 +70,9 @@ fn terminate() {
 fn post(request: MeshRequest, messenger: Messenger) -> Result<(), JsValue> {
     let progress = messenger.clone();
     let on_progress = move |id, fraction| progress.send(Message::MeshProgress { id, fraction });
-    let on_end =
-        snapshot_answer("the mesh worker", move |id, result| messenger.send(Message::MeshPrepared { id, result }));
+    let on_end = snapshot_answer("the mesh worker", request.file.name.clone(), move |id, result| {
+        messenger.send(Message::MeshPrepared { id, result })
+    });
     let message = js_sys::Object::new();
     let bytes = js_sys::Uint8Array::from(&request.file.bytes[..]);
     let stiffness = js_sys::Float64Array::from(&request.stiffness[..]);

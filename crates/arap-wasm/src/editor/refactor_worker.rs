@@ -58,8 +58,9 @@ fn terminate() {
 }
 
 fn post(request: &RefactorRequest, messenger: Messenger) -> Result<(), JsValue> {
-    let on_end =
-        snapshot_answer("the refactor worker", move |id, result| messenger.send(Message::Refactored { id, result }));
+    let on_end = snapshot_answer("the refactor worker", "starch".to_owned(), move |id, result| {
+        messenger.send(Message::Refactored { id, result })
+    });
     let message = js_sys::Object::new();
     let positions: Vec<f64> = request.mesh.positions().iter().flat_map(|p| [p.x, p.y]).collect();
     let triangles: Vec<u32> = request.mesh.triangles().iter().flatten().copied().collect();
