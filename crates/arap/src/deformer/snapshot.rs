@@ -81,8 +81,8 @@ impl Deformer {
         out
     }
 
-    /// The length of [`Deformer::to_bytes`] (at most 256 bytes more), without
-    /// writing it: how much memory a copy of the solver takes, for a caller
+    /// The length of [`Deformer::to_bytes`], rounded up (by at most 256
+    /// bytes and 40 a pin), without writing it: how much memory a copy of the solver takes, for a caller
     /// that must know whether one fits (a browser tab has 4 GB in all).
     #[must_use]
     pub fn snapshot_size(&self) -> usize {

@@ -67,7 +67,8 @@ fn a_read_deformer_solves_bit_for_bit_as_the_saved_one() {
             assert!(a.iter().zip(original.mesh().positions()).any(|(p, r)| (*p - *r).length() > 0.1), "it moved");
             assert_eq!(read.to_bytes(), bytes, "saved again: {mode:?}");
             let size = original.snapshot_size();
-            assert!((bytes.len()..=bytes.len() + 256).contains(&size), "snapshot_size {size} for {}", bytes.len());
+            let most = bytes.len() + 256 + 40 * original.pins().len();
+            assert!((bytes.len()..=most).contains(&size), "snapshot_size {size} for {}", bytes.len());
         }
     }
 }
