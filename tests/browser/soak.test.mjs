@@ -91,7 +91,13 @@ test(`soak: ${SECONDS} s of random pins, drags, undo, starch, modes, densities a
       // worker), half the time undone before the refactored solver is back.
       // The stroke stays on the canvas: a press on a panel's number field
       // would make it a text field, which then takes the S key.
+      // Strokes go to the 10k OBJ only: on it the memory is flat after the
+      // third (80 strokes measured), while a stroke on a denser picture
+      // raises the high-water mark by four of its solvers (a read back),
+      // which the soak's flatness bound, meant for leaks, would count
+      // (CI: +50 MB once in 600 s, within the bound, but by chance).
       const s = await h.state();
+      if (s.vertices.length !== COLS * ROWS) return;
       const layout = JSON.parse(await page.evaluate(() => globalThis.arapLayout()));
       const inside = ([x, y]) => (r) => r && x >= r[0] && y >= r[1] && x <= r[0] + r[2] && y <= r[1] + r[3];
       const free = (p) => inside(p)(layout.panels.canvas) && !Object.values(layout.overlays).some(inside(p));
