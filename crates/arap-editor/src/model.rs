@@ -72,9 +72,8 @@ pub fn prepare_mesh_file(
         return Err(fail(arap::Error::Cancelled));
     }
     // A scene's starch goes into the one factorisation; a field that does
-    // not fit (arap's rule: a value in [0, 1] per vertex) is left for the
-    // scene's own checks to report.
-    let fits = stiffness.len() == obj.mesh.vertex_count() && stiffness.iter().all(|s| (0.0..=1.0).contains(s));
+    // not fit is left for the scene's own checks to report.
+    let fits = arap::validate_stiffness(stiffness, obj.mesh.vertex_count()).is_ok();
     let mut build_progress = |f| progress(0.1 + 0.85 * f);
     let deformer = if fits && stiffness.iter().any(|&s| s != 0.0) {
         Deformer::new_with_stiffness(obj.mesh, DeformOptions::default(), stiffness, &mut build_progress)

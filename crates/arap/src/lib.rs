@@ -50,5 +50,5 @@ pub use mesh::{MAX_COORDINATE, MAX_TRIANGLES, MAX_VERTICES, Mesh};
 pub use overlap::{OverlapPin, depth_field, draw_order};
 pub use pin::{Pin, PinKind, PinTarget};
 pub use report::{DeformationReport, TriangleStrain};
-pub use starch::{STARCH_STIFFNESS, StarchPin, starch_field};
+pub use starch::{STARCH_STIFFNESS, StarchPin, starch_field, validate_stiffness};
 pub use topology::{Edge, Topology};

@@ -64,12 +64,15 @@ pub fn starch_field(mesh: &Mesh, pins: &[StarchPin]) -> Result<Vec<f64>, Error> 
     Ok(field)
 }
 
-/// Checks a stiffness field for `vertex_count` vertices.
+/// Checks a stiffness field for `vertex_count` vertices: what
+/// [`Deformer::set_stiffness`](crate::Deformer::set_stiffness) and
+/// [`Deformer::new_with_stiffness`](crate::Deformer::new_with_stiffness)
+/// accept, for a caller that must know before it has a deformer.
 ///
 /// # Errors
 /// [`Error::FieldLength`] for the wrong length, [`Error::BadField`] for an
 /// entry that is NaN or outside `[0, 1]`.
-pub(crate) fn validate_stiffness(field: &[f64], vertex_count: usize) -> Result<(), Error> {
+pub fn validate_stiffness(field: &[f64], vertex_count: usize) -> Result<(), Error> {
     if field.len() != vertex_count {
         return Err(Error::FieldLength { field: "stiffness", expected: vertex_count, got: field.len() });
     }
