@@ -16,10 +16,32 @@ use crate::js::to_js;
 
 /// Interleaved coordinates to points.
 fn points(values: &[f64], what: &str) -> Result<Vec<DVec2>, JsError> {
+    interleaved_points(values, what).map_err(|e| JsError::new(&e))
+}
+
+/// [`points`], its error a message.
+fn interleaved_points(values: &[f64], what: &str) -> Result<Vec<DVec2>, String> {
     if !values.len().is_multiple_of(2) {
-        return Err(JsError::new(&format!("{what} must hold x, y pairs, but has odd length {}", values.len())));
+        return Err(format!("{what} must hold x, y pairs, but has odd length {}", values.len()));
     }
     Ok(values.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect())
+}
+
+/// A mesh from flat arrays: `positions` as x, y pairs, `triangles` as
+/// index triples (what the JavaScript API and the refactor worker take).
+///
+/// # Errors
+/// A message for odd arrays and for what [`Mesh::new`] refuses.
+pub(crate) fn mesh_from_arrays(positions: &[f64], triangles: &[u32]) -> Result<Mesh, String> {
+    let positions = interleaved_points(positions, "positions")?;
+    if !triangles.len().is_multiple_of(3) {
+        return Err(format!(
+            "triangles must hold a, b, c triples, but its length {} is not a multiple of 3",
+            triangles.len()
+        ));
+    }
+    let triangles: Vec<[u32; 3]> = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    Mesh::new(positions, triangles).map_err(|e| e.to_string())
 }
 
 fn write_points(points: &[DVec2], out: &mut [f64]) {
@@ -63,16 +85,7 @@ impl Deformer {
     #[wasm_bindgen(constructor)]
     pub fn new(positions: &[f64], triangles: &[u32]) -> Result<Deformer, JsError> {
         crate::install_panic_hook();
-        let positions = points(positions, "positions")?;
-        if !triangles.len().is_multiple_of(3) {
-            return Err(JsError::new(&format!(
-                "triangles must hold a, b, c triples, but its length {} is not a multiple of 3",
-                triangles.len()
-            )));
-        }
-        let triangles: Vec<[u32; 3]> = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-        let mesh = Mesh::new(positions, triangles).map_err(to_js)?;
-        Self::from_mesh(mesh)
+        Self::from_mesh(mesh_from_arrays(positions, triangles).map_err(|e| JsError::new(&e))?)
     }
 
     /// Builds a deformer from the text of an OBJ file (vertices in file order).

@@ -34,9 +34,8 @@ thread_local! {
 #[wasm_bindgen(js_name = refactorJob)]
 pub fn refactor_job(positions: &[f64], triangles: &[u32], stiffness: &[f64]) -> Result<js_sys::Uint8Array, JsError> {
     crate::install_panic_hook();
-    let points = positions.chunks_exact(2).map(|p| arap::DVec2::new(p[0], p[1])).collect();
-    let faces = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    let mesh = arap::Mesh::new(points, faces).map_err(|e| JsError::new(&format!("starch: {e}")))?;
+    let mesh =
+        crate::solver::mesh_from_arrays(positions, triangles).map_err(|e| JsError::new(&format!("starch: {e}")))?;
     let refactored = arap_editor::refactor_mesh(mesh, stiffness).map_err(|e| JsError::new(&e))?;
     Ok(js_sys::Uint8Array::from(refactored.as_slice()))
 }
