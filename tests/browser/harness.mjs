@@ -143,20 +143,21 @@ export async function launch({ hasTouch = false } = {}) {
       );
     },
     /** Drops a file on the canvas; `contents` is text, or a Buffer for binary files. */
-    async dropFile(name, contents) {
+    /** Drops a file on the element `target` (a CSS selector; the canvas unless told). */
+    async dropFile(name, contents, target = '#arap-canvas') {
       const base64 = Buffer.isBuffer(contents) ? contents.toString('base64') : null;
       const text = Buffer.isBuffer(contents) ? null : contents;
       await page.evaluate(
-        ({ name, text, base64 }) => {
+        ({ name, text, base64, target }) => {
           const body = base64 === null ? text : Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
           const dt = new DataTransfer();
           dt.items.add(new File([body], name));
-          const canvas = document.getElementById('arap-canvas');
+          const element = document.querySelector(target);
           for (const type of ['dragenter', 'dragover', 'drop']) {
-            canvas.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
+            element.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
           }
         },
-        { name, text, base64 },
+        { name, text, base64, target },
       );
     },
     /** The canvas as decoded RGBA pixels (CSS px = screenshot px at scale 1). */

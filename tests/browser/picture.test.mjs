@@ -257,6 +257,45 @@ test('Escape cancels a meshing under way and keeps the document', async () => {
   assert.equal(s.picture.width, s0.picture.width);
 });
 
+test('a file dropped while the page still loads, or beside the canvas, opens in the editor', async () => {
+  // Its own page, whose wasm is held back so that the drop surely comes
+  // before the editor listens (a new user drops at once; the browser would
+  // otherwise show the file in place of the page, or the start-up character
+  // would replace it).
+  const own = await launch();
+  try {
+    await own.page.route('**/*.wasm', async (route) => {
+      await new Promise((resolve) => setTimeout(resolve, 1500));
+      await route.continue();
+    });
+    await own.page.goto(own.baseUrl + '?test-panic', { waitUntil: 'domcontentloaded' });
+    await own.page.waitForSelector('#arap-canvas', { state: 'attached' });
+    assert.equal(await own.page.evaluate(() => typeof globalThis.arapStats), 'undefined', 'the editor had not started');
+    await own.dropFile('early.obj', gridObj(6, 4, 5, 3));
+    await own.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+    await own.waitState((s) => s.vertices.length === 24 && !s.busy, 'the early drop opened');
+    await own.frames(10);
+    let s = await own.state();
+    assert.equal(s.vertices.length, 24, 'the early drop stays open');
+    // Beside the canvas (the page's body): opened as well.
+    await own.dropFile('beside.obj', gridObj(5, 5, 4, 4), 'body');
+    s = await own.waitState((s) => s.vertices.length === 25 && !s.busy, 'the drop beside the canvas opened');
+    assert.equal(s.error, null);
+    assert.ok(!own.consoleLines.some((l) => /pageerror|panicked/.test(l)), own.consoleLines.join('\n'));
+    // Dropped on the message of a stopped editor: the restart opens it
+    // (rather than the last file).
+    await own.page.evaluate(() => globalThis.arapDebugPanic());
+    await own.page.locator('#crash').waitFor({ state: 'visible', timeout: 10_000 });
+    await own.dropFile('after-crash.obj', gridObj(4, 4, 3, 3), '#crash');
+    await own.page.evaluate(() => delete globalThis.arapState);
+    await own.page.locator('#crash-reload').click();
+    await own.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+    await own.waitState((s) => s.vertices.length === 16 && !s.busy, 'the file dropped on the crash message');
+  } finally {
+    await own.close();
+  }
+});
+
 test('a panic shows a message; the restart re-opens the last file and works', async () => {
   await h.page.goto(h.baseUrl + '?test-panic');
   await h.page.waitForFunction(() => typeof globalThis.arapDebugPanic === 'function', null, { timeout: 60_000 });

@@ -36,6 +36,8 @@ pub use refactor_worker::refactor_job;
 #[wasm_bindgen]
 pub struct Editor {
     runner: eframe::WebRunner,
+    /// The app's mailbox, for files the page hands over (`openFiles`).
+    messenger: arap_editor::Messenger,
 }
 
 impl std::fmt::Debug for Editor {
@@ -56,6 +58,18 @@ impl Editor {
     #[wasm_bindgen(js_name = panicMessage)]
     pub fn panic_message(&self) -> Option<String> {
         self.runner.panic_summary().map(|s| s.message())
+    }
+
+    /// Opens `files` (an array of `File`s) as one batch, as if they had been
+    /// dropped on the canvas: the page hands over files dropped before the
+    /// editor listened, or dropped beside its canvas. Entries that are not
+    /// `File`s are skipped.
+    #[wasm_bindgen(js_name = openFiles)]
+    pub fn open_files(&self, files: &js_sys::Array) {
+        let files: Vec<web_sys::File> = files.iter().filter_map(|f| f.dyn_into().ok()).collect();
+        if !files.is_empty() {
+            wasm_bindgen_futures::spawn_local(browser_files::read_files(files, self.messenger.clone()));
+        }
     }
 
     /// Stops the editor and releases its canvas.
@@ -119,6 +133,8 @@ pub async fn start(
     let restore = files.as_ref().is_none_or(|f| f.length() == 0);
     let autosaved = if restore { autosave::load().await } else { None };
     let platform = platform::WebPlatform { autosaved: std::cell::RefCell::new(autosaved) };
+    let started: std::rc::Rc<std::cell::RefCell<Option<arap_editor::Messenger>>> = std::rc::Rc::default();
+    let started_app = std::rc::Rc::clone(&started);
     runner
         .start(
             canvas,
@@ -126,6 +142,7 @@ pub async fn start(
             Box::new(move |cc| {
                 let app = App::new(cc, EditorOptions { platform: Box::new(platform), state: Some(state) });
                 let messenger = app.messenger();
+                *started_app.borrow_mut() = Some(messenger.clone());
                 // The pins come back with their kinds, rotations and scales.
                 let pins = pins
                     .and_then(|json| arap::io::handles::parse_handles_file(&json).ok())
@@ -146,5 +163,6 @@ pub async fn start(
             }),
         )
         .await?;
-    Ok(Editor { runner })
+    let messenger = started.borrow_mut().take().ok_or_else(|| js_error("the editor did not start"))?;
+    Ok(Editor { runner, messenger })
 }
