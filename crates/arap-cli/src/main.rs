@@ -87,6 +87,12 @@ enum Command {
         /// Where to write the mesh (OBJ with `vt`; pixel units, y up).
         #[arg(short, long)]
         output: PathBuf,
+        /// Also write the mesh's texture (PNG with alpha): the picture, cut
+        /// out of its paper when the background was removed (no paper
+        /// fringe along the outline), for `arap render --texture` and other
+        /// tools.
+        #[arg(long, value_name = "PNG")]
+        texture_out: Option<PathBuf>,
         /// Print timings to stderr.
         #[arg(short, long)]
         verbose: bool,
@@ -268,13 +274,14 @@ fn main() -> ExitCode {
             options: &options,
             mode_given: cli.mode.is_some(),
         }),
-        Command::MeshImage { image, density, background, threshold, output, verbose } => {
+        Command::MeshImage { image, density, background, threshold, output, texture_out, verbose } => {
             picture::mesh_image(&picture::MeshImageArgs {
                 image: &image,
                 density,
                 background: background.into(),
                 threshold,
                 output: &output,
+                texture_out: texture_out.as_deref(),
                 verbose,
             })
         }

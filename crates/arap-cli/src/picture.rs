@@ -17,10 +17,11 @@ pub(crate) struct MeshImageArgs<'a> {
     pub background: Background,
     pub threshold: Option<f32>,
     pub output: &'a Path,
+    pub texture_out: Option<&'a Path>,
     pub verbose: bool,
 }
 
-/// `arap mesh-image IMAGE [--density N] [--background remove|keep|auto] [--threshold T] -o MESH.obj`.
+/// `arap mesh-image IMAGE [--density N] [--background remove|keep|auto] [--threshold T] -o MESH.obj [--texture-out PNG]`.
 pub(crate) fn mesh_image(args: &MeshImageArgs<'_>) -> Result<(), Failure> {
     let (image, output) = (args.image, args.output);
     let start = Instant::now();
@@ -34,7 +35,14 @@ pub(crate) fn mesh_image(args: &MeshImageArgs<'_>) -> Result<(), Failure> {
     let decoded = start.elapsed();
     let silhouette =
         Silhouette::from_image(&picture, &options.silhouette, &mut |_| true).map_err(|e| fail(image, e))?;
-    drop(picture);
+    if let Some(texture_out) = args.texture_out {
+        let rgba = picture.into_rgba8();
+        let texture = silhouette.cut_out(&rgba).unwrap_or(rgba);
+        let png = picture::encode_png(&texture).map_err(|e| fail(texture_out, e))?;
+        std::fs::write(texture_out, png).map_err(|e| fail(texture_out, e))?;
+    } else {
+        drop(picture);
+    }
     let found = start.elapsed();
     let meshed = picture::mesh_silhouette(&silhouette, &options, &mut |_| true).map_err(|e| fail(image, e))?;
     let vertices = meshed.mesh.vertex_count();

@@ -193,6 +193,33 @@ fn the_bundled_drawing_is_meshed_as_the_character_only() {
     assert_eq!((lo_x, hi_x), (0.0, w), "keep meshes the whole sheet");
 }
 
+#[test]
+fn texture_out_writes_the_drawing_cut_out_of_its_paper_and_render_uses_it() {
+    let dir = temp_dir("texture-out");
+    let drawing = assets().join("drawing.jpg");
+    let (mesh, cut, rendered) = (dir.join("d.obj"), dir.join("cut.png"), dir.join("rendered.png"));
+    ok(&arap(&["mesh-image", s(&drawing), "-o", s(&mesh), "--texture-out", s(&cut)]));
+    let texture = load(&cut);
+    assert_eq!(texture.dimensions(), (1024, 768));
+    // The paper's corners are transparent, the body's middle opaque.
+    for (x, y) in [(5, 5), (1018, 762)] {
+        assert_eq!(texture.get_pixel(x, y)[3], 0, "paper at ({x}, {y})");
+    }
+    assert_eq!(texture.get_pixel(512, (300.0f64 * 768.0 / 560.0 + 27.0) as u32)[3], 255);
+    ok(&arap(&["render", s(&mesh), "--texture", s(&cut), "-o", s(&rendered)]));
+    let out = load(&rendered);
+    // Over black, nothing light outside the figure: the rendered picture's
+    // pixels that are not opaque show no paper.
+    let paper_like =
+        out.pixels().filter(|p| p[3] > 0 && p[3] < 255 && f64::from(p[3]) / 255.0 * f64::from(p[0]) > 120.0).count();
+    let edge = out.pixels().filter(|p| p[3] > 0 && p[3] < 255).count();
+    assert!(edge > 100 && paper_like * 20 <= edge, "{paper_like} of {edge} edge pixels look like paper");
+    // A picture kept whole is its own texture.
+    let whole = dir.join("whole.png");
+    ok(&arap(&["mesh-image", s(&drawing), "--background", "keep", "-o", s(&mesh), "--texture-out", s(&whole)]));
+    assert!(load(&whole).pixels().all(|p| p[3] == 255));
+}
+
 /// Meshes the character and lifts its raised hand `lift` pixels, pinning the feet; returns the deformed OBJ.
 fn lift_the_hand(dir: &Path, lift: f64) -> (std::path::PathBuf, std::path::PathBuf) {
     let picture = assets().join("character.png");

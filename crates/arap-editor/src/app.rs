@@ -76,6 +76,11 @@ pub struct App {
     texture: Option<TextureHandle>,
     /// The texture as decoded (for exports and scenes).
     texture_image: Option<Arc<egui::ColorImage>>,
+    /// A picture document's picture as it is, when `texture` is cut out of
+    /// it: the mask tool shows it, uploaded when that tool first draws (a
+    /// photo's texture is up to 50 MB: no need to stall the opening).
+    picture_image: Option<Arc<egui::ColorImage>>,
+    picture_texture: Option<TextureHandle>,
     view: View,
     needs_fit: bool,
     /// The view of the last fit, while the user has not panned or zoomed
@@ -173,6 +178,8 @@ impl App {
             doc: None,
             texture: None,
             texture_image: None,
+            picture_image: None,
+            picture_texture: None,
             view: View::default(),
             needs_fit: true,
             fitted: None,

@@ -25,6 +25,9 @@ pub(crate) struct Model {
     /// v down), when the OBJ has usable `vt`.
     pub corner_uvs: Option<Vec<[Pos2; 3]>>,
     pub texture: Option<egui::ColorImage>,
+    /// A picture document's picture as it is, when `texture` is cut out of
+    /// it (the mask tool shows it).
+    pub picture_texture: Option<egui::ColorImage>,
     /// Why a texture named by the OBJ could not be used, if so.
     pub texture_note: Option<String>,
     pub prepare_ms: f64,
@@ -228,7 +231,7 @@ pub(crate) fn model_from_picture(
 ) -> Result<Model, String> {
     let start = Instant::now();
     let name = base_name(&file.name).to_string();
-    let MeshedPicture { picture, texture, silhouette } = meshed;
+    let MeshedPicture { picture, texture, picture_texture, silhouette } = meshed;
     let (width, height) = (picture.width, picture.height);
     let obj = ObjMesh::from_mesh(picture.mesh, Some(picture.texcoords)).map_err(|e| format!("{name}: {e}"))?;
     let corner_uvs = corner_uvs(&obj);
@@ -238,7 +241,11 @@ pub(crate) fn model_from_picture(
     };
     let model = prepare(name, obj, corner_uvs, texture, start, None)?;
     let silhouette = Some(std::sync::Arc::new(silhouette));
-    Ok(Model { picture: Some(PictureSource { file, width, height, density, mask, silhouette }), ..model })
+    Ok(Model {
+        picture: Some(PictureSource { file, width, height, density, mask, silhouette }),
+        picture_texture,
+        ..model
+    })
 }
 
 /// The model of `obj`, with its solver `deformer` when already built
@@ -263,6 +270,7 @@ fn prepare(
         edges,
         corner_uvs,
         texture,
+        picture_texture: None,
         texture_note: None,
         prepare_ms: start.elapsed().as_secs_f64() * 1e3,
         picture: None,

@@ -50,9 +50,15 @@ pub struct MeshedPicture {
     pub picture: PictureMesh,
     /// The texture: the picture as egui pixels (alpha premultiplied here,
     /// on the worker, so the page takes it in with one copy), scaled down to
-    /// at most `MAX_TEXTURE_SIDE` on its longer side; `None` when not asked
-    /// for (a remesh of the open picture keeps its texture).
+    /// at most `MAX_TEXTURE_SIDE` on its longer side, and cut out of its
+    /// paper when the background was removed ([`Silhouette::cut_out`]);
+    /// `None` when not asked for (a remesh at another density keeps the
+    /// document's).
     pub texture: Option<ColorImage>,
+    /// The picture as it is, when `texture` is cut out of it (the mask tool
+    /// shows the whole picture), at most [`MAX_MASK_PICTURE_SIDE`] long;
+    /// `None` otherwise.
+    pub picture_texture: Option<ColorImage>,
     /// The silhouette the mesh was made from.
     pub silhouette: SilhouetteInfo,
 }
@@ -85,7 +91,8 @@ struct Analysed {
     key: (String, usize, u64),
     /// Found with the default background and threshold.
     silhouette: Silhouette,
-    texture: ColorImage,
+    /// The picture at the texture's size (straight alpha).
+    pixels: image::RgbaImage,
 }
 
 static LAST_PICTURE: Mutex<Option<Arc<Analysed>>> = Mutex::new(None);
@@ -129,28 +136,7 @@ pub fn mesh_picture_file(
     }
     let options = PictureMeshOptions::default().with_density(density);
     options.validate().map_err(fail)?;
-    let key = file_key(file);
-    let cached = LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
-    let analysed = match cached.filter(|a| a.key == key) {
-        Some(analysed) => analysed,
-        None => {
-            let picture = arap::picture::decode_picture(&file.bytes).map_err(fail)?;
-            if !progress(0.1) {
-                return Err(fail(arap::Error::Cancelled));
-            }
-            let silhouette =
-                Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |f| progress(0.1 + 0.2 * f))
-                    .map_err(fail)?;
-            let texture = picture_texture(picture);
-            let analysed = Arc::new(Analysed { key, silhouette, texture });
-            *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
-            analysed
-        }
-    };
-    let mut silhouette = analysed.silhouette.clone();
-    silhouette.set_background(mask.background);
-    silhouette.set_threshold(mask.threshold).map_err(fail)?;
-    silhouette.set_edits(mask.edits.clone()).map_err(fail)?;
+    let (analysed, silhouette) = silhouette_of(file, mask, true, &mut |f| progress(0.3 * f))?;
     if !progress(0.3) {
         return Err(fail(arap::Error::Cancelled));
     }
@@ -160,25 +146,105 @@ pub fn mesh_picture_file(
         return Err(fail(arap::Error::Cancelled));
     }
     let info = SilhouetteInfo::of(&silhouette);
-    let texture = texture.then(|| analysed.texture.clone());
+    let (texture, picture_texture) = if texture {
+        let (texture, picture_texture) = textures(&analysed.pixels, &silhouette);
+        (Some(texture), picture_texture)
+    } else {
+        (None, None)
+    };
     progress(1.0);
-    Ok(MeshedPicture { picture, texture, silhouette: info })
+    Ok(MeshedPicture { picture, texture, picture_texture, silhouette: info })
 }
 
-/// A picture's texture: its pixels for egui (alpha premultiplied), scaled
-/// down to at most [`MAX_TEXTURE_SIDE`] on the longer side.
-pub(crate) fn picture_texture(picture: image::DynamicImage) -> ColorImage {
-    let rgba = picture.into_rgba8();
+/// The silhouette of `file` with the settings and corrections of `mask`,
+/// and the decoded picture it was found in: from [`LAST_PICTURE`] when
+/// `file` is the last picture analysed (so a correction costs no decoding),
+/// else decoded and analysed, and kept there if `remember` (the meshing
+/// worker's; an export on the page does not keep a second copy).
+/// `progress` gets the fraction done: decoding to a third, then the analysis.
+fn silhouette_of(
+    file: &InputFile,
+    mask: &MaskSettings,
+    remember: bool,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<(Arc<Analysed>, Silhouette), String> {
+    let name = base_name(&file.name).to_string();
+    let fail = |e: arap::Error| format!("{name}: {e}");
+    let key = file_key(file);
+    let cached = LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
+    let analysed = match cached.filter(|a| a.key == key) {
+        Some(analysed) => analysed,
+        None => {
+            let picture = arap::picture::decode_picture(&file.bytes).map_err(fail)?;
+            if !progress(1.0 / 3.0) {
+                return Err(fail(arap::Error::Cancelled));
+            }
+            let silhouette = Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |f| {
+                progress((1.0 + 2.0 * f) / 3.0)
+            })
+            .map_err(fail)?;
+            let analysed = Arc::new(Analysed { key, silhouette, pixels: texture_pixels(picture) });
+            if remember {
+                *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
+            }
+            analysed
+        }
+    };
+    let mut silhouette = analysed.silhouette.clone();
+    silhouette.set_background(mask.background);
+    silhouette.set_threshold(mask.threshold).map_err(fail)?;
+    silhouette.set_edits(mask.edits.clone()).map_err(fail)?;
+    Ok((analysed, silhouette))
+}
+
+/// A picture's pixels at the texture's size: scaled down to at most
+/// [`MAX_TEXTURE_SIDE`] on the longer side.
+fn texture_pixels(picture: image::DynamicImage) -> image::RgbaImage {
+    at_most(picture.into_rgba8(), MAX_TEXTURE_SIDE)
+}
+
+/// The mask tool's picture is at most this long: a quarter of a photo's
+/// texture, as it is sent to the page and uploaded besides the texture.
+pub const MAX_MASK_PICTURE_SIDE: u32 = 2048;
+
+/// `rgba` scaled down to at most `longest` pixels on its longer side.
+fn at_most(rgba: image::RgbaImage, longest: u32) -> image::RgbaImage {
     let (w, h) = rgba.dimensions();
-    let rgba = if w.max(h) > MAX_TEXTURE_SIDE {
+    if w.max(h) > longest {
         // Area averaging: fast, and right for shrinking.
-        let scale = f64::from(MAX_TEXTURE_SIDE) / f64::from(w.max(h));
-        let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, MAX_TEXTURE_SIDE);
+        let scale = f64::from(longest) / f64::from(w.max(h));
+        let side = |s: u32| ((f64::from(s) * scale).round() as u32).clamp(1, longest);
         image::imageops::thumbnail(&rgba, side(w), side(h))
     } else {
         rgba
+    }
+}
+
+/// A picture document's textures, for egui (alpha premultiplied): the one
+/// its mesh is drawn with (cut out of the paper when `silhouette` removed
+/// the background), and the picture as it is when that differs (at most
+/// [`MAX_MASK_PICTURE_SIDE`] long).
+fn textures(pixels: &image::RgbaImage, silhouette: &Silhouette) -> (ColorImage, Option<ColorImage>) {
+    let colour_image = |rgba: &image::RgbaImage| {
+        ColorImage::from_rgba_unmultiplied([rgba.width() as usize, rgba.height() as usize], rgba.as_raw())
     };
-    ColorImage::from_rgba_unmultiplied([rgba.width() as usize, rgba.height() as usize], rgba.as_raw())
+    match silhouette.cut_out(pixels) {
+        Some(cut) => (colour_image(&cut), Some(colour_image(&at_most(pixels.clone(), MAX_MASK_PICTURE_SIDE)))),
+        None => (colour_image(pixels), None),
+    }
+}
+
+/// The textures of a picture document restored from a scene (see
+/// [`textures`]): its silhouette found again with the scene's settings.
+///
+/// # Errors
+/// A message naming the file when it cannot be decoded or analysed.
+pub(crate) fn scene_textures(
+    file: &InputFile,
+    mask: &MaskSettings,
+) -> Result<(ColorImage, Option<ColorImage>), String> {
+    let (analysed, silhouette) = silhouette_of(file, mask, false, &mut |_| true)?;
+    Ok(textures(&analysed.pixels, &silhouette))
 }
 
 /// The pins of a document moved onto a new mesh of the same picture: each
@@ -246,6 +312,9 @@ pub fn export_png(
     let name = base_name(&source.file.name);
     let fail = |e: arap::Error| format!("{name}: {e}");
     let texture = arap::picture::decode_image(&source.file.bytes).map_err(fail)?;
+    // Cut out of its paper at full size, as the editor shows it.
+    let (_, silhouette) = silhouette_of(&source.file, &source.mask, false, &mut |_| true)?;
+    let texture = silhouette.cut_out(&texture).unwrap_or(texture);
     let textured =
         TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), texcoords, texcoord_triangles).map_err(fail)?;
     let (width, height) = texture.dimensions();
@@ -504,6 +573,53 @@ mod tests {
         assert!(mesh_picture_file(&file, 30, &mask, false, &mut |_| true).unwrap_err().contains("blobs.jpg"));
         doc.mask_failed();
         assert!(doc.mask().is_default() && !doc.can_undo());
+    }
+
+    #[test]
+    fn a_photo_of_a_drawing_is_textured_cut_out_of_its_paper_and_exported_so() {
+        let file = touching_blobs();
+        let alpha = |image: &ColorImage, x: usize, y: usize| image.pixels[y * image.size[0] + x].a();
+        let meshed = mesh_picture_file(&file, 30, &MaskSettings::default(), true, &mut |_| true).unwrap();
+        assert_eq!(meshed.silhouette.source, arap::picture::SilhouetteSource::RemovedBackground);
+        let texture = meshed.texture.as_ref().unwrap();
+        let whole = meshed.picture_texture.as_ref().expect("the picture as it is, for the mask tool");
+        assert_eq!(texture.size, whole.size);
+        // Paper transparent, ink opaque; the mask tool's picture is all there.
+        assert_eq!((alpha(texture, 5, 5), alpha(texture, 120, 20)), (0, 0));
+        assert_eq!((alpha(texture, 88, 80), alpha(texture, 152, 80)), (255, 255));
+        assert!(whole.pixels.iter().all(|p| p.a() == 255));
+        // The PNG export of the rest pose: the blobs as they are, no paper
+        // (the mesh covers up to a pixel or so beyond them).
+        let doc = Document::new(model_from_picture(file.clone(), 30, MaskSettings::default(), meshed).unwrap());
+        let source = doc.picture.clone().unwrap();
+        let png =
+            export_png(&source, doc.mesh(), &doc.obj.texcoords, doc.obj.texcoord_triangles.as_deref(), &doc.positions)
+                .unwrap();
+        let out = image::load_from_memory(&png).unwrap().into_rgba8();
+        let original = arap::picture::decode_image(&file.bytes).unwrap();
+        let light = |p: &image::Rgba<u8>| f64::from(p[3]) / 255.0 * f64::from(p[0]);
+        for y in 0..160u32 {
+            for x in 0..240u32 {
+                let (fx, fy) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                let r = (fx - 88.0).hypot(fy - 80.0).min((fx - 152.0).hypot(fy - 80.0));
+                let p = out.get_pixel(x, y);
+                if r < 31.0 {
+                    assert_eq!(p[3], 255, "ink at ({x}, {y})");
+                    assert!(p.0[..3].iter().zip(&original.get_pixel(x, y).0).all(|(a, b)| a.abs_diff(*b) <= 3));
+                } else if r > 35.0 {
+                    // Over black, the paper (red 232) would show as light.
+                    assert!(light(p) < 40.0, "paper shows at ({x}, {y}): {p:?}");
+                }
+            }
+        }
+        // A correction cuts the texture out anew: the left blob removed.
+        let removed = MaskSettings {
+            edits: vec![MaskEdit::Remove { points: vec![DVec2::new(88.0, 80.0)], radius: 40.0 }],
+            ..MaskSettings::default()
+        };
+        let recut = mesh_picture_file(&file, 30, &removed, true, &mut |_| true).unwrap();
+        let texture = recut.texture.as_ref().unwrap();
+        assert_eq!((alpha(texture, 88, 80), alpha(texture, 152, 80)), (0, 255));
     }
 
     #[test]

@@ -20,6 +20,9 @@ pub(crate) enum Purpose {
     Open,
     /// The open picture at another density: the pins move onto the new mesh.
     Remesh,
+    /// The open picture with other silhouette settings (a correction, or
+    /// its undo): as [`Purpose::Remesh`], with the texture cut out anew.
+    Recut,
 }
 
 /// What the user asked for in the picture controls.
@@ -54,8 +57,8 @@ pub(crate) struct PictureUi {
 
 impl PictureUi {
     /// Meshes `file` at `density` with the silhouette settings `mask` on a
-    /// worker, cancelling any meshing under way. A remesh does not ask for
-    /// the texture again (the document keeps its own).
+    /// worker, cancelling any meshing under way, with the textures unless
+    /// it is a [`Purpose::Remesh`] (the document keeps its own).
     pub fn start(
         &mut self,
         platform: &dyn Platform,
@@ -65,10 +68,10 @@ impl PictureUi {
         mask: MaskSettings,
         purpose: Purpose,
     ) {
+        let texture = purpose != Purpose::Remesh;
         self.cancel();
         self.next_id += 1;
         let id = self.next_id;
-        let texture = purpose == Purpose::Open;
         let request = PictureRequest { id, file: file.clone(), density, mask: mask.clone(), texture };
         let cancel = platform.mesh_picture(request, messenger.clone());
         let name = base_name(&file.name).to_string();
@@ -163,9 +166,10 @@ impl PictureUi {
         let Some((label, fraction)) = self.status() else { return };
         // A quick remesh (a mask correction, a density step) shows no box:
         // the canvas stays usable and the status bar says what runs.
-        let quick = self.running.as_ref().is_some_and(|r| {
-            r.purpose == Purpose::Remesh && r.started.elapsed() < std::time::Duration::from_millis(400)
-        });
+        let quick = self
+            .running
+            .as_ref()
+            .is_some_and(|r| r.purpose != Purpose::Open && r.started.elapsed() < std::time::Duration::from_millis(400));
         if quick {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
             return;

@@ -492,11 +492,14 @@ fn check_model(scene: &Scene, mut model: Model) -> Result<Model, String> {
         pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
     }
     if let Some(p) = &scene.picture {
-        // A picture document's texture is its picture (scenes since the
-        // picture part do not store it twice).
+        // A picture document's texture is its picture, cut out of its paper
+        // with the scene's silhouette settings (scenes since the picture
+        // part do not store it twice).
         if model.texture.is_none() && model.corner_uvs.is_some() {
-            let picture = arap::picture::decode_picture(&p.bytes).map_err(|e| format!("bad scene picture: {e}"))?;
-            model.texture = Some(crate::picture::picture_texture(picture));
+            let file = InputFile::new(p.name.clone(), p.bytes.clone());
+            let (texture, picture_texture) =
+                crate::picture::scene_textures(&file, &p.mask).map_err(|e| format!("bad scene picture: {e}"))?;
+            (model.texture, model.picture_texture) = (Some(texture), picture_texture);
         }
         model.picture = Some(PictureSource {
             file: InputFile::new(p.name.clone(), p.bytes.clone()),
@@ -721,6 +724,7 @@ mod tests {
             ],
         };
         let meshed = crate::picture::mesh_picture_file(&file, 24, &mask, true, &mut |_| true).unwrap();
+        let cut_when_meshed = meshed.texture.clone().expect("asked for");
         let model = crate::model::model_from_picture(file.clone(), 24, mask.clone(), meshed).unwrap();
         let doc = Document::new(model);
         let scene = Scene {
@@ -751,13 +755,16 @@ mod tests {
         assert_eq!((source.width, source.height, source.density), (w, h, 24));
         assert_eq!(source.mask, mask);
         assert!(source.silhouette.is_none(), "found again when the mask tool opens");
-        // Textured with the picture, which the scene does not store twice.
+        // Textured with the picture, which the scene does not store twice,
+        // cut out of its paper as when it was meshed; the mask tool gets the
+        // picture as it is.
         let texture = model.texture.as_ref().expect("the picture is the texture");
-        let picture = arap::picture::decode_picture(&file.bytes).unwrap().into_rgba8();
         assert_eq!(texture.size, [w as usize, h as usize]);
-        assert!(
-            texture.pixels == eframe::egui::ColorImage::from_rgba_unmultiplied(texture.size, picture.as_raw()).pixels
-        );
+        assert!(texture.pixels == cut_when_meshed.pixels, "cut out with the scene's settings");
+        assert!(texture.pixels.iter().any(|p| p.a() == 0), "paper cut away");
+        let picture = arap::picture::decode_picture(&file.bytes).unwrap().into_rgba8();
+        let whole = model.picture_texture.as_ref().expect("the picture as it is, for the mask tool");
+        assert!(whole.pixels == eframe::egui::ColorImage::from_rgba_unmultiplied(whole.size, picture.as_raw()).pixels);
         // The same mesh, read back and meshed again from the saved settings.
         let mesh = model.deformer.mesh();
         let again = crate::picture::mesh_picture_file(&source.file, source.density, &source.mask, false, &mut |_| true)

@@ -235,3 +235,125 @@ fn the_brush_adds_and_removes_and_the_threshold_is_cheap_to_change() {
     silhouette.set_background(Background::Remove);
     assert_eq!(silhouette.mask().inside_count(), before);
 }
+
+/// Over the editor's dark canvas, the mean luminance of the pixels the
+/// mesh covers outside the silhouette (its margin: within 2 px), for the
+/// cut-out texture and for the photo as it is.
+fn fringe_luminance(silhouette: &Silhouette, photo: &image::RgbaImage, cut: &image::RgbaImage) -> (f64, f64) {
+    let found = pixels(silhouette);
+    let (w, h) = (photo.width() as i64, photo.height() as i64);
+    let canvas = [44.0, 47.0, 54.0];
+    let luminance = |c: [f64; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+    let (mut cut_sum, mut photo_sum, mut n) = (0.0, 0.0, 0.0);
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let near = !found[i]
+                && (-2..=2i64).any(|dy| {
+                    (-2..=2i64).any(|dx| {
+                        let (nx, ny) = (x + dx, y + dy);
+                        nx >= 0 && ny >= 0 && nx < w && ny < h && found[(ny * w + nx) as usize]
+                    })
+                });
+            if !near {
+                continue;
+            }
+            let p = cut.get_pixel(x as u32, y as u32).0;
+            let a = f64::from(p[3]) / 255.0;
+            cut_sum += luminance(std::array::from_fn(|k| a * f64::from(p[k]) + (1.0 - a) * canvas[k]));
+            photo_sum += luminance(std::array::from_fn(|k| f64::from(photo.get_pixel(x as u32, y as u32).0[k])));
+            n += 1.0;
+        }
+    }
+    (cut_sum / n, photo_sum / n)
+}
+
+#[test]
+fn the_cut_out_shows_the_drawing_without_its_paper() {
+    for (drawing, sheet) in [
+        (drawings::outline_figure(800, 600), Sheet::default()),
+        (drawings::stick_figure(800, 600), Sheet::default()),
+        (drawings::filled_figure(800, 600), sheets()[2]),
+    ] {
+        let photo = drawings::photograph(&drawing, &sheet);
+        let silhouette = find(&photo, &SilhouetteOptions::default());
+        let rgba = photo.rgba();
+        let cut = silhouette.cut_out(&rgba).expect("a removed background is cut out");
+        assert_eq!(cut.dimensions(), rgba.dimensions());
+        let found = pixels(&silhouette);
+        let drawn = drawing.truth(0.0);
+        // What is drawn (and found) is opaque.
+        let drawn_found: Vec<usize> = (0..found.len()).filter(|&i| found[i] && drawn[i]).collect();
+        let opaque = drawn_found.iter().filter(|&&i| cut.as_raw()[4 * i + 3] == 255).count();
+        assert!(
+            opaque * 100 >= 99 * drawn_found.len(),
+            "{}: {opaque} of {} drawn pixels opaque",
+            drawing.name,
+            drawn_found.len()
+        );
+        // The paper inside the mesh only because thin strokes were inflated
+        // (2 px or more from any drawn pixel) is transparent.
+        let w = drawing.width as usize;
+        let near_drawn = |i: usize| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            (-2..=2i64).any(|dy| {
+                (-2..=2i64).any(|dx| {
+                    let (nx, ny) = (x + dx, y + dy);
+                    nx >= 0
+                        && ny >= 0
+                        && (nx as usize) < w
+                        && (ny as usize) < found.len() / w
+                        && drawn[ny as usize * w + nx as usize]
+                })
+            })
+        };
+        let inflated: Vec<usize> = (0..found.len()).filter(|&i| found[i] && !near_drawn(i)).collect();
+        // Paper enclosed by an outline is drawn (the truth counts it); the
+        // rest of `inflated` is the bands around strokes.
+        let shown = inflated.iter().filter(|&&i| cut.as_raw()[4 * i + 3] > 25).count();
+        assert!(
+            shown * 20 <= inflated.len().max(1),
+            "{}: {shown} of {} inflated paper pixels show",
+            drawing.name,
+            inflated.len()
+        );
+        // No light fringe where the mesh reaches past the silhouette.
+        let (cut_fringe, photo_fringe) = fringe_luminance(&silhouette, &rgba, &cut);
+        eprintln!(
+            "{}: {} inflated paper pixels ({shown} shown); fringe luminance {cut_fringe:.0} cut out, {photo_fringe:.0} as photographed",
+            drawing.name,
+            inflated.len()
+        );
+        assert!(
+            cut_fringe < 60.0 && photo_fringe > 120.0,
+            "{}: fringe {cut_fringe} (photo {photo_fringe})",
+            drawing.name
+        );
+        // At the texture's scale (a quarter of the pixels) as well.
+        let small = image::imageops::thumbnail(&rgba, 400, 300);
+        let cut_small = silhouette.cut_out(&small).unwrap();
+        assert_eq!(cut_small.dimensions(), (400, 300));
+        let cover = |image: &image::RgbaImage| {
+            image.pixels().map(|p| f64::from(p.0[3])).sum::<f64>() / (255.0 * f64::from(image.width() * image.height()))
+        };
+        let (full, quarter) = (cover(&cut), cover(&cut_small));
+        assert!((quarter / full - 1.0).abs() < 0.15, "{}: cover {quarter} at a quarter, {full} in full", drawing.name);
+    }
+}
+
+#[test]
+fn pictures_with_alpha_or_kept_whole_are_not_cut_out() {
+    let shape = drawings::hand();
+    let alpha = Silhouette::from_rgba(
+        shape.image.width(),
+        shape.image.height(),
+        shape.image.as_raw(),
+        &SilhouetteOptions::default(),
+        &mut |_| true,
+    )
+    .unwrap();
+    assert!(alpha.cut_out(&shape.image).is_none());
+    let photo = drawings::photograph(&drawings::outline_figure(400, 300), &Sheet::default());
+    let kept = find(&photo, &SilhouetteOptions::default().with_background(Background::Keep));
+    assert!(kept.cut_out(&photo.rgba()).is_none());
+}

@@ -49,8 +49,8 @@ impl App {
                         }
                     }
                 }
-                Some((Purpose::Remesh, Ok(model))) => self.remeshed(ctx, model),
-                Some((Purpose::Remesh, Err(e))) => {
+                Some((Purpose::Remesh | Purpose::Recut, Ok(model))) => self.remeshed(ctx, model),
+                Some((Purpose::Remesh | Purpose::Recut, Err(e))) => {
                     if let Some(doc) = &mut self.doc {
                         doc.mask_failed();
                     }
@@ -218,6 +218,8 @@ impl App {
         self.scenes.texture_changed();
         self.texture =
             self.texture_image.clone().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
+        self.picture_image = model.picture_texture.take().map(Arc::new);
+        self.picture_texture = None;
         if let Some(note) = model.texture_note.take() {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
@@ -256,12 +258,16 @@ impl App {
         let Some(old) = self.doc.take_if(|doc| same_picture(doc)) else { return };
         let (view, show_texture, show_wireframe) = (self.view, self.show_texture, self.show_wireframe);
         let density = model.picture.as_ref().map_or(0, |p| p.density);
-        // A remesh comes without a texture: the picture's stays.
-        let kept_texture = model.texture.is_none().then(|| (self.texture.clone(), self.texture_image.clone()));
+        // A remesh at another density comes without a texture: the
+        // picture's stays (one after a correction brings its new cut-out).
+        let kept_texture = model.texture.is_none().then(|| {
+            (self.texture.clone(), self.texture_image.clone(), self.picture_image.clone(), self.picture_texture.clone())
+        });
         let (tool, mask_ui) = (self.tool, std::mem::take(&mut self.mask_ui));
         self.open_model(ctx, model);
-        if let Some((texture, image)) = kept_texture {
+        if let Some((texture, image, picture_image, picture_texture)) = kept_texture {
             (self.texture, self.texture_image) = (texture, image);
+            (self.picture_image, self.picture_texture) = (picture_image, picture_texture);
         }
         (self.tool, self.mask_ui) = (tool, mask_ui);
         self.view = view;
@@ -315,7 +321,7 @@ impl App {
         let Some(source) = doc.picture.clone() else { return };
         let density = self.pictures.shown_density(doc).unwrap_or(source.density);
         let mask = doc.mask().clone();
-        self.pictures.start(&*self.platform, &self.messenger, source.file, density, mask, Purpose::Remesh);
+        self.pictures.start(&*self.platform, &self.messenger, source.file, density, mask, Purpose::Recut);
     }
 
     pub(super) fn open_dialog(&self) {

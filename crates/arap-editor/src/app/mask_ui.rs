@@ -228,12 +228,18 @@ impl App {
     /// overlay, the mesh's outline, the stroke under way and the pins'
     /// picture points.
     pub(super) fn paint_mask(&mut self, ctx: &egui::Context, painter: &egui::Painter) {
+        if self.picture_texture.is_none()
+            && let Some(image) = &self.picture_image
+        {
+            self.picture_texture = Some(ctx.load_texture("picture", image.clone(), TextureOptions::LINEAR));
+        }
         let Some(doc) = &self.doc else { return };
         let Some(picture) = &doc.picture else { return };
         let (w, h) = (f64::from(picture.width), f64::from(picture.height));
         let to_screen = |p: DVec2| self.view.to_screen(self.canvas, p);
         let frame = Rect::from_two_pos(to_screen(DVec2::new(0.0, h)), to_screen(DVec2::new(w, 0.0)));
-        if let Some(texture) = &self.texture {
+        // The whole picture, paper and all: what may be added is on it.
+        if let Some(texture) = self.picture_texture.as_ref().or(self.texture.as_ref()) {
             let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
             painter.image(texture.id(), frame, uv, Color32::WHITE);
         }

@@ -12,9 +12,12 @@
 //! `arap_editor::mask::MaskSettings`; `texture`: whether to send it back).
 //! Worker to page: `{type: "progress", id, fraction}`, then
 //! `{type: "done", id, positions, triangles, texcoords, width, height,
-//! texture, textureWidth, textureHeight, maskCells, source, threshold,
-//! automaticThreshold, canRemove, parts, insideCells}` (`texture` absent
-//! when not asked for) or `{type: "error", id, message}`. The worker keeps
+//! texture, textureWidth, textureHeight, pictureTexture, pictureTextureWidth,
+//! pictureTextureHeight, maskCells, source, threshold, automaticThreshold,
+//! canRemove, parts, insideCells}` (`texture` absent when not asked for;
+//! `pictureTexture`, the picture as it is for the mask tool, only when
+//! `texture` is cut out of its paper)
+//! or `{type: "error", id, message}`. The worker keeps
 //! the last picture decoded and analysed, so a correction of its
 //! silhouette costs only the meshing.
 
@@ -82,6 +85,12 @@ pub fn mesh_picture_job(
         set("textureWidth", &JsValue::from(texture.size[0] as u32)).map_err(fail)?;
         set("textureHeight", &JsValue::from(texture.size[1] as u32)).map_err(fail)?;
     }
+    if let Some(picture_texture) = &meshed.picture_texture {
+        let bytes: &[u8] = bytemuck::cast_slice(&picture_texture.pixels);
+        set("pictureTexture", &js_sys::Uint8Array::from(bytes).into()).map_err(fail)?;
+        set("pictureTextureWidth", &JsValue::from(picture_texture.size[0] as u32)).map_err(fail)?;
+        set("pictureTextureHeight", &JsValue::from(picture_texture.size[1] as u32)).map_err(fail)?;
+    }
     let s = &meshed.silhouette;
     set("maskCells", &js_sys::Uint8Array::from(s.mask.cells()).into()).map_err(fail)?;
     let source = match s.source {
@@ -148,19 +157,19 @@ fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
     let points = |v: &[f64]| v.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect::<Vec<_>>();
     let mesh = Mesh::new(points(&positions), triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
         .map_err(|e| e.to_string())?;
-    let texture = match get("texture").dyn_into::<js_sys::Uint8Array>() {
-        // Copied straight into egui's pixels (premultiplied by the worker):
-        // a 12 MP photo's texture costs the page one copy, no pass.
-        Ok(bytes) => {
-            let size = [number("textureWidth")? as usize, number("textureHeight")? as usize];
-            let texels = size[0].checked_mul(size[1]).filter(|&n| n.checked_mul(4) == Some(bytes.length() as usize));
-            let texels = texels.ok_or("the worker's texture has the wrong size")?;
-            let mut pixels = vec![Color32::TRANSPARENT; texels];
-            bytes.copy_to(bytemuck::cast_slice_mut(&mut pixels));
-            Some(ColorImage::new(size, pixels))
-        }
-        Err(_) => None,
+    // Copied straight into egui's pixels (premultiplied by the worker):
+    // a 12 MP photo's texture costs the page one copy, no pass.
+    let texture_of = |key: &str| -> Result<Option<ColorImage>, String> {
+        let Ok(bytes) = get(key).dyn_into::<js_sys::Uint8Array>() else { return Ok(None) };
+        let size = [number(&format!("{key}Width"))? as usize, number(&format!("{key}Height"))? as usize];
+        let texels = size[0].checked_mul(size[1]).filter(|&n| n.checked_mul(4) == Some(bytes.length() as usize));
+        let texels = texels.ok_or("the worker's texture has the wrong size")?;
+        let mut pixels = vec![Color32::TRANSPARENT; texels];
+        bytes.copy_to(bytemuck::cast_slice_mut(&mut pixels));
+        Ok(Some(ColorImage::new(size, pixels)))
     };
+    let texture = texture_of("texture")?;
+    let picture_texture = texture_of("pictureTexture")?;
     let picture = arap::picture::PictureMesh {
         mesh,
         texcoords: points(&texcoords),
@@ -184,5 +193,5 @@ fn meshed_from_js(data: &JsValue) -> Result<MeshedPicture, String> {
         inside_cells: number("insideCells")? as usize,
         mask,
     };
-    Ok(MeshedPicture { picture, texture, silhouette })
+    Ok(MeshedPicture { picture, texture, picture_texture, silhouette })
 }

@@ -81,6 +81,38 @@ pub(crate) struct Analysis {
     /// Whether something stands out of the background: Otsu's split is
     /// above the paper's noise (a blank sheet's is within it).
     pub distinct: bool,
+    /// The background colour `B` of every cell.
+    pub paper: PaperLight,
+}
+
+/// The background `B` of an opaque picture: the tiles' paper colours,
+/// interpolated bilinearly between tile centres to every cell (see the
+/// module docs).
+#[derive(Debug, Clone)]
+pub(crate) struct PaperLight {
+    tile_columns: usize,
+    /// Per tile, the smoothed paper colour (channels of 255).
+    tiles: Vec<[f32; 3]>,
+    /// Per column and per row of cells, the bracketing tiles and the weight
+    /// of the second (see [`bracket`]).
+    xs: Vec<(usize, usize, f32)>,
+    ys: Vec<(usize, usize, f32)>,
+}
+
+impl PaperLight {
+    /// `B` at cell `(x, y)` (rows from the top), each channel at least
+    /// [`FLOOR`].
+    pub fn at(&self, x: usize, y: usize) -> [f32; 3] {
+        let ((xa, xb, fx), (ya, yb, fy)) = (self.xs[x], self.ys[y]);
+        let c = self.tile_columns;
+        let (p, q) = (self.tiles[ya * c + xa], self.tiles[ya * c + xb]);
+        let (r, s) = (self.tiles[yb * c + xa], self.tiles[yb * c + xb]);
+        std::array::from_fn(|k| {
+            let top = p[k] + (q[k] - p[k]) * fx;
+            let bottom = r[k] + (s[k] - r[k]) * fx;
+            (top + (bottom - top) * fy).max(FLOOR)
+        })
+    }
 }
 
 /// The relative difference of two colours (see the module docs), symmetric.
@@ -387,21 +419,19 @@ pub(crate) fn analyse(
         return Err(Error::Cancelled);
     }
 
-    let xs = bracket(grid.columns, tiles.side, tiles.columns);
-    let ys = bracket(grid.rows, tiles.side, tiles.rows);
+    let light = PaperLight {
+        tile_columns: tiles.columns,
+        tiles: background,
+        xs: bracket(grid.columns, tiles.side, tiles.columns),
+        ys: bracket(grid.rows, tiles.side, tiles.rows),
+    };
     let mut levels = Vec::with_capacity(grid.len());
     let mut all = [0u64; 256];
     let mut paper = [0u64; 256];
     let mut row_background = vec![[0.0f32; 3]; grid.columns];
-    for (y, &(ya, yb, fy)) in ys.iter().enumerate() {
-        for (b, &(xa, xb, fx)) in row_background.iter_mut().zip(&xs) {
-            let (p, q) = (background[ya * tiles.columns + xa], background[ya * tiles.columns + xb]);
-            let (r, s) = (background[yb * tiles.columns + xa], background[yb * tiles.columns + xb]);
-            for k in 0..3 {
-                let top = p[k] + (q[k] - p[k]) * fx;
-                let bottom = r[k] + (s[k] - r[k]) * fx;
-                b[k] = (top + (bottom - top) * fy).max(FLOOR);
-            }
+    for y in 0..grid.rows {
+        for (x, b) in row_background.iter_mut().enumerate() {
+            *b = light.at(x, y);
         }
         let tile_row = y / tiles.side;
         for (x, (c, b)) in colour[y * grid.columns..(y + 1) * grid.columns].iter().zip(&row_background).enumerate() {
@@ -459,7 +489,7 @@ pub(crate) fn analyse(
         && sigma <= 12.0
         && 10 * band_background >= 9 * band_cells;
     progress(1.0);
-    Ok(Analysis { levels, automatic_threshold, uniform_border, distinct: split >= noise_floor })
+    Ok(Analysis { levels, automatic_threshold, uniform_border, distinct: split >= noise_floor, paper: light })
 }
 
 #[cfg(test)]

@@ -103,6 +103,7 @@
 
 mod background;
 mod canvas;
+mod cut_out;
 mod decode;
 mod edit;
 pub mod frames;

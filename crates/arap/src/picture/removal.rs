@@ -41,17 +41,20 @@ pub(crate) struct Sizes {
 }
 
 /// The silhouette (inside cells) of the cells whose level is at least
-/// `threshold`.
-pub(crate) fn silhouette(grid: &Grid, levels: &[u8], threshold: u8, sizes: &Sizes) -> Vec<bool> {
+/// `threshold`, and the same before step 5: what was drawn (ink and the
+/// paper it encloses), without the inflation of thin parts, whose added
+/// cells are paper.
+pub(crate) fn silhouette(grid: &Grid, levels: &[u8], threshold: u8, sizes: &Sizes) -> (Vec<bool>, Vec<bool>) {
     let (w, h) = (grid.columns, grid.rows);
     let mut ink: Vec<bool> = levels.iter().map(|&l| l >= threshold).collect();
     drop_small_parts(w, h, &mut ink, sizes.speck_cells);
     morphology::close(&mut ink, w, h, morphology::radius_units(sizes.gap_radius));
     let paper: Vec<bool> = ink.iter().map(|&i| !i).collect();
     let background = morphology::flood_from_border(w, h, &paper);
-    let mut inside: Vec<bool> = background.iter().map(|&b| !b).collect();
+    let drawn: Vec<bool> = background.iter().map(|&b| !b).collect();
+    let mut inside = drawn.clone();
     thicken(w, h, &mut inside, sizes.thickness_radius);
-    inside
+    (inside, drawn)
 }
 
 /// Drops the parts of `mask` with fewer than `min_cells` cells, except the largest.
@@ -144,7 +147,7 @@ mod tests {
                 if on || (x == 35 && y == 5) { 200 } else { 3 }
             })
             .collect();
-        let inside = silhouette(&grid(w, h), &levels, 100, &sizes());
+        let (inside, _) = silhouette(&grid(w, h), &levels, 100, &sizes());
         assert!(inside[15 * w + 15], "the enclosed paper is inside");
         assert!(!inside[5 * w + 35], "the speck is dropped");
         assert!(!inside[2 * w + 2] && !inside[27 * w + 27]);

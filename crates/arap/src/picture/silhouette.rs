@@ -7,7 +7,7 @@
 //! threshold is a cheap recomputation, and the list of corrections, which
 //! are replayed on top of whatever the threshold gives.
 
-use image::DynamicImage;
+use image::{DynamicImage, RgbaImage};
 
 use super::background::{self, Analysis};
 use super::edit::{self, MaskEdit};
@@ -233,6 +233,9 @@ pub struct Silhouette {
     edits: Vec<MaskEdit>,
     /// The silhouette before the corrections.
     base: Vec<bool>,
+    /// For a removed background, `base` without the inflation of thin
+    /// parts (what was drawn); empty otherwise.
+    drawn: Vec<bool>,
     mask: Mask,
 }
 
@@ -309,13 +312,14 @@ impl Silhouette {
             source: SilhouetteSource::WholePicture,
             edits: Vec::new(),
             base: Vec::new(),
+            drawn: Vec::new(),
             mask: Mask { grid, cells: Vec::new() },
         };
         if silhouette.alpha.is_some() {
             silhouette.automatic_source = SilhouetteSource::Alpha;
         } else if silhouette.analysis.as_ref().is_some_and(|a| a.uniform_border && a.distinct) {
             // Take the removal only if it finds something sensible.
-            let removed = silhouette.removed_background();
+            let (removed, _) = silhouette.removed_background();
             let cover = removed.iter().filter(|&&c| c).count() as f64 / grid.len() as f64;
             if (AUTO_MIN_COVER..=AUTO_MAX_COVER).contains(&cover) {
                 silhouette.automatic_source = SilhouetteSource::RemovedBackground;
@@ -340,9 +344,10 @@ impl Silhouette {
         }
     }
 
-    /// The background-removed silhouette at the current threshold.
-    fn removed_background(&self) -> Vec<bool> {
-        let nothing = || vec![false; self.grid.len()];
+    /// The background-removed silhouette at the current threshold, and
+    /// the same without the inflation of thin parts.
+    fn removed_background(&self) -> (Vec<bool>, Vec<bool>) {
+        let nothing = || (vec![false; self.grid.len()], vec![false; self.grid.len()]);
         let Some(analysis) = &self.analysis else { return nothing() };
         let level = match self.options.threshold {
             Some(t) => (t * 255.0).round() as u8,
@@ -355,6 +360,7 @@ impl Silhouette {
 
     /// Recomputes the silhouette before corrections, then replays them.
     fn rebuild(&mut self) {
+        self.drawn = Vec::new();
         self.base = match (self.source, &self.alpha) {
             (SilhouetteSource::Alpha, Some(alpha)) => {
                 let t = match self.options.threshold {
@@ -365,7 +371,11 @@ impl Silhouette {
                 let t = t.max(1);
                 alpha.iter().map(|&a| a >= t).collect()
             }
-            (SilhouetteSource::RemovedBackground, _) => self.removed_background(),
+            (SilhouetteSource::RemovedBackground, _) => {
+                let (inside, drawn) = self.removed_background();
+                self.drawn = drawn;
+                inside
+            }
             _ => vec![true; self.grid.len()],
         };
         self.replay();
@@ -494,6 +504,39 @@ impl Silhouette {
     /// The silhouette with its corrections, on the picture's grid.
     pub fn mask(&self) -> &Mask {
         &self.mask
+    }
+
+    /// The picture cut out of its removed background, as an RGBA picture
+    /// with straight alpha of `picture`'s size (see `cut_out.rs`): opaque
+    /// where the silhouette is drawn, transparent on the paper, and along
+    /// the outline each pixel's cover of the drawing and its colour without
+    /// the paper's, so the mesh's edge shows no paper fringe. `picture` is
+    /// the picture this silhouette was found in, at its size or scaled (a
+    /// texture); its own alpha is not read.
+    ///
+    /// `None` unless the source is [`SilhouetteSource::RemovedBackground`]:
+    /// a picture with transparency or kept whole is its own texture.
+    pub fn cut_out(&self, picture: &RgbaImage) -> Option<RgbaImage> {
+        let analysis = self.analysis.as_ref().filter(|_| self.source == SilhouetteSource::RemovedBackground)?;
+        let grid = self.grid;
+        let (w, h) = picture.dimensions();
+        // The cell under each of the image's columns and rows (at its centre).
+        let cell = |i: u32, n: u32, side: u32, cells: usize| {
+            let pixel = ((f64::from(i) + 0.5) * f64::from(side) / f64::from(n)) as u32;
+            ((pixel / grid.block) as usize).min(cells - 1)
+        };
+        let columns: Vec<usize> = (0..w).map(|x| cell(x, w, grid.width, grid.columns)).collect();
+        let rows: Vec<usize> = (0..h).map(|y| cell(y, h, grid.height, grid.rows)).collect();
+        // Drawn, or added by hand (inside, though not in the silhouette
+        // before the corrections); inflated paper is not.
+        let opaque = |i: usize| {
+            self.mask.cells[i] == Mask::INSIDE && (self.drawn.get(i).copied().unwrap_or(true) || !self.base[i])
+        };
+        Some(super::cut_out::cut_out(
+            picture,
+            |x, y| opaque(rows[y as usize] * grid.columns + columns[x as usize]),
+            |x, y| analysis.paper.at(columns[x as usize], rows[y as usize]),
+        ))
     }
 
     /// How many separate parts the silhouette has (8-connected cells).
