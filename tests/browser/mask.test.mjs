@@ -3,7 +3,9 @@
 //   cargo xtask dist && ARAP_DIST=dist node --test tests/browser/mask.test.mjs
 //
 // The first-visit card's "Try a drawing" opens the bundled drawing with its
-// background removed. Then a photo of a drawing made in the page (two filled
+// background removed, drawn cut out of its paper (no light fringe along the
+// mesh's edge), and so again when its autosave is restored by a reload.
+// Then a photo of a drawing made in the page (two filled
 // shapes that touch, on noisy paper with uneven light, encoded as JPEG by
 // Chromium's canvas) is dropped: its silhouette is found (one part), a cut
 // drawn with the mask tool separates the two (two parts, undo and redo),
@@ -117,6 +119,69 @@ test('"Try a drawing" opens the bundled drawing, background removed and pinned',
     `# drawing.jpg ${s.picture.width} x ${s.picture.height}: ${s.picture.mask.parts} part(s), ` +
       `${(100 * s.picture.mask.inside).toFixed(1)} % inside, ${s.vertices.length} vertices, ${s.picture.mesh_ms.toFixed(0)} ms`,
   );
+});
+
+/**
+ * The mean luminance of the canvas pixels at the midpoints of the mesh's
+ * boundary edges (the mesh reaches about a pixel past the silhouette: a
+ * picture textured with its paper shows a light fringe there), and at the
+ * mean of the vertices (inside the figure).
+ */
+function edgeAndMiddle(s, image, offset) {
+  const count = new Map();
+  for (const t of s.triangles) {
+    for (const [a, b] of [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]) {
+      const key = a < b ? `${a},${b}` : `${b},${a}`;
+      count.set(key, (count.get(key) ?? 0) + 1);
+    }
+  }
+  const luminance = ([x, y]) => {
+    const i = (Math.round(y) * image.width + Math.round(x)) * image.channels;
+    return 0.299 * image.pixels[i] + 0.587 * image.pixels[i + 1] + 0.114 * image.pixels[i + 2];
+  };
+  let [sum, n] = [0, 0];
+  for (const [key, c] of count) {
+    if (c !== 1) continue;
+    const [a, b] = key.split(',').map(Number);
+    const [p, q] = [s.screen_vertices[a], s.screen_vertices[b]];
+    sum += luminance([(p[0] + q[0]) / 2 - offset[0], (p[1] + q[1]) / 2 - offset[1]]);
+    n += 1;
+  }
+  const v = s.screen_vertices;
+  const middle = [0, 1].map((k) => v.reduce((t, p) => t + p[k], 0) / v.length - offset[k]);
+  return { edge: sum / n, middle: luminance(middle) };
+}
+
+test('the drawing is drawn cut out of its paper, and so again when its autosave comes back', async () => {
+  const offset = await h.page.evaluate(() => {
+    const r = document.getElementById('arap-canvas').getBoundingClientRect();
+    return [r.left, r.top];
+  });
+  let s = await h.state();
+  await h.frames(3);
+  const opened = edgeAndMiddle(s, await h.screenshot('drawing-cut-out.png'), offset);
+  // Save (a view change and back), reload: the scene's texture is made anew.
+  for (let k = 0; k < 2; k++) {
+    // Each toggle saved before the next (the last save has the wireframe off).
+    const saves = (await h.state()).autosaves;
+    await h.page.keyboard.press('w');
+    await h.waitState((t) => t.autosaves > saves && !t.busy, 'an autosave', 20_000);
+  }
+  await h.page.reload();
+  await h.page.waitForFunction(() => typeof globalThis.arapState === 'function', null, { timeout: 60_000 });
+  s = await h.waitState(
+    (t) => !t.busy && t.frames > 2 && t.picture?.width === s.picture.width && t.handles.length === 3,
+    'the restored drawing',
+    60_000,
+  );
+  await h.frames(3);
+  const restored = edgeAndMiddle(s, await h.screenshot('drawing-restored.png'), offset);
+  console.log(`# mesh edge luminance ${opened.edge.toFixed(0)} opened, ${restored.edge.toFixed(0)} restored; middle ${opened.middle.toFixed(0)}, ${restored.middle.toFixed(0)}`);
+  for (const [when, l] of [['opened', opened], ['restored', restored]]) {
+    assert.ok(l.middle > 150, `${when}: textured (the paper inside the figure shows), ${l.middle}`);
+    assert.ok(l.edge < 80, `${when}: no paper fringe along the mesh's edge, ${l.edge}`);
+  }
+  assert.equal(s.error, null);
 });
 
 test('a photo of a drawing: silhouette found, a cut separates the legs, pin and drag', { timeout: 300_000 }, async () => {

@@ -234,19 +234,6 @@ fn textures(pixels: &image::RgbaImage, silhouette: &Silhouette) -> (ColorImage, 
     }
 }
 
-/// The textures of a picture document restored from a scene (see
-/// [`textures`]): its silhouette found again with the scene's settings.
-///
-/// # Errors
-/// A message naming the file when it cannot be decoded or analysed.
-pub(crate) fn scene_textures(
-    file: &InputFile,
-    mask: &MaskSettings,
-) -> Result<(ColorImage, Option<ColorImage>), String> {
-    let (analysed, silhouette) = silhouette_of(file, mask, false, &mut |_| true)?;
-    Ok(textures(&analysed.pixels, &silhouette))
-}
-
 /// The pins of a document moved onto a new mesh of the same picture: each
 /// pin keeps its *image* point (its rest position in `old`, which is a point
 /// of the picture) and its target, so the pose is kept.

@@ -2,7 +2,7 @@
 //! [`Platform::mesh_picture`], with a progress bar and Cancel), the density
 //! slider of picture documents, and the PNG export button.
 
-use eframe::egui::{self, Rect};
+use eframe::egui::{self, ColorImage, Rect};
 use web_time::Instant;
 
 use crate::document::Document;
@@ -23,6 +23,21 @@ pub(crate) enum Purpose {
     /// The open picture with other silhouette settings (a correction, or
     /// its undo): as [`Purpose::Remesh`], with the texture cut out anew.
     Recut,
+    /// A picture document opened from a scene (its mesh is the scene's):
+    /// only its textures are taken, cut out off the UI thread.
+    Retexture,
+}
+
+/// A picture job's result, by its purpose (returned once per job and
+/// matched at once, never stored: its size does not matter).
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Finished {
+    /// The document to open ([`Purpose::Open`]) or to remesh into.
+    Model(Purpose, Result<Model, String>),
+    /// The textures of the open picture, for [`Purpose::Retexture`]: the
+    /// picture file they are for, the texture, the picture as it is when
+    /// that differs.
+    Textures(InputFile, Result<(ColorImage, Option<ColorImage>), String>),
 }
 
 /// What the user asked for in the picture controls.
@@ -99,22 +114,31 @@ impl PictureUi {
     /// The label and fraction of the meshing under way.
     pub fn status(&self) -> Option<(String, f32)> {
         let r = self.running.as_ref()?;
-        let verb = if r.purpose == Purpose::Open { "Meshing" } else { "Remeshing" };
-        Some((format!("{verb} {} at density {}: {}", r.name, r.density, stage_label(r.fraction)), r.fraction))
+        let label = match r.purpose {
+            Purpose::Open => format!("Meshing {} at density {}: {}", r.name, r.density, stage_label(r.fraction)),
+            Purpose::Remesh | Purpose::Recut => {
+                format!("Remeshing {} at density {}: {}", r.name, r.density, stage_label(r.fraction))
+            }
+            Purpose::Retexture => format!("Preparing the texture of {}", r.name),
+        };
+        Some((label, r.fraction))
     }
 
     /// The document model for the result of meshing `id` (`None` for a
     /// result nobody waits for any more): the solver's precomputation runs
     /// here.
-    pub fn finish(
-        &mut self,
-        id: u64,
-        result: Result<Box<MeshedPicture>, String>,
-    ) -> Option<(Purpose, Result<Model, String>)> {
+    pub fn finish(&mut self, id: u64, result: Result<Box<MeshedPicture>, String>) -> Option<Finished> {
         let running = self.running.take_if(|r| r.id == id)?;
         self.last_mesh_ms = Some(running.started.elapsed().as_secs_f64() * 1e3);
+        if running.purpose == Purpose::Retexture {
+            let textures = result.and_then(|meshed| {
+                let texture = meshed.texture.ok_or_else(|| format!("{}: no texture came back", running.name))?;
+                Ok((texture, meshed.picture_texture))
+            });
+            return Some(Finished::Textures(running.file, textures));
+        }
         let model = result.and_then(|meshed| model_from_picture(running.file, running.density, running.mask, *meshed));
-        Some((running.purpose, model))
+        Some(Finished::Model(running.purpose, model))
     }
 
     /// The density shown: the one being dragged or meshed, else the document's.
@@ -164,12 +188,13 @@ impl PictureUi {
     /// The progress box over the canvas, with Cancel, while a meshing runs.
     pub fn overlay(&mut self, ctx: &egui::Context, canvas: Rect) {
         let Some((label, fraction)) = self.status() else { return };
-        // A quick remesh (a mask correction, a density step) shows no box:
+        // A quick remesh (a mask correction, a density step) shows no box,
+        // nor does a scene's texture (the document is usable meanwhile):
         // the canvas stays usable and the status bar says what runs.
-        let quick = self
-            .running
-            .as_ref()
-            .is_some_and(|r| r.purpose != Purpose::Open && r.started.elapsed() < std::time::Duration::from_millis(400));
+        let quick = self.running.as_ref().is_some_and(|r| {
+            r.purpose == Purpose::Retexture
+                || (r.purpose != Purpose::Open && r.started.elapsed() < std::time::Duration::from_millis(400))
+        });
         if quick {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
             return;

@@ -492,15 +492,6 @@ fn check_model(scene: &Scene, mut model: Model) -> Result<Model, String> {
         pin.handle.validate(i, model.deformer.mesh()).map_err(|e| format!("bad scene pins: {e}"))?;
     }
     if let Some(p) = &scene.picture {
-        // A picture document's texture is its picture, cut out of its paper
-        // with the scene's silhouette settings (scenes since the picture
-        // part do not store it twice).
-        if model.texture.is_none() && model.corner_uvs.is_some() {
-            let file = InputFile::new(p.name.clone(), p.bytes.clone());
-            let (texture, picture_texture) =
-                crate::picture::scene_textures(&file, &p.mask).map_err(|e| format!("bad scene picture: {e}"))?;
-            (model.texture, model.picture_texture) = (Some(texture), picture_texture);
-        }
         model.picture = Some(PictureSource {
             file: InputFile::new(p.name.clone(), p.bytes.clone()),
             width: p.width,
@@ -755,20 +746,22 @@ mod tests {
         assert_eq!((source.width, source.height, source.density), (w, h, 24));
         assert_eq!(source.mask, mask);
         assert!(source.silhouette.is_none(), "found again when the mask tool opens");
-        // Textured with the picture, which the scene does not store twice,
-        // cut out of its paper as when it was meshed; the mask tool gets the
-        // picture as it is.
-        let texture = model.texture.as_ref().expect("the picture is the texture");
+        // The scene does not store the picture twice: its texture is made
+        // by the app's picture worker (a Retexture job) from the picture and
+        // the saved settings, cut out of its paper as when it was meshed;
+        // the mask tool gets the picture as it is.
+        assert!(model.texture.is_none() && model.picture_texture.is_none());
+        let again =
+            crate::picture::mesh_picture_file(&source.file, source.density, &source.mask, true, &mut |_| true).unwrap();
+        let texture = again.texture.as_ref().expect("asked for");
         assert_eq!(texture.size, [w as usize, h as usize]);
         assert!(texture.pixels == cut_when_meshed.pixels, "cut out with the scene's settings");
         assert!(texture.pixels.iter().any(|p| p.a() == 0), "paper cut away");
         let picture = arap::picture::decode_picture(&file.bytes).unwrap().into_rgba8();
-        let whole = model.picture_texture.as_ref().expect("the picture as it is, for the mask tool");
+        let whole = again.picture_texture.as_ref().expect("the picture as it is, for the mask tool");
         assert!(whole.pixels == eframe::egui::ColorImage::from_rgba_unmultiplied(whole.size, picture.as_raw()).pixels);
         // The same mesh, read back and meshed again from the saved settings.
         let mesh = model.deformer.mesh();
-        let again = crate::picture::mesh_picture_file(&source.file, source.density, &source.mask, false, &mut |_| true)
-            .unwrap();
         for other in [mesh, &again.picture.mesh] {
             assert_eq!(other.triangles(), doc.triangles());
             let worst = other.positions().iter().zip(doc.rest()).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);

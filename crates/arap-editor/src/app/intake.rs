@@ -15,7 +15,7 @@ use crate::input::{InputFile, base_name};
 use crate::mesh_prep::{Pending, Prepared};
 use crate::model::Model;
 use crate::opening::{Opening, Step};
-use crate::picture_ui::{self, Purpose};
+use crate::picture_ui::{self, Finished, Purpose};
 use crate::platform::Message;
 
 /// Companion files (`.mtl`, textures) remembered for a later `.obj`.
@@ -38,7 +38,7 @@ impl App {
             }
             Message::PictureProgress { id, fraction } => self.pictures.progress(id, fraction),
             Message::Picture { id, result } => match self.pictures.finish(id, result) {
-                Some((Purpose::Open, Ok(model))) => {
+                Some(Finished::Model(Purpose::Open, Ok(model))) => {
                     self.open_model(ctx, model);
                     if std::mem::take(&mut self.pin_next_picture)
                         && let Some(doc) = &mut self.doc
@@ -49,15 +49,19 @@ impl App {
                         }
                     }
                 }
-                Some((Purpose::Remesh | Purpose::Recut, Ok(model))) => self.remeshed(ctx, model),
-                Some((Purpose::Remesh | Purpose::Recut, Err(e))) => {
+                Some(Finished::Model(Purpose::Remesh | Purpose::Recut, Ok(model))) => self.remeshed(ctx, model),
+                Some(Finished::Model(Purpose::Remesh | Purpose::Recut, Err(e))) => {
                     if let Some(doc) = &mut self.doc {
                         doc.mask_failed();
                     }
                     self.error = Some(e);
                 }
-                Some((Purpose::Open, Err(e))) => self.error = Some(e),
-                None => {}
+                Some(Finished::Model(Purpose::Open, Err(e))) => self.error = Some(e),
+                Some(Finished::Textures(file, Ok((texture, picture_texture)))) => {
+                    self.retextured(ctx, &file, texture, picture_texture);
+                }
+                Some(Finished::Textures(_, Err(e))) => self.error = Some(e),
+                Some(Finished::Model(Purpose::Retexture, _)) | None => {}
             },
             Message::MeshProgress { id, fraction } => self.meshes.progress(id, fraction),
             Message::MeshPrepared { id, result } => match self.meshes.finish(id, result) {
@@ -243,6 +247,27 @@ impl App {
         if self.loads > 1 {
             self.welcome = false;
         }
+    }
+
+    /// Textures the open picture document with the textures of `file`
+    /// (asked for when it was opened from a scene), if it still is that
+    /// picture's.
+    fn retextured(
+        &mut self,
+        ctx: &egui::Context,
+        file: &InputFile,
+        texture: egui::ColorImage,
+        picture_texture: Option<egui::ColorImage>,
+    ) {
+        let same = |doc: &Document| doc.picture.as_ref().is_some_and(|p| Arc::ptr_eq(&p.file.bytes, &file.bytes));
+        if !self.doc.as_ref().is_some_and(same) {
+            return;
+        }
+        let image = Arc::new(texture);
+        self.texture = Some(ctx.load_texture("mesh-texture", image.clone(), TextureOptions::LINEAR));
+        self.texture_image = Some(image);
+        self.scenes.texture_changed();
+        (self.picture_image, self.picture_texture) = (picture_texture.map(Arc::new), None);
     }
 
     /// Replaces a picture document by its mesh at another density, moving

@@ -76,6 +76,17 @@ impl App {
     /// A scene's mesh is ready: open it with the scene's pins, keys and view.
     pub(super) fn apply_scene(&mut self, ctx: &egui::Context, model: Model, scene: Scene) {
         self.open_model(ctx, model);
+        // A picture document's texture is its picture, cut out of its paper
+        // as its silhouette settings say: made on the picture worker (a
+        // photo's analysis takes seconds), the mesh drawn plain meanwhile.
+        if self.texture.is_none()
+            && let Some(doc) = &self.doc
+            && doc.corner_uvs.is_some()
+            && let Some(source) = doc.picture.clone()
+        {
+            let purpose = crate::picture_ui::Purpose::Retexture;
+            self.pictures.start(&*self.platform, &self.messenger, source.file, source.density, source.mask, purpose);
+        }
         if let Some(doc) = &mut self.doc {
             doc.pins = scene.pins;
             doc.set_mode(scene.mode);
