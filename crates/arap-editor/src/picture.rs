@@ -562,6 +562,16 @@ mod tests {
         assert!(doc.mask().is_default() && !doc.can_undo());
     }
 
+    /// A picture document's PNG export as posed, decoded, and its picture.
+    fn export_as_posed(doc: &Document) -> (image::RgbaImage, image::RgbaImage) {
+        let source = doc.picture.clone().unwrap();
+        let png =
+            export_png(&source, doc.mesh(), &doc.obj.texcoords, doc.obj.texcoord_triangles.as_deref(), &doc.positions)
+                .unwrap();
+        let out = image::load_from_memory(&png).unwrap().into_rgba8();
+        (out, arap::picture::decode_image(&source.file.bytes).unwrap())
+    }
+
     #[test]
     fn a_photo_of_a_drawing_is_textured_cut_out_of_its_paper_and_exported_so() {
         let file = touching_blobs();
@@ -578,12 +588,7 @@ mod tests {
         // The PNG export of the rest pose: the blobs as they are, no paper
         // (the mesh covers up to a pixel or so beyond them).
         let doc = Document::new(model_from_picture(file.clone(), 30, MaskSettings::default(), meshed).unwrap());
-        let source = doc.picture.clone().unwrap();
-        let png =
-            export_png(&source, doc.mesh(), &doc.obj.texcoords, doc.obj.texcoord_triangles.as_deref(), &doc.positions)
-                .unwrap();
-        let out = image::load_from_memory(&png).unwrap().into_rgba8();
-        let original = arap::picture::decode_image(&file.bytes).unwrap();
+        let (out, original) = export_as_posed(&doc);
         let light = |p: &image::Rgba<u8>| f64::from(p[3]) / 255.0 * f64::from(p[0]);
         for y in 0..160u32 {
             for x in 0..240u32 {
@@ -614,11 +619,7 @@ mod tests {
         let file = character();
         let doc = open(&file, 40);
         let source = doc.picture.clone().unwrap();
-        let png =
-            export_png(&source, doc.mesh(), &doc.obj.texcoords, doc.obj.texcoord_triangles.as_deref(), &doc.positions)
-                .unwrap();
-        let out = image::load_from_memory(&png).unwrap().into_rgba8();
-        let original = arap::picture::decode_image(&file.bytes).unwrap();
+        let (out, original) = export_as_posed(&doc);
         assert_eq!(out.dimensions(), original.dimensions());
         // PSNR over the opaque region of the source.
         let (mut sum, mut n) = (0.0f64, 0u64);
