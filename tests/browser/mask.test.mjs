@@ -207,6 +207,11 @@ test('a photo of a drawing: silhouette found, a cut separates the legs, pin and 
   await h.page.keyboard.press('c');
   s = await h.waitState((s) => s.tool === 'mask', 'the mask tool');
   await h.frames(3);
+  s = await h.state();
+  // Opening it changes no setting (its threshold slider once took its own
+  // rounding of the automatic threshold for a change: an undo step and a
+  // remesh on every opening).
+  assert.equal(s.picture.mask_settings.threshold, null, 'the threshold stays automatic');
   await clickOverlay('mask-cut');
   s = await h.state();
   const top = pictureToScreen(s, [0.5 * W, 0.9 * H]);

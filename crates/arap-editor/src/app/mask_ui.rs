@@ -36,6 +36,10 @@ impl Default for MaskUi {
     }
 }
 
+/// The threshold slider's decimals, and the smallest step it shows.
+const THRESHOLD_DECIMALS: usize = 3;
+const THRESHOLD_STEP: f32 = 0.001;
+
 /// A cut's width on screen, in points (at least a grid cell in the picture).
 const CUT_POINTS: f64 = 3.0;
 
@@ -144,7 +148,7 @@ impl App {
                 let response = ui
                     .add_enabled(
                         enabled,
-                        egui::Slider::new(&mut t, THRESHOLD_RANGE).text("threshold").fixed_decimals(3),
+                        egui::Slider::new(&mut t, THRESHOLD_RANGE).text("threshold").fixed_decimals(THRESHOLD_DECIMALS),
                     )
                     .on_hover_text(
                         "How different from the paper a pixel must be to belong to the drawing (for a picture \
@@ -154,7 +158,11 @@ impl App {
                     app.mask_ui.threshold_editing = Some(t);
                 } else if response.drag_stopped() || response.changed() {
                     app.mask_ui.threshold_editing = None;
-                    if Some(t) != wanted.threshold.or(shown) {
+                    // The slider rounds what it shows to its decimals, and
+                    // reports that rounding as a change on its first frame:
+                    // only a step it can show is the user's.
+                    let current = wanted.threshold.or(shown);
+                    if current.is_none_or(|c| (t - c).abs() >= THRESHOLD_STEP / 2.0) {
                         new_mask = Some(crate::mask::MaskSettings { threshold: Some(t), ..wanted.clone() });
                     }
                 }
