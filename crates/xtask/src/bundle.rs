@@ -8,8 +8,10 @@ use crate::Result;
 use crate::workspace::{Workspace, run_command};
 
 impl Workspace {
-    /// Builds the web editor into `dist/` and returns that directory.
-    pub fn dist(&self, debug: bool) -> Result<PathBuf> {
+    /// Builds the web editor into `dist/` and returns that directory. A
+    /// `profiling` release build keeps the function names, for a browser's
+    /// CPU profile (`debug` keeps them too).
+    pub fn dist(&self, debug: bool, profiling: bool) -> Result<PathBuf> {
         let mut build = self.cargo();
         build.args(["build", "-p", "arap-wasm", "--lib", "--target", "wasm32-unknown-unknown"]);
         if !debug {
@@ -19,7 +21,7 @@ impl Workspace {
         let profile = if debug { "debug" } else { "release" };
         let wasm = self.target.join("wasm32-unknown-unknown").join(profile).join("arap_wasm.wasm");
         let dist = self.path("dist");
-        bindgen(&wasm, &dist, debug, false)?;
+        bindgen(&wasm, &dist, Names { debug, keep: debug || profiling }, false)?;
         let web = self.path("web");
         let entries = std::fs::read_dir(&web).map_err(|e| format!("{}: {e}", web.display()))?;
         for entry in entries {
@@ -61,7 +63,7 @@ impl Workspace {
         run_command(&mut build)?;
         let wasm = self.target.join("wasm32-unknown-unknown/release/arap_wasm.wasm");
         let pkg = self.path("pkg");
-        bindgen(&wasm, &pkg, false, true)?;
+        bindgen(&wasm, &pkg, Names { debug: false, keep: false }, true)?;
         let write = |name: &str, text: &str| {
             let path = pkg.join(name);
             std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
@@ -150,12 +152,20 @@ vertex, NaN targets, a freed object) throws an `Error` with a readable
 message. Types are in `arap_wasm.d.ts`.
 "#;
 
+/// What a bundle keeps for debugging.
+struct Names {
+    /// wasm-bindgen's debug glue and the DWARF sections.
+    debug: bool,
+    /// The function names (the `name` section).
+    keep: bool,
+}
+
 /// Empties `out` and writes the wasm-bindgen ES module (target `web`) of
 /// `wasm` into it, in-process with the library pinned to the crate's version.
 /// A release build loses the function names (the `name` section, 8% of the
 /// editor's module; a panic's message and place are kept, only a console
 /// stack shows numbers instead of names) and wasm-bindgen drops DWARF.
-fn bindgen(wasm: &Path, out: &Path, debug: bool, typescript: bool) -> Result {
+fn bindgen(wasm: &Path, out: &Path, names: Names, typescript: bool) -> Result {
     if out.exists() {
         std::fs::remove_dir_all(out).map_err(|e| format!("cannot clear {}: {e}", out.display()))?;
     }
@@ -166,8 +176,8 @@ fn bindgen(wasm: &Path, out: &Path, debug: bool, typescript: bool) -> Result {
         .map_err(|e| format!("wasm-bindgen: {e:#}"))?
         // Without this, `init()` with no argument cannot find the .wasm.
         .omit_default_module_path(false)
-        .debug(debug)
-        .remove_name_section(!debug)
+        .debug(names.debug)
+        .remove_name_section(!names.keep)
         .typescript(typescript)
         .generate(out)
         .map_err(|e| format!("wasm-bindgen on {}: {e:#}", wasm.display()))

@@ -74,7 +74,7 @@ impl Workspace {
         })?;
         let mut dist = PathBuf::new();
         step("dist", &mut || {
-            dist = self.dist(false)?;
+            dist = self.dist(false, false)?;
             Ok(())
         })?;
         let release = self.target.join("release");

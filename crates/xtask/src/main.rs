@@ -1,9 +1,10 @@
 //! Project automation, run as `cargo xtask <command>` (the alias is in
 //! `.cargo/config.toml`) from anywhere in the workspace:
 //!
-//! - `dist [--debug]`: builds the web editor into `dist/` (the wasm of
-//!   `arap-wasm`, its wasm-bindgen glue made in-process, and `web/`);
-//! - `serve [--port P] [--debug]`: `dist`, then serves `dist/` on
+//! - `dist [--debug] [--profiling]`: builds the web editor into `dist/` (the
+//!   wasm of `arap-wasm`, its wasm-bindgen glue made in-process, and `web/`;
+//!   `--profiling`: a release build that keeps the function names);
+//! - `serve [--port P] [--debug] [--profiling]`: `dist`, then serves `dist/` on
 //!   `127.0.0.1:P` (default 8080; 0 picks a free port);
 //! - `pkg`: builds the solver's JavaScript module (`arap-wasm` without the
 //!   editor) into `pkg/` as an npm package for browsers and Node;
@@ -42,8 +43,8 @@ use workspace::Workspace;
 type Result<T = ()> = std::result::Result<T, String>;
 
 const USAGE: &str = "usage: cargo xtask <command>
-  dist [--debug]                                build the web editor into dist/
-  serve [--port P] [--debug]                    dist, then serve dist/ on 127.0.0.1:P (default 8080)
+  dist [--debug] [--profiling]                  build the web editor into dist/ (--profiling: release, with names)
+  serve [--port P] [--debug] [--profiling]      dist, then serve dist/ on 127.0.0.1:P (default 8080)
   pkg                                           build the solver's JavaScript package into pkg/
   bench [--quick]                               solver benchmark against faer and nalgebra-sparse (--quick: up to 100k)
   setup [--no-browser] [--no-native]            install what the tests need (wasm32 target, Node and system packages)
@@ -63,10 +64,10 @@ fn run(args: &[String]) -> Result {
     let (command, rest) = args.split_first().ok_or_else(|| USAGE.to_string())?;
     let flag = |name: &str| rest.iter().any(|a| a == name);
     let known: &[&str] = match command.as_str() {
-        "dist" => &["--debug"],
+        "dist" => &["--debug", "--profiling"],
         "pkg" => &[],
         "bench" => &["--quick"],
-        "serve" => &["--debug", "--port"],
+        "serve" => &["--debug", "--profiling", "--port"],
         "setup" => &["--no-browser", "--no-native"],
         "test" => &["--no-browser", "--no-native", "--no-fresh"],
         "help" | "--help" | "-h" => {
@@ -90,7 +91,7 @@ fn run(args: &[String]) -> Result {
     match command.as_str() {
         "dist" => {
             setup::ensure(&ws, web)?;
-            ws.dist(flag("--debug")).map(|_| ())
+            ws.dist(flag("--debug"), flag("--profiling")).map(|_| ())
         }
         "pkg" => {
             setup::ensure(&ws, web)?;
@@ -106,7 +107,7 @@ fn run(args: &[String]) -> Result {
                 None => 8080,
             };
             setup::ensure(&ws, web)?;
-            let dist = ws.dist(flag("--debug"))?;
+            let dist = ws.dist(flag("--debug"), flag("--profiling"))?;
             let listener = TcpListener::bind(("127.0.0.1", port))
                 .map_err(|e| format!("cannot listen on 127.0.0.1:{port}: {e}"))?;
             let addr = listener.local_addr().map_err(|e| e.to_string())?;
