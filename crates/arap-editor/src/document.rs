@@ -12,7 +12,6 @@ use eframe::egui::Pos2;
 use glam::DVec2;
 use web_time::Instant;
 
-use crate::distortion::Distortion;
 use crate::input::base_name;
 use crate::mask::MaskSettings;
 use crate::model::Model;
@@ -72,8 +71,9 @@ pub(crate) struct Document {
     pub prepare_ms: f64,
     /// The picture the mesh was made from, for picture documents.
     pub picture: Option<PictureSource>,
-    /// The distortion of the shown pose (per triangle, and the turned-over count).
-    pub distortion: Distortion,
+    /// How many triangles the shown pose turns over
+    /// ([`crate::distortion::inverted_count`]).
+    pub inverted: usize,
     /// The silhouette settings wanted for a picture document (ahead of
     /// [`PictureSource::mask`], the mesh's, while a remesh runs).
     mask: Arc<MaskSettings>,
@@ -108,10 +108,9 @@ impl Document {
     pub fn new(model: Model) -> Self {
         let positions = model.deformer.mesh().positions().to_vec();
         let stiffness: Arc<[f64]> = model.deformer.stiffness().into();
-        let distortion = Distortion::new(&positions, model.deformer.mesh().triangles(), &positions);
         Self {
             stiffness,
-            distortion,
+            inverted: 0,
             name: model.name,
             obj: model.obj,
             deformer: model.deformer,
@@ -559,7 +558,7 @@ impl Document {
             self.refining = false;
             self.positions.clear();
             self.positions.extend_from_slice(self.deformer.mesh().positions());
-            self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
+            self.inverted = crate::distortion::inverted_count(self.rest(), self.triangles(), &self.positions);
             return Ok(());
         }
         let mut solve_start = Instant::now();
@@ -606,7 +605,7 @@ impl Document {
         if !factorises && result.is_ok() {
             self.drag_ms = self.solve_ms;
         }
-        self.distortion = Distortion::new(self.rest(), self.triangles(), &self.positions);
+        self.inverted = crate::distortion::inverted_count(self.rest(), self.triangles(), &self.positions);
         result
     }
 

@@ -75,7 +75,7 @@ impl App {
         };
         s.mode = doc.mode().name();
         s.load_ms = Some(doc.prepare_ms);
-        s.inverted = doc.distortion.inverted;
+        s.inverted = doc.inverted;
         s.distortion_view = self.show_distortion;
         s.wireframe = self.show_wireframe;
         s.tool = match self.tool {

@@ -200,11 +200,13 @@ impl App {
     /// The distortion colours (with their legend) and the starch tint,
     /// each when switched on, and the brush outline.
     fn paint_overlays(&self, painter: &egui::Painter, doc: &crate::document::Document, screen: &[Pos2]) {
-        if self.show_distortion && doc.distortion.ratios.len() == doc.triangles().len() {
+        let rest = doc.rest();
+        if self.show_distortion && rest.len() == screen.len() {
             let mut mesh = egui::Mesh::default();
             mesh.reserve_vertices(3 * doc.triangles().len());
-            for (tri, &ratio) in doc.triangles().iter().zip(&doc.distortion.ratios) {
-                let colour = distortion_colour(ratio);
+            for tri in doc.triangles() {
+                let corners = |points: &[glam::DVec2]| tri.map(|v| points[v as usize]);
+                let colour = distortion_colour(crate::distortion::ratio(corners(rest), corners(&doc.positions)));
                 let base = mesh.vertices.len() as u32;
                 for &v in tri {
                     mesh.colored_vertex(screen[v as usize], colour);
@@ -212,7 +214,7 @@ impl App {
                 mesh.add_triangle(base, base + 1, base + 2);
             }
             painter.add(Shape::mesh(mesh));
-            self.paint_legend(painter, doc.distortion.inverted);
+            self.paint_legend(painter, doc.inverted);
         }
         let painting = match &self.gesture {
             Gesture::PaintStarch { field, .. } => Some(field.as_slice()),

@@ -238,7 +238,7 @@ impl App {
                 ui.separator();
                 ui.label(format!("{} mode", super::pins_ui::mode_label(doc.mode())))
                     .on_hover_text("The solver's mode (View menu): Rigid, Normal or Distort");
-                let inverted = doc.distortion.inverted;
+                let inverted = doc.inverted;
                 if inverted > 0 || self.show_distortion {
                     ui.separator();
                     let text = match inverted {
