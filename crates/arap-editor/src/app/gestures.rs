@@ -370,7 +370,10 @@ impl App {
                 _ => {}
             }
         }
-        if let Some(anchor) = hover.filter(|_| response.hovered()) {
+        // Only when zooming: the fit's scale takes a pass over the mesh's
+        // triangles, a third of the editor's own time in a 100k drag frame
+        // in wasm when it was taken whenever the pointer is over the canvas.
+        if let Some(anchor) = hover.filter(|_| response.hovered() && (scroll.y != 0.0 || zoom != 1.0)) {
             let fit = self.fit_scale();
             if scroll.y != 0.0 {
                 self.view.zoom(self.canvas, anchor, (f64::from(scroll.y) * 0.0025).exp(), fit);
