@@ -132,6 +132,8 @@ test('a 100k-vertex OBJ is prepared in a worker while the page keeps drawing', a
   assert.ok(dragFrameMs.length > 0, 'the drag solved');
   assert.equal(after.error, null);
   assert.equal(after.pins, 2);
+  // The frame measured is the one users get: the fill drawn by the GPU.
+  assert.equal(after.fill, 'gpu', 'the mesh is filled by the GPU');
 });
 
 test('a bad big OBJ and a cancelled preparation keep the document', async () => {

@@ -130,6 +130,10 @@ pub struct App {
     /// The editor's time for the last drag frame, in milliseconds: eframe's
     /// measure of the whole frame (logic, tessellation, drawing calls).
     drag_frame_ms: Option<f64>,
+    /// The mesh's fill on the GPU, when eframe paints with GL.
+    gl_fill: Option<crate::gl_fill::GlFill>,
+    /// The open mesh's fill layout, for the document of [`App::loads`].
+    fill_layout: Option<(u64, Arc<crate::gl_fill::FillLayout>)>,
     canvas: Rect,
     pictures: PictureUi,
     /// A big OBJ being prepared on the web's worker.
@@ -208,6 +212,8 @@ impl App {
             files_reading: 0,
             solved_drag: false,
             drag_frame_ms: None,
+            gl_fill: cc.gl.is_some().then(crate::gl_fill::GlFill::default),
+            fill_layout: None,
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
@@ -408,6 +414,7 @@ impl eframe::App for App {
             self.animation_frame(&ctx);
             self.request_refactor();
             self.solve(&ctx);
+            self.prepare_fill_layout();
             self.paint(ui);
             if self.tool == Tool::Mask {
                 self.paint_mask(&ctx, &ui.painter_at(self.canvas));

@@ -48,7 +48,7 @@
 //! counts, `"ready"`, `"solve_ms"`, `"frame_ms"` (the last frame, eframe's
 //! measure), `"drag_frame_ms"` (the last frame that solved without
 //! factorising: what a drag frame costs the editor, solve and drawing),
-//! `"load_ms"`, `"progress"` and `"error"` (`docs/formats.md`).
+//! `"load_ms"`, `"progress"`, `"fill"` and `"error"` (`docs/formats.md`).
 //!
 //! The panels' rectangles ([`Layout`]) are served apart: `globalThis.arapLayout()`
 //! on the web, and natively the file named by `ARAP_LAYOUT_REPORT`, rewritten
@@ -59,6 +59,7 @@ mod distortion;
 mod document;
 mod export;
 mod geometry;
+mod gl_fill;
 mod input;
 mod key_edits;
 mod keys;

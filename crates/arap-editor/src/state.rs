@@ -37,6 +37,10 @@ pub struct Snapshot {
     pub distortion_view: bool,
     /// Whether the wireframe is shown.
     pub wireframe: bool,
+    /// How the mesh's fill is drawn: `"gpu"` (its own GL program, the
+    /// positions uploaded each frame), `"egui"` (an egui mesh, before the GPU
+    /// first drew or without GL), or `"egui: <why the GPU fill failed>"`.
+    pub fill: String,
     /// The canvas tool: `"pins"` or `"starch"`.
     pub tool: &'static str,
     /// The largest starch value, and how many vertices have some.
@@ -218,6 +222,8 @@ impl Snapshot {
         }
         out.push_str(",\"progress\":");
         push_optional_f64(&mut out, self.progress.as_ref().map(|(_, fraction)| f64::from(*fraction)));
+        out.push_str(",\"fill\":");
+        push_optional_str(&mut out, Some(&self.fill));
         out.push_str(",\"error\":");
         push_optional_str(&mut out, self.error.as_deref());
         out.push('}');
@@ -409,6 +415,7 @@ mod tests {
             inverted: 4,
             distortion_view: true,
             wireframe: true,
+            fill: "gpu".into(),
             tool: "starch",
             starch: (0.75, 12),
             load_ms: Some(20.0),
@@ -509,6 +516,7 @@ mod tests {
         assert_eq!(stats["progress"], 0.25);
         assert!(stats["frame_ms"].is_null());
         assert_eq!(stats["drag_frame_ms"], 12.5);
+        assert_eq!(stats["fill"], "gpu");
         assert_eq!(stats["error"], "bad \"file\"");
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];

@@ -1,5 +1,5 @@
-//! Drawing the canvas, one egui mesh for the fill and one for the
-//! wireframe, with the pins and the notes over them.
+//! Drawing the canvas: the fill (on the GPU, `gl_fill.rs`, or an egui mesh)
+//! and one egui mesh for the wireframe, with the pins and the notes over them.
 
 use arap::PinKind;
 use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, Shape, Stroke, Vec2, vec2};
@@ -19,6 +19,42 @@ pub(super) const ONION_AFTER: Color32 = Color32::from_rgb(70, 170, 255);
 /// The colour of meshes without a texture (the animation export draws them
 /// in it too).
 pub(super) const FLAT_COLOUR: [u8; 4] = [214, 178, 132, 255];
+
+/// The fill as an egui mesh: one vertex per mesh vertex in `colour`, or
+/// with `texture` one per triangle corner (corners of one vertex may have
+/// different texture points).
+fn fill_mesh(
+    doc: &crate::document::Document,
+    screen: &[Pos2],
+    texture: Option<egui::TextureId>,
+    colour: Color32,
+) -> egui::Mesh {
+    match (texture, &doc.corner_uvs) {
+        (Some(texture), Some(uvs)) => {
+            let mut fill = egui::Mesh::with_texture(texture);
+            fill.reserve_vertices(3 * doc.triangles().len());
+            fill.reserve_triangles(doc.triangles().len());
+            for (tri, uv) in doc.triangles().iter().zip(uvs) {
+                let base = fill.vertices.len() as u32;
+                for k in 0..3 {
+                    fill.vertices.push(egui::epaint::Vertex { pos: screen[tri[k] as usize], uv: uv[k], color: colour });
+                }
+                fill.add_triangle(base, base + 1, base + 2);
+            }
+            fill
+        }
+        _ => {
+            let mut fill = egui::Mesh::default();
+            fill.vertices.extend(screen.iter().map(|&pos| egui::epaint::Vertex {
+                pos,
+                uv: egui::epaint::WHITE_UV,
+                color: colour,
+            }));
+            fill.indices.extend(doc.triangles().iter().flatten());
+            fill
+        }
+    }
+}
 
 /// The mean on-screen edge length below which the wireframe is not drawn.
 const WIREFRAME_MIN_EDGE_PX: f32 = 4.0;
@@ -59,40 +95,22 @@ impl App {
         self.paint_onion_skins(&painter, doc);
         let screen: Vec<Pos2> = doc.positions.iter().map(|&p| self.view.to_screen(self.canvas, p)).collect();
 
-        // Fill.
+        // Fill: on the GPU when it can (see `gl_fill.rs`), else an egui mesh.
         let textured = self.show_texture && doc.corner_uvs.is_some();
-        let mut fill = match (&self.texture, textured) {
-            (Some(tex), true) => egui::Mesh::with_texture(tex.id()),
-            _ => egui::Mesh::default(),
+        let texture = self.texture.as_ref().filter(|_| textured).map(egui::TextureHandle::id);
+        let colour = if texture.is_some() {
+            Color32::WHITE
+        } else {
+            let [r, g, b, _] = FLAT_COLOUR;
+            Color32::from_rgb(r, g, b)
         };
-        match (&doc.corner_uvs, textured && self.texture.is_some()) {
-            (Some(uvs), true) => {
-                fill.reserve_vertices(3 * doc.triangles().len());
-                fill.reserve_triangles(doc.triangles().len());
-                for (tri, uv) in doc.triangles().iter().zip(uvs) {
-                    let base = fill.vertices.len() as u32;
-                    for k in 0..3 {
-                        fill.vertices.push(egui::epaint::Vertex {
-                            pos: screen[tri[k] as usize],
-                            uv: uv[k],
-                            color: Color32::WHITE,
-                        });
-                    }
-                    fill.add_triangle(base, base + 1, base + 2);
-                }
-            }
-            _ => {
-                let [r, g, b, _] = FLAT_COLOUR;
-                let color = Color32::from_rgb(r, g, b);
-                fill.vertices.extend(screen.iter().map(|&pos| egui::epaint::Vertex {
-                    pos,
-                    uv: egui::epaint::WHITE_UV,
-                    color,
-                }));
-                fill.indices.extend(doc.triangles().iter().flatten());
-            }
-        }
-        painter.add(Shape::mesh(fill));
+        let on_gpu = self
+            .gl_fill
+            .as_ref()
+            .filter(|gpu| !gpu.failed())
+            .zip(self.fill_layout.as_ref())
+            .and_then(|(gpu, (_, layout))| gpu.shape(self.canvas, layout, &screen, texture, colour));
+        painter.add(on_gpu.unwrap_or_else(|| Shape::mesh(fill_mesh(doc, &screen, texture, colour))));
 
         // Wireframe: one thin quad per edge, in one mesh; skipped when the
         // edges are so short on screen that it would be a uniform wash (below
@@ -197,6 +215,24 @@ impl App {
 }
 
 impl App {
+    /// Makes the GPU fill's layout of the open mesh when it is new (a load or
+    /// remesh), or drops it when there is nothing to draw it with.
+    pub(super) fn prepare_fill_layout(&mut self) {
+        let (Some(doc), Some(_)) = (&self.doc, self.gl_fill.as_ref().filter(|gpu| !gpu.failed())) else {
+            self.fill_layout = None;
+            return;
+        };
+        if self.fill_layout.as_ref().is_some_and(|(loads, _)| *loads == self.loads) {
+            return;
+        }
+        let vertices = doc.rest().len();
+        let layout = match &doc.corner_uvs {
+            Some(uvs) => crate::gl_fill::FillLayout::textured(doc.triangles(), uvs, vertices),
+            None => crate::gl_fill::FillLayout::flat(doc.triangles(), vertices),
+        };
+        self.fill_layout = Some((self.loads, std::sync::Arc::new(layout)));
+    }
+
     /// The distortion colours (with their legend) and the starch tint,
     /// each when switched on, and the brush outline.
     fn paint_overlays(&self, painter: &egui::Painter, doc: &crate::document::Document, screen: &[Pos2]) {
