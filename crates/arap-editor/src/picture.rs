@@ -136,7 +136,7 @@ pub fn mesh_picture_file(
     }
     let options = PictureMeshOptions::default().with_density(density);
     options.validate().map_err(fail)?;
-    let (analysed, silhouette) = silhouette_of(file, mask, true, &mut |f| progress(0.3 * f))?;
+    let (analysed, silhouette) = silhouette_of(file, mask, &mut |f| progress(0.3 * f))?;
     if !progress(0.3) {
         return Err(fail(arap::Error::Cancelled));
     }
@@ -159,20 +159,17 @@ pub fn mesh_picture_file(
 /// The silhouette of `file` with the settings and corrections of `mask`,
 /// and the decoded picture it was found in: from [`LAST_PICTURE`] when
 /// `file` is the last picture analysed (so a correction costs no decoding),
-/// else decoded and analysed, and kept there if `remember` (the meshing
-/// worker's; an export on the page does not keep a second copy).
-/// `progress` gets the fraction done: decoding to a third, then the analysis.
+/// else decoded, analysed and kept there. `progress` gets the fraction
+/// done: decoding to a third, then the analysis.
 fn silhouette_of(
     file: &InputFile,
     mask: &MaskSettings,
-    remember: bool,
     progress: &mut dyn FnMut(f32) -> bool,
 ) -> Result<(Arc<Analysed>, Silhouette), String> {
     let name = base_name(&file.name).to_string();
     let fail = |e: arap::Error| format!("{name}: {e}");
     let key = file_key(file);
-    let cached = LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
-    let analysed = match cached.filter(|a| a.key == key) {
+    let analysed = match last_analysed(&key) {
         Some(analysed) => analysed,
         None => {
             let picture = arap::picture::decode_picture(&file.bytes).map_err(fail)?;
@@ -184,17 +181,26 @@ fn silhouette_of(
             })
             .map_err(fail)?;
             let analysed = Arc::new(Analysed { key, silhouette, pixels: texture_pixels(picture) });
-            if remember {
-                *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
-            }
+            *LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(analysed.clone());
             analysed
         }
     };
-    let mut silhouette = analysed.silhouette.clone();
-    silhouette.set_background(mask.background);
-    silhouette.set_threshold(mask.threshold).map_err(fail)?;
-    silhouette.set_edits(mask.edits.clone()).map_err(fail)?;
+    let silhouette = with_mask(analysed.silhouette.clone(), mask).map_err(fail)?;
     Ok((analysed, silhouette))
+}
+
+/// The last picture analysed, if it is the file of `key`.
+fn last_analysed(key: &(String, usize, u64)) -> Option<Arc<Analysed>> {
+    let cached = LAST_PICTURE.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
+    cached.filter(|a| a.key == *key)
+}
+
+/// `silhouette` with the settings and corrections of `mask`.
+fn with_mask(mut silhouette: Silhouette, mask: &MaskSettings) -> Result<Silhouette, arap::Error> {
+    silhouette.set_background(mask.background);
+    silhouette.set_threshold(mask.threshold)?;
+    silhouette.set_edits(mask.edits.clone())?;
+    Ok(silhouette)
 }
 
 /// A picture's pixels at the texture's size: scaled down to at most
@@ -298,9 +304,16 @@ pub fn export_png(
 ) -> Result<Vec<u8>, String> {
     let name = base_name(&source.file.name);
     let fail = |e: arap::Error| format!("{name}: {e}");
-    let texture = arap::picture::decode_image(&source.file.bytes).map_err(fail)?;
-    // Cut out of its paper at full size, as the editor shows it.
-    let (_, silhouette) = silhouette_of(&source.file, &source.mask, false, &mut |_| true)?;
+    // Cut out of its paper at full size, as the editor shows it: the
+    // picture is decoded once, for the texture and (unless this file was
+    // the last analysed) its silhouette.
+    let picture = arap::picture::decode_picture(&source.file.bytes).map_err(fail)?;
+    let analysed = match last_analysed(&file_key(&source.file)) {
+        Some(analysed) => analysed.silhouette.clone(),
+        None => Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |_| true).map_err(fail)?,
+    };
+    let silhouette = with_mask(analysed, &source.mask).map_err(fail)?;
+    let texture = picture.into_rgba8();
     let texture = silhouette.cut_out(&texture).unwrap_or(texture);
     let textured =
         TexturedMesh::new(mesh.vertex_count(), mesh.triangles(), texcoords, texcoord_triangles).map_err(fail)?;

@@ -114,13 +114,12 @@ impl PictureUi {
     /// The label and fraction of the meshing under way.
     pub fn status(&self) -> Option<(String, f32)> {
         let r = self.running.as_ref()?;
-        let label = match r.purpose {
-            Purpose::Open => format!("Meshing {} at density {}: {}", r.name, r.density, stage_label(r.fraction)),
-            Purpose::Remesh | Purpose::Recut => {
-                format!("Remeshing {} at density {}: {}", r.name, r.density, stage_label(r.fraction))
-            }
-            Purpose::Retexture => format!("Preparing the texture of {}", r.name),
+        let verb = match r.purpose {
+            Purpose::Open => "Meshing",
+            Purpose::Remesh | Purpose::Recut => "Remeshing",
+            Purpose::Retexture => return Some((format!("Preparing the texture of {}", r.name), r.fraction)),
         };
+        let label = format!("{verb} {} at density {}: {}", r.name, r.density, stage_label(r.fraction));
         Some((label, r.fraction))
     }
 

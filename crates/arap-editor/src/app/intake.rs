@@ -217,13 +217,7 @@ impl App {
         self.exporter.export = None;
         self.exporter.queued = None;
         self.track_drag = None;
-        // Shared with the upload: a photo's pixels are not copied.
-        self.texture_image = model.texture.take().map(Arc::new);
-        self.scenes.texture_changed();
-        self.texture =
-            self.texture_image.clone().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
-        self.picture_image = model.picture_texture.take().map(Arc::new);
-        self.picture_texture = None;
+        self.set_textures(ctx, model.texture.take(), model.picture_texture.take());
         if let Some(note) = model.texture_note.take() {
             self.info = Some((note, ctx.input(|i| i.time)));
         }
@@ -263,11 +257,24 @@ impl App {
         if !self.doc.as_ref().is_some_and(same) {
             return;
         }
-        let image = Arc::new(texture);
-        self.texture = Some(ctx.load_texture("mesh-texture", image.clone(), TextureOptions::LINEAR));
-        self.texture_image = Some(image);
+        self.set_textures(ctx, Some(texture), picture_texture);
+    }
+
+    /// Draws the open document with `texture` (uploaded now) and, in the
+    /// Mask tool, with `picture` (the picture as it is, uploaded when that
+    /// tool first draws).
+    fn set_textures(
+        &mut self,
+        ctx: &egui::Context,
+        texture: Option<egui::ColorImage>,
+        picture: Option<egui::ColorImage>,
+    ) {
+        // Shared with the upload: a photo's pixels are not copied.
+        self.texture_image = texture.map(Arc::new);
+        self.texture =
+            self.texture_image.clone().map(|image| ctx.load_texture("mesh-texture", image, TextureOptions::LINEAR));
         self.scenes.texture_changed();
-        (self.picture_image, self.picture_texture) = (picture_texture.map(Arc::new), None);
+        (self.picture_image, self.picture_texture) = (picture.map(Arc::new), None);
     }
 
     /// Replaces a picture document by its mesh at another density, moving

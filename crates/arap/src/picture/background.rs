@@ -428,13 +428,10 @@ pub(crate) fn analyse(
     let mut levels = Vec::with_capacity(grid.len());
     let mut all = [0u64; 256];
     let mut paper = [0u64; 256];
-    let mut row_background = vec![[0.0f32; 3]; grid.columns];
     for y in 0..grid.rows {
-        for (x, b) in row_background.iter_mut().enumerate() {
-            *b = light.at(x, y);
-        }
         let tile_row = y / tiles.side;
-        for (x, (c, b)) in colour[y * grid.columns..(y + 1) * grid.columns].iter().zip(&row_background).enumerate() {
+        for (x, c) in colour[y * grid.columns..(y + 1) * grid.columns].iter().enumerate() {
+            let b = light.at(x, y);
             let d = (0..3).map(|k| (f32::from(c[k]) - b[k]).abs() / b[k]).fold(0.0, f32::max);
             let level = (d * 255.0).round().min(255.0) as u8;
             levels.push(level);
