@@ -71,7 +71,9 @@ pub(crate) fn show(ui: &egui::Ui, canvas: Rect, compact: bool, has_pins: bool, m
                     if ui.button("Open your own...").on_hover_text(tooltip(Action::Open, mac)).clicked() {
                         choice = Choice::Open;
                     }
-                    ui.label(RichText::new("or drop a picture or an .obj").weak());
+                    // No-break spaces: a narrow card wraps the phrase, never
+                    // ".obj" or "picture" alone onto a line.
+                    ui.label(RichText::new("or drop a\u{a0}picture or an\u{a0}.obj").weak());
                 });
             });
         });
