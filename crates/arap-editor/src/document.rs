@@ -108,9 +108,10 @@ impl Document {
     pub fn new(model: Model) -> Self {
         let positions = model.deformer.mesh().positions().to_vec();
         let stiffness: Arc<[f64]> = model.deformer.stiffness().into();
+        let inverted = crate::distortion::inverted_count(&positions, model.deformer.mesh().triangles(), &positions);
         Self {
             stiffness,
-            inverted: 0,
+            inverted,
             name: model.name,
             obj: model.obj,
             deformer: model.deformer,

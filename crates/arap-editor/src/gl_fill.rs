@@ -11,18 +11,20 @@
 //! It draws what the egui mesh drew, with egui's colour conventions
 //! (colours and textures multiplied in gamma space, alpha premultiplied)
 //! and its blending, which egui has set when it calls the callback; only
-//! egui's dithering (under half a level of 255) is left out. Where the GL context cannot run it (a shader egui's GL does not
-//! compile, no vertex array objects), [`GlFill::failed`] turns true and the
-//! app draws the egui mesh again.
+//! egui's dithering (under half a level of 255) is left out. Where the GL
+//! context cannot run it (a shader that does not compile, no vertex array
+//! objects), [`GlFill::failed`] turns true and the app draws the egui mesh
+//! again.
 
 // glow's calls are `unsafe` because GL objects are raw handles: they are
 // sound while each handle is used only with the context that made it. All
-// of them are made, used and deleted here with the context egui's painter
-// hands the callback, the one current while it paints.
+// of them are made and used here (and deleted when making the others
+// fails) with the context egui's painter hands the callback, the one
+// current while it paints.
 #![allow(unsafe_code)]
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use eframe::egui::{self, Color32, Pos2, Rect, TextureId};
@@ -84,22 +86,17 @@ impl FillLayout {
         !self.uvs.is_empty()
     }
 
-    /// The GPU vertices' positions for the mesh vertices at `screen`, into
-    /// `out`; `false` (nothing to draw) when `screen` is not of this mesh.
-    fn gather(&self, screen: &[Pos2], out: &mut Vec<[f32; 2]>) -> bool {
+    /// The GPU vertices' positions for the mesh vertices at `screen`;
+    /// `None` (nothing to draw) when `screen` is not of this mesh.
+    fn gather(&self, screen: &[Pos2]) -> Option<Vec<[f32; 2]>> {
         if screen.len() != self.vertex_count {
-            return false;
+            return None;
         }
-        out.clear();
-        if self.sources.is_empty() {
-            out.extend(screen.iter().map(|p| [p.x, p.y]));
+        Some(if self.sources.is_empty() {
+            screen.iter().map(|p| [p.x, p.y]).collect()
         } else {
-            out.extend(self.sources.iter().map(|&v| {
-                let p = screen[v as usize];
-                [p.x, p.y]
-            }));
-        }
-        true
+            self.sources.iter().map(|&v| [screen[v as usize].x, screen[v as usize].y]).collect()
+        })
     }
 }
 
@@ -117,8 +114,7 @@ struct FillFrame {
 #[derive(Clone, Default)]
 pub(crate) struct GlFill {
     gpu: Arc<Mutex<Option<Gpu>>>,
-    failed: Arc<AtomicBool>,
-    /// Why it failed.
+    /// Why it could not run, once it tried and failed.
     failure: Arc<Mutex<Option<String>>>,
 }
 
@@ -131,7 +127,7 @@ impl std::fmt::Debug for GlFill {
 impl GlFill {
     /// Whether the GPU fill could not run here (the egui mesh is drawn then).
     pub fn failed(&self) -> bool {
-        self.failed.load(Ordering::Relaxed)
+        self.failure.lock().unwrap_or_else(PoisonError::into_inner).is_some()
     }
 
     /// How the fill is drawn, for the automation snapshot: `"gpu"` once the
@@ -156,24 +152,21 @@ impl GlFill {
         texture: Option<TextureId>,
         colour: Color32,
     ) -> Option<egui::Shape> {
-        let mut positions = Vec::new();
-        if !layout.gather(screen, &mut positions) {
-            return None;
-        }
+        let positions = layout.gather(screen)?;
         let texture = texture.filter(|_| layout.textured_layout());
         let frame = FillFrame { layout: layout.clone(), positions, texture, colour };
-        let (gpu, failed, failure) = (self.gpu.clone(), self.failed.clone(), self.failure.clone());
+        let (gpu, failure) = (self.gpu.clone(), self.failure.clone());
         let callback = egui_glow::CallbackFn::new(move |info, painter| {
-            if failed.load(Ordering::Relaxed) {
-                return;
-            }
             let mut gpu = gpu.lock().unwrap_or_else(PoisonError::into_inner);
             if gpu.is_none() {
+                let mut failure = failure.lock().unwrap_or_else(PoisonError::into_inner);
+                if failure.is_some() {
+                    return;
+                }
                 match Gpu::new(painter.gl()) {
                     Ok(made) => *gpu = Some(made),
                     Err(e) => {
-                        *failure.lock().unwrap_or_else(PoisonError::into_inner) = Some(e);
-                        failed.store(true, Ordering::Relaxed);
+                        *failure = Some(e);
                         return;
                     }
                 }
@@ -344,7 +337,8 @@ impl Gpu {
             gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, as_bytes_f32(&frame.positions), glow::STREAM_DRAW);
             gl.enable_vertex_attrib_array(self.a_pos);
             gl.vertex_attrib_pointer_f32(self.a_pos, 2, glow::FLOAT, false, 8, 0);
-            let textured = texture.is_some() && layout.textured_layout();
+            // `texture` is only given for a textured layout (`GlFill::shape`).
+            let textured = texture.is_some();
             if textured {
                 gl.bind_buffer(glow::ARRAY_BUFFER, Some(self.uvs));
                 gl.enable_vertex_attrib_array(self.a_tc);
@@ -425,12 +419,11 @@ mod tests {
         assert_eq!(layout.sources.len(), 5, "vertex 2 twice, the others once");
         check_corners(&layout, &triangles, &corner_uvs);
         let screen = [p(10.0, 20.0), p(30.0, 20.0), p(10.0, 40.0), p(30.0, 40.0)];
-        let mut positions = Vec::new();
-        assert!(layout.gather(&screen, &mut positions));
+        let positions = layout.gather(&screen).unwrap();
         for (gpu, &v) in layout.sources.iter().enumerate() {
             assert_eq!(positions[gpu], [screen[v as usize].x, screen[v as usize].y]);
         }
-        assert!(!layout.gather(&screen[..3], &mut positions), "positions of another mesh");
+        assert!(layout.gather(&screen[..3]).is_none(), "positions of another mesh");
     }
 
     #[test]
@@ -447,8 +440,7 @@ mod tests {
         assert_eq!(flat.indices, triangles.iter().flatten().copied().collect::<Vec<_>>());
         let screen: Vec<Pos2> =
             model.deformer.mesh().positions().iter().map(|p| Pos2::new(p.x as f32, p.y as f32)).collect();
-        let mut positions = Vec::new();
-        assert!(flat.gather(&screen, &mut positions));
+        let positions = flat.gather(&screen).unwrap();
         assert_eq!(positions.len(), vertices);
         assert_ne!(flat.id, layout.id);
     }

@@ -308,11 +308,11 @@ pub fn export_png(
     // picture is decoded once, for the texture and (unless this file was
     // the last analysed) its silhouette.
     let picture = arap::picture::decode_picture(&source.file.bytes).map_err(fail)?;
-    let analysed = match last_analysed(&file_key(&source.file)) {
+    let found = match last_analysed(&file_key(&source.file)) {
         Some(analysed) => analysed.silhouette.clone(),
         None => Silhouette::from_image(&picture, &SilhouetteOptions::default(), &mut |_| true).map_err(fail)?,
     };
-    let silhouette = with_mask(analysed, &source.mask).map_err(fail)?;
+    let silhouette = with_mask(found, &source.mask).map_err(fail)?;
     let texture = picture.into_rgba8();
     let texture = silhouette.cut_out(&texture).unwrap_or(texture);
     let textured =

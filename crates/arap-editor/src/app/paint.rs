@@ -20,42 +20,6 @@ pub(super) const ONION_AFTER: Color32 = Color32::from_rgb(70, 170, 255);
 /// in it too).
 pub(super) const FLAT_COLOUR: [u8; 4] = [214, 178, 132, 255];
 
-/// The fill as an egui mesh: one vertex per mesh vertex in `colour`, or
-/// with `texture` one per triangle corner (corners of one vertex may have
-/// different texture points).
-fn fill_mesh(
-    doc: &crate::document::Document,
-    screen: &[Pos2],
-    texture: Option<egui::TextureId>,
-    colour: Color32,
-) -> egui::Mesh {
-    match (texture, &doc.corner_uvs) {
-        (Some(texture), Some(uvs)) => {
-            let mut fill = egui::Mesh::with_texture(texture);
-            fill.reserve_vertices(3 * doc.triangles().len());
-            fill.reserve_triangles(doc.triangles().len());
-            for (tri, uv) in doc.triangles().iter().zip(uvs) {
-                let base = fill.vertices.len() as u32;
-                for k in 0..3 {
-                    fill.vertices.push(egui::epaint::Vertex { pos: screen[tri[k] as usize], uv: uv[k], color: colour });
-                }
-                fill.add_triangle(base, base + 1, base + 2);
-            }
-            fill
-        }
-        _ => {
-            let mut fill = egui::Mesh::default();
-            fill.vertices.extend(screen.iter().map(|&pos| egui::epaint::Vertex {
-                pos,
-                uv: egui::epaint::WHITE_UV,
-                color: colour,
-            }));
-            fill.indices.extend(doc.triangles().iter().flatten());
-            fill
-        }
-    }
-}
-
 /// The mean on-screen edge length below which the wireframe is not drawn.
 const WIREFRAME_MIN_EDGE_PX: f32 = 4.0;
 
@@ -104,10 +68,10 @@ impl App {
             let [r, g, b, _] = FLAT_COLOUR;
             Color32::from_rgb(r, g, b)
         };
+        // `prepare_fill_layout` leaves no layout when the GPU fill failed.
         let on_gpu = self
             .gl_fill
             .as_ref()
-            .filter(|gpu| !gpu.failed())
             .zip(self.fill_layout.as_ref())
             .and_then(|(gpu, (_, layout))| gpu.shape(self.canvas, layout, &screen, texture, colour));
         painter.add(on_gpu.unwrap_or_else(|| Shape::mesh(fill_mesh(doc, &screen, texture, colour))));
@@ -218,7 +182,7 @@ impl App {
     /// Makes the GPU fill's layout of the open mesh when it is new (a load or
     /// remesh), or drops it when there is nothing to draw it with.
     pub(super) fn prepare_fill_layout(&mut self) {
-        let (Some(doc), Some(_)) = (&self.doc, self.gl_fill.as_ref().filter(|gpu| !gpu.failed())) else {
+        let Some(doc) = self.doc.as_ref().filter(|_| self.gl_fill.as_ref().is_some_and(|gpu| !gpu.failed())) else {
             self.fill_layout = None;
             return;
         };
@@ -392,6 +356,42 @@ fn draw_ring(painter: &egui::Painter, p: Pos2, rotation: f64, scale: f64, hot: b
 }
 
 /// The mean screen length of (a sample of) `edges`.
+/// The fill as an egui mesh: one vertex per mesh vertex in `colour`, or
+/// with `texture` one per triangle corner (corners of one vertex may have
+/// different texture points).
+fn fill_mesh(
+    doc: &crate::document::Document,
+    screen: &[Pos2],
+    texture: Option<egui::TextureId>,
+    colour: Color32,
+) -> egui::Mesh {
+    match (texture, &doc.corner_uvs) {
+        (Some(texture), Some(uvs)) => {
+            let mut fill = egui::Mesh::with_texture(texture);
+            fill.reserve_vertices(3 * doc.triangles().len());
+            fill.reserve_triangles(doc.triangles().len());
+            for (tri, uv) in doc.triangles().iter().zip(uvs) {
+                let base = fill.vertices.len() as u32;
+                for k in 0..3 {
+                    fill.vertices.push(egui::epaint::Vertex { pos: screen[tri[k] as usize], uv: uv[k], color: colour });
+                }
+                fill.add_triangle(base, base + 1, base + 2);
+            }
+            fill
+        }
+        _ => {
+            let mut fill = egui::Mesh::default();
+            fill.vertices.extend(screen.iter().map(|&pos| egui::epaint::Vertex {
+                pos,
+                uv: egui::epaint::WHITE_UV,
+                color: colour,
+            }));
+            fill.indices.extend(doc.triangles().iter().flatten());
+            fill
+        }
+    }
+}
+
 fn mean_edge_length(screen: &[Pos2], edges: &[[u32; 2]]) -> f32 {
     let step = (edges.len() / 256).max(1);
     let (sum, n) = edges
