@@ -1,4 +1,4 @@
-//! Wavefront OBJ meshes, read with `tobj`.
+//! Wavefront OBJ meshes, read by our own one-pass reader.
 //!
 //! What is read: `v x y [z ...]` (z must be the same for every vertex, within
 //! `1e-6` of the mesh size: a 3D mesh is refused), `vt u v`, and faces of any
@@ -9,8 +9,6 @@
 //! Vertex and texture-coordinate order is the file's: vertex `i` of the
 //! [`Mesh`] is the file's `i`-th `v` line, vertices used by no face included,
 //! so that handle indices mean what they mean in any other tool.
-
-use std::io::Cursor;
 
 use glam::DVec2;
 
@@ -35,7 +33,22 @@ pub struct ObjMesh {
     /// File names given by `mtllib` lines.
     pub material_libs: Vec<String>,
     /// The faces as read (corner vertex and texcoord indices), for writing back.
-    faces: Vec<Vec<(u32, Option<u32>)>>,
+    faces: Faces,
+}
+
+/// Faces of any size, their corners in one list: face `k` is
+/// `corners[ends[k - 1]..ends[k]]` (one allocation, not one per face).
+#[derive(Debug, Clone, Default)]
+struct Faces {
+    corners: Vec<(u32, Option<u32>)>,
+    ends: Vec<usize>,
+}
+
+impl Faces {
+    fn iter(&self) -> impl Iterator<Item = &[(u32, Option<u32>)]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(start, &end)| &self.corners[start..end])
+    }
 }
 
 impl ObjMesh {
@@ -54,8 +67,8 @@ impl ObjMesh {
             });
         }
         let with_uv = texcoords.is_some();
-        let faces =
-            mesh.triangles().iter().map(|tri| tri.iter().map(|&v| (v, with_uv.then_some(v))).collect()).collect();
+        let corners = mesh.triangles().iter().flatten().map(|&v| (v, with_uv.then_some(v))).collect();
+        let faces = Faces { corners, ends: (1..=mesh.triangle_count()).map(|k| 3 * k).collect() };
         let texcoord_triangles = with_uv.then(|| mesh.triangles().to_vec());
         Ok(Self {
             mesh,
@@ -82,10 +95,11 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
     }
 
     // Count first, so that a huge file is refused before anything big is built.
-    let (mut v_count, mut f_count) = (0usize, 0usize);
+    let (mut v_count, mut vt_count, mut f_count) = (0usize, 0usize, 0usize);
     for line in text.lines() {
         match line.split_whitespace().next() {
             Some("v") => v_count += 1,
+            Some("vt") => vt_count += 1,
             Some("f") => f_count += 1,
             _ => {}
         }
@@ -97,96 +111,66 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
         return Err(Error::TooLarge { what: "faces", count: f_count, limit: MAX_TRIANGLES });
     }
 
-    // Our own pass reads `v` and `vt` (with line numbers for errors), and
-    // rewrites them for tobj so that what tobj reports carries the file's
-    // indices: tobj renumbers vertices in order of first use, so each `v`
-    // becomes `v 0 0 0 INDEX 0 0` (INDEX comes back as the vertex colour) and
-    // each `vt` becomes `vt INDEX 0`.
+    // One pass reads everything, in file order. Positive face indices are
+    // checked against the file's counts (a face may name a later vertex),
+    // negative ones against what was defined before the face.
     let mut positions = Vec::with_capacity(v_count);
     let mut zs = Vec::with_capacity(v_count);
-    let mut texcoords = Vec::new();
+    let mut texcoords = Vec::with_capacity(vt_count);
     let mut material_libs = Vec::new();
-    let mut rewritten = String::with_capacity(text.len() + 16 * v_count);
+    let mut faces = Faces { corners: Vec::with_capacity(3 * f_count), ends: Vec::with_capacity(f_count) };
     for (number, line) in text.lines().enumerate() {
         let number = number + 1;
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                let values = parse_numbers(words, number, "vertex")?;
-                if values.len() < 2 || values.len() > 7 {
+                let (values, count) = parse_numbers::<7>(words, number, "vertex")?;
+                if !(2..=7).contains(&count) {
                     return Err(parse_error(
                         Some(number),
-                        format!(
-                            "a vertex needs 2 or 3 coordinates (optionally w or r g b), found {} numbers",
-                            values.len()
-                        ),
+                        format!("a vertex needs 2 or 3 coordinates (optionally w or r g b), found {count} numbers"),
                     ));
                 }
                 positions.push(DVec2::new(values[0], values[1]));
-                zs.push(values.get(2).copied().unwrap_or(0.0));
-                rewritten.push_str(&format!("v 0 0 0 {} 0 0\n", positions.len() - 1));
+                zs.push(values[2]);
             }
             Some("vt") => {
-                let values = parse_numbers(words, number, "texture coordinate")?;
-                if values.is_empty() || values.len() > 3 {
+                let (values, count) = parse_numbers::<3>(words, number, "texture coordinate")?;
+                if !(1..=3).contains(&count) {
                     return Err(parse_error(Some(number), "a texture coordinate needs 1 to 3 numbers".into()));
                 }
-                texcoords.push(DVec2::new(values[0], values.get(1).copied().unwrap_or(0.0)));
-                rewritten.push_str(&format!("vt {} 0\n", texcoords.len() - 1));
+                texcoords.push(DVec2::new(values[0], values[1]));
             }
-            Some("mtllib") => {
-                material_libs.extend(words.map(str::to_owned));
-                rewritten.push('\n');
-            }
+            Some("mtllib") => material_libs.extend(words.map(str::to_owned)),
             Some("f") => {
-                rewritten.push_str(line);
-                rewritten.push('\n');
+                let start = faces.corners.len();
+                for corner in words {
+                    let (v_seen, vt_seen) = (positions.len(), texcoords.len());
+                    let corner = read_corner(corner, |part: &str, is_texcoord| {
+                        if is_texcoord {
+                            resolve_index(corner, part, vt_seen, vt_count, "texture coordinate")
+                        } else {
+                            resolve_index(corner, part, v_seen, v_count, "vertex")
+                        }
+                    })
+                    .map_err(|message| parse_error(Some(number), message))?;
+                    faces.corners.push(corner);
+                }
+                let corners = faces.corners.len() - start;
+                if corners < 3 {
+                    return Err(parse_error(Some(number), format!("a face has {corners} corners (at least 3 needed)")));
+                }
+                faces.ends.push(faces.corners.len());
             }
-            // Lines, points, normals, groups, materials: kept only where
-            // tobj needs them to stay consistent, which is none of them.
-            _ => rewritten.push('\n'),
+            // Lines, points, normals, groups, materials: not used.
+            _ => {}
         }
     }
     check_flat(&positions, &zs)?;
 
-    let options = tobj::LoadOptions { triangulate: false, single_index: false, ..Default::default() };
-    let loaded =
-        tobj::load_obj_buf(&mut Cursor::new(rewritten.as_bytes()), &options, |_| Err(tobj::LoadError::OpenFileFailed));
-    let models = match loaded {
-        Ok((models, _materials)) => models,
-        Err(e) => return Err(describe_tobj_error(text, e, positions.len(), texcoords.len())),
-    };
-
-    let mut faces: Vec<Vec<(u32, Option<u32>)>> = Vec::with_capacity(f_count);
-    for model in &models {
-        let m = &model.mesh;
-        let global = |local: u32| -> u32 {
-            // The colour's red channel is the file's vertex index.
-            m.vertex_color.get(3 * local as usize).map_or(0, |&c| c as u32)
-        };
-        let texcoord = |corner: usize| -> Option<u32> {
-            let local = *m.texcoord_indices.get(corner)?;
-            m.texcoords.get(2 * local as usize).map(|&u| u as u32)
-        };
-        let arities: Vec<usize> = if m.face_arities.is_empty() {
-            vec![3; m.indices.len() / 3]
-        } else {
-            m.face_arities.iter().map(|&a| a as usize).collect()
-        };
-        let mut corner = 0;
-        for arity in arities {
-            let face = (corner..corner + arity).map(|c| (global(m.indices[c]), texcoord(c))).collect();
-            faces.push(face);
-            corner += arity;
-        }
-    }
-
-    let mut triangles = Vec::with_capacity(faces.len());
-    let mut texcoord_triangles = Some(Vec::with_capacity(faces.len()));
-    for face in &faces {
-        if face.len() < 3 {
-            return Err(parse_error(None, format!("a face has {} corners (at least 3 needed)", face.len())));
-        }
+    let mut triangles = Vec::with_capacity(f_count);
+    let mut texcoord_triangles = Some(Vec::with_capacity(f_count));
+    for face in faces.iter() {
         for k in 1..face.len() - 1 {
             let corners = [face[0], face[k], face[k + 1]];
             triangles.push(corners.map(|(v, _)| v));
@@ -220,7 +204,7 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
 /// If `positions` has fewer entries than the mesh has vertices.
 pub fn write_obj(obj: &ObjMesh, positions: &[DVec2]) -> String {
     use std::fmt::Write;
-    let mut out = String::with_capacity(40 * (positions.len() + obj.faces.len()));
+    let mut out = String::with_capacity(40 * (positions.len() + obj.faces.ends.len()));
     out.push_str("# written by arap\n");
     for p in &positions[..obj.mesh.vertex_count()] {
         // `{}` prints the shortest text that reads back as the same f64.
@@ -229,7 +213,7 @@ pub fn write_obj(obj: &ObjMesh, positions: &[DVec2]) -> String {
     for t in &obj.texcoords {
         let _ = writeln!(out, "vt {} {}", t.x, t.y);
     }
-    for face in &obj.faces {
+    for face in obj.faces.iter() {
         out.push('f');
         for &(v, t) in face {
             match t {
@@ -258,14 +242,68 @@ fn parse_error(line: Option<usize>, message: String) -> Error {
     Error::Parse { format: FORMAT, line, message }
 }
 
-fn parse_numbers<'a>(words: impl Iterator<Item = &'a str>, line: usize, what: &str) -> Result<Vec<f64>, Error> {
-    words
-        .map(|w| match w.parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(x),
-            Ok(_) => Err(parse_error(Some(line), format!("{what} coordinate `{w}` is not a finite number"))),
-            Err(_) => Err(parse_error(Some(line), format!("{what} coordinate `{w}` is not a number"))),
-        })
-        .collect()
+/// The numbers of a line after its keyword: up to `N` kept (the rest as
+/// 0), and how many there were.
+fn parse_numbers<'a, const N: usize>(
+    words: impl Iterator<Item = &'a str>,
+    line: usize,
+    what: &str,
+) -> Result<([f64; N], usize), Error> {
+    let mut values = [0.0; N];
+    let mut count = 0;
+    for w in words {
+        let x = match w.parse::<f64>() {
+            Ok(x) if x.is_finite() => x,
+            Ok(_) => return Err(parse_error(Some(line), format!("{what} coordinate `{w}` is not a finite number"))),
+            Err(_) => return Err(parse_error(Some(line), format!("{what} coordinate `{w}` is not a number"))),
+        };
+        if let Some(slot) = values.get_mut(count) {
+            *slot = x;
+        }
+        count += 1;
+    }
+    Ok((values, count))
+}
+
+/// A face corner `v`, `v/vt`, `v/vt/vn` or `v//vn`: its vertex and texture
+/// coordinate (normals are not used), each index read by `index(part,
+/// is_texcoord)`.
+fn read_corner(
+    corner: &str,
+    mut index: impl FnMut(&str, bool) -> Result<u32, String>,
+) -> Result<(u32, Option<u32>), String> {
+    let mut parts = corner.split('/');
+    let vertex = index(parts.next().unwrap_or_default(), false)?;
+    let texcoord = match parts.next() {
+        None | Some("") => None,
+        Some(part) => Some(index(part, true)?),
+    };
+    let normal = parts.next();
+    if normal.is_some_and(|n| !n.is_empty() && n.parse::<i64>().is_err()) {
+        return Err(format!("face corner `{corner}` is not an index"));
+    }
+    if parts.next().is_some() {
+        return Err(format!("face corner `{corner}` has more than three indices"));
+    }
+    Ok((vertex, texcoord))
+}
+
+/// The 0-based index that `part` of `corner` names among `total` items of
+/// the file (`seen` of them before this line, for a negative, relative one).
+fn resolve_index(corner: &str, part: &str, seen: usize, total: usize, what: &str) -> Result<u32, String> {
+    match part.parse::<i64>() {
+        Err(_) => Err(format!("face corner `{corner}` is not an index")),
+        Ok(0) => Err(format!("face corner `{corner}`: OBJ indices start at 1, not 0")),
+        Ok(i) if i > 0 && i.unsigned_abs() > total as u64 => {
+            Err(format!("face refers to {what} {i}, but the file has only {total}"))
+        }
+        Ok(i) if i < 0 && i.unsigned_abs() > seen as u64 => {
+            Err(format!("face refers to {what} {i}, before the first one ({seen} defined so far)"))
+        }
+        // In range of a count of at most MAX_VERTICES (or the text's lines).
+        Ok(i) if i > 0 => Ok(u32::try_from(i - 1).unwrap_or(u32::MAX)),
+        Ok(i) => Ok(u32::try_from(seen as u64 - i.unsigned_abs()).unwrap_or(u32::MAX)),
+    }
 }
 
 fn check_flat(positions: &[DVec2], zs: &[f64]) -> Result<(), Error> {
@@ -282,63 +320,6 @@ fn check_flat(positions: &[DVec2], zs: &[f64]) -> Result<(), Error> {
         ));
     }
     Ok(())
-}
-
-/// Turns a tobj error into a message, finding the offending face line for
-/// index errors (tobj does not report lines).
-fn describe_tobj_error(text: &str, error: tobj::LoadError, vertex_count: usize, texcoord_count: usize) -> Error {
-    if let Some((line, message)) = find_bad_face(text, vertex_count, texcoord_count) {
-        return parse_error(Some(line), message);
-    }
-    let message = match error {
-        tobj::LoadError::FaceParseError | tobj::LoadError::InvalidPolygon => "a face is malformed".to_owned(),
-        tobj::LoadError::FaceVertexOutOfBounds => "a face refers to a vertex that does not exist".to_owned(),
-        tobj::LoadError::FaceTexCoordOutOfBounds => {
-            "a face refers to a texture coordinate that does not exist".to_owned()
-        }
-        other => other.to_string(),
-    };
-    parse_error(None, message)
-}
-
-/// The first face line with a malformed or out-of-range index.
-fn find_bad_face(text: &str, vertex_count: usize, texcoord_count: usize) -> Option<(usize, String)> {
-    let (mut v_seen, mut vt_seen) = (0usize, 0usize);
-    for (number, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => v_seen += 1,
-            Some("vt") => vt_seen += 1,
-            Some("f") => {
-                for corner in words {
-                    let mut parts = corner.split('/');
-                    let checks = [
-                        (parts.next(), v_seen, vertex_count, "vertex"),
-                        (parts.next(), vt_seen, texcoord_count, "texture coordinate"),
-                    ];
-                    for (part, seen, total, what) in checks {
-                        let Some(part) = part.filter(|p| !p.is_empty()) else { continue };
-                        let bad = match part.parse::<i64>() {
-                            Err(_) => Some(format!("face corner `{corner}` is not an index")),
-                            Ok(0) => Some(format!("face corner `{corner}`: OBJ indices start at 1, not 0")),
-                            Ok(i) if i > 0 && i as u64 > total as u64 => {
-                                Some(format!("face refers to {what} {i}, but the file has only {total}"))
-                            }
-                            Ok(i) if i < 0 && i.unsigned_abs() > seen as u64 => {
-                                Some(format!("face refers to {what} {i}, before the first one ({seen} defined so far)"))
-                            }
-                            Ok(_) => None,
-                        };
-                        if let Some(message) = bad {
-                            return Some((number + 1, message));
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    None
 }
 
 #[cfg(test)]
@@ -390,6 +371,53 @@ mod tests {
         assert!(err("v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n").contains("not flat"));
         assert!(err("v 0 0 0\nv 1 0\nv 0 1 0 1 2 3 4 5\nf 1 2 3\n").contains("line 3"));
         assert!(err("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").contains("zero area"));
+    }
+
+    #[test]
+    fn corners_with_normals_and_faces_before_their_vertices() {
+        // A face may name vertices defined after it; normals are skipped.
+        let text = "f 1//1 2//1 3//1\nv 0 0\nv 1 0\nv 0 1\nv 1 1\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvn 0 0 1\n\
+                    f 2/2/1 4/4/1 3/3/1\n";
+        let obj = read_obj(text.as_bytes()).unwrap();
+        assert_eq!(obj.mesh.triangles(), &[[0, 1, 2], [1, 3, 2]]);
+        // The first face has no texture coordinates: none for the mesh.
+        assert_eq!(obj.texcoord_triangles, None);
+        assert_eq!(obj.texcoords.len(), 4);
+        let written = write_obj(&obj, obj.mesh.positions());
+        assert!(written.contains("f 1 2 3\nf 2/2 4/4 3/3\n"), "{written}");
+    }
+
+    #[test]
+    fn every_kind_of_bad_corner_names_its_line() {
+        let err = |t: &str| read_obj(t.as_bytes()).unwrap_err().to_string();
+        let three = "v 0 0\nv 1 0\nv 0 1\nvt 0 0\n";
+        for (face, wanted) in [
+            ("f 1/1/1/1 2 3", "more than three indices"),
+            ("f 1/x 2 3", "`1/x` is not an index"),
+            ("f /1 2 3", "`/1` is not an index"),
+            ("f 1//n 2 3", "`1//n` is not an index"),
+            ("f 1/2 2/1 3/1", "texture coordinate 2, but the file has only 1"),
+            ("f 1/-2 2 3", "texture coordinate -2, before the first one (1 defined so far)"),
+            ("f", "a face has 0 corners"),
+            ("f 1 2", "a face has 2 corners"),
+        ] {
+            let message = err(&format!("{three}{face}\n"));
+            assert!(message.contains("line 5") && message.contains(wanted), "{face}: {message}");
+        }
+        // A negative index counts from the vertices defined before its line.
+        assert!(err("v 0 0\nf -1 -2 -3\nv 1 0\nv 0 1\n").contains("vertex -2, before the first one (1 defined"));
+    }
+
+    #[test]
+    fn a_written_mesh_reads_back_as_it_was() {
+        let mesh = crate::shapes::disk(1.0, 6).unwrap();
+        let uv: Vec<DVec2> = mesh.positions().iter().map(|p| 0.5 * (*p + DVec2::ONE)).collect();
+        let obj = ObjMesh::from_mesh(mesh.clone(), Some(uv.clone())).unwrap();
+        let again = read_obj(write_obj(&obj, mesh.positions()).as_bytes()).unwrap();
+        assert_eq!(again.mesh.positions(), mesh.positions());
+        assert_eq!(again.mesh.triangles(), mesh.triangles());
+        assert_eq!(again.texcoords, uv);
+        assert_eq!(again.texcoord_triangles.as_deref(), Some(mesh.triangles()));
     }
 
     #[test]
