@@ -41,7 +41,7 @@ mod topology;
 pub use arap_sparse::CholeskyError;
 pub use deformer::{
     BuildStage, DeformMode, DeformOptions, Deformer, DeformerBuild, DeformerSnapshot, FactorOrdering, MAX_HANDLES,
-    RigidProgress, SNAPSHOT_VERSION, Threads,
+    RigidProgress, SNAPSHOT_VERSION, SnapshotRead, Threads,
 };
 pub use error::Error;
 pub use glam::DVec2;

@@ -69,7 +69,7 @@ use handle_system::{HandleSystem, Method, TermKey, VertexRole};
 pub use options::{DeformMode, DeformOptions, FactorOrdering, Threads};
 use progress::{Progress, Stage};
 pub use rigid::RigidProgress;
-pub use snapshot::{DeformerSnapshot, SNAPSHOT_VERSION};
+pub use snapshot::{DeformerSnapshot, SNAPSHOT_VERSION, SnapshotRead};
 pub use staged::{BuildStage, DeformerBuild};
 
 /// The most handles [`Deformer::set_handles`] accepts.

@@ -116,6 +116,62 @@ impl Deformer {
     }
 }
 
+/// [`DeformerSnapshot::read`] in three stages, one per
+/// [`SnapshotRead::step`] call, for a caller that spreads the work over
+/// frames: the checksum, mesh and pins; the step-1 factor's values (most
+/// of the bytes); the step-2 factor's. At 100k vertices in wasm the whole
+/// read is about 0.25 s, more than a frame should take.
+#[derive(Debug)]
+pub struct SnapshotRead {
+    bytes: Vec<u8>,
+    /// Where the next stage reads, in the payload.
+    at: usize,
+    stage: ReadStage,
+}
+
+#[derive(Debug)]
+enum ReadStage {
+    Head,
+    Step1(Box<Head>),
+    Step2(Box<Head>, SavedFactor<Complex<f64>>),
+    /// Finished or failed: nothing more to read.
+    Over,
+}
+
+impl SnapshotRead {
+    /// A read of `bytes` (a [`Deformer::to_bytes`]), nothing read yet.
+    #[must_use]
+    pub fn new(bytes: Vec<u8>) -> Self {
+        Self { bytes, at: 0, stage: ReadStage::Head }
+    }
+
+    /// Reads the next stage; the snapshot once the last is read.
+    ///
+    /// # Errors
+    /// As [`DeformerSnapshot::read`]; a call after the snapshot was given,
+    /// or after an error, is an [`Error::BadSnapshot`] too.
+    pub fn step(&mut self) -> Result<Option<DeformerSnapshot>, Error> {
+        let stage = std::mem::replace(&mut self.stage, ReadStage::Over);
+        let payload = match stage {
+            ReadStage::Head => check_header(&self.bytes)?,
+            _ => self.bytes.get(HEADER_LEN..).unwrap_or_default(),
+        };
+        let mut r = Reader { bytes: payload, at: self.at };
+        let next = match stage {
+            ReadStage::Head => ReadStage::Step1(Box::new(read_head(&mut r)?)),
+            ReadStage::Step1(head) => ReadStage::Step2(head, read_step1(&mut r)?),
+            ReadStage::Step2(head, step1) => {
+                let step2 = read_step2(&mut r)?;
+                return Ok(Some(head.with_bases(SavedBases { step1, step2 })));
+            }
+            ReadStage::Over => return Err(bad("payload", "the snapshot was read already".to_owned())),
+        };
+        self.at = r.at;
+        self.stage = next;
+        Ok(None)
+    }
+}
+
 /// A snapshot read and checked, its deformer not yet built:
 /// [`Deformer::from_bytes`] in two steps ([`DeformerSnapshot::read`], then
 /// [`DeformerSnapshot::into_deformer`], each about half of the time), for a
@@ -138,33 +194,10 @@ impl DeformerSnapshot {
     pub fn read(bytes: &[u8]) -> Result<Self, Error> {
         let payload = check_header(bytes)?;
         let mut r = Reader { bytes: payload, at: 0 };
-        let options = read_options(&mut r)?;
-        let vertex_count = r.count("mesh vertices", 16)?;
-        let positions = r.f64_run("mesh vertices", 2 * vertex_count, |p: [f64; 2]| DVec2::new(p[0], p[1]))?;
-        let triangle_count = r.count("mesh triangles", 12)?;
-        let mut triangles = Vec::with_capacity(triangle_count);
-        for _ in 0..triangle_count {
-            triangles.push([r.u32("mesh triangles")?, r.u32("mesh triangles")?, r.u32("mesh triangles")?]);
-        }
-        let mesh = Mesh::new(positions, triangles).map_err(|e| bad("mesh", e.to_string()))?;
-        let stiffness = r.f64s("stiffness")?;
-        crate::starch::validate_stiffness(&stiffness, mesh.vertex_count())
-            .map_err(|e| bad("stiffness", e.to_string()))?;
-        let pin_count = r.count("pins", 2)?;
-        let mut pins = Vec::with_capacity(pin_count);
-        for _ in 0..pin_count {
-            pins.push(read_pin(&mut r)?);
-        }
-        let (permutation, kind, count) = read_factor(&mut r, "step-1 factor", 16)?;
-        let values = r.f64_run("step-1 factor", 2 * count, |z: [f64; 2]| Complex::new(z[0], z[1]))?;
-        let step1 = SavedFactor { permutation, kind, values };
-        let (permutation, kind, count) = read_factor(&mut r, "step-2 factor", 8)?;
-        let values = r.f64_run("step-2 factor", count, |v: [f64; 1]| v[0])?;
-        let step2 = SavedFactor { permutation, kind, values };
-        if r.at != payload.len() {
-            return Err(bad("payload", format!("{} bytes after the last part", payload.len() - r.at)));
-        }
-        Ok(Self { mesh, options, stiffness, pins, bases: SavedBases { step1, step2 } })
+        let head = read_head(&mut r)?;
+        let step1 = read_step1(&mut r)?;
+        let step2 = read_step2(&mut r)?;
+        Ok(head.with_bases(SavedBases { step1, step2 }))
     }
 
     /// The deformer's rest mesh.
@@ -209,6 +242,59 @@ pub(super) fn adopt_state(deformer: &mut Deformer, stiffness: &[f64], pins: &[Pi
         e @ Error::OutOfMemory { .. } => e,
         e => bad("pins", e.to_string()),
     })
+}
+
+/// What a snapshot holds before its factors.
+#[derive(Debug)]
+struct Head {
+    mesh: Mesh,
+    options: DeformOptions,
+    stiffness: Vec<f64>,
+    pins: Vec<Pin>,
+}
+
+impl Head {
+    fn with_bases(self, bases: SavedBases) -> DeformerSnapshot {
+        let Self { mesh, options, stiffness, pins } = self;
+        DeformerSnapshot { mesh, options, stiffness, pins, bases }
+    }
+}
+
+/// The options, mesh (validated), stiffness and pins.
+fn read_head(r: &mut Reader<'_>) -> Result<Head, Error> {
+    let options = read_options(r)?;
+    let vertex_count = r.count("mesh vertices", 16)?;
+    let positions = r.f64_run("mesh vertices", 2 * vertex_count, |p: [f64; 2]| DVec2::new(p[0], p[1]))?;
+    let triangle_count = r.count("mesh triangles", 12)?;
+    let mut triangles = Vec::with_capacity(triangle_count);
+    for _ in 0..triangle_count {
+        triangles.push([r.u32("mesh triangles")?, r.u32("mesh triangles")?, r.u32("mesh triangles")?]);
+    }
+    let mesh = Mesh::new(positions, triangles).map_err(|e| bad("mesh", e.to_string()))?;
+    let stiffness = r.f64s("stiffness")?;
+    crate::starch::validate_stiffness(&stiffness, mesh.vertex_count()).map_err(|e| bad("stiffness", e.to_string()))?;
+    let pin_count = r.count("pins", 2)?;
+    let mut pins = Vec::with_capacity(pin_count);
+    for _ in 0..pin_count {
+        pins.push(read_pin(r)?);
+    }
+    Ok(Head { mesh, options, stiffness, pins })
+}
+
+fn read_step1(r: &mut Reader<'_>) -> Result<SavedFactor<Complex<f64>>, Error> {
+    let (permutation, kind, count) = read_factor(r, "step-1 factor", 16)?;
+    let values = r.f64_run("step-1 factor", 2 * count, |z: [f64; 2]| Complex::new(z[0], z[1]))?;
+    Ok(SavedFactor { permutation, kind, values })
+}
+
+/// The step-2 factor, the last part: no byte may follow it.
+fn read_step2(r: &mut Reader<'_>) -> Result<SavedFactor<f64>, Error> {
+    let (permutation, kind, count) = read_factor(r, "step-2 factor", 8)?;
+    let values = r.f64_run("step-2 factor", count, |v: [f64; 1]| v[0])?;
+    if r.at != r.bytes.len() {
+        return Err(bad("payload", format!("{} bytes after the last part", r.bytes.len() - r.at)));
+    }
+    Ok(SavedFactor { permutation, kind, values })
 }
 
 fn bad(part: &'static str, message: String) -> Error {

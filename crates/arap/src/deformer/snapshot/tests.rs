@@ -211,3 +211,46 @@ fn a_staged_build_is_the_whole_build_in_steps() {
     assert_eq!(bits(&solve(&mut read)), bits(&solve(&mut original)));
     assert_eq!(read.to_bytes(), bytes);
 }
+
+/// Reads `bytes` with [`super::SnapshotRead`], counting its steps.
+fn read_in_stages(bytes: &[u8]) -> (Result<super::DeformerSnapshot, Error>, usize) {
+    let mut reading = super::SnapshotRead::new(bytes.to_vec());
+    for steps in 1..=10 {
+        match reading.step() {
+            Ok(Some(snapshot)) => return (Ok(snapshot), steps),
+            Ok(None) => {}
+            Err(e) => return (Err(e), steps),
+        }
+    }
+    panic!("more than 10 stages");
+}
+
+/// The staged read takes three steps and gives the deformer the whole read
+/// gives, bit for bit; every truncation (resealed, so that each stage runs
+/// out) fails as the whole read does; a step after the end is an error.
+#[test]
+fn a_staged_read_is_the_whole_read_in_three_steps() {
+    let mut original = pinned_bar(DeformOptions::default());
+    let bytes = original.to_bytes();
+    let (snapshot, steps) = read_in_stages(&bytes);
+    assert_eq!(steps, 3);
+    let mut read = snapshot.expect("its bytes").into_deformer().expect("a deformer");
+    assert_eq!(solve(&mut read), solve(&mut original));
+    assert_eq!(read.to_bytes(), bytes);
+
+    let small = small().to_bytes();
+    let mut failed_in = [0usize; 4];
+    for len in 0..small.len() {
+        let sealed = resealed(small[..len].to_vec());
+        let whole = Deformer::from_bytes(&sealed).expect_err("truncated").to_string();
+        let (staged, steps) = read_in_stages(&sealed);
+        assert_eq!(staged.expect_err("truncated").to_string(), whole, "{len} bytes");
+        failed_in[steps] += 1;
+    }
+    // The truncations run out in each of the three stages.
+    assert!(failed_in[1..].iter().all(|&n| n > 0), "{failed_in:?}");
+
+    let mut reading = super::SnapshotRead::new(small);
+    while reading.step().expect("its bytes").is_none() {}
+    assert!(matches!(reading.step(), Err(Error::BadSnapshot { .. })));
+}
