@@ -150,13 +150,19 @@ pub(super) fn snapshot_answer(
     }
 }
 
-/// How much of a worker's answer is copied into wasm memory between two
-/// chances for the page to draw (about 10 ms each).
+/// How much of a worker's answer is copied into wasm memory at a time
+/// (about 10 ms).
 const COPY_CHUNK: u32 = 16 << 20;
 
+/// How long one task of the copy runs before it lets the page draw. Each
+/// yield costs about a frame (on software WebGL 30-60 ms): a yield per
+/// chunk made the 215 MB of a 100k-vertex solver take 0.9 s in 14 tasks.
+const COPY_TASK_MS: f64 = 40.0;
+
 /// `bytes` copied into wasm memory a chunk at a time, yielding to the
-/// browser between chunks, so that a big answer (a 100k-vertex mesh's
-/// solver is 215 MB) never holds up a frame for the whole copy.
+/// browser when a task has run [`COPY_TASK_MS`], so that a big answer (a
+/// 100k-vertex mesh's solver is 215 MB) never holds up a frame for the
+/// whole copy.
 ///
 /// # Errors
 /// A message when wasm memory cannot hold the copy (a solver of some 500k
@@ -169,14 +175,16 @@ pub(super) async fn copy_in_chunks(bytes: js_sys::Uint8Array) -> Result<Vec<u8>,
         return Err(out_of_memory(u64::from(length)));
     }
     let mut start = 0;
+    let mut task_start = js_sys::Date::now();
     while start < length {
         let end = length.min(start + COPY_CHUNK);
         let at = out.len();
         out.resize(at + (end - start) as usize, 0);
         bytes.subarray(start, end).copy_to(&mut out[at..]);
         start = end;
-        if start < length {
+        if start < length && js_sys::Date::now() - task_start >= COPY_TASK_MS {
             yield_to_browser().await;
+            task_start = js_sys::Date::now();
         }
     }
     Ok(out)
