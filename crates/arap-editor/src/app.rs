@@ -451,6 +451,7 @@ impl eframe::App for App {
         }
         self.pictures.overlay(&ctx, self.canvas);
         self.meshes.overlay(&ctx, self.canvas);
+        self.meshes.read_ahead();
         if self.doc.as_ref().is_some_and(Document::starch_pending) && !self.meshes.is_running() {
             let label = "Applying the starch: the pose keeps the previous starch until then";
             crate::progress_box::note(&ctx, "starch-progress", self.canvas, label);

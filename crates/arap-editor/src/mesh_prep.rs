@@ -2,13 +2,16 @@
 //! in a Web Worker ([`Platform::prepare_mesh`]), with a progress bar and
 //! Cancel, while the open document stays usable; the snapshot the worker
 //! sends back is read into the new document by a job in a later frame.
-//! Natively the whole load runs as a job on a thread, so nothing is done
+//! The page reads the OBJ itself while the worker runs
+//! ([`MeshPrep::read_ahead`]), so that reading is not one more frame after
+//! the worker's answer. Natively the whole load runs as a job on a thread, so nothing is done
 //! here.
 
 use eframe::egui::{self, Rect};
 use web_time::Instant;
 
 use crate::input::{InputFile, base_name};
+use crate::model::ReadObj;
 use crate::platform::{Cancel, MeshRequest, Messenger, Platform};
 use crate::progress_box::{self, Place};
 use crate::scene::Scene;
@@ -36,6 +39,14 @@ impl Pending {
         }
     }
 
+    /// The companions of the OBJ (a scene's texture).
+    fn companions(&self) -> Vec<InputFile> {
+        match self {
+            Self::Obj { companions, .. } => companions.clone(),
+            Self::Scene { scene, .. } => scene.companions(),
+        }
+    }
+
     /// The starch the solver is built with: a scene's.
     fn stiffness(&self) -> Vec<f64> {
         match self {
@@ -60,6 +71,19 @@ struct Running {
     fraction: f32,
     started: Instant,
     cancel: Cancel,
+    ahead: ReadAhead,
+}
+
+/// The page's own read of the OBJ while the worker runs.
+enum ReadAhead {
+    /// To read once `frames` more frames have been drawn (the drop's frame
+    /// and the progress box come first).
+    Due {
+        frames: u8,
+    },
+    Done(Box<ReadObj>),
+    /// Not a valid OBJ: the worker reports it.
+    Nothing,
 }
 
 /// The preparation under way (at most one).
@@ -75,6 +99,8 @@ pub(crate) struct MeshPrep {
 pub(crate) struct Prepared {
     pub pending: Pending,
     pub snapshot: Vec<u8>,
+    /// The OBJ as the page read it while the worker ran (`None`: still to read).
+    pub read: Option<Box<ReadObj>>,
 }
 
 impl MeshPrep {
@@ -95,7 +121,8 @@ impl MeshPrep {
             return Err(pending);
         };
         let name = pending.name();
-        self.running = Some(Running { id, name, pending, fraction: 0.0, started: Instant::now(), cancel });
+        let ahead = ReadAhead::Due { frames: 2 };
+        self.running = Some(Running { id, name, pending, fraction: 0.0, started: Instant::now(), cancel, ahead });
         Ok(())
     }
 
@@ -103,6 +130,26 @@ impl MeshPrep {
     pub fn cancel(&mut self) {
         if let Some(running) = self.running.take() {
             running.cancel.cancel();
+        }
+    }
+
+    /// Reads the OBJ under preparation on this thread, once, a few frames
+    /// after the start: one frame of about 0.2 s at 100k vertices spent
+    /// while the worker builds the solver (seconds), instead of after its
+    /// answer. A file that is not a valid OBJ is left to the worker, which
+    /// reads it first and reports it with the file's (or scene's) name.
+    pub fn read_ahead(&mut self) {
+        let Some(running) = self.running.as_mut() else { return };
+        match &mut running.ahead {
+            ReadAhead::Due { frames } if *frames > 0 => *frames -= 1,
+            ReadAhead::Due { .. } => {
+                let (file, companions) = (running.pending.obj(), running.pending.companions());
+                running.ahead = match crate::model::read_obj_file(&file, &companions) {
+                    Ok(read) => ReadAhead::Done(Box::new(read)),
+                    Err(_) => ReadAhead::Nothing,
+                };
+            }
+            ReadAhead::Done(_) | ReadAhead::Nothing => {}
         }
     }
 
@@ -132,7 +179,11 @@ impl MeshPrep {
     pub fn finish(&mut self, id: u64, result: Result<Vec<u8>, String>) -> Option<Result<Prepared, String>> {
         let running = self.running.take_if(|r| r.id == id)?;
         self.last_ms = Some(running.started.elapsed().as_secs_f64() * 1e3);
-        Some(result.map(|snapshot| Prepared { pending: running.pending, snapshot }))
+        let read = match running.ahead {
+            ReadAhead::Done(read) => Some(read),
+            ReadAhead::Due { .. } | ReadAhead::Nothing => None,
+        };
+        Some(result.map(|snapshot| Prepared { pending: running.pending, snapshot, read }))
     }
 
     /// The progress box at the top of the canvas, with Cancel.

@@ -1,11 +1,12 @@
 //! A mesh prepared on the web's worker, opened on the page in stages of at
 //! most a few hundred milliseconds at 100k vertices, one per frame, so that
-//! the page keeps drawing: read the OBJ, read the worker's snapshot, build
+//! the page keeps drawing: read the OBJ, read the worker's snapshot (in the
+//! stages of [`arap::SnapshotRead`]), build
 //! the deformer from it in the stages of [`arap::DeformerBuild`], and for a
 //! scene, check its pins and texture against the mesh. The app runs
 //! [`Opening::step`] as a job per stage (`app/intake.rs`).
 
-use arap::{DeformerBuild, DeformerSnapshot};
+use arap::{DeformerBuild, SnapshotRead};
 
 use crate::input::InputFile;
 use crate::model::{Model, ReadObj};
@@ -30,8 +31,8 @@ pub(crate) struct Opening {
 enum Stage {
     /// Read the OBJ (and the texture among the companions).
     ReadObj { file: InputFile, companions: Vec<InputFile>, snapshot: Vec<u8> },
-    /// Decode and check the worker's snapshot.
-    ReadSnapshot { read: Box<ReadObj>, snapshot: Vec<u8> },
+    /// Decode and check the worker's snapshot, a stage of its own per call.
+    ReadSnapshot { read: Box<ReadObj>, reading: Box<SnapshotRead> },
     /// Build the deformer, a stage of its own per call.
     Build { read: Box<ReadObj>, build: Box<DeformerBuild> },
     /// The snapshot did not fit (or was not this mesh's): build it here, all at once.
@@ -50,15 +51,25 @@ pub(crate) enum Step {
 }
 
 impl Opening {
-    /// Opens `file` (an OBJ) with the `snapshot` of its deformer.
-    pub fn obj(file: InputFile, companions: Vec<InputFile>, snapshot: Vec<u8>) -> Self {
-        Self { target: Target::Obj, stage: Stage::ReadObj { file, companions, snapshot } }
+    /// Opens `file` (an OBJ) with the `snapshot` of its deformer; `read` is
+    /// the OBJ already read, if it was (`mesh_prep.rs` reads it while the
+    /// worker runs), else the first stage reads it.
+    pub fn obj(file: InputFile, companions: Vec<InputFile>, snapshot: Vec<u8>, read: Option<Box<ReadObj>>) -> Self {
+        let stage = match read {
+            Some(read) => Stage::ReadSnapshot { read, reading: Box::new(SnapshotRead::new(snapshot)) },
+            None => Stage::ReadObj { file, companions, snapshot },
+        };
+        Self { target: Target::Obj, stage }
     }
 
-    /// Opens the scene `name` with the `snapshot` of its mesh's deformer.
-    pub fn scene(name: String, scene: Box<Scene>, snapshot: Vec<u8>) -> Self {
-        let (file, companions) = (scene.obj_file(), scene.companions());
-        Self { target: Target::Scene { name, scene }, stage: Stage::ReadObj { file, companions, snapshot } }
+    /// Opens the scene `name` with the `snapshot` of its mesh's deformer
+    /// (and its OBJ `read` already, as for [`Opening::obj`]).
+    pub fn scene(name: String, scene: Box<Scene>, snapshot: Vec<u8>, read: Option<Box<ReadObj>>) -> Self {
+        let stage = match read {
+            Some(read) => Stage::ReadSnapshot { read, reading: Box::new(SnapshotRead::new(snapshot)) },
+            None => Stage::ReadObj { file: scene.obj_file(), companions: scene.companions(), snapshot },
+        };
+        Self { target: Target::Scene { name, scene }, stage }
     }
 
     /// Runs the next stage.
@@ -75,12 +86,13 @@ impl Opening {
         let next = match stage {
             Stage::ReadObj { file, companions, snapshot } => {
                 let read = crate::model::read_obj_file(&file, &companions).map_err(fail)?;
-                Stage::ReadSnapshot { read: Box::new(read), snapshot }
+                Stage::ReadSnapshot { read: Box::new(read), reading: Box::new(SnapshotRead::new(snapshot)) }
             }
-            Stage::ReadSnapshot { read, snapshot } => match DeformerSnapshot::read(&snapshot) {
+            Stage::ReadSnapshot { read, mut reading } => match reading.step() {
+                Ok(None) => Stage::ReadSnapshot { read, reading },
                 // A snapshot of another mesh (it cannot be, unless a bug)
                 // or a damaged one is not used: the deformer is built here.
-                Ok(decoded) if read.same_mesh(decoded.mesh()) => {
+                Ok(Some(decoded)) if read.same_mesh(decoded.mesh()) => {
                     Stage::Build { read, build: Box::new(decoded.into_build()) }
                 }
                 _ => Stage::Fallback { read },

@@ -65,13 +65,14 @@ impl App {
             },
             Message::MeshProgress { id, fraction } => self.meshes.progress(id, fraction),
             Message::MeshPrepared { id, result } => match self.meshes.finish(id, result) {
-                Some(Ok(Prepared { pending, snapshot })) => {
+                Some(Ok(Prepared { pending, snapshot, read })) => {
                     let (label, opening) = match pending {
-                        Pending::Obj { file, companions } => {
-                            (format!("Opening {}...", base_name(&file.name)), Opening::obj(file, companions, snapshot))
-                        }
+                        Pending::Obj { file, companions } => (
+                            format!("Opening {}...", base_name(&file.name)),
+                            Opening::obj(file, companions, snapshot, read),
+                        ),
                         Pending::Scene { name, scene } => {
-                            (format!("Opening {name}..."), Opening::scene(name, scene, snapshot))
+                            (format!("Opening {name}..."), Opening::scene(name, scene, snapshot, read))
                         }
                     };
                     self.jobs.spawn(label.clone(), opening_job(label, opening), ctx, self.frames);
