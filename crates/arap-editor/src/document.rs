@@ -22,6 +22,12 @@ use crate::timeline::KeyState;
 /// The most undo steps kept.
 const UNDO_LIMIT: usize = 500;
 
+/// The most memory the undo steps' starch fields may keep. Each painted
+/// stroke's step holds the whole field before it (800 kB at 100k vertices):
+/// 500 strokes would be 400 MB, more than a browser tab can spare beside a
+/// big solver. Past it the oldest steps go.
+const UNDO_STARCH_BYTES: usize = 128 << 20;
+
 /// The solve time a rigid-mode frame aims for: the two steps plus the
 /// iterations that fit; the others follow on the next frames.
 const RIGID_FRAME_BUDGET_MS: f64 = 20.0;
@@ -102,6 +108,25 @@ struct Step {
     stiffness: Arc<[f64]>,
     mask: Arc<MaskSettings>,
     keys: Arc<KeyState>,
+}
+
+/// How many of the oldest `steps` to drop so that at most `limit` remain
+/// and their starch fields hold at most `budget` bytes; the newest step is
+/// always kept. Steps share a field until a stroke changes it; a field met
+/// again after another one is counted again (an overestimate).
+fn excess_steps(steps: &[Step], limit: usize, budget: usize) -> usize {
+    let mut bytes = 0;
+    let mut last: Option<&Arc<[f64]>> = None;
+    for (kept, step) in steps.iter().rev().enumerate() {
+        if !last.is_some_and(|field| Arc::ptr_eq(field, &step.stiffness)) {
+            bytes += size_of_val(&*step.stiffness);
+            last = Some(&step.stiffness);
+        }
+        if kept >= limit || (kept > 0 && bytes > budget) {
+            return steps.len() - kept;
+        }
+    }
+    0
 }
 
 impl Document {
@@ -322,9 +347,8 @@ impl Document {
 
     fn push_step(&mut self, step: Step) {
         self.undo.push(step);
-        if self.undo.len() > UNDO_LIMIT {
-            self.undo.remove(0);
-        }
+        let excess = excess_steps(&self.undo, UNDO_LIMIT, UNDO_STARCH_BYTES);
+        self.undo.drain(..excess);
         self.redo.clear();
     }
 

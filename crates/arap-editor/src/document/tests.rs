@@ -305,3 +305,36 @@ fn a_starch_field_refactored_elsewhere_is_adopted_when_still_wanted() {
     doc.update().unwrap();
     assert_eq!(doc.positions, here.positions);
 }
+
+/// The undo history is cut by its step count and by the bytes of the starch
+/// fields its steps keep, oldest first, the newest step kept whatever it holds.
+#[test]
+fn the_undo_history_keeps_its_starch_fields_within_a_budget() {
+    let step = |field: &Arc<[f64]>| Step {
+        pins: Vec::new(),
+        stiffness: field.clone(),
+        mask: Arc::default(),
+        keys: Arc::default(),
+    };
+    let fields: Vec<Arc<[f64]>> = (0..4).map(|k| vec![k as f64; 1000].into()).collect();
+    // Oldest to newest: fields 0, 0, 1, 2, 2, 3 (8000 bytes each).
+    let steps: Vec<Step> = [0, 0, 1, 2, 2, 3].iter().map(|&k| step(&fields[k])).collect();
+    assert_eq!(excess_steps(&steps, 500, 32_000), 0, "all four fields fit");
+    assert_eq!(excess_steps(&steps, 500, 24_000), 2, "fields 1, 2, 3 fit: both steps of field 0 go");
+    assert_eq!(excess_steps(&steps, 500, 16_000), 3, "fields 2 and 3");
+    assert_eq!(excess_steps(&steps, 500, 100), 5, "the newest step stays");
+    assert_eq!(excess_steps(&steps, 4, 1 << 30), 2, "the step limit");
+    assert_eq!(excess_steps(&[], 500, 0), 0);
+
+    // Through the document: painted strokes past the limit drop the oldest.
+    let mut doc = Document::new(default_model().unwrap());
+    let n = doc.mesh().vertex_count();
+    for k in 0..510 {
+        doc.set_stiffness(vec![f64::from(k % 10) / 10.0; n]).unwrap();
+    }
+    assert_eq!(doc.undo_depth(), UNDO_LIMIT);
+    let kept: usize = doc.undo.iter().map(|s| size_of_val(&*s.stiffness)).sum();
+    assert!(kept <= UNDO_STARCH_BYTES, "{kept} bytes");
+    assert!(doc.undo());
+    assert_eq!(doc.stiffness()[0], 0.8, "the stroke before the last");
+}
