@@ -15,7 +15,7 @@
 //! the worker's ordering of the mesh, which a snapshot would spare it, is a
 //! small part of a build.
 
-use arap::{DeformOptions, Deformer, DeformerBuild, DeformerSnapshot, Mesh};
+use arap::{DeformOptions, Deformer, DeformerBuild, Mesh, SnapshotRead};
 
 /// Meshes with at least this many vertices are refactored elsewhere when
 /// the platform offers it: below, the refactorisation takes about a frame
@@ -68,11 +68,13 @@ pub(crate) fn check_room(solver_bytes: u64, limit: Option<u64>) -> Result<(), St
 }
 
 /// A refactored solver's snapshot read back into a deformer, a stage per
-/// call (decode, then the stages of [`DeformerBuild`]).
+/// call (the stages of [`SnapshotRead`], then those of [`DeformerBuild`]).
 #[derive(Debug)]
 pub(crate) enum Reading {
     /// The snapshot's bytes, to decode.
     Bytes(Vec<u8>),
+    /// The snapshot being decoded.
+    Decoding(Box<SnapshotRead>),
     /// The deformer being built.
     Build(Box<DeformerBuild>),
 }
@@ -94,10 +96,11 @@ impl Reading {
     pub fn step(self) -> Result<Read, String> {
         let fail = |e: arap::Error| format!("starch: {e}");
         match self {
-            Self::Bytes(bytes) => {
-                let snapshot = DeformerSnapshot::read(&bytes).map_err(fail)?;
-                Ok(Read::More(Self::Build(Box::new(snapshot.into_build()))))
-            }
+            Self::Bytes(bytes) => Self::Decoding(Box::new(SnapshotRead::new(bytes))).step(),
+            Self::Decoding(mut reading) => match reading.step().map_err(fail)? {
+                Some(snapshot) => Ok(Read::More(Self::Build(Box::new(snapshot.into_build())))),
+                None => Ok(Read::More(Self::Decoding(reading))),
+            },
             Self::Build(mut build) => match build.step().map_err(fail)? {
                 Some(deformer) => Ok(Read::Done(Box::new(deformer))),
                 None => Ok(Read::More(Self::Build(build))),
