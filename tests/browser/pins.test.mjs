@@ -75,6 +75,19 @@ after(async () => {
   await h?.close();
 });
 
+/** Blue less red, averaged over the 5 x 5 pixels of a canvas screenshot around `at`. */
+async function blueness(name, at) {
+  const { width, channels, pixels } = await h.screenshot(name);
+  let sum = 0;
+  for (let dy = -2; dy <= 2; dy++) {
+    for (let dx = -2; dx <= 2; dx++) {
+      const i = channels * ((Math.round(at[1]) + dy) * width + Math.round(at[0]) + dx);
+      sum += pixels[i + 2] - pixels[i];
+    }
+  }
+  return sum / 25;
+}
+
 test('hover, kinds, a ring turn and scale, undo, modes, starch and the flipped count', async () => {
   let s = await state();
   assert.equal(s.mode, 'normal');
@@ -161,9 +174,20 @@ test('hover, kinds, a ring turn and scale, undo, modes, starch and the flipped c
   assert.ok(s.starch.max > 0.5 && s.starch.max <= 1, `starch max ${s.starch.max}`);
   assert.equal(s.handles.length, 2, 'painting adds no pin');
   assert.ok(maxMove(s.vertices, afterTurn) > 1e-4, 'the starched middle bends differently');
+  // The tint shows where the starch is (blue over the flat fill), drawn by
+  // the GPU: bluer there than at the same vertex once the stroke is undone.
+  await page.mouse.move(mx, 4);
+  await h.frames(3);
+  const tinted = await blueness('starched.png', s.screen_vertices[mid]);
+  const { tint } = JSON.parse(await page.evaluate(() => globalThis.arapStats()));
+  assert.equal(tint, 'gpu', `the tint on the GPU (${tint})`);
   await page.keyboard.press('Control+z');
   s = await settled((s) => s.starch.vertices === 0);
   assert.ok(maxMove(s.vertices, afterTurn) < 1e-6, 'undo takes the starch back');
+  await h.frames(3);
+  const plain = await blueness('unstarched.png', s.screen_vertices[mid]);
+  console.log(`# starch tint: blue less red ${tinted.toFixed(0)} painted, ${plain.toFixed(0)} undone`);
+  assert.ok(tinted > plain + 40, `the starch tint shows (${tinted.toFixed(0)} against ${plain.toFixed(0)})`);
   await page.keyboard.press('s');
   await waitState((s) => s.tool === 'pins', 'the pin tool');
 

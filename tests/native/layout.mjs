@@ -17,4 +17,6 @@ assert.ok(layout.panels.timeline && layout.panels.timeline[3] < 75, 'the timelin
 if (layout.overlays.welcome && layout.mesh) {
   assert.ok(!overlap(layout.overlays.welcome, layout.mesh), `the first-visit card ${layout.overlays.welcome} covers the character ${layout.mesh}`);
 }
+// Mesa's GL under Xvfb runs the editor's own fill program (gl_fill.rs).
+assert.equal(layout.fill, 'gpu', `the fill drawn by the GPU (${layout.fill})`);
 console.log(`smoke: layout at ${width} x ${height} fits (canvas ${(100 * share).toFixed(0)} %)`);

@@ -134,6 +134,10 @@ pub struct App {
     gl_fill: Option<crate::gl_fill::GlFill>,
     /// The open mesh's fill layout, for the document of [`App::loads`].
     fill_layout: Option<(u64, Arc<crate::gl_fill::FillLayout>)>,
+    /// The starch tint on the GPU (a second program and buffers), with the
+    /// flat layout it draws while the starch tool is on.
+    gl_tint: Option<crate::gl_fill::GlFill>,
+    tint_layout: Option<(u64, Arc<crate::gl_fill::FillLayout>)>,
     canvas: Rect,
     pictures: PictureUi,
     /// A big OBJ being prepared on the web's worker.
@@ -214,6 +218,8 @@ impl App {
             drag_frame_ms: None,
             gl_fill: cc.gl.is_some().then(crate::gl_fill::GlFill::default),
             fill_layout: None,
+            gl_tint: cc.gl.is_some().then(crate::gl_fill::GlFill::default),
+            tint_layout: None,
             canvas: Rect::NOTHING,
             pictures: PictureUi::default(),
             meshes: crate::mesh_prep::MeshPrep::default(),
@@ -420,6 +426,8 @@ impl eframe::App for App {
                 self.paint_mask(&ctx, &ui.painter_at(self.canvas));
             }
             self.layout.mesh = self.mesh_screen_bounds();
+            self.layout.fill =
+                self.gl_fill.as_ref().map_or_else(|| "egui".to_string(), crate::gl_fill::GlFill::describe);
             if self.welcome && !self.pictures.is_running() && !self.meshes.is_running() {
                 let has_pins = self.doc.as_ref().is_some_and(|d| !d.pins.is_empty());
                 let (choice, card) =

@@ -11,7 +11,10 @@
 //! It draws what the egui mesh drew, with egui's colour conventions
 //! (colours and textures multiplied in gamma space, alpha premultiplied)
 //! and its blending, which egui has set when it calls the callback; only
-//! egui's dithering (under half a level of 255) is left out. Where the GL
+//! egui's dithering (under half a level of 255) is left out. The starch
+//! tint is drawn the same way, by a second [`GlFill`] with a colour per
+//! vertex ([`GlFill::tint`]): 4 more bytes a vertex a frame, against a
+//! 100k-vertex egui mesh built and uploaded whole. Where the GL
 //! context cannot run it (a shader that does not compile, no vertex array
 //! objects), [`GlFill::failed`] turns true and the app draws the egui mesh
 //! again.
@@ -82,20 +85,27 @@ impl FillLayout {
         Self { id: NEXT_LAYOUT.fetch_add(1, Ordering::Relaxed), sources, uvs, indices, vertex_count }
     }
 
-    fn textured_layout(&self) -> bool {
+    /// Whether the layout has texture points (else it is [`FillLayout::flat`]).
+    pub fn textured_layout(&self) -> bool {
         !self.uvs.is_empty()
     }
 
     /// The GPU vertices' positions for the mesh vertices at `screen`;
     /// `None` (nothing to draw) when `screen` is not of this mesh.
     fn gather(&self, screen: &[Pos2]) -> Option<Vec<[f32; 2]>> {
-        if screen.len() != self.vertex_count {
+        self.per_gpu_vertex(screen, |p| [p.x, p.y])
+    }
+
+    /// `value(per_vertex[v])` for each GPU vertex, `v` its mesh vertex;
+    /// `None` when `per_vertex` is not one per mesh vertex.
+    fn per_gpu_vertex<T: Copy, U>(&self, per_vertex: &[T], value: impl Fn(T) -> U) -> Option<Vec<U>> {
+        if per_vertex.len() != self.vertex_count {
             return None;
         }
         Some(if self.sources.is_empty() {
-            screen.iter().map(|p| [p.x, p.y]).collect()
+            per_vertex.iter().map(|&x| value(x)).collect()
         } else {
-            self.sources.iter().map(|&v| [screen[v as usize].x, screen[v as usize].y]).collect()
+            self.sources.iter().map(|&v| value(per_vertex[v as usize])).collect()
         })
     }
 }
@@ -108,6 +118,8 @@ struct FillFrame {
     /// The texture (for a textured layout), multiplied by `colour`.
     texture: Option<TextureId>,
     colour: Color32,
+    /// A colour per GPU vertex (premultiplied, gamma), multiplied in too.
+    vertex_colours: Option<Vec<[u8; 4]>>,
 }
 
 /// The GPU fill: its GL objects once made, shared with the paint callbacks.
@@ -154,7 +166,33 @@ impl GlFill {
     ) -> Option<egui::Shape> {
         let positions = layout.gather(screen)?;
         let texture = texture.filter(|_| layout.textured_layout());
-        let frame = FillFrame { layout: layout.clone(), positions, texture, colour };
+        Some(
+            self.callback(
+                canvas,
+                FillFrame { layout: layout.clone(), positions, texture, colour, vertex_colours: None },
+            ),
+        )
+    }
+
+    /// The paint callback that draws `layout` at the mesh positions `screen`
+    /// in `canvas` in a colour per mesh vertex (`colours`, as egui's
+    /// vertices take them); `None` when `screen` or `colours` is not of the
+    /// layout's mesh.
+    pub fn tint(
+        &self,
+        canvas: Rect,
+        layout: &Arc<FillLayout>,
+        screen: &[Pos2],
+        colours: &[Color32],
+    ) -> Option<egui::Shape> {
+        let positions = layout.gather(screen)?;
+        let vertex_colours = Some(layout.per_gpu_vertex(colours, |c| c.to_array())?);
+        let frame =
+            FillFrame { layout: layout.clone(), positions, texture: None, colour: Color32::WHITE, vertex_colours };
+        Some(self.callback(canvas, frame))
+    }
+
+    fn callback(&self, canvas: Rect, frame: FillFrame) -> egui::Shape {
         let (gpu, failure) = (self.gpu.clone(), self.failure.clone());
         let callback = egui_glow::CallbackFn::new(move |info, painter| {
             let mut gpu = gpu.lock().unwrap_or_else(PoisonError::into_inner);
@@ -175,7 +213,7 @@ impl GlFill {
                 gpu.paint(painter, &info, &frame);
             }
         });
-        Some(egui::Shape::Callback(egui::PaintCallback { rect: canvas, callback: Arc::new(callback) }))
+        egui::Shape::Callback(egui::PaintCallback { rect: canvas, callback: Arc::new(callback) })
     }
 }
 
@@ -185,6 +223,7 @@ struct Gpu {
     vao: glow::VertexArray,
     positions: glow::Buffer,
     uvs: glow::Buffer,
+    colours: glow::Buffer,
     indices: glow::Buffer,
     u_origin: glow::UniformLocation,
     u_size: glow::UniformLocation,
@@ -193,6 +232,7 @@ struct Gpu {
     u_sampler: glow::UniformLocation,
     a_pos: u32,
     a_tc: u32,
+    a_colour: u32,
     /// The layout whose indices and texture points are in the buffers.
     uploaded: Option<(u64, i32)>,
 }
@@ -202,24 +242,29 @@ uniform vec2 u_origin;
 uniform vec2 u_size;
 I vec2 a_pos;
 I vec2 a_tc;
+I vec4 a_colour;
 O vec2 v_tc;
+O vec4 v_colour;
 void main() {
     vec2 p = (a_pos - u_origin) / u_size;
     gl_Position = vec4(2.0 * p.x - 1.0, 1.0 - 2.0 * p.y, 0.0, 1.0);
     v_tc = a_tc;
+    v_colour = a_colour;
 }
 ";
 
-// As egui_glow's: the colour (premultiplied, gamma) times the texture
-// (premultiplied, gamma), no conversion.
+// As egui_glow's: the colours (premultiplied, gamma) times the texture
+// (premultiplied, gamma), no conversion. Without per-vertex colours
+// `a_colour` is held at white.
 const FRAGMENT_SHADER: &str = r"
 uniform sampler2D u_sampler;
 uniform vec4 u_colour;
 uniform float u_textured;
 I vec2 v_tc;
+I vec4 v_colour;
 void main() {
     vec4 texel = u_textured > 0.5 ? TEXTURE(u_sampler, v_tc) : vec4(1.0);
-    FRAG_COLOUR = u_colour * texel;
+    FRAG_COLOUR = u_colour * v_colour * texel;
 }
 ";
 
@@ -271,13 +316,14 @@ impl Gpu {
                 gl.delete_program(program);
                 return Err(format!("link: {log}"));
             }
-            let ([u_origin, u_size, u_colour, u_textured, u_sampler], [a_pos, a_tc]) = match locations(gl, program) {
-                Ok(found) => found,
-                Err(e) => {
-                    gl.delete_program(program);
-                    return Err(e);
-                }
-            };
+            let ([u_origin, u_size, u_colour, u_textured, u_sampler], [a_pos, a_tc, a_colour]) =
+                match locations(gl, program) {
+                    Ok(found) => found,
+                    Err(e) => {
+                        gl.delete_program(program);
+                        return Err(e);
+                    }
+                };
             let vao = match gl.create_vertex_array() {
                 Ok(vao) => vao,
                 Err(e) => {
@@ -285,8 +331,11 @@ impl Gpu {
                     return Err(format!("no vertex array objects: {e}"));
                 }
             };
-            let buffers = (gl.create_buffer(), gl.create_buffer(), gl.create_buffer());
-            let (Ok(positions), Ok(uvs), Ok(indices)) = buffers else {
+            let buffers = [gl.create_buffer(), gl.create_buffer(), gl.create_buffer(), gl.create_buffer()];
+            let [Ok(positions), Ok(uvs), Ok(colours), Ok(indices)] = buffers else {
+                for buffer in buffers.into_iter().flatten() {
+                    gl.delete_buffer(buffer);
+                }
                 gl.delete_vertex_array(vao);
                 gl.delete_program(program);
                 return Err("cannot make buffers".into());
@@ -296,6 +345,7 @@ impl Gpu {
                 vao,
                 positions,
                 uvs,
+                colours,
                 indices,
                 u_origin,
                 u_size,
@@ -304,6 +354,7 @@ impl Gpu {
                 u_sampler,
                 a_pos,
                 a_tc,
+                a_colour,
                 uploaded: None,
             })
         }
@@ -349,6 +400,18 @@ impl Gpu {
                 gl.disable_vertex_attrib_array(self.a_tc);
                 gl.vertex_attrib_2_f32(self.a_tc, 0.0, 0.0);
             }
+            match &frame.vertex_colours {
+                Some(colours) => {
+                    gl.bind_buffer(glow::ARRAY_BUFFER, Some(self.colours));
+                    gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, bytemuck::cast_slice(colours), glow::STREAM_DRAW);
+                    gl.enable_vertex_attrib_array(self.a_colour);
+                    gl.vertex_attrib_pointer_f32(self.a_colour, 4, glow::UNSIGNED_BYTE, true, 4, 0);
+                }
+                None => {
+                    gl.disable_vertex_attrib_array(self.a_colour);
+                    gl.vertex_attrib_4_f32(self.a_colour, 1.0, 1.0, 1.0, 1.0);
+                }
+            }
             let rect = info.viewport;
             gl.uniform_2_f32(Some(&self.u_origin), rect.min.x, rect.min.y);
             gl.uniform_2_f32(Some(&self.u_size), rect.width().max(1.0), rect.height().max(1.0));
@@ -364,8 +427,8 @@ impl Gpu {
 }
 
 /// The program's uniforms (`u_origin`, `u_size`, `u_colour`, `u_textured`,
-/// `u_sampler`) and attributes (`a_pos`, `a_tc`).
-fn locations(gl: &glow::Context, program: glow::Program) -> Result<([glow::UniformLocation; 5], [u32; 2]), String> {
+/// `u_sampler`) and attributes (`a_pos`, `a_tc`, `a_colour`).
+fn locations(gl: &glow::Context, program: glow::Program) -> Result<([glow::UniformLocation; 5], [u32; 3]), String> {
     // SAFETY: see the module's note.
     unsafe {
         let uniform = |name: &str| gl.get_uniform_location(program, name).ok_or(format!("no uniform {name}"));
@@ -378,7 +441,7 @@ fn locations(gl: &glow::Context, program: glow::Program) -> Result<([glow::Unifo
                 uniform("u_textured")?,
                 uniform("u_sampler")?,
             ],
-            [attribute("a_pos")?, attribute("a_tc")?],
+            [attribute("a_pos")?, attribute("a_tc")?, attribute("a_colour")?],
         ))
     }
 }
@@ -424,6 +487,12 @@ mod tests {
             assert_eq!(positions[gpu], [screen[v as usize].x, screen[v as usize].y]);
         }
         assert!(layout.gather(&screen[..3]).is_none(), "positions of another mesh");
+        let colours = [Color32::RED, Color32::GREEN, Color32::BLUE, Color32::WHITE];
+        let per_gpu = layout.per_gpu_vertex(&colours, |c| c.to_array()).unwrap();
+        for (gpu, &v) in layout.sources.iter().enumerate() {
+            assert_eq!(per_gpu[gpu], colours[v as usize].to_array());
+        }
+        assert!(layout.per_gpu_vertex(&colours[..2], |c| c).is_none(), "colours of another mesh");
     }
 
     #[test]

@@ -49,6 +49,9 @@ pub struct Layout {
     pub overlays: Vec<(&'static str, Rect)>,
     /// The screen bounds of the shown mesh, if any (cards must not cover it).
     pub mesh: Option<Rect>,
+    /// How the mesh's fill is drawn, as `arapStats()` says it (`"gpu"`,
+    /// `"egui"` or `"egui: <why>"`), so that the desktop app's report says it too.
+    pub fill: String,
 }
 
 impl Layout {
@@ -60,7 +63,7 @@ impl Layout {
     }
 
     /// The layout as JSON: `{"window": R, "compact": b, "panels": {name: R},
-    /// "overlays": {name: R}, "mesh": R | null}` where `R` is
+    /// "overlays": {name: R}, "mesh": R | null, "fill": how}` where `R` is
     /// `[left, top, width, height]`, every coordinate moved by `offset` (the
     /// canvas element's page position on the web).
     pub fn to_json(&self, offset: [f64; 2]) -> String {
@@ -94,6 +97,8 @@ impl Layout {
         }
         out.push_str(",\"mesh\":");
         rect(&mut out, self.mesh);
+        out.push_str(",\"fill\":");
+        out.push_str(&serde_json::Value::String(self.fill.clone()).to_string());
         out.push('}');
         out
     }
@@ -119,11 +124,12 @@ mod tests {
             panels: vec![("toolbar", Rect::from_min_size(pos2(0.0, 0.0), vec2(100.0, 10.0)))],
             overlays: vec![],
             mesh: None,
+            fill: "egui: shader: \"oops\"".into(),
         };
         assert_eq!(
             layout.to_json([1.0, 2.0]),
             "{\"window\":[1.0,2.0,100.0,50.0],\"compact\":true,\"panels\":{\"toolbar\":[1.0,2.0,100.0,10.0]},\
-             \"overlays\":{},\"mesh\":null}"
+             \"overlays\":{},\"mesh\":null,\"fill\":\"egui: shader: \\\"oops\\\"\"}"
         );
     }
 }

@@ -41,6 +41,9 @@ pub struct Snapshot {
     /// positions uploaded each frame), `"egui"` (an egui mesh, before the GPU
     /// first drew or without GL), or `"egui: <why the GPU fill failed>"`.
     pub fill: String,
+    /// How the starch tint is drawn, as [`Snapshot::fill`] says it (`"egui"`
+    /// until the starch tool first showed it on the GPU).
+    pub tint: String,
     /// The canvas tool: `"pins"` or `"starch"`.
     pub tool: &'static str,
     /// The largest starch value, and how many vertices have some.
@@ -224,6 +227,8 @@ impl Snapshot {
         push_optional_f64(&mut out, self.progress.as_ref().map(|(_, fraction)| f64::from(*fraction)));
         out.push_str(",\"fill\":");
         push_optional_str(&mut out, Some(&self.fill));
+        out.push_str(",\"tint\":");
+        push_optional_str(&mut out, Some(&self.tint));
         out.push_str(",\"error\":");
         push_optional_str(&mut out, self.error.as_deref());
         out.push('}');
@@ -416,6 +421,7 @@ mod tests {
             distortion_view: true,
             wireframe: true,
             fill: "gpu".into(),
+            tint: "egui".into(),
             tool: "starch",
             starch: (0.75, 12),
             load_ms: Some(20.0),
@@ -517,6 +523,7 @@ mod tests {
         assert!(stats["frame_ms"].is_null());
         assert_eq!(stats["drag_frame_ms"], 12.5);
         assert_eq!(stats["fill"], "gpu");
+        assert_eq!(stats["tint"], "egui");
         assert_eq!(stats["error"], "bad \"file\"");
         // A new mesh replaces the cached part.
         s.rest = vec![DVec2::new(5.0, 6.0)];

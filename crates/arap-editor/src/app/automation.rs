@@ -79,6 +79,7 @@ impl App {
         s.distortion_view = self.show_distortion;
         s.wireframe = self.show_wireframe;
         s.fill = self.gl_fill.as_ref().map_or_else(|| "egui".to_string(), crate::gl_fill::GlFill::describe);
+        s.tint = self.gl_tint.as_ref().map_or_else(|| "egui".to_string(), crate::gl_fill::GlFill::describe);
         s.tool = match self.tool {
             super::Tool::Pins => "pins",
             super::Tool::Starch => "starch",

@@ -180,21 +180,33 @@ impl App {
 
 impl App {
     /// Makes the GPU fill's layout of the open mesh when it is new (a load or
-    /// remesh), or drops it when there is nothing to draw it with.
+    /// remesh), or drops it when there is nothing to draw it with; the same
+    /// for the starch tint's (flat) layout, kept while the starch tool is on.
     pub(super) fn prepare_fill_layout(&mut self) {
-        let Some(doc) = self.doc.as_ref().filter(|_| self.gl_fill.as_ref().is_some_and(|gpu| !gpu.failed())) else {
+        use crate::gl_fill::FillLayout;
+        let usable = |gpu: &Option<crate::gl_fill::GlFill>| gpu.as_ref().is_some_and(|gpu| !gpu.failed());
+        let Some(doc) = self.doc.as_ref().filter(|_| usable(&self.gl_fill)) else {
             self.fill_layout = None;
+            self.tint_layout = None;
             return;
         };
-        if self.fill_layout.as_ref().is_some_and(|(loads, _)| *loads == self.loads) {
-            return;
-        }
         let vertices = doc.rest().len();
-        let layout = match &doc.corner_uvs {
-            Some(uvs) => crate::gl_fill::FillLayout::textured(doc.triangles(), uvs, vertices),
-            None => crate::gl_fill::FillLayout::flat(doc.triangles(), vertices),
-        };
-        self.fill_layout = Some((self.loads, std::sync::Arc::new(layout)));
+        if self.fill_layout.as_ref().is_none_or(|(loads, _)| *loads != self.loads) {
+            let layout = match &doc.corner_uvs {
+                Some(uvs) => FillLayout::textured(doc.triangles(), uvs, vertices),
+                None => FillLayout::flat(doc.triangles(), vertices),
+            };
+            self.fill_layout = Some((self.loads, std::sync::Arc::new(layout)));
+        }
+        if self.tool != super::Tool::Starch || !usable(&self.gl_tint) {
+            self.tint_layout = None;
+        } else if self.tint_layout.as_ref().is_none_or(|(loads, _)| *loads != self.loads) {
+            let layout = match &self.fill_layout {
+                Some((_, fill)) if !fill.textured_layout() => fill.clone(),
+                _ => std::sync::Arc::new(FillLayout::flat(doc.triangles(), vertices)),
+            };
+            self.tint_layout = Some((self.loads, layout));
+        }
     }
 
     /// The distortion colours (with their legend) and the starch tint,
@@ -222,15 +234,24 @@ impl App {
         };
         if self.tool == super::Tool::Starch {
             let field = painting.unwrap_or(doc.stiffness());
-            let mut mesh = egui::Mesh::default();
-            mesh.vertices.extend(screen.iter().zip(field).map(|(&pos, &s)| egui::epaint::Vertex {
-                pos,
-                uv: egui::epaint::WHITE_UV,
-                color: starch_colour(s),
-            }));
-            mesh.indices.extend(doc.triangles().iter().flatten());
             if field.len() == screen.len() {
-                painter.add(Shape::mesh(mesh));
+                let colours: Vec<Color32> = field.iter().map(|&s| starch_colour(s)).collect();
+                // On the GPU when it can, as the fill; else an egui mesh.
+                let on_gpu = self
+                    .gl_tint
+                    .as_ref()
+                    .zip(self.tint_layout.as_ref())
+                    .and_then(|(gpu, (_, layout))| gpu.tint(self.canvas, layout, screen, &colours));
+                painter.add(on_gpu.unwrap_or_else(|| {
+                    let mut mesh = egui::Mesh::default();
+                    mesh.vertices.extend(screen.iter().zip(colours).map(|(&pos, color)| egui::epaint::Vertex {
+                        pos,
+                        uv: egui::epaint::WHITE_UV,
+                        color,
+                    }));
+                    mesh.indices.extend(doc.triangles().iter().flatten());
+                    Shape::mesh(mesh)
+                }));
             }
             if let Some(at) = self.brush_at {
                 painter.circle_stroke(at, self.brush.radius, Stroke::new(2.5, Color32::from_black_alpha(120)));
