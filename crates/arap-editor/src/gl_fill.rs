@@ -175,18 +175,19 @@ impl GlFill {
     }
 
     /// The paint callback that draws `layout` at the mesh positions `screen`
-    /// in `canvas` in a colour per mesh vertex (`colours`, as egui's
-    /// vertices take them); `None` when `screen` or `colours` is not of the
-    /// layout's mesh.
-    pub fn tint(
+    /// in `canvas` in a colour per mesh vertex, `colour(values[v])` (as
+    /// egui's vertices take colours), computed once per GPU vertex; `None`
+    /// when `screen` or `values` is not of the layout's mesh.
+    pub fn tint<T: Copy>(
         &self,
         canvas: Rect,
         layout: &Arc<FillLayout>,
         screen: &[Pos2],
-        colours: &[Color32],
+        values: &[T],
+        colour: impl Fn(T) -> Color32,
     ) -> Option<egui::Shape> {
         let positions = layout.gather(screen)?;
-        let vertex_colours = Some(layout.per_gpu_vertex(colours, |c| c.to_array())?);
+        let vertex_colours = Some(layout.per_gpu_vertex(values, |v| colour(v).to_array())?);
         let frame =
             FillFrame { layout: layout.clone(), positions, texture: None, colour: Color32::WHITE, vertex_colours };
         Some(self.callback(canvas, frame))

@@ -39,6 +39,13 @@ enum Stage {
     Fallback { read: Box<ReadObj> },
 }
 
+impl Stage {
+    /// The decoding of `snapshot` for the OBJ `read`.
+    fn read_snapshot(read: Box<ReadObj>, snapshot: Vec<u8>) -> Self {
+        Self::ReadSnapshot { read, reading: Box::new(SnapshotRead::new(snapshot)) }
+    }
+}
+
 /// What a stage made.
 #[derive(Debug)]
 pub(crate) enum Step {
@@ -56,7 +63,7 @@ impl Opening {
     /// worker runs), else the first stage reads it.
     pub fn obj(file: InputFile, companions: Vec<InputFile>, snapshot: Vec<u8>, read: Option<Box<ReadObj>>) -> Self {
         let stage = match read {
-            Some(read) => Stage::ReadSnapshot { read, reading: Box::new(SnapshotRead::new(snapshot)) },
+            Some(read) => Stage::read_snapshot(read, snapshot),
             None => Stage::ReadObj { file, companions, snapshot },
         };
         Self { target: Target::Obj, stage }
@@ -66,7 +73,7 @@ impl Opening {
     /// (and its OBJ `read` already, as for [`Opening::obj`]).
     pub fn scene(name: String, scene: Box<Scene>, snapshot: Vec<u8>, read: Option<Box<ReadObj>>) -> Self {
         let stage = match read {
-            Some(read) => Stage::ReadSnapshot { read, reading: Box::new(SnapshotRead::new(snapshot)) },
+            Some(read) => Stage::read_snapshot(read, snapshot),
             None => Stage::ReadObj { file: scene.obj_file(), companions: scene.companions(), snapshot },
         };
         Self { target: Target::Scene { name, scene }, stage }
@@ -86,7 +93,7 @@ impl Opening {
         let next = match stage {
             Stage::ReadObj { file, companions, snapshot } => {
                 let read = crate::model::read_obj_file(&file, &companions).map_err(fail)?;
-                Stage::ReadSnapshot { read: Box::new(read), reading: Box::new(SnapshotRead::new(snapshot)) }
+                Stage::read_snapshot(Box::new(read), snapshot)
             }
             Stage::ReadSnapshot { read, mut reading } => match reading.step() {
                 Ok(None) => Stage::ReadSnapshot { read, reading },

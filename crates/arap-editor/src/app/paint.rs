@@ -235,19 +235,18 @@ impl App {
         if self.tool == super::Tool::Starch {
             let field = painting.unwrap_or(doc.stiffness());
             if field.len() == screen.len() {
-                let colours: Vec<Color32> = field.iter().map(|&s| starch_colour(s)).collect();
                 // On the GPU when it can, as the fill; else an egui mesh.
                 let on_gpu = self
                     .gl_tint
                     .as_ref()
                     .zip(self.tint_layout.as_ref())
-                    .and_then(|(gpu, (_, layout))| gpu.tint(self.canvas, layout, screen, &colours));
+                    .and_then(|(gpu, (_, layout))| gpu.tint(self.canvas, layout, screen, field, starch_colour));
                 painter.add(on_gpu.unwrap_or_else(|| {
                     let mut mesh = egui::Mesh::default();
-                    mesh.vertices.extend(screen.iter().zip(colours).map(|(&pos, color)| egui::epaint::Vertex {
+                    mesh.vertices.extend(screen.iter().zip(field).map(|(&pos, &s)| egui::epaint::Vertex {
                         pos,
                         uv: egui::epaint::WHITE_UV,
-                        color,
+                        color: starch_colour(s),
                     }));
                     mesh.indices.extend(doc.triangles().iter().flatten());
                     Shape::mesh(mesh)

@@ -144,16 +144,11 @@ pub fn read_obj(bytes: &[u8]) -> Result<ObjMesh, Error> {
             Some("mtllib") => material_libs.extend(words.map(str::to_owned)),
             Some("f") => {
                 let start = faces.corners.len();
+                let vertices = Defined { seen: positions.len(), total: v_count };
+                let texture_coordinates = Defined { seen: texcoords.len(), total: vt_count };
                 for corner in words {
-                    let (v_seen, vt_seen) = (positions.len(), texcoords.len());
-                    let corner = read_corner(corner, |part: &str, is_texcoord| {
-                        if is_texcoord {
-                            resolve_index(corner, part, vt_seen, vt_count, "texture coordinate")
-                        } else {
-                            resolve_index(corner, part, v_seen, v_count, "vertex")
-                        }
-                    })
-                    .map_err(|message| parse_error(Some(number), message))?;
+                    let corner = read_corner(corner, vertices, texture_coordinates)
+                        .map_err(|message| parse_error(Some(number), message))?;
                     faces.corners.push(corner);
                 }
                 let corners = faces.corners.len() - start;
@@ -265,18 +260,23 @@ fn parse_numbers<'a, const N: usize>(
     Ok((values, count))
 }
 
+/// How many items of a kind (vertices, texture coordinates) a face line can
+/// name: `seen` before the line (for relative indices), `total` in the file.
+#[derive(Debug, Clone, Copy)]
+struct Defined {
+    seen: usize,
+    total: usize,
+}
+
 /// A face corner `v`, `v/vt`, `v/vt/vn` or `v//vn`: its vertex and texture
-/// coordinate (normals are not used), each index read by `index(part,
-/// is_texcoord)`.
-fn read_corner(
-    corner: &str,
-    mut index: impl FnMut(&str, bool) -> Result<u32, String>,
-) -> Result<(u32, Option<u32>), String> {
+/// coordinate (normals are not used), as 0-based indices among `vertices`
+/// and `texture_coordinates`.
+fn read_corner(corner: &str, vertices: Defined, texture_coordinates: Defined) -> Result<(u32, Option<u32>), String> {
     let mut parts = corner.split('/');
-    let vertex = index(parts.next().unwrap_or_default(), false)?;
+    let vertex = resolve_index(corner, parts.next().unwrap_or_default(), vertices, "vertex")?;
     let texcoord = match parts.next() {
         None | Some("") => None,
-        Some(part) => Some(index(part, true)?),
+        Some(part) => Some(resolve_index(corner, part, texture_coordinates, "texture coordinate")?),
     };
     let normal = parts.next();
     if normal.is_some_and(|n| !n.is_empty() && n.parse::<i64>().is_err()) {
@@ -288,9 +288,10 @@ fn read_corner(
     Ok((vertex, texcoord))
 }
 
-/// The 0-based index that `part` of `corner` names among `total` items of
-/// the file (`seen` of them before this line, for a negative, relative one).
-fn resolve_index(corner: &str, part: &str, seen: usize, total: usize, what: &str) -> Result<u32, String> {
+/// The 0-based index that `part` of `corner` names among the `defined`
+/// items of the file (`what`, for the messages).
+fn resolve_index(corner: &str, part: &str, defined: Defined, what: &str) -> Result<u32, String> {
+    let Defined { seen, total } = defined;
     match part.parse::<i64>() {
         Err(_) => Err(format!("face corner `{corner}` is not an index")),
         Ok(0) => Err(format!("face corner `{corner}`: OBJ indices start at 1, not 0")),
