@@ -64,6 +64,34 @@ fn restore<T: arap_sparse::Scalar>(
     Ok(factor)
 }
 
+/// Factors `a`, a matrix of the same unknowns as `base`, with `base`'s
+/// ordering: with `base`'s whole analysis when every entry of `a` lies in
+/// `base`'s pattern (a handle set's own matrix: its point terms couple the
+/// vertices of a triangle, which every base matrix couples already), else
+/// with a new analysis of the same permutation (a turning pin's ring term
+/// couples a whole ring). A handle set's matrix differs from the base one
+/// by a few terms, so the base's ordering suits it as well as a new one,
+/// which would cost about a third of the factorisation again (step 1's
+/// nested dissection and analysis at 100k vertices: 0.5 s of 1.7 s natively).
+fn factor_like<T: arap_sparse::Scalar>(
+    a: &CscMatrix<T>,
+    base: &CholeskyFactor<T>,
+    options: &DeformOptions,
+    threads: usize,
+) -> Result<CholeskyFactor<T>, Error> {
+    let kind = base.kind();
+    let mut factor = match CholeskyFactor::with_kind(std::sync::Arc::clone(base.symbolic()), a, kind) {
+        Err(CholeskyError::PatternMismatch { .. }) => {
+            let symbolic = SymbolicCholesky::with_permutation(a, base.symbolic().permutation())?;
+            check_memory::<T>(&symbolic, options)?;
+            CholeskyFactor::with_kind(symbolic, a, kind)?
+        }
+        factor => factor?,
+    };
+    factor.set_threads(threads);
+    Ok(factor)
+}
+
 /// What [`SavedFactor`] holds, borrowed from a factor (written as it is,
 /// without a copy of the values).
 #[derive(Debug, Clone, Copy)]
@@ -160,6 +188,19 @@ impl Step1Factor {
         Ok(Self(factor))
     }
 
+    /// Factors `a` with `base`'s ordering (see [`factor_like`]).
+    ///
+    /// # Errors
+    /// As [`Step1Factor::new`].
+    pub(super) fn like(
+        a: &CscMatrix<Complex<f64>>,
+        base: &Self,
+        options: &DeformOptions,
+        threads: usize,
+    ) -> Result<Self, Error> {
+        factor_like(a, &base.0, options, threads).map(Self)
+    }
+
     /// The factor of `a` that `saved` describes (see [`restore`]).
     ///
     /// # Errors
@@ -240,6 +281,19 @@ impl Step2Factor {
         let mut factor = CholeskyFactor::new(symbolic, a)?;
         factor.set_threads(threads);
         Ok(Self(factor))
+    }
+
+    /// As [`Step1Factor::like`].
+    ///
+    /// # Errors
+    /// As [`Step1Factor::new`].
+    pub(super) fn like(
+        a: &CscMatrix<f64>,
+        base: &Self,
+        options: &DeformOptions,
+        threads: usize,
+    ) -> Result<Self, Error> {
+        factor_like(a, &base.0, options, threads).map(Self)
     }
 
     /// As [`Step1Factor::restore`].
@@ -347,5 +401,68 @@ impl TermColumns {
         }
         base1.solve_sparse_in_place(&mut y1, &rows, scratch);
         Self { y1, y2: Vec::new() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra_sparse::CooMatrix;
+
+    /// The lower triangle of a path's Laplacian with a heavier diagonal
+    /// (positive definite), and the couplings `extra` besides.
+    fn matrix(n: usize, extra: &[(usize, usize)]) -> CscMatrix<f64> {
+        let mut coo = CooMatrix::new(n, n);
+        for i in 0..n {
+            coo.push(i, i, 3.0 + 0.01 * i as f64);
+        }
+        for i in 1..n {
+            coo.push(i, i - 1, -1.0);
+        }
+        for &(row, col) in extra {
+            coo.push(row, col, -0.5);
+        }
+        CscMatrix::from(&coo)
+    }
+
+    /// The largest entry of `A x - b` for the solve of `b` with `factor`,
+    /// `A` the symmetric matrix of the lower triangle `a`.
+    fn residual(factor: &Step2Factor, a: &CscMatrix<f64>) -> f64 {
+        let n = a.nrows();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut x = b.clone();
+        factor.solve_in_place(&mut x, 1, &mut FactorScratch::default());
+        let mut ax = vec![0.0; n];
+        for (row, col, &v) in a.triplet_iter() {
+            ax[row] += v * x[col];
+            if row != col {
+                ax[col] += v * x[row];
+            }
+        }
+        ax.iter().zip(&b).map(|(y, b)| (y - b).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_matrix_like_the_base_reuses_its_analysis_or_at_least_its_ordering() {
+        let n = 40;
+        let options = DeformOptions::default();
+        let coords: Vec<[f64; 2]> = (0..n).map(|i| [i as f64, 0.0]).collect();
+        let base_matrix = matrix(n, &[]);
+        let base = Step2Factor::new(&base_matrix, &options, &coords, 1).unwrap();
+        // Other values on the base's pattern: its whole analysis.
+        let same_pattern = CscMatrix::try_from_pattern_and_values(
+            base_matrix.pattern().clone(),
+            base_matrix.values().iter().map(|v| 1.5 * v).collect(),
+        )
+        .unwrap();
+        let like = Step2Factor::like(&same_pattern, &base, &options, 1).unwrap();
+        assert!(std::sync::Arc::ptr_eq(like.0.symbolic(), base.0.symbolic()));
+        assert!(residual(&like, &same_pattern) < 1e-12);
+        // A coupling outside it: an analysis of its own, still correct.
+        let wider = matrix(n, &[(n - 1, 0), (20, 3)]);
+        let like = Step2Factor::like(&wider, &base, &options, 1).unwrap();
+        assert!(!std::sync::Arc::ptr_eq(like.0.symbolic(), base.0.symbolic()));
+        assert!(residual(&like, &wider) < 1e-12);
+        assert!(residual(&base, &base_matrix) < 1e-12);
     }
 }

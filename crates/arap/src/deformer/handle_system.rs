@@ -25,7 +25,6 @@ use super::anchors::Anchor;
 use super::assembly::{PointTerm, scale_matrix, similarity_matrix_complex};
 use super::factor::{Step1Factor, Step2Factor, TermColumns};
 use super::low_rank::LowRank;
-use super::progress::Progress;
 use super::rotation_terms::{RingTerm, ring_edges, ring_owners, ring_terms};
 use crate::handle::Weights;
 use crate::{Error, Handle, Pin, PinKind};
@@ -422,16 +421,16 @@ impl Deformer {
             .collect();
         let ring_terms: Vec<RingTerm> = rings.iter().map(|(r, _)| r.term.clone()).collect();
         let edges = || self.edges();
-        let coords = self.rest_coordinates();
-        let step1 = Step1Factor::new(
+        // The base factors' orderings (see `factor::factor_like`).
+        let step1 = Step1Factor::like(
             &similarity_matrix_complex(n, edges(), &terms, &ring_terms),
+            &self.base1,
             &self.options,
-            &coords,
             self.threads,
-            &mut Progress::none(),
         )?;
         let step2_terms: Vec<PointTerm> = terms.iter().copied().chain(spokes.iter().map(|s| s.term)).collect();
-        let step2 = Step2Factor::new(&scale_matrix(n, edges(), &step2_terms), &self.options, &coords, self.threads)?;
+        let step2 =
+            Step2Factor::like(&scale_matrix(n, edges(), &step2_terms), &self.base2, &self.options, self.threads)?;
         Ok(Method::Direct { step1, step2 })
     }
 }

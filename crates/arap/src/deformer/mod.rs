@@ -545,11 +545,6 @@ impl Deformer {
         }
         out.truncate(self.mesh.vertex_count());
     }
-
-    /// The rest positions (centred) of the unknowns, for nested dissection.
-    fn rest_coordinates(&self) -> Vec<[f64; 2]> {
-        self.rest_unknowns.iter().map(|p| p.to_array()).collect()
-    }
 }
 
 /// What a deformer needs from its mesh before any matrix: the bow-ties
