@@ -66,10 +66,40 @@ impl TreeSplit {
             return None;
         }
         // The values a substitution streams per supernode.
-        let work: Vec<usize> = (0..ns).map(|s| sn.packed[s + 1] - sn.packed[s]).collect();
+        let work: Vec<u64> = (0..ns).map(|s| (sn.packed[s + 1] - sn.packed[s]) as u64).collect();
+        Self::by_work(sn, parts, &work)
+    }
+
+    /// The split of the numeric factorisation on `parts` threads, or `None`
+    /// where [`TreeSplit::new`] gives none. The work of a supernode of `k`
+    /// columns and `m` rows is taken as `k m²`: about what its own dense
+    /// factorisation and the updates it sends to its ancestors cost.
+    pub(crate) fn for_factorization(sn: &Supernodes, parts: usize) -> Option<Self> {
+        Self::for_factorization_with_min_values(sn, parts, MIN_PARALLEL_VALUES)
+    }
+
+    /// As [`TreeSplit::for_factorization`] with another size threshold.
+    pub(crate) fn for_factorization_with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
+        if parts.min(MAX_THREADS) < 2 || sn.values_len() < min_values {
+            return None;
+        }
+        let work: Vec<u64> = (0..sn.len())
+            .map(|s| {
+                let k = (sn.start[s + 1] - sn.start[s]) as u64;
+                let m = (sn.rowptr[s + 1] - sn.rowptr[s]) as u64;
+                k * m * m
+            })
+            .collect();
+        Self::by_work(sn, parts, &work)
+    }
+
+    /// The deal of the tree into `parts` groups with `work[s]` per supernode.
+    fn by_work(sn: &Supernodes, parts: usize, work: &[u64]) -> Option<Self> {
+        let ns = sn.len();
+        let parts = parts.min(MAX_THREADS);
         let parent: Vec<usize> = (0..ns).map(|s| sn.parent(s)).collect();
         // Subtree work and first supernode: children come before parents.
-        let mut subtree = work.clone();
+        let mut subtree = work.to_vec();
         let mut first: Vec<usize> = (0..ns).collect();
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
         let mut roots = Vec::new();
@@ -83,13 +113,13 @@ impl TreeSplit {
                 }
             }
         }
-        let total: usize = work.iter().sum();
+        let total: u64 = work.iter().sum();
         let mut candidates = roots;
         let mut top = Vec::new();
-        let mut top_work = 0;
+        let mut top_work = 0u64;
         let deal = |candidates: &mut Vec<usize>| {
             candidates.sort_by_key(|&s| std::cmp::Reverse(subtree[s]));
-            let mut load = vec![0usize; parts];
+            let mut load = vec![0u64; parts];
             let mut groups = vec![Vec::new(); parts];
             for &s in candidates.iter() {
                 let g = (0..parts).min_by_key(|&g| load[g]).unwrap_or(0);
@@ -100,10 +130,10 @@ impl TreeSplit {
         };
         loop {
             let (load, groups) = deal(&mut candidates);
-            let sum: usize = load.iter().sum();
+            let sum: u64 = load.iter().sum();
             let largest = load.iter().copied().max().unwrap_or(0);
             // largest <= 1.05 * mean, in integers.
-            let balanced = largest * parts * 20 <= sum * 21;
+            let balanced = largest * parts as u64 * 20 <= sum * 21;
             let &biggest = candidates.first()?;
             if balanced || (top_work + work[biggest]) * 4 > total {
                 if load.iter().filter(|&&l| l > 0).count() < 2 {
@@ -342,5 +372,87 @@ mod tests {
         )
         .expect("SPD");
         assert!(TreeSplit::with_min_values(&factor.symbolic.supernodes, 2, 0).is_none());
+    }
+
+    /// A factorisation shared out by subtrees gives one thread's factor to
+    /// rounding, and solves as a dense solve does.
+    fn split_factor_matches_serial<T: TestScalar>(name: &str, a: &nalgebra_sparse::CscMatrix<T>, perm: &[usize]) {
+        let symbolic = Arc::new(SymbolicCholesky::with_permutation(a, perm).expect("square"));
+        let serial = CholeskyFactor::with_kind(Arc::clone(&symbolic), a, FactorKind::Supernodal).expect("PD");
+        let scale = serial.values().iter().fold(0.0f64, |m, v| m.max(v.modulus_f64()));
+        for parts in 2..=4 {
+            let mut factor = serial.clone();
+            let split = TreeSplit::for_factorization_with_min_values(&symbolic.supernodes, parts, 0)
+                .expect("a branching tree splits");
+            assert!(split.threads() >= 2, "{name}");
+            assert!(!split.top.is_empty(), "{name}: a top to take the groups' updates");
+            factor.factor_split = Some(Box::new(split));
+            // Twice: the second refactorisation reuses the helpers' lists.
+            for round in 0..2 {
+                factor.refactor(a).expect("PD");
+                assert_eq!(factor.values().len(), serial.values().len());
+                for (k, (&g, &w)) in factor.values().iter().zip(serial.values()).enumerate() {
+                    assert!(
+                        (g - w).modulus_f64() <= 1e-12 * scale,
+                        "{name}, {parts} threads, round {round}, value {k}: {g:?} vs {w:?}"
+                    );
+                }
+            }
+            // Against a dense solve of the same system.
+            let n = a.nrows();
+            let mut rng = SplitMix(parts as u64);
+            let b: Vec<T> = (0..n).map(|_| T::random(&mut rng)).collect();
+            let x = factor.solve(&b, 1);
+            let dense = crate::test_util::dense_from_lower(a);
+            let want = dense.lu().solve(&nalgebra::DVector::from_column_slice(&b)).expect("regular");
+            let size = want.iter().fold(0.0f64, |m, v| m.max(v.modulus_f64()));
+            for (k, (&g, &w)) in x.iter().zip(&want).enumerate() {
+                assert!((g - w).modulus_f64() <= 1e-8 * size, "{name}, {parts} threads, x[{k}]: {g:?} vs {w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn factorisations_shared_out_by_subtrees_match_the_one_thread_factor() {
+        let mesh = TestMesh::disk(1.0, 24);
+        let (_, disk) = arap_like_matrices(&mesh, 1e-3, 2);
+        let perm = nested_dissection(&disk, &mesh.coords, 1);
+        split_factor_matches_serial("real disk, ND", &disk, &perm);
+        let grid = grid_laplacian(45, 40, 0.01);
+        split_factor_matches_serial("grid, AMD", &grid, &Ordering::Amd.permutation(&grid));
+        let complex = arap_like_complex(&mesh, 1e-3, 3);
+        let perm = nested_dissection(&complex, &mesh.coords, 1);
+        split_factor_matches_serial("complex disk, ND", &complex, &perm);
+    }
+
+    #[test]
+    fn a_failing_pivot_in_a_group_or_the_top_is_reported() {
+        let grid = grid_laplacian(45, 40, 0.01);
+        let perm = Ordering::Amd.permutation(&grid);
+        let symbolic = Arc::new(SymbolicCholesky::with_permutation(&grid, &perm).expect("square"));
+        let split = TreeSplit::for_factorization_with_min_values(&symbolic.supernodes, 2, 0).expect("splits");
+        let sn = &symbolic.supernodes;
+        // The first column of the first group's first subtree, and the last column (in the top).
+        let in_group = sn.start[split.groups[0][0].start];
+        let in_top = sn.start[*split.top.last().expect("top")];
+        for column in [in_group, in_top] {
+            let mut bad = grid.clone();
+            let original = perm[column];
+            // A very negative diagonal entry makes that pivot negative.
+            let (offsets, rows, values) = bad.csc_data_mut();
+            let (lo, hi) = (offsets[original], offsets[original + 1]);
+            for k in lo..hi {
+                if rows[k] == original {
+                    values[k] = -1e6;
+                }
+            }
+            let mut factor =
+                CholeskyFactor::with_kind(Arc::clone(&symbolic), &grid, FactorKind::Supernodal).expect("SPD");
+            factor.factor_split = Some(Box::new(split.clone()));
+            let err = factor.refactor(&bad).expect_err("not positive definite");
+            assert!(matches!(err, crate::CholeskyError::NonPositivePivot { .. }), "column {column}: {err:?}");
+            // The good matrix factors again afterwards.
+            factor.refactor(&grid).expect("SPD again");
+        }
     }
 }

@@ -63,6 +63,9 @@ pub struct CholeskyFactor<T: Scalar = f64> {
     valid: bool,
     /// How the solves share out the tree between threads (`None`: one thread).
     pub(crate) split: Option<TreeSplit>,
+    /// How the factorisations share it out (`None`: one thread).
+    /// (Boxed: a factor is held by value in large enums of the deformer.)
+    pub(crate) factor_split: Option<Box<TreeSplit>>,
     work: Workspace<T>,
 }
 
@@ -125,7 +128,28 @@ impl<T: Scalar> CholeskyFactor<T> {
         a: &CscMatrix<T>,
         kind: FactorKind,
     ) -> Result<Self, CholeskyError> {
+        Self::with_threads(symbolic, a, kind, 1)
+    }
+
+    /// As [`CholeskyFactor::with_kind`], factored and solved on up to
+    /// `threads` threads (see [`set_threads`](Self::set_threads)): a
+    /// supernodal factor shares out disjoint subtrees of its elimination
+    /// tree as the solves do, then factors the supernodes above them. The
+    /// factor agrees with one thread's to rounding (the updates of those
+    /// top supernodes are summed in another order), and is the same for
+    /// the same number of threads.
+    ///
+    /// # Errors
+    ///
+    /// As [`CholeskyFactor::new`].
+    pub fn with_threads(
+        symbolic: impl Into<Arc<SymbolicCholesky>>,
+        a: &CscMatrix<T>,
+        kind: FactorKind,
+        threads: usize,
+    ) -> Result<Self, CholeskyError> {
         let mut factor = Self::empty(symbolic.into(), kind, true)?;
+        factor.set_threads(threads);
         if factor.kind == FactorKind::Simplicial {
             factor.values.resize(factor.symbolic.nnz_l(), T::default());
         }
@@ -149,7 +173,7 @@ impl<T: Scalar> CholeskyFactor<T> {
             (symbolic.nnz_l(), Workspace::Simplicial { c_values, up: UpLooking::new(n) })
         };
         let values = if with_room { values_buffer(room)? } else { Vec::new() };
-        Ok(Self { values, kind, valid: false, split: None, work, symbolic })
+        Ok(Self { values, kind, valid: false, split: None, factor_split: None, work, symbolic })
     }
 
     /// A factor from the [`values`](Self::values) (taken, not copied) of an earlier one with the
@@ -248,7 +272,7 @@ impl<T: Scalar> CholeskyFactor<T> {
                 self.values.resize(room, T::default());
                 let values = &mut self.values;
                 scatter_lower(s, a, |slot, v| values[sn.c_to_panel[slot]] += v)?;
-                factorize(sn, &mut self.values, work, &s.perm)?;
+                factorize(sn, &mut self.values, work, &s.perm, self.factor_split.as_deref())?;
             }
             Workspace::Simplicial { c_values, up } => {
                 c_values.fill(T::default());
@@ -272,18 +296,23 @@ impl<T: Scalar> CholeskyFactor<T> {
         self.symbolic.nnz_l()
     }
 
-    /// Lets the solves use up to `threads` threads (the default is 1), and
-    /// returns how many they will use: more than one only for a supernodal
+    /// Lets the solves and later [`refactor`](Self::refactor)s use up to
+    /// `threads` threads (the default is 1), and returns how many the
+    /// solves will use: more than one only for a supernodal
     /// factor of at least about a million stored values (a mesh of some
     /// 20 000 vertices) whose elimination tree branches, and at most
     /// [`MAX_THREADS`](crate::threads::MAX_THREADS). The full solves then
     /// work on disjoint subtrees at once; results agree with one thread's to
-    /// rounding. [`solve_sparse_in_place`](Self::solve_sparse_in_place)
+    /// rounding. A refactorisation shares out the subtrees likewise, dealt
+    /// by their dense work (see [`with_threads`](Self::with_threads)).
+    /// [`solve_sparse_in_place`](Self::solve_sparse_in_place)
     /// stays on one thread. On `wasm32` the work is shared out the same way
     /// but runs on one thread.
     pub fn set_threads(&mut self, threads: usize) -> usize {
-        self.split =
-            if self.kind == FactorKind::Supernodal { TreeSplit::new(&self.symbolic.supernodes, threads) } else { None };
+        let supernodal = self.kind == FactorKind::Supernodal;
+        let sn = &self.symbolic.supernodes;
+        self.split = if supernodal { TreeSplit::new(sn, threads) } else { None };
+        self.factor_split = if supernodal { TreeSplit::for_factorization(sn, threads).map(Box::new) } else { None };
         self.threads()
     }
 

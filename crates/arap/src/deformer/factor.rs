@@ -80,15 +80,14 @@ fn factor_like<T: arap_sparse::Scalar>(
     threads: usize,
 ) -> Result<CholeskyFactor<T>, Error> {
     let kind = base.kind();
-    let mut factor = match CholeskyFactor::with_kind(std::sync::Arc::clone(base.symbolic()), a, kind) {
+    let factor = match CholeskyFactor::with_threads(std::sync::Arc::clone(base.symbolic()), a, kind, threads) {
         Err(CholeskyError::PatternMismatch { .. }) => {
             let symbolic = SymbolicCholesky::with_permutation(a, base.symbolic().permutation())?;
             check_memory::<T>(&symbolic, options)?;
-            CholeskyFactor::with_kind(symbolic, a, kind)?
+            CholeskyFactor::with_threads(symbolic, a, kind, threads)?
         }
         factor => factor?,
     };
-    factor.set_threads(threads);
     Ok(factor)
 }
 
@@ -182,9 +181,8 @@ impl Step1Factor {
         let symbolic = SymbolicCholesky::with_permutation(a, &perm)?;
         check_memory::<Complex<f64>>(&symbolic, options)?;
         progress.reached(Stage::Step1Analysis)?;
-        let mut factor = CholeskyFactor::with_kind(symbolic, a, FactorKind::Supernodal)?;
+        let factor = CholeskyFactor::with_threads(symbolic, a, FactorKind::Supernodal, threads)?;
         progress.reached(Stage::Step1Factor)?;
-        factor.set_threads(threads);
         Ok(Self(factor))
     }
 
@@ -278,9 +276,7 @@ impl Step2Factor {
             }
         };
         check_memory::<f64>(&symbolic, options)?;
-        let mut factor = CholeskyFactor::new(symbolic, a)?;
-        factor.set_threads(threads);
-        Ok(Self(factor))
+        Ok(Self(CholeskyFactor::with_threads(symbolic, a, FactorKind::Auto, threads)?))
     }
 
     /// As [`Step1Factor::like`].
