@@ -26,6 +26,7 @@ mod symbolic;
 #[cfg(test)]
 mod test_util;
 pub mod threads;
+mod tree_split;
 
 pub use dissection::nested_dissection;
 pub use error::CholeskyError;

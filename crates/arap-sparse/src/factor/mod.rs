@@ -18,13 +18,13 @@ use crate::error::CholeskyError;
 use crate::memory::try_filled;
 use crate::ordering::Ordering;
 use crate::pages::values_buffer;
-use crate::parallel::TreeSplit;
 use crate::scalar::Scalar;
 use crate::simplicial::UpLooking;
 use crate::supernodal::factor::{SuperWork, factorize};
 pub use crate::symbolic::AUTO_SUPERNODE_WIDTH;
 use crate::symbolic::SymbolicCholesky;
 use crate::symbolic::picks_supernodal;
+use crate::tree_split::TreeSplit;
 
 /// How a [`CholeskyFactor`] computes and stores `L`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

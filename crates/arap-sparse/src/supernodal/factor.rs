@@ -14,10 +14,10 @@ use super::dense::{dense_panel, update};
 use super::pack::pack_for_solves;
 use crate::error::CholeskyError;
 use crate::isa::{self, Kernel};
-use crate::parallel::TreeSplit;
 use crate::scalar::Scalar;
 use crate::symbolic::supernodes::Supernodes;
 use crate::symbolic::tree::NONE;
+use crate::tree_split::TreeSplit;
 
 /// The linked lists and maps of one thread of the factorisation.
 #[derive(Debug, Clone, Default)]
