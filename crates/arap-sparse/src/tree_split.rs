@@ -42,14 +42,8 @@ impl TreeSplit {
 
     /// As [`TreeSplit::new`] with another size threshold (tests split small factors).
     pub(crate) fn with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
-        let ns = sn.len();
-        let parts = parts.min(MAX_THREADS);
-        if parts < 2 || sn.values_len() < min_values {
-            return None;
-        }
         // The values a substitution streams per supernode.
-        let work: Vec<u64> = (0..ns).map(|s| (sn.packed[s + 1] - sn.packed[s]) as u64).collect();
-        Self::by_work(sn, parts, &work)
+        Self::by_work(sn, parts, min_values, |s| (sn.packed[s + 1] - sn.packed[s]) as u64)
     }
 
     /// The split of the numeric factorisation on `parts` threads, or `None`
@@ -62,26 +56,26 @@ impl TreeSplit {
 
     /// As [`TreeSplit::for_factorization`] with another size threshold.
     pub(crate) fn for_factorization_with_min_values(sn: &Supernodes, parts: usize, min_values: usize) -> Option<Self> {
-        if parts.min(MAX_THREADS) < 2 || sn.values_len() < min_values {
-            return None;
-        }
-        let work: Vec<u64> = (0..sn.len())
-            .map(|s| {
-                let k = (sn.start[s + 1] - sn.start[s]) as u64;
-                let m = (sn.rowptr[s + 1] - sn.rowptr[s]) as u64;
-                k * m * m
-            })
-            .collect();
-        Self::by_work(sn, parts, &work)
+        Self::by_work(sn, parts, min_values, |s| {
+            let k = (sn.start[s + 1] - sn.start[s]) as u64;
+            let m = (sn.rowptr[s + 1] - sn.rowptr[s]) as u64;
+            k * m * m
+        })
     }
 
-    /// The deal of the tree into `parts` groups with `work[s]` per supernode.
-    fn by_work(sn: &Supernodes, parts: usize, work: &[u64]) -> Option<Self> {
+    /// The deal of the tree into `parts` groups with `work_of(s)` per
+    /// supernode (`None` below `min_values` stored values, or for fewer than
+    /// two parts).
+    fn by_work(sn: &Supernodes, parts: usize, min_values: usize, work_of: impl Fn(usize) -> u64) -> Option<Self> {
         let ns = sn.len();
         let parts = parts.min(MAX_THREADS);
+        if parts < 2 || sn.values_len() < min_values {
+            return None;
+        }
+        let work: Vec<u64> = (0..ns).map(work_of).collect();
         let parent: Vec<usize> = (0..ns).map(|s| sn.parent(s)).collect();
         // Subtree work and first supernode: children come before parents.
-        let mut subtree = work.to_vec();
+        let mut subtree = work.clone();
         let mut first: Vec<usize> = (0..ns).collect();
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
         let mut roots = Vec::new();
