@@ -99,11 +99,19 @@ fn profile<T: Scalar>(matrix: &str, a: &CscMatrix<T>, coords: &[[f64; 2]], reps:
         let cpu = thread_cpu_ms();
         let (refactor, _) = min_median(3, || f.refactor(a).expect("definite"));
         let cpu = thread_cpu_ms().zip(cpu).map_or(f64::NAN, |(b, a)| (b - a) / 3.0);
+        // Multiply-adds of the factorisation: column j (c_j values, its
+        // diagonal among them) updates the later columns with the lower
+        // triangle of its outer product, (c_j - 1) c_j / 2 products; a real
+        // multiply-add counts 2 flops, a complex one 8.
+        let madds: f64 = (0..n).map(|j| symbolic.column_count(j) as f64).map(|c| (c - 1.0) * c / 2.0).sum();
+        let flops = madds * if T::IS_REAL { 2.0 } else { 8.0 };
         println!(
-            "{name}: nnz(L) {}, {} supernodes, {} packed values; refactor (min) {refactor:?}, thread CPU {cpu:.0} ms (mean)",
+            "{name}: nnz(L) {}, {} supernodes, {} packed values; refactor (min) {refactor:?} ({:.2} GFLOP/s of {:.2} GFLOP), thread CPU {cpu:.0} ms (mean)",
             symbolic.nnz_l(),
             widths.len(),
-            factor_values(&f).len()
+            factor_values(&f).len(),
+            flops / refactor.as_secs_f64() / 1e9,
+            flops / 1e9,
         );
         // Warm forward and backward passes, apart, and the forward pass per width class.
         let mut y: Vec<T> = interleaved(2 * n);

@@ -46,10 +46,15 @@ pub trait Scalar:
     fn conj(self) -> Self;
     /// The real part.
     fn re(self) -> f64;
+    /// The imaginary part (0 for reals).
+    fn im(self) -> f64;
     /// The squared modulus `|self|²`.
     fn abs2(self) -> f64;
     /// The real number `x`.
     fn from_re(x: f64) -> Self;
+    /// The value `re + i·im` (for `f64`, `re`: the imaginary part is
+    /// dropped, and is 0 wherever the kernels build a real value).
+    fn from_parts(re: f64, im: f64) -> Self;
     /// `self · x` for a real `x`.
     fn scale(self, x: f64) -> Self;
     /// `self / x` for a real `x`.
@@ -69,12 +74,20 @@ impl Scalar for f64 {
         self
     }
     #[inline(always)]
+    fn im(self) -> f64 {
+        0.0
+    }
+    #[inline(always)]
     fn abs2(self) -> f64 {
         self * self
     }
     #[inline(always)]
     fn from_re(x: f64) -> Self {
         x
+    }
+    #[inline(always)]
+    fn from_parts(re: f64, _im: f64) -> Self {
+        re
     }
     #[inline(always)]
     fn scale(self, x: f64) -> Self {
@@ -101,12 +114,20 @@ impl Scalar for Complex<f64> {
         self.re
     }
     #[inline(always)]
+    fn im(self) -> f64 {
+        self.im
+    }
+    #[inline(always)]
     fn abs2(self) -> f64 {
         self.re * self.re + self.im * self.im
     }
     #[inline(always)]
     fn from_re(x: f64) -> Self {
         Complex::new(x, 0.0)
+    }
+    #[inline(always)]
+    fn from_parts(re: f64, im: f64) -> Self {
+        Complex::new(re, im)
     }
     #[inline(always)]
     fn scale(self, x: f64) -> Self {
@@ -134,6 +155,8 @@ mod tests {
         assert_eq!(z.scale(2.0), Complex::new(6.0, -8.0));
         assert_eq!(z.unscale(2.0), Complex::new(1.5, -2.0));
         assert_eq!(<Complex<f64> as Scalar>::from_re(2.0), Complex::new(2.0, 0.0));
+        assert_eq!(<Complex<f64> as Scalar>::from_parts(2.0, -1.0), Complex::new(2.0, -1.0));
+        assert_eq!((Scalar::im(z), Scalar::im(2.0f64), <f64 as Scalar>::from_parts(2.0, 0.0)), (-4.0, 0.0, 2.0));
         assert!(Scalar::is_finite(z) && !Scalar::is_finite(Complex::new(0.0, f64::NAN)));
         assert_eq!((Scalar::conj(-2.5f64), (-2.5f64).abs2(), 3.0f64.unscale(2.0)), (-2.5, 6.25, 1.5));
         assert!(!Scalar::is_finite(f64::INFINITY));

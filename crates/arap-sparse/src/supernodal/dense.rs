@@ -1,16 +1,83 @@
 //! The dense kernels of the supernodal factorisation, in 4 x 4 register
 //! tiles (every loaded value is used 4 times): the update of a panel by a
 //! descendant, and the Cholesky factorisation of a panel.
+//!
+//! The tiles read *packed* rows: a row tile of 4 rows stored column by
+//! column, 4 values a column, so that a tile's product reads two
+//! contiguous streams. Complex values are packed with their 4 real parts
+//! first and their 4 imaginary parts after ([`put`]): the 4 rows of a
+//! column then sit side by side in one vector register, the product of two
+//! tiles needs no shuffles, and its 16 complex accumulators fit the
+//! registers as 8 vectors of 4 reals (interleaved complex numbers took 16
+//! and spilled).
 
 use crate::scalar::Scalar;
+
+/// The `f64` values a packed column of a row tile takes: 4, or 8 for
+/// complex values (the real parts, then the imaginary ones).
+#[inline(always)]
+const fn group_len<T: Scalar>() -> usize {
+    if T::IS_REAL { 4 } else { 8 }
+}
+
+/// Stores `v` as row `ii` of the packed column `dst` (`group_len` values).
+#[inline(always)]
+fn put<T: Scalar>(dst: &mut [f64], ii: usize, v: T) {
+    dst[ii] = v.re();
+    if !T::IS_REAL {
+        dst[4 + ii] = v.im();
+    }
+}
+
+/// The 4 x 4 tile `acc[jj][ii] = Σ_p a_p[ii] · conj(b_p[jj])` of two packed
+/// row tiles with the same columns `p`.
+///
+/// Written out in reals in the order of `Complex`'s own product and sum
+/// (`a · conj(b)` has the real part `ar br + ai bi` and the imaginary part
+/// `ai br - ar bi`; negating `bi` first, as `conj` does, changes no bit), so
+/// the kernels give the bits the complex arithmetic gave, in every build.
+#[inline(always)]
+fn tile_product<T: Scalar>(a: &[f64], b: &[f64]) -> [[T; 4]; 4] {
+    if T::IS_REAL {
+        let mut acc = [[0.0; 4]; 4];
+        for (av, bv) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+            let av = [av[0], av[1], av[2], av[3]];
+            for (accj, &bj) in acc.iter_mut().zip(bv) {
+                for (x, &ai) in accj.iter_mut().zip(&av) {
+                    *x += ai * bj;
+                }
+            }
+        }
+        // The barrier keeps the loop above in its vector form: seeing how
+        // the tile is consumed, the compiler otherwise reshapes it (and,
+        // for complex values, pairs real and imaginary parts, with
+        // shuffles and spills; measured 1.3-1.8x slower).
+        std::hint::black_box(acc).map(|col| col.map(T::from_re))
+    } else {
+        let (mut re, mut im) = ([[0.0; 4]; 4], [[0.0; 4]; 4]);
+        for (av, bv) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+            let (ar, ai) = ([av[0], av[1], av[2], av[3]], [av[4], av[5], av[6], av[7]]);
+            for jj in 0..4 {
+                let (br, bi) = (bv[jj], bv[4 + jj]);
+                for ii in 0..4 {
+                    re[jj][ii] += ar[ii] * br + ai[ii] * bi;
+                    im[jj][ii] += ai[ii] * br - ar[ii] * bi;
+                }
+            }
+        }
+        let (re, im) = std::hint::black_box((re, im));
+        std::array::from_fn(|jj| std::array::from_fn(|ii| T::from_parts(re[jj][ii], im[jj][ii])))
+    }
+}
 
 /// Subtract `L_d[p0.., :] · L_d[p0..p1, :]ᵀ` (lower part) from the target
 /// panel: row `drows[p0 + i]`, column `drows[p0 + j] - f` of the target is at
 /// `map[row] + col * m`.
 ///
-/// The rows `p0..` of `L_d` are first packed in tiles of 4 rows, `p` major
-/// (`pack[(t * kd + p) * 4 + ii] = L_d[p0 + 4 t + ii, p]`, zero padded), so
-/// that the 4 x 4 register tiles of the product read two contiguous streams.
+/// The rows `p0..` of `L_d` are first packed in row tiles of 4 (column `p`
+/// of tile `t` at `pack[(t * kd + p) * g..]`, `g` from [`group_len`], zero
+/// padded), so that the 4 x 4 register tiles of the product read two
+/// contiguous streams.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn update<T: Scalar>(
@@ -24,7 +91,7 @@ pub(super) fn update<T: Scalar>(
     f: usize,
     m: usize,
     target: &mut [T],
-    pack: &mut Vec<T>,
+    pack: &mut Vec<f64>,
 ) {
     let r = md - p0; // rows of the product
     let c = p1 - p0; // columns of the product
@@ -70,34 +137,30 @@ pub(super) fn update<T: Scalar>(
         }
         return;
     }
+    let g = group_len::<T>();
     let tiles = r.div_ceil(4);
     pack.clear();
-    pack.resize(tiles * kd * 4, T::default());
+    pack.resize(tiles * kd * g, 0.0);
     for p in 0..kd {
         let col = &dpanel[p0 + p * md..p0 + p * md + r];
-        for (i, &v) in col.iter().enumerate() {
-            pack[((i / 4) * kd + p) * 4 + i % 4] = v;
+        for (t, rows) in col.chunks(4).enumerate() {
+            let at = (t * kd + p) * g;
+            let dst = &mut pack[at..at + g];
+            for (ii, &v) in rows.iter().enumerate() {
+                put(dst, ii, v);
+            }
         }
     }
     for tj in 0..c.div_ceil(4) {
         let j = 4 * tj;
         let jw = (c - j).min(4);
-        let b = &pack[tj * kd * 4..(tj + 1) * kd * 4];
+        let b = &pack[tj * kd * g..(tj + 1) * kd * g];
         let cols: [usize; 4] = std::array::from_fn(|jj| if jj < jw { col_at(j + jj) } else { 0 });
         // Row tiles from the diagonal tile down.
         for ti in tj..tiles {
             let i = 4 * ti;
             let iw = (r - i).min(4);
-            let a = &pack[ti * kd * 4..(ti + 1) * kd * 4];
-            let mut acc = [[T::default(); 4]; 4];
-            for (av, bv) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-                for (jj, accj) in acc.iter_mut().enumerate() {
-                    let bj = bv[jj].conj();
-                    for ii in 0..4 {
-                        accj[ii] += av[ii] * bj;
-                    }
-                }
-            }
+            let acc = tile_product::<T>(&pack[ti * kd * g..(ti + 1) * kd * g], b);
             for (jj, accj) in acc.iter().enumerate().take(jw) {
                 for (ii, &v) in accj.iter().enumerate().take(iw) {
                     if i + ii >= j + jj {
@@ -109,21 +172,40 @@ pub(super) fn update<T: Scalar>(
     }
 }
 
+/// Where row tile `t` of a panel's packed columns starts, counted in packed
+/// columns. A later block reads a column only from the tiles below the
+/// column's own block, so tile `t` keeps the `min(4 t, k)` columns left of
+/// its rows: half the room of a full copy for a square panel (the largest
+/// ones, the top separators, are nearly square).
+#[inline(always)]
+fn tile_start(t: usize, k: usize) -> usize {
+    // Tiles 0..=c (c = k / 4) are 0, 4, .., 4c columns wide, then k each.
+    let c = k / 4;
+    if t <= c + 1 { 2 * t * t.saturating_sub(1) } else { 2 * c * (c + 1) + (t - c - 1) * k }
+}
+
 /// Dense Cholesky of the `k x k` diagonal block of the column-major `m x k`
 /// panel and triangular solve of the `m - k` rows below, in place. Blocked
 /// left-looking: each block of 4 columns first subtracts the contribution
-/// of all columns left of it (4 x 4 register tiles, every loaded value used
-/// 4 times), then is factored column by column. On a non-positive pivot
-/// returns its column in the panel.
+/// of all columns left of it ([`block_update`], 4 x 4 register tiles), then
+/// is factored column by column, then is packed into `packed` (row tiles,
+/// as [`update`] packs a descendant) for the blocks after it: a block's
+/// update then streams each row tile's left columns contiguously, where
+/// reading them in place took one cache line per column and row tile. On a
+/// non-positive pivot returns its column in the panel.
 #[inline(always)]
-pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize) -> Result<(), usize> {
+pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize, packed: &mut Vec<f64>) -> Result<(), usize> {
+    let g = group_len::<T>();
+    let row_tiles = m.div_ceil(4);
+    if k > 4 && packed.len() < tile_start(row_tiles, k) * g {
+        packed.resize(tile_start(row_tiles, k) * g, 0.0);
+    }
     let mut jb = 0;
     while jb < k {
         let w = (k - jb).min(4);
-        let (left, right) = panel.split_at_mut(jb * m);
-        let block = &mut right[..w * m];
+        let block = &mut panel[jb * m..(jb + w) * m];
         if jb > 0 {
-            block_update(left, block, m, jb, w);
+            block_update(packed, k, block, m, jb, w);
         }
         for q in 0..w {
             let j = jb + q;
@@ -150,41 +232,41 @@ pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize) -> Res
                 }
             }
         }
+        if jb + w < k {
+            // Later blocks read the row tiles below this block's own
+            // (rows jb + 4..), every entry of which is below the diagonal;
+            // the last tile's rows past m are zeros.
+            for q in 0..w {
+                let below = &block[q * m + jb + 4..(q + 1) * m];
+                for (t, rows) in (jb / 4 + 1..).zip(below.chunks(4)) {
+                    let at = (tile_start(t, k) + jb + q) * g;
+                    let dst = &mut packed[at..at + g];
+                    dst.fill(0.0);
+                    for (ii, &v) in rows.iter().enumerate() {
+                        put(dst, ii, v);
+                    }
+                }
+            }
+        }
         jb += w;
     }
     Ok(())
 }
 
-/// `block[i, q] -= Σ_{p < jb} left[i, p] · left[jb + q, p]` for the rows
+/// `block[i, q] -= Σ_{p < jb} L[i, p] · conj(L[jb + q, p])` for the rows
 /// `i >= jb + q` of the `w <= 4` block columns (column-major, leading
-/// dimension `m`; `left` holds the `jb` columns before the block).
+/// dimension `m`), with the columns `p < jb` of `L` read from `packed`
+/// (row tile `t`, column `p` at `(tile_start(t, k) + p) * g`; `jb` is a
+/// multiple of 4, so the block's own rows are tile `jb / 4`).
 #[inline(always)]
-fn block_update<T: Scalar>(left: &[T], block: &mut [T], m: usize, jb: usize, w: usize) {
-    let mut i = jb;
-    while i < m {
+fn block_update<T: Scalar>(packed: &[f64], k: usize, block: &mut [T], m: usize, jb: usize, w: usize) {
+    let g = group_len::<T>();
+    let tile = |t: usize| &packed[tile_start(t, k) * g..(tile_start(t, k) + jb) * g];
+    let b = tile(jb / 4);
+    for t in jb / 4..m.div_ceil(4) {
+        let i = 4 * t;
         let iw = (m - i).min(4);
-        let mut acc = [[T::default(); 4]; 4];
-        if iw == 4 && w == 4 {
-            for p in 0..jb {
-                let col = &left[p * m..(p + 1) * m];
-                let av = [col[i], col[i + 1], col[i + 2], col[i + 3]];
-                let bv = [col[jb].conj(), col[jb + 1].conj(), col[jb + 2].conj(), col[jb + 3].conj()];
-                for (q, accq) in acc.iter_mut().enumerate() {
-                    for ii in 0..4 {
-                        accq[ii] += av[ii] * bv[q];
-                    }
-                }
-            }
-        } else {
-            for p in 0..jb {
-                let col = &left[p * m..(p + 1) * m];
-                for (q, accq) in acc.iter_mut().enumerate().take(w) {
-                    for ii in 0..iw {
-                        accq[ii] += col[i + ii] * col[jb + q].conj();
-                    }
-                }
-            }
-        }
+        let acc = tile_product::<T>(tile(t), b);
         for (q, accq) in acc.iter().enumerate().take(w) {
             for (ii, &v) in accq.iter().enumerate().take(iw) {
                 if i + ii >= jb + q {
@@ -192,6 +274,142 @@ fn block_update<T: Scalar>(left: &[T], block: &mut [T], m: usize, jb: usize, w: 
                 }
             }
         }
-        i += iw;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Complex;
+
+    /// A Hermitian positive definite `m x m` matrix (column-major, full),
+    /// from a deterministic pseudo-random `B`: `B Bᴴ + m I`.
+    fn definite<T: Scalar>(m: usize, seed: u64) -> Vec<T> {
+        let mut state = seed;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let b: Vec<T> = (0..m * m).map(|_| T::from_parts(next(), next())).collect();
+        let mut a = vec![T::default(); m * m];
+        for j in 0..m {
+            for i in 0..m {
+                let mut s = T::default();
+                for p in 0..m {
+                    s += b[p * m + i] * b[p * m + j].conj();
+                }
+                a[j * m + i] = s;
+            }
+            a[j * m + j] += T::from_re(m as f64);
+        }
+        a
+    }
+
+    /// The blocked left-looking factorisation of [`dense_panel`] in plain
+    /// `T` arithmetic, entry by entry, the sums in the same order.
+    fn reference<T: Scalar>(panel: &mut [T], m: usize, k: usize) {
+        for jb in (0..k).step_by(4) {
+            let w = (k - jb).min(4);
+            for q in 0..w {
+                for i in jb + q..m {
+                    let mut acc = T::default();
+                    for p in 0..jb {
+                        acc += panel[p * m + i] * panel[p * m + jb + q].conj();
+                    }
+                    panel[(jb + q) * m + i] -= acc;
+                }
+            }
+            for q in 0..w {
+                let j = jb + q;
+                let ljj = panel[j * m + j].re().sqrt();
+                panel[j * m + j] = T::from_re(ljj);
+                let inv = 1.0 / ljj;
+                for i in j + 1..m {
+                    panel[j * m + i] = panel[j * m + i].scale(inv);
+                }
+                for q2 in q + 1..w {
+                    let jj = jb + q2;
+                    let t = panel[j * m + jj].conj();
+                    for i in jj..m {
+                        let v = panel[j * m + i] * t;
+                        panel[jj * m + i] -= v;
+                    }
+                }
+            }
+        }
+    }
+
+    /// [`dense_panel`] in the processor's best build (as the factorisation
+    /// runs it), not only the baseline one a plain call gets.
+    struct Panel<'a, T>(&'a mut [T], usize, usize, &'a mut Vec<f64>);
+
+    impl<T: Scalar> crate::isa::Kernel for Panel<'_, T> {
+        type Output = Result<(), usize>;
+        #[inline(always)]
+        fn run(self) -> Self::Output {
+            dense_panel(self.0, self.1, self.2, self.3)
+        }
+    }
+
+    fn check<T: Scalar>() {
+        for (m, k) in [(1, 1), (4, 4), (9, 5), (13, 13), (23, 13), (30, 17), (41, 40)] {
+            // The panel: the first k columns of a definite m x m matrix (its
+            // rows below k are the ones a supernode's panel has below its
+            // diagonal block).
+            let full = definite::<T>(m, (m * 31 + k) as u64);
+            let panel: Vec<T> = full[..m * k].to_vec();
+            let mut packed = Vec::new();
+            let mut ours = panel.clone();
+            crate::isa::run(Panel(&mut ours, m, k, &mut packed)).expect("definite");
+            let mut plain = panel.clone();
+            reference(&mut plain, m, k);
+            for j in 0..k {
+                for i in j..m {
+                    let (a, b) = (ours[j * m + i], plain[j * m + i]);
+                    assert!(
+                        a.re().to_bits() == b.re().to_bits() && a.im().to_bits() == b.im().to_bits(),
+                        "{m} x {k}, entry ({i}, {j}): {a:?} against {b:?}"
+                    );
+                }
+            }
+            // Independently: L Lᴴ gives back the panel's lower part.
+            for j in 0..k {
+                for i in j..m {
+                    let mut s = T::default();
+                    for p in 0..=j {
+                        s += ours[p * m + i] * ours[p * m + j].conj();
+                    }
+                    let d = s - panel[j * m + i];
+                    assert!(d.abs2().sqrt() <= 1e-12 * m as f64, "{m} x {k}, ({i}, {j}) off by {d:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_panel_kernel_gives_the_bits_of_plain_arithmetic_and_factors() {
+        check::<f64>();
+        check::<Complex<f64>>();
+    }
+
+    #[test]
+    fn the_packed_tiles_follow_each_other() {
+        for k in 1..30 {
+            let mut start = 0;
+            for t in 0..20 {
+                assert_eq!(tile_start(t, k), start, "tile {t} of a panel {k} wide");
+                start += (4 * t).min(k);
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_positive_pivot_is_reported_at_its_column() {
+        let m = 11;
+        let mut a = definite::<Complex<f64>>(m, 7);
+        // Column 6's pivot made negative: columns 0-5 factor, 6 fails.
+        a[6 * m + 6] = Complex::new(-1e3, 0.0);
+        let mut packed = Vec::new();
+        assert_eq!(dense_panel(&mut a, m, m, &mut packed), Err(6));
     }
 }

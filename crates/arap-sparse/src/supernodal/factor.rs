@@ -29,13 +29,23 @@ struct Lists<T> {
     link: Vec<usize>,
     /// Next unprocessed position in each supernode's row pattern.
     pos: Vec<usize>,
-    /// Packed rows of a descendant for the update kernel.
+    /// Packed row tiles of a descendant (for [`update`]) or of the panel's
+    /// factored columns (for [`dense_panel`]).
+    tiles: Vec<f64>,
+    /// The buffer of [`pack_for_solves`] (the calling thread's only).
     pack: Vec<T>,
 }
 
 impl<T> Lists<T> {
     fn new(n: usize, ns: usize) -> Self {
-        Self { map: vec![0; n], head: vec![NONE; ns], link: vec![NONE; ns], pos: vec![0; ns], pack: Vec::new() }
+        Self {
+            map: vec![0; n],
+            head: vec![NONE; ns],
+            link: vec![NONE; ns],
+            pos: vec![0; ns],
+            tiles: Vec::new(),
+            pack: Vec::new(),
+        }
     }
 }
 
@@ -202,7 +212,7 @@ fn factor_supernode<T: Scalar>(
     lists: &mut Lists<T>,
     perm: &[usize],
 ) -> Result<(), CholeskyError> {
-    let Lists { map, head, link, pos, pack } = lists;
+    let Lists { map, head, link, pos, tiles, .. } = lists;
     let (f, l) = (sn.start[s], sn.start[s + 1]);
     let k = l - f;
     let srows = &sn.rows[sn.rowptr[s]..sn.rowptr[s + 1]];
@@ -224,7 +234,7 @@ fn factor_supernode<T: Scalar>(
         #[allow(clippy::cast_possible_truncation)]
         let p1 = p0 + drows[p0..].partition_point(|&r| (r as usize) < l);
         let dpanel = &done[sn.valptr[d] - base..sn.valptr[d] - base + md * kd];
-        update(dpanel, md, kd, p0, p1, drows, map, f, m, panel, pack);
+        update(dpanel, md, kd, p0, p1, drows, map, f, m, panel, tiles);
         pos[d] = p1;
         if p1 < md {
             let t = sn.of_col[drows[p1] as usize] as usize;
@@ -234,7 +244,7 @@ fn factor_supernode<T: Scalar>(
         d = next_d;
     }
     // Dense factorisation of the panel.
-    dense_panel(panel, m, k).map_err(|j| CholeskyError::NonPositivePivot { index: perm[f + j] })?;
+    dense_panel(panel, m, k, tiles).map_err(|j| CholeskyError::NonPositivePivot { index: perm[f + j] })?;
     pos[s] = k;
     if k < m {
         let t = sn.of_col[srows[k] as usize] as usize;
