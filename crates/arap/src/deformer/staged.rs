@@ -84,7 +84,9 @@ enum State {
     Finish {
         setup: Box<MeshSetup>,
         base1: Step1Factor,
-        base2: Step2Factor,
+        // Boxed: two factors' workspaces side by side would make every
+        // state as large (clippy's large_enum_variant).
+        base2: Box<Step2Factor>,
     },
     /// Done, or failed: nothing more to do.
     Over,
@@ -132,10 +134,10 @@ impl DeformerBuild {
             }
             State::Step2Factor { setup, step2, base1 } => {
                 let base2 = Step2Factor::restore(&setup.step2_matrix(), step2, &setup.options, setup.threads)?;
-                State::Finish { setup, base1, base2 }
+                State::Finish { setup, base1, base2: Box::new(base2) }
             }
             State::Finish { setup, base1, base2 } => {
-                let mut deformer = setup.finish(base1, base2);
+                let mut deformer = setup.finish(base1, *base2);
                 snapshot::adopt_state(&mut deformer, &self.stiffness, &self.pins)?;
                 return Ok(Some(deformer));
             }
