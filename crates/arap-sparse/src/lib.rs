@@ -2,7 +2,8 @@
 // Three measured exceptions say `#[allow(unsafe_code)]`, each with its
 // `SAFETY` argument: the prefetch hint of the substitutions (`prefetch.rs`),
 // the call into the AVX2 + FMA build after the processor was checked
-// (`isa.rs`) and the huge-page advice for large factors (`pages.rs`, Linux).
+// (`isa.rs`) and the huge-page advice and prefaulting of large factors
+// (`pages.rs`, Linux).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -5,7 +5,8 @@
 //!
 //! `cargo run --release -p arap --example big_mesh_timing [-- --size 1m]`
 //! (`--size` 100k, the default, or 1m; one size per run, so that the peak
-//! memory is that size's).
+//! memory is that size's). `--stages` also prints when each stage of the
+//! set-up ended (`Deformer::new_with_progress`'s fractions), in seconds.
 
 use std::time::Instant;
 
@@ -52,8 +53,18 @@ fn main() -> Result<(), arap::Error> {
     let vertices = mesh.vertex_count();
     let mesh_gb = peak_gb();
 
+    let stages = args.iter().any(|a| a == "--stages");
     let start = Instant::now();
-    let mut deformer = Deformer::new(mesh, DeformOptions::default())?;
+    let mut ends = Vec::new();
+    let mut deformer = Deformer::new_with_progress(mesh, DeformOptions::default(), &mut |fraction| {
+        if stages {
+            ends.push(format!("{fraction:.2} at {:.2} s", seconds(start)));
+        }
+        true
+    })?;
+    if stages {
+        println!("stages ended: {}", ends.join(", "));
+    }
     let (new_s, new_gb) = (seconds(start), peak_gb());
     let start = Instant::now();
     deformer.set_pins(&pins)?;

@@ -269,6 +269,8 @@ impl<T: Scalar> CholeskyFactor<T> {
                 self.values
                     .try_reserve_exact(room)
                     .map_err(|_| CholeskyError::OutOfMemory { bytes: crate::memory::bytes_of::<T>(room) })?;
+                // The fill below backs the pages; the factorisation's threads back them first, at once.
+                crate::pages::prefault(&self.values, self.factor_split.as_ref().map_or(1, |split| split.threads()));
                 self.values.resize(room, T::default());
                 let values = &mut self.values;
                 scatter_lower(s, a, |slot, v| values[sn.c_to_panel[slot]] += v)?;
