@@ -294,6 +294,38 @@ mod tests {
         split_factor_matches_serial("complex disk, ND", &complex, &perm);
     }
 
+    /// A top supernode's updates shared out between two threads by columns
+    /// give the factor of the top on one thread, bit for bit.
+    fn shared_top_is_bit_for_bit<T: TestScalar>(name: &str, a: &nalgebra_sparse::CscMatrix<T>, perm: &[usize]) {
+        let symbolic = Arc::new(SymbolicCholesky::with_permutation(a, perm).expect("square"));
+        let mut split = TreeSplit::for_factorization_with_min_values(&symbolic.supernodes, 2, 0).expect("splits");
+        let sn = &symbolic.supernodes;
+        assert!(split.top.iter().any(|&s| sn.start[s + 1] - sn.start[s] > 4), "{name}: a wide top supernode");
+        let mut factor_with = |shared_top_work| {
+            split.shared_top_work = shared_top_work;
+            let mut factor = CholeskyFactor::with_kind(Arc::clone(&symbolic), a, FactorKind::Supernodal).expect("PD");
+            factor.factor_split = Some(Box::new(split.clone()));
+            factor.refactor(a).expect("PD");
+            factor.values().to_vec()
+        };
+        let (alone, shared) = (factor_with(u64::MAX), factor_with(0));
+        let bits = |v: T| (Scalar::re(v).to_bits(), Scalar::im(v).to_bits());
+        for (k, (&x, &y)) in alone.iter().zip(&shared).enumerate() {
+            assert!(bits(x) == bits(y) && Scalar::is_finite(x), "{name}, value {k}: {x:?} on one thread, {y:?} shared");
+        }
+    }
+
+    #[test]
+    fn a_top_shared_out_by_columns_gives_the_same_bits() {
+        let mesh = TestMesh::disk(1.0, 24);
+        let (_, disk) = arap_like_matrices(&mesh, 1e-3, 2);
+        shared_top_is_bit_for_bit("real disk, ND", &disk, &nested_dissection(&disk, &mesh.coords, 1));
+        let complex = arap_like_complex(&mesh, 1e-3, 3);
+        shared_top_is_bit_for_bit("complex disk, ND", &complex, &nested_dissection(&complex, &mesh.coords, 1));
+        let grid = grid_laplacian(45, 40, 0.01);
+        shared_top_is_bit_for_bit("grid, AMD", &grid, &Ordering::Amd.permutation(&grid));
+    }
+
     #[test]
     fn a_failing_pivot_in_a_group_or_the_top_is_reported() {
         let grid = grid_laplacian(45, 40, 0.01);

@@ -24,7 +24,17 @@ pub(crate) struct TreeSplit {
     pub(crate) groups: Vec<Vec<Range<usize>>>,
     /// The other supernodes (ancestors of every subtree), increasing.
     pub(crate) top: Vec<usize>,
+    /// The factorisation shares a top supernode's updates out between
+    /// threads from this much work (`k m²`) on ([`SHARED_TOP_WORK`]; tests
+    /// change it).
+    pub(crate) shared_top_work: u64,
 }
+
+/// A top supernode of at least this much work (`k m²`, about 4 M: a panel
+/// of 160 x 160) has the updates of its descendants shared out between two
+/// threads in the factorisation: below, starting a thread costs more than
+/// half the work saves.
+pub(crate) const SHARED_TOP_WORK: u64 = 1 << 22;
 
 impl TreeSplit {
     /// Deals the supernodes of `sn` into `parts` groups, or `None` when
@@ -124,7 +134,7 @@ impl TreeSplit {
                     })
                     .collect();
                 top.sort_unstable();
-                return Some(Self { groups, top });
+                return Some(Self { groups, top, shared_top_work: SHARED_TOP_WORK });
             }
             candidates.remove(0);
             top.push(biggest);

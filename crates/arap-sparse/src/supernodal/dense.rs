@@ -29,20 +29,50 @@ fn put<T: Scalar>(dst: &mut [f64], ii: usize, v: T) {
     }
 }
 
+/// Packs the (up to 4) `rows` of one column as the packed column `dst`
+/// (`group_len` values), the rows past them zero (the last tile of a
+/// panel).
+#[inline(always)]
+fn pack_rows<T: Scalar>(dst: &mut [f64], rows: &[T]) {
+    dst.fill(0.0);
+    for (ii, &v) in rows.iter().enumerate() {
+        put(dst, ii, v);
+    }
+}
+
+/// The running sums of a 4 x 4 tile, `[jj][ii]`: real parts, imaginary
+/// parts (zero for real values).
+type Sums = ([[f64; 4]; 4], [[f64; 4]; 4]);
+
+/// The `f64`s one tile's [`Sums`] take when stored.
+const SUMS_LEN: usize = 32;
+
+/// The sums at the start of a product.
+const ZERO_SUMS: Sums = ([[0.0; 4]; 4], [[0.0; 4]; 4]);
+
 /// The 4 x 4 tile `acc[jj][ii] = Σ_p a_p[ii] · conj(b_p[jj])` of two packed
 /// row tiles with the same columns `p`.
+#[inline(always)]
+fn tile_product<T: Scalar>(a: &[f64], b: &[f64]) -> [[T; 4]; 4] {
+    to_tile(tile_sums::<T>(ZERO_SUMS, a, b))
+}
+
+/// `sums` continued by the products of two packed row tiles with the same
+/// columns `p`: `sums[jj][ii] += a_p[ii] · conj(b_p[jj])`, `p` in order.
+/// Each entry is one running sum, so a product split at any column and
+/// continued from the stored sums gives the same bits as in one go.
 ///
 /// Written out in reals in the order of `Complex`'s own product and sum
 /// (`a · conj(b)` has the real part `ar br + ai bi` and the imaginary part
 /// `ai br - ar bi`; negating `bi` first, as `conj` does, changes no bit), so
 /// the kernels give the bits the complex arithmetic gave, in every build.
 #[inline(always)]
-fn tile_product<T: Scalar>(a: &[f64], b: &[f64]) -> [[T; 4]; 4] {
+fn tile_sums<T: Scalar>(sums: Sums, a: &[f64], b: &[f64]) -> Sums {
+    let (mut re, mut im) = sums;
     if T::IS_REAL {
-        let mut acc = [[0.0; 4]; 4];
         for (av, bv) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
             let av = [av[0], av[1], av[2], av[3]];
-            for (accj, &bj) in acc.iter_mut().zip(bv) {
+            for (accj, &bj) in re.iter_mut().zip(bv) {
                 for (x, &ai) in accj.iter_mut().zip(&av) {
                     *x += ai * bj;
                 }
@@ -52,9 +82,8 @@ fn tile_product<T: Scalar>(a: &[f64], b: &[f64]) -> [[T; 4]; 4] {
         // the tile is consumed, the compiler otherwise reshapes it (and,
         // for complex values, pairs real and imaginary parts, with
         // shuffles and spills; measured 1.3-1.8x slower).
-        std::hint::black_box(acc).map(|col| col.map(T::from_re))
+        (std::hint::black_box(re), im)
     } else {
-        let (mut re, mut im) = ([[0.0; 4]; 4], [[0.0; 4]; 4]);
         for (av, bv) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
             let (ar, ai) = ([av[0], av[1], av[2], av[3]], [av[4], av[5], av[6], av[7]]);
             for jj in 0..4 {
@@ -65,9 +94,30 @@ fn tile_product<T: Scalar>(a: &[f64], b: &[f64]) -> [[T; 4]; 4] {
                 }
             }
         }
-        let (re, im) = std::hint::black_box((re, im));
-        std::array::from_fn(|jj| std::array::from_fn(|ii| T::from_parts(re[jj][ii], im[jj][ii])))
+        std::hint::black_box((re, im))
     }
+}
+
+/// The tile of finished sums.
+#[inline(always)]
+fn to_tile<T: Scalar>((re, im): Sums) -> [[T; 4]; 4] {
+    std::array::from_fn(|jj| std::array::from_fn(|ii| T::from_parts(re[jj][ii], im[jj][ii])))
+}
+
+/// Stores `sums` in `dst` ([`SUMS_LEN`] values).
+#[inline(always)]
+fn store_sums(dst: &mut [f64], (re, im): &Sums) {
+    for (jj, (r, i)) in re.iter().zip(im).enumerate() {
+        dst[4 * jj..4 * jj + 4].copy_from_slice(r);
+        dst[16 + 4 * jj..16 + 4 * jj + 4].copy_from_slice(i);
+    }
+}
+
+/// The sums [`store_sums`] stored.
+#[inline(always)]
+fn load_sums(src: &[f64]) -> Sums {
+    let part = |at: usize| std::array::from_fn(|jj| std::array::from_fn(|ii| src[at + 4 * jj + ii]));
+    (part(0), part(16))
 }
 
 /// Subtract `L_d[p0.., :] · L_d[p0..p1, :]ᵀ` (lower part) from the target
@@ -139,16 +189,13 @@ pub(super) fn update<T: Scalar>(
     }
     let g = group_len::<T>();
     let tiles = r.div_ceil(4);
-    pack.clear();
+    // Every packed column is written below, so the old contents may stay.
     pack.resize(tiles * kd * g, 0.0);
     for p in 0..kd {
         let col = &dpanel[p0 + p * md..p0 + p * md + r];
         for (t, rows) in col.chunks(4).enumerate() {
             let at = (t * kd + p) * g;
-            let dst = &mut pack[at..at + g];
-            for (ii, &v) in rows.iter().enumerate() {
-                put(dst, ii, v);
-            }
+            pack_rows(&mut pack[at..at + g], rows);
         }
     }
     for tj in 0..c.div_ceil(4) {
@@ -195,17 +242,47 @@ fn tile_start(t: usize, k: usize) -> usize {
 /// non-positive pivot returns its column in the panel.
 #[inline(always)]
 pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize, packed: &mut Vec<f64>) -> Result<(), usize> {
-    let g = group_len::<T>();
-    let row_tiles = m.div_ceil(4);
-    if k > 4 && packed.len() < tile_start(row_tiles, k) * g {
-        packed.resize(tile_start(row_tiles, k) * g, 0.0);
+    make_room::<T>(packed, m, k);
+    factor_columns(panel, m, k, packed, 0..k, None)
+}
+
+/// Gives `packed` the room of an `m x k` panel's packed row tiles.
+#[inline(always)]
+pub(super) fn make_room<T: Scalar>(packed: &mut Vec<f64>, m: usize, k: usize) {
+    let room = tile_start(m.div_ceil(4), k) * group_len::<T>();
+    if k > 4 && packed.len() < room {
+        packed.resize(room, 0.0);
     }
-    let mut jb = 0;
-    while jb < k {
+}
+
+/// The columns `columns` (a range of whole blocks of 4) of
+/// [`dense_panel`], the columns before them factored and packed. With
+/// `sums` (see [`chunk_sums`]) the blocks continue stored sums over the
+/// columns before `columns.start` instead of summing them; the result is
+/// the same bits.
+#[inline(always)]
+pub(super) fn factor_columns<T: Scalar>(
+    panel: &mut [T],
+    m: usize,
+    k: usize,
+    packed: &mut [f64],
+    columns: std::ops::Range<usize>,
+    sums: Option<&[f64]>,
+) -> Result<(), usize> {
+    let g = group_len::<T>();
+    let c0 = columns.start;
+    let mut jb = c0;
+    while jb < columns.end {
         let w = (k - jb).min(4);
         let block = &mut panel[jb * m..(jb + w) * m];
         if jb > 0 {
-            block_update(packed, k, block, m, jb, w);
+            match sums {
+                Some(sums) => {
+                    let block_sums = &sums[chunk_sums_offset(m, c0, jb)..];
+                    block_update(packed, k, block, m, jb, w, c0, Some(block_sums));
+                }
+                None => block_update(packed, k, block, m, jb, w, 0, None),
+            }
         }
         for q in 0..w {
             let j = jb + q;
@@ -240,11 +317,7 @@ pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize, packed
                 let below = &block[q * m + jb + 4..(q + 1) * m];
                 for (t, rows) in (jb / 4 + 1..).zip(below.chunks(4)) {
                     let at = (tile_start(t, k) + jb + q) * g;
-                    let dst = &mut packed[at..at + g];
-                    dst.fill(0.0);
-                    for (ii, &v) in rows.iter().enumerate() {
-                        put(dst, ii, v);
-                    }
+                    pack_rows(&mut packed[at..at + g], rows);
                 }
             }
         }
@@ -255,18 +328,31 @@ pub(super) fn dense_panel<T: Scalar>(panel: &mut [T], m: usize, k: usize, packed
 
 /// `block[i, q] -= Σ_{p < jb} L[i, p] · conj(L[jb + q, p])` for the rows
 /// `i >= jb + q` of the `w <= 4` block columns (column-major, leading
-/// dimension `m`), with the columns `p < jb` of `L` read from `packed`
-/// (row tile `t`, column `p` at `(tile_start(t, k) + p) * g`; `jb` is a
-/// multiple of 4, so the block's own rows are tile `jb / 4`).
+/// dimension `m`), with the columns `from <= p < jb` of `L` read from
+/// `packed` (row tile `t`, column `p` at `(tile_start(t, k) + p) * g`; `jb`
+/// is a multiple of 4, so the block's own rows are tile `jb / 4`) and the
+/// sums over the columns before `from` from `sums` (one tile's after
+/// another, from tile `jb / 4` down; `from` is 0 without them).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn block_update<T: Scalar>(packed: &[f64], k: usize, block: &mut [T], m: usize, jb: usize, w: usize) {
+fn block_update<T: Scalar>(
+    packed: &[f64],
+    k: usize,
+    block: &mut [T],
+    m: usize,
+    jb: usize,
+    w: usize,
+    from: usize,
+    sums: Option<&[f64]>,
+) {
     let g = group_len::<T>();
-    let tile = |t: usize| &packed[tile_start(t, k) * g..(tile_start(t, k) + jb) * g];
+    let tile = |t: usize| &packed[(tile_start(t, k) + from) * g..(tile_start(t, k) + jb) * g];
     let b = tile(jb / 4);
-    for t in jb / 4..m.div_ceil(4) {
+    for (n, t) in (jb / 4..m.div_ceil(4)).enumerate() {
         let i = 4 * t;
         let iw = (m - i).min(4);
-        let acc = tile_product::<T>(tile(t), b);
+        let start = sums.map_or(ZERO_SUMS, |sums| load_sums(&sums[n * SUMS_LEN..(n + 1) * SUMS_LEN]));
+        let acc = to_tile::<T>(tile_sums::<T>(start, tile(t), b));
         for (q, accq) in acc.iter().enumerate().take(w) {
             for (ii, &v) in accq.iter().enumerate().take(iw) {
                 if i + ii >= jb + q {
@@ -277,14 +363,70 @@ fn block_update<T: Scalar>(packed: &[f64], k: usize, block: &mut [T], m: usize, 
     }
 }
 
+/// Where the sums of block `jb` start among those of the blocks from `c0`
+/// on ([`chunk_sums`]): block `b` (counted in blocks of 4 columns) keeps
+/// the row tiles `b..` of the panel's `ceil(m / 4)`.
+#[inline(always)]
+pub(super) fn chunk_sums_offset(m: usize, c0: usize, jb: usize) -> usize {
+    let (tiles, b0, n) = (m.div_ceil(4), c0 / 4, (jb - c0) / 4);
+    (n * tiles - (b0 * n + n * n.saturating_sub(1) / 2)) * SUMS_LEN
+}
+
+/// Columns of the packed tiles [`chunk_sums`] reads per pass: a row
+/// tile's part (8 KiB of complex values) stays in the first-level cache
+/// while every block of the chunk uses it, the blocks' own parts (64-128
+/// KiB) in the second.
+const SUMS_PASS: usize = 128;
+
+/// For the blocks `blocks` (starts, multiples of 4, from `c0` on) of a
+/// panel whose columns before `c0` are factored and packed: every tile's
+/// sums over those columns (the bulk of the blocks' updates, which needs
+/// nothing of the columns from `c0` on, so that threads can share it out
+/// by blocks), one tile after another from each block's own down, into
+/// `out` (the blocks' part of the chunk's sums, from
+/// [`chunk_sums_offset`]`(m, c0, blocks.start)`).
+///
+/// In passes of [`SUMS_PASS`] columns, each row tile's part read once for
+/// all the blocks: block by block, every block streamed all the columns
+/// before it from memory again, and two threads doing that shared the
+/// memory bandwidth rather than the work. Each sum runs over the columns
+/// in order, continued from pass to pass, so the bits are those of one go.
+#[inline(always)]
+pub(super) fn chunk_sums<T: Scalar>(
+    packed: &[f64],
+    k: usize,
+    m: usize,
+    c0: usize,
+    blocks: std::ops::Range<usize>,
+    out: &mut [f64],
+) {
+    let g = group_len::<T>();
+    let base = chunk_sums_offset(m, c0, blocks.start);
+    let part = |t: usize, p: &std::ops::Range<usize>| {
+        &packed[(tile_start(t, k) + p.start) * g..(tile_start(t, k) + p.end) * g]
+    };
+    out.fill(0.0);
+    for p0 in (0..c0).step_by(SUMS_PASS) {
+        let p = p0..(p0 + SUMS_PASS).min(c0);
+        for t in blocks.start / 4..m.div_ceil(4) {
+            let a = part(t, &p);
+            for jb in blocks.clone().step_by(4).take_while(|&jb| jb / 4 <= t) {
+                let at = chunk_sums_offset(m, c0, jb) - base + (t - jb / 4) * SUMS_LEN;
+                let sums = &mut out[at..at + SUMS_LEN];
+                store_sums(sums, &tile_sums::<T>(load_sums(sums), a, part(jb / 4, &p)));
+            }
+        }
+    }
+}
+
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use nalgebra::Complex;
 
     /// A Hermitian positive definite `m x m` matrix (column-major, full),
     /// from a deterministic pseudo-random `B`: `B Bᴴ + m I`.
-    fn definite<T: Scalar>(m: usize, seed: u64) -> Vec<T> {
+    pub(in crate::supernodal) fn definite<T: Scalar>(m: usize, seed: u64) -> Vec<T> {
         let mut state = seed;
         let mut next = || {
             state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
