@@ -172,7 +172,7 @@ fn factorize_split<T: Scalar>(
             main.head[t] = first;
         }
     }
-    // The top on this thread, the large supernodes' updates shared with a
+    // The top on this thread, a large supernode's work shared with a
     // second one (the groups' threads are done).
     let mut spare = helpers.first_mut().map(|lists| &mut lists.tiles);
     for &s in &split.top {
@@ -186,12 +186,13 @@ fn factorize_split<T: Scalar>(
 }
 
 /// Top supernode `s` (panels from 0 on) as [`factor_supernode`] factors
-/// it, with the updates of its descendants shared out between this thread
-/// and another by columns of its panel: both walk the same descendants in
+/// it, on this thread and another: the updates of its descendants shared
+/// out by columns of its panel (both threads walk the same descendants in
 /// the same order, each writing its own columns, so every entry takes the
-/// same subtractions in the same order and the factor is the same, bit for
-/// bit, as with the top on one thread. `spare` is the other thread's tile
-/// buffer.
+/// same subtractions in the same order), then its dense factorisation by
+/// [`shared_dense_panel`] for a panel of two rounds or more. The factor is
+/// the same, bit for bit, as with the top on one thread. `spare` is the
+/// other thread's tile buffer.
 fn factor_shared<T: Scalar>(
     sn: &Supernodes,
     values: &mut [T],
